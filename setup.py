@@ -1,0 +1,74 @@
+"""Build torchlight and its op library ``torchlight._C``.
+
+Build it against the torch that is already installed:
+
+    pip install torch==2.13.0            # or the CUDA build you want
+    pip install --no-build-isolation -e .
+
+Environment:
+    FORCE_CUDA=1            compile the CUDA kernels even when no GPU is visible (needs nvcc and a CUDA torch)
+    TORCHLIGHT_FORCE_CPU=1  never compile the CUDA kernels
+    TORCH_CUDA_ARCH_LIST    the GPU architectures to compile for, e.g. "8.0;9.0"
+"""
+import glob
+import os
+import sys
+
+from setuptools import find_packages, setup
+
+_ISOLATION_HELP = (
+    "torchlight must be built against the torch you have installed, and pip's build isolation hides it "
+    "(or would download another, multi-GB torch). Install torch first, then build without isolation:\n"
+    "    pip install torch==2.13.0\n"
+    "    pip install --no-build-isolation -e .\n"
+)
+
+try:
+    import torch
+    from torch.utils.cpp_extension import CUDA_HOME, BuildExtension, CppExtension, CUDAExtension
+except ImportError:
+    sys.exit("torchlight: torch is not importable in this build environment.\n" + _ISOLATION_HELP)
+
+if "pip-build-env" in (torch.__file__ or ""):
+    sys.exit("torchlight: building inside pip's isolated build environment.\n" + _ISOLATION_HELP)
+
+
+def _use_cuda() -> bool:
+    if os.environ.get("TORCHLIGHT_FORCE_CPU", "0") == "1":
+        return False
+    cuda_torch = torch.version.cuda is not None and CUDA_HOME is not None
+    if os.environ.get("FORCE_CUDA", "0") == "1":
+        if not cuda_torch:
+            sys.exit("torchlight: FORCE_CUDA=1 needs a CUDA build of torch and nvcc (CUDA_HOME); "
+                     f"found torch {torch.__version__} (CUDA {torch.version.cuda}), CUDA_HOME={CUDA_HOME}.")
+        return True
+    return cuda_torch and torch.cuda.is_available()
+
+
+def _extension():
+    here = os.path.dirname(os.path.abspath(__file__))
+    sources = sorted(glob.glob(os.path.join("csrc", "*.cpp")) + glob.glob(os.path.join("csrc", "cpu", "*.cpp")))
+    cxx_flags = ["-O3", "-std=c++17", "-fdiagnostics-color=always"]
+    include_dirs = [os.path.join(here, "csrc")]
+    if _use_cuda():
+        sources += sorted(glob.glob(os.path.join("csrc", "cuda", "*.cu")))
+        return CUDAExtension("torchlight._C", sources, include_dirs=include_dirs,
+                             extra_compile_args={"cxx": cxx_flags, "nvcc": ["-O3", "-std=c++17"]})
+    return CppExtension("torchlight._C", sources, include_dirs=include_dirs, extra_compile_args={"cxx": cxx_flags})
+
+
+setup(
+    name="torchlight",
+    version="0.1.0",
+    description="Inverse lighting by voting: where to put lights so a room gets the illumination you painted",
+    long_description=open("README.md", encoding="utf-8").read() if os.path.exists("README.md") else "",
+    long_description_content_type="text/markdown",
+    packages=find_packages(include=["torchlight", "torchlight.*"]),
+    python_requires=">=3.9",
+    # torch is not listed: it must already be installed (see above), so pip never resolves a torch itself.
+    install_requires=["kornia>=0.7", "numpy>=1.23", "trimesh>=4.0", "open3d>=0.18", "tqdm>=4.60", "pillow>=9.0"],
+    extras_require={"test": ["pytest>=7", "scipy>=1.10", "pyradiance>=1.0"]},
+    ext_modules=[_extension()],
+    cmdclass={"build_ext": BuildExtension},
+    entry_points={"console_scripts": ["torchlight=torchlight.cli:main"]},
+)

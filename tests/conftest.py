@@ -1,0 +1,31 @@
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+
+def _devices():
+    return ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+
+
+@pytest.fixture(params=_devices())
+def device(request):
+    return torch.device(request.param)
+
+
+def box_room(size=(6.0, 4.0, 3.0)) -> trimesh.Trimesh:
+    """A closed box room with its corner at the origin and normals pointing in."""
+    room = trimesh.creation.box(size)
+    room.invert()
+    room.apply_translation(np.asarray(size) / 2)
+    return room
+
+
+def quad(corner, edge_u, edge_v, cells=1) -> trimesh.Trimesh:
+    """A rectangle split into cells x cells squares; front side edge_u x edge_v."""
+    from torchlight.scenes import MeshBuilder
+
+    b = MeshBuilder()
+    cell = np.linalg.norm(edge_u) / cells
+    b.quad(corner, edge_u, edge_v, cell if cells > 1 else None)
+    return b.build()

@@ -1,0 +1,145 @@
+"""The torchlight command: outputs, and one clear message per bad input."""
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from torchlight import scenes
+from torchlight.cli import main
+from torchlight.direct import irradiance, vertex_irradiance
+from torchlight.mesh import write_ply
+from torchlight.scene import Scene
+from torchlight.targets import read_samples
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def run(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "torchlight.cli", *map(str, args)], capture_output=True, text=True,
+                          cwd=cwd)
+
+
+@pytest.fixture(scope="module")
+def room_files(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("room")
+    built = scenes.room()
+    built.mesh.export(folder / "room.ply")
+    built.lights.to_json(str(folder / "lights.json"))
+    return folder
+
+
+def test_simulate_writes_ply_samples_and_render(room_files, tmp_path):
+    out = tmp_path / "out"
+    result = run("simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--out", out)
+    assert result.returncode == 0, result.stderr
+    assert sorted(os.listdir(out)) == ["irradiance.ply", "render.png", "samples.csv"]
+    mesh = trimesh.load(out / "irradiance.ply", process=False, maintain_order=True)
+    built = scenes.room()
+    np.testing.assert_allclose(mesh.vertices, built.mesh.vertices, atol=1e-5)  # input vertex order
+    got = mesh.metadata["_ply_raw"]["vertex"]["data"]["irradiance"]
+    want = vertex_irradiance(Scene.from_mesh(built.mesh), built.lights).numpy()
+    np.testing.assert_allclose(got, want, rtol=1e-5)
+    samples = read_samples(str(out / "samples.csv"))  # the samples format, readable as a target
+    assert len(samples["points"]) == int(Scene.from_mesh(built.mesh).atlas.mask.sum())
+    with open(out / "render.png", "rb") as f:
+        assert f.read(8) == b"\x89PNG\r\n\x1a\n"
+    assert "lights: 2" in result.stdout and "time:" in result.stdout
+
+
+def test_simulate_at_points_keeps_their_order(room_files, tmp_path):
+    g = np.random.default_rng(5)
+    pts = np.concatenate([g.uniform([0.5, 0.5], [5.5, 3.5], (40, 2)), g.uniform(0, 1.5, (40, 1))], 1)
+    grid = tmp_path / "grid.csv"
+    np.savetxt(grid, np.concatenate([pts, np.tile([0, 0, 1.0], (40, 1))], 1), delimiter=",",
+               header="x,y,z,nx,ny,nz", comments="")
+    result = run("simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--out", tmp_path / "o",
+                 "--at", grid)
+    assert result.returncode == 0, result.stderr
+    table = np.loadtxt(tmp_path / "o" / "samples.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(table[:, :3], pts, atol=1e-5)
+    built = scenes.room()
+    want = irradiance(torch.tensor(pts).float(), torch.tensor([[0.0, 0, 1]]).expand(40, 3), built.lights,
+                      scene=Scene.from_mesh(built.mesh)).numpy()
+    np.testing.assert_allclose(table[:, 6], want, rtol=1e-5)
+
+
+def test_builtin_scene_and_script_entry(tmp_path):
+    result = subprocess.run([sys.executable, os.path.join(ROOT, "scripts", "torchlight_cli.py"), "simulate",
+                             "builtin:office", "--out", str(tmp_path / "o"), "--quiet"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    assert "lights: 5" in result.stdout
+    result = run("scene", "office", "--out", tmp_path / "s")
+    assert result.returncode == 0 and sorted(os.listdir(tmp_path / "s")) == ["lights.json", "office.ply"]
+
+
+def test_target_command(tmp_path):
+    built = scenes.room()
+    v = np.asarray(built.mesh.vertices)
+    write_ply(str(tmp_path / "t.ply"), v, np.asarray(built.mesh.faces), {"lux": 1 + v[:, 0]})
+    result = run("target", tmp_path / "t.ply", "--target", "vertex:lux", "--out", tmp_path / "o")
+    assert result.returncode == 0, result.stderr
+    assert sorted(os.listdir(tmp_path / "o")) == ["samples.csv", "target.png"]
+
+
+def bad_inputs(tmp_path, room_files):
+    """(name, argv, expected message) for every bad input the CLI must explain."""
+    empty = tmp_path / "empty.obj"
+    empty.write_text("# nothing\n")
+    nan = tmp_path / "nan.obj"
+    nan.write_text("v 0 0 0\nv 1 0 nan\nv 0 1 0\nf 1 2 3\n")
+    garbage = tmp_path / "garbage.ply"
+    garbage.write_bytes(b"ply\nformat binary_little_endian 1.0\nelement vertex 99\nproperty float x\nend_header\n\x00")
+    lights = json.loads((room_files / "lights.json").read_text())
+    no_power = tmp_path / "no_power.json"
+    no_power.write_text(json.dumps({"lights": [{k: v for k, v in lights["lights"][0].items() if k != "power"}]}))
+    wrong = tmp_path / "wrong.json"
+    wrong.write_text(json.dumps({"lights": [dict(lights["lights"][0], normal="down")]}))
+    neg = tmp_path / "neg.csv"
+    neg.write_text("x,y,z,nx,ny,nz,E\n1,1,0,0,0,1,-3\n")
+    nan_csv = tmp_path / "nan.csv"
+    nan_csv.write_text("x,y,z,nx,ny,nz,E\n1,1,0,0,0,1,nan\n")
+    bad_at = tmp_path / "at.csv"
+    bad_at.write_text("x,y,z,nx,ny\n1,1,0,0,0\n")
+    L = ["--lights", room_files / "lights.json"]
+    mesh = room_files / "room.ply"
+    return [
+        ("missing mesh", ["simulate", tmp_path / "nope.obj", *L], "nope.obj: mesh file not found"),
+        ("empty mesh", ["simulate", empty, *L], "empty.obj: the mesh is empty"),
+        ("unreadable mesh", ["simulate", garbage, *L], "garbage.ply: could not be read as a PLY mesh"),
+        ("non-finite", ["simulate", nan, *L], "nan.obj: vertex 1 has a non-finite coordinate"),
+        ("missing lights", ["simulate", mesh, "--lights", tmp_path / "none.json"], "none.json: lights file not found"),
+        ("missing field", ["simulate", mesh, "--lights", no_power], "no_power.json: lights[0].power is missing"),
+        ("wrong field", ["simulate", mesh, "--lights", wrong], "wrong.json: lights[0].normal = 'down'; expected a list"),
+        ("bad --at", ["simulate", mesh, *L, "--at", bad_at], "at.csv: header lacks column(s) nz"),
+        ("negative target", ["target", mesh, "--target", neg], "neg.csv: E is negative at index 0"),
+        ("NaN target", ["target", mesh, "--target", nan_csv], "nan.csv: E has a non-finite value at index 0"),
+        ("missing property", ["target", mesh, "--target", "vertex:lux"], "room.ply: no vertex property 'lux'"),
+        ("bad albedo", ["simulate", mesh, *L, "--albedo", "1.5"], "expected a reflectance in [0, 1)"),
+        ("unknown builtin", ["simulate", "builtin:castle"], "unknown built-in scene 'castle'"),
+    ]
+
+
+def test_bad_inputs_give_one_clear_message_and_no_output(tmp_path, room_files, capsys):
+    # In-process for speed: an exception escaping main() (a traceback) fails the test.
+    for name, argv, message in bad_inputs(tmp_path, room_files):
+        out = tmp_path / f"out-{name.replace(' ', '-')}"
+        try:
+            code = main([str(a) for a in [*argv, "--out", out]])
+        except SystemExit as exit_:  # argparse's own usage errors
+            code = exit_.code
+        err = capsys.readouterr().err
+        assert code != 0, name
+        assert message in err, (name, err)
+        assert not out.exists() or os.listdir(out) == [], name
+
+
+def test_bad_input_from_the_console_has_no_traceback(tmp_path, room_files):
+    result = run("simulate", tmp_path / "nope.obj", "--lights", room_files / "lights.json", "--out", tmp_path / "o")
+    assert result.returncode == 2
+    assert result.stderr.strip() == f"torchlight: error: {tmp_path / 'nope.obj'}: mesh file not found"
+    assert not (tmp_path / "o").exists()

@@ -1,0 +1,171 @@
+"""Forward direct illumination against closed forms."""
+import math
+
+import numpy as np
+import pytest
+import torch
+import trimesh
+
+from tests.conftest import box_room, quad
+from torchlight.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
+from torchlight.lights import Lights
+from torchlight.scene import Scene
+
+
+def test_point_light_inverse_square_and_both_cosines():
+    g = np.random.default_rng(0)
+    c = g.uniform(-1, 1, (20, 3)) + [0, 0, 3]
+    n_c = g.normal(size=(20, 3))
+    n_c /= np.linalg.norm(n_c, axis=1, keepdims=True)
+    s = g.uniform(-2, 2, (50, 3))
+    n_s = g.normal(size=(50, 3))
+    n_s /= np.linalg.norm(n_s, axis=1, keepdims=True)
+    power = g.uniform(10, 200, 20)
+    lights = Lights.create(c, n_c, power, 0.0, dtype=torch.float64)
+    got = irradiance(torch.tensor(s), torch.tensor(n_s), lights, samples_per_side=1, per_light=True).numpy()
+    # Reference from angles: Φ/π · cosθ_c · cosθ_s / r², zero when either side faces away.
+    for i in range(50):
+        for k in range(20):
+            r = c[k] - s[i]
+            dist = np.linalg.norm(r)
+            theta_s = math.acos(np.clip(np.dot(n_s[i], r) / dist, -1, 1))
+            theta_c = math.acos(np.clip(np.dot(n_c[k], -r) / dist, -1, 1))
+            want = power[k] / math.pi * max(0, math.cos(theta_c)) * max(0, math.cos(theta_s)) / dist**2
+            assert got[i, k] == pytest.approx(want, rel=1e-9, abs=1e-12)
+
+
+def test_design_example_100w_at_3m():
+    lights = Lights.create([[0, 0, 3]], [0, 0, -1], 100.0, 0.2)
+    e = irradiance(torch.tensor([[0.0, 0, 0]]), torch.tensor([[0.0, 0, 1]]), lights, samples_per_side=1)
+    assert e.item() == pytest.approx(3.54, abs=0.005)
+
+
+def test_square_light_centre():
+    # 1 x 1 m square of radiance L at 1 m: E = 0.752275 L on its axis (closed form); power = π·L·A.
+    lights = Lights.create([[0, 0, 1]], [0, 0, -1], math.pi * 1.0, 1.0, dtype=torch.float64)
+    e = irradiance(torch.tensor([[0.0, 0, 0]]).double(), torch.tensor([[0.0, 0, 1]]).double(), lights,
+                   samples_per_side=4)
+    assert e.item() == pytest.approx(0.752275, rel=5e-3)
+    # The closed form itself: E/L = 4·(x/√(1+x²))·atan(x/√(1+x²)) with x = a / 2h, for a square.
+    x = 0.5
+    assert 4 * x / math.sqrt(1 + x * x) * math.atan(x / math.sqrt(1 + x * x)) == pytest.approx(0.752275, rel=1e-6)
+
+
+@pytest.mark.parametrize("radius, height", [(1.0, 1.0), (0.5, 2.0), (2.0, 0.7)])
+def test_coaxial_disk_form_factor(radius, height):
+    # The disk as many small point emitters (midpoint rule in polar coordinates), radiance L = 1.
+    nr, nt = 200, 256
+    r = (np.arange(nr) + 0.5) * radius / nr
+    t = (np.arange(nt) + 0.5) * 2 * math.pi / nt
+    rr, tt = np.meshgrid(r, t, indexing="ij")
+    area = (rr * (radius / nr) * (2 * math.pi / nt)).reshape(-1)
+    pos = np.stack([rr * np.cos(tt), rr * np.sin(tt), np.full_like(rr, height)], -1).reshape(-1, 3)
+    lights = Lights.create(pos, [0, 0, -1], math.pi * area, 0.0, dtype=torch.float64)
+    e = irradiance(torch.tensor([[0.0, 0, 0]]).double(), torch.tensor([[0.0, 0, 1]]).double(), lights,
+                   samples_per_side=1)
+    form_factor = e.item() / math.pi  # E = π·L·F
+    assert form_factor == pytest.approx(radius**2 / (radius**2 + height**2), rel=5e-3)
+
+
+def _segment_hits_box(p, q, lo, hi):
+    """Slab test: does the segment p -> q pass through the axis-aligned box [lo, hi]?"""
+    d = q - p
+    t0, t1 = 0.0, 1.0
+    for a in range(3):
+        if abs(d[a]) < 1e-15:
+            if not lo[a] <= p[a] <= hi[a]:
+                return False
+            continue
+        ta, tb = sorted(((lo[a] - p[a]) / d[a], (hi[a] - p[a]) / d[a]))
+        t0, t1 = max(t0, ta), min(t1, tb)
+        if t0 > t1:
+            return False
+    return True
+
+
+def test_occluder_shadow_where_geometry_says():
+    lo, hi = np.array([1.5, 1.5, 1.0]), np.array([2.5, 2.2, 1.4])
+    occluder = trimesh.creation.box(hi - lo)
+    occluder.apply_translation((lo + hi) / 2)
+    floor = quad([0, 0, 0], [4, 0, 0], [0, 4, 0], cells=4)
+    scene = Scene.from_mesh(trimesh.util.concatenate([floor, occluder]))
+    light_pos = np.array([2.2, 1.9, 2.8])
+    lights = Lights.create([light_pos], [0, 0, -1], 100.0, 0.0)
+    g = np.random.default_rng(1)
+    pts = np.concatenate([g.uniform(0.05, 3.95, (3000, 2)), np.zeros((3000, 1))], 1)
+    e = irradiance(torch.tensor(pts).float(), torch.tensor([[0.0, 0, 1]]).expand(3000, 3), lights, scene=scene,
+                   samples_per_side=1).numpy()
+    unshadowed = irradiance(torch.tensor(pts).float(), torch.tensor([[0.0, 0, 1]]).expand(3000, 3), lights,
+                            samples_per_side=1).numpy()
+    blocked = np.array([_segment_hits_box(p, light_pos, lo, hi) for p in pts])
+    # Points whose ray grazes the box edge within a millimetre are left out: the offset decides those.
+    margin = np.array([_segment_hits_box(p, light_pos, lo - 2e-3, hi + 2e-3) != _segment_hits_box(p, light_pos, lo + 2e-3, hi - 2e-3)
+                       for p in pts])
+    assert blocked.sum() > 100 and (~blocked).sum() > 100
+    assert (e[blocked & ~margin] == 0).all()
+    np.testing.assert_allclose(e[~blocked & ~margin], unshadowed[~blocked & ~margin], rtol=1e-6)
+
+
+def test_gradients_match_finite_differences():
+    pts = torch.tensor([[0.3, 0.2, 0.0], [1.0, -0.5, 0.0], [0.0, 1.0, 1.0]], dtype=torch.float64)
+    nrm = torch.tensor([[0.0, 0, 1], [0, 0, 1], [0, -0.6, 0.8]], dtype=torch.float64)
+    pos = torch.tensor([[0.1, 0.4, 2.5], [1.2, 0.3, 2.0]], dtype=torch.float64, requires_grad=True)
+    power = torch.tensor([80.0, 120.0], dtype=torch.float64, requires_grad=True)
+    normal = torch.tensor([[0.0, 0, -1], [0.3, 0, -1]], dtype=torch.float64)
+    normal = normal / normal.norm(dim=1, keepdim=True)
+    size = torch.full((2,), 0.3, dtype=torch.float64)
+    visible = torch.ones(3, 2, 9, dtype=torch.bool)
+    visible[0, 1, :4] = False  # held fixed, partly shadowed
+
+    def f(p, w):
+        return irradiance(pts, nrm, Lights(p, normal, w, size), visible=visible, samples_per_side=3).sum()
+
+    assert torch.autograd.gradcheck(f, (pos, power))
+
+
+def test_vertex_irradiance_matches_points():
+    floor = quad([0, 0, 0], [4, 0, 0], [0, 4, 0], cells=4)
+    wall = quad([0, 0, 0], [0, 4, 0], [0, 0, 3])  # shares the floor's edge x = 0 (separate vertices)
+    scene = Scene.from_mesh(trimesh.util.concatenate([floor, wall]))
+    lights = Lights.create([[1.3, 2.1, 2.5]], [0, 0, -1], 100.0, 0.2)
+    ev = vertex_irradiance(scene, lights).numpy()
+    v = torch.tensor(scene.mesh.vertices).float()
+    on_floor = torch.arange(len(floor.vertices))
+    want = irradiance(v[on_floor], torch.tensor([[0.0, 0, 1]]).expand(len(on_floor), 3), lights).numpy()
+    np.testing.assert_allclose(ev[on_floor.numpy()], want, rtol=3e-3)  # evaluated 1 mm inside a face
+    on_wall = torch.arange(len(floor.vertices), len(v))
+    want = irradiance(v[on_wall], torch.tensor([[1.0, 0, 0]]).expand(len(on_wall), 3), lights).numpy()
+    np.testing.assert_allclose(ev[on_wall.numpy()], want, rtol=3e-3, atol=1e-4)
+
+
+def test_vertex_shared_by_two_planes_gets_their_area_weighted_mean():
+    # Floor and wall share the vertices of the edge x = 0: each such vertex averages both planes.
+    b = trimesh.Trimesh(vertices=[[0, 0, 0], [0, 2, 0], [2, 0, 0], [0, 0, 2]], faces=[[0, 2, 1], [0, 1, 3]],
+                        process=False)
+    scene = Scene.from_mesh(b)
+    lights = Lights.create([[0.7, 0.8, 1.5]], [-0.6, 0, -0.8], 100.0, 0.0)
+    ev = vertex_irradiance(scene, lights, samples_per_side=1).numpy()
+    p = torch.tensor([[0.0, 0, 0], [0, 2, 0]])
+    e_floor = irradiance(p, torch.tensor([[0.0, 0, 1]]).expand(2, 3), lights, samples_per_side=1).numpy()
+    e_wall = irradiance(p, torch.tensor([[1.0, 0, 0]]).expand(2, 3), lights, samples_per_side=1).numpy()
+    np.testing.assert_allclose(ev[[0, 1]], 0.5 * (e_floor + e_wall), rtol=3e-3)  # both faces have area 2
+
+
+def test_texel_irradiance_is_zero_off_mask_and_positive_under_light():
+    scene = Scene.from_mesh(box_room())
+    lights = Lights.create([[3.0, 2.0, 3.0]], [0, 0, -1], 100.0, 0.2)
+    e = texel_irradiance(scene, lights)
+    assert (e[~scene.atlas.mask] == 0).all()
+    floor = int(torch.nonzero(scene.planes.normal[:, 2] > 0.9)[0])
+    block = scene.atlas.plane_view(e, floor)
+    # The brightest floor texels are the four around the point under the light: Φ/(π h²) there.
+    assert block.max().item() == pytest.approx(100 / (math.pi * 9), rel=0.01)
+
+
+def test_visibility_mask_shape_and_open_sky():
+    scene = Scene.from_mesh(quad([0, 0, 0], [2, 0, 0], [0, 2, 0]))
+    lights = Lights.create([[1.0, 1.0, 2.0], [1.0, 1.0, -2.0]], [[0, 0, -1], [0, 0, 1]], 50.0, 0.1)
+    pts = torch.tensor([[0.5, 0.5, 0.0]])
+    vis = visibility(scene, pts, torch.tensor([[0.0, 0, 1]]), lights, samples_per_side=2)
+    assert vis.shape == (1, 2, 4)
+    assert vis[0, 0].all() and not vis[0, 1].any()  # the second light is behind the receiver

@@ -1,0 +1,49 @@
+"""Direct illumination against Radiance (rtrace -I -ab 0), the reference simulator."""
+import numpy as np
+import pytest
+
+from tests.test_targets import random_surface_points
+from torchlight import scenes
+from torchlight.direct import irradiance
+from torchlight.lights import Lights
+from torchlight.radiance import rtrace_irradiance, scene_to_rad
+from torchlight.scene import Scene
+
+pytest.importorskip("pyradiance", reason="pyradiance is a test dependency: pip install -e .[test]")
+
+# Direct light only, fine source subdivision, no thresholds that skip sources.
+RTRACE_DIRECT = ["-ab", "0", "-ds", "0.005", "-dt", "0", "-dc", "1", "-dr", "0", "-st", "0", "-lr", "0", "-n", "2"]
+
+
+def radiance_direct(rad, points, normals, *, repeats=8, penumbra_repeats=256):
+    """Converged Radiance irradiance. Without jitter (``-dj 0``) Radiance samples each source partition at
+    its centre, exact outside penumbrae. Inside one (found by Radiance itself: jittered repeats disagree)
+    the mean of many jittered repeats converges to the visible fraction of the light."""
+    exact = rtrace_irradiance(rad, points, normals, params=RTRACE_DIRECT + ["-dj", "0"])
+    jittered = rtrace_irradiance(rad, np.repeat(points, repeats, 0), np.repeat(normals, repeats, 0),
+                                 params=RTRACE_DIRECT + ["-dj", "1"]).reshape(-1, repeats)
+    penumbra = np.ptp(jittered, axis=1) > 5e-3 * np.maximum(jittered.mean(1), 1e-12)
+    fine = rtrace_irradiance(rad, np.repeat(points[penumbra], penumbra_repeats, 0),
+                             np.repeat(normals[penumbra], penumbra_repeats, 0),
+                             params=RTRACE_DIRECT + ["-dj", "1"]).reshape(-1, penumbra_repeats)
+    exact[penumbra] = fine.mean(1)
+    return exact, penumbra
+
+
+def test_office_direct_matches_radiance():
+    built = scenes.office()  # five lights (one on a wall), four desks and a partition wall
+    scene = Scene.from_mesh(built.mesh)
+    points, normals = random_surface_points(scene, 1600, seed=11)
+    # Both simulators get the same lights, 1 mm off their surfaces (Radiance needs them off the ceiling).
+    lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
+                           built.lights.size)
+    ours = irradiance(points, normals, lights, scene=scene, samples_per_side=8, penumbra_samples_per_side=64).numpy()
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, light_lift=0.0)
+    lifted = points.numpy().astype(np.float64) + 1e-3 * normals.numpy()  # rtrace starts just off the surface
+    theirs, penumbra = radiance_direct(rad, lifted, normals.numpy().astype(np.float64))
+    bright = theirs > 0.05 * theirs.max()
+    assert bright.sum() >= 1000
+    rel = np.abs(ours[bright] - theirs[bright]) / theirs[bright]
+    print(f"\nRadiance vs torchlight at {bright.sum()} points above 5 % of max ({penumbra[bright].sum()} in "
+          f"penumbrae): mean {rel.mean():.3%}, median {np.median(rel):.3%}, max {rel.max():.3%}")
+    assert rel.max() <= 0.02

@@ -1,0 +1,117 @@
+"""The texel atlas: every plane's voting/illumination bitmap packed into one 2D tensor with gutters."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+
+from torchlight.ops import texel_coverage
+from torchlight.planes import Planes
+
+
+@dataclass
+class Atlas:
+    """All planes' texels in one ``[H, W]`` grid, planes separated by ``gutter`` empty texels.
+
+    Texel ``(j, i)`` of plane ``p`` (row ``j`` along ``v``, column ``i`` along ``u``) sits at atlas
+    ``(offset[p, 0] + j, offset[p, 1] + i)``; its square spans ``origin + [i, i+1]·texel·u + [j, j+1]·texel·v``.
+    A filter up to ``2·gutter + 1`` texels wide never mixes two planes.
+
+    Attributes:
+        texel: texel edge length, metres.
+        gutter: empty texels around every plane.
+        offset: ``[P, 2]`` int64 atlas (row, col) of each plane's texel (0, 0).
+        shape: ``[P, 2]`` int64 (rows, cols) of each plane.
+        texel_plane: ``[H, W]`` int64 plane of each texel, -1 in gutters.
+        texel_ij: ``[H, W, 2]`` int64 (j, i) of each texel within its plane, -1 in gutters.
+        centre: ``[H, W, 3]`` float32 world position of each texel centre (0 in gutters), metres.
+        normal: ``[H, W, 3]`` float32 plane normal at each texel (0 in gutters).
+        coverage: ``[H, W]`` float32 fraction of the texel covered by its plane's triangles.
+        mask: ``[H, W]`` bool, ``coverage > 0``.
+    """
+
+    texel: float
+    gutter: int
+    offset: torch.Tensor
+    shape: torch.Tensor
+    texel_plane: torch.Tensor
+    texel_ij: torch.Tensor
+    centre: torch.Tensor
+    normal: torch.Tensor
+    coverage: torch.Tensor
+    mask: torch.Tensor
+
+    @property
+    def size(self) -> tuple[int, int]:
+        return tuple(self.texel_plane.shape)
+
+    def plane_view(self, values: torch.Tensor, plane: int) -> torch.Tensor:
+        """The ``[rows, cols, ...]`` block of an atlas-shaped tensor that belongs to ``plane``."""
+        (r, c), (h, w) = self.offset[plane].tolist(), self.shape[plane].tolist()
+        return values[r:r + h, c:c + w]
+
+    def to(self, device) -> "Atlas":
+        fields = {k: (v.to(device) if torch.is_tensor(v) else v) for k, v in self.__dict__.items()}
+        return Atlas(**fields)
+
+
+def _shelf_pack(shape: np.ndarray, gutter: int) -> tuple[np.ndarray, int, int]:
+    """Places ``[P, 2]`` (rows, cols) rectangles on shelves, tallest first; returns offsets and atlas size."""
+    padded = shape + gutter
+    width = int(max(padded[:, 1].max(), math.ceil(1.2 * math.sqrt(float((padded[:, 0] * padded[:, 1]).sum()))))) + gutter
+    order = np.lexsort((np.arange(len(shape)), -shape[:, 0]))  # tallest first, ties by index
+    offset = np.zeros_like(shape)
+    row, col, shelf = gutter, gutter, 0
+    for p in order:
+        if col + padded[p, 1] > width:
+            row, col, shelf = row + shelf, gutter, 0
+        offset[p] = (row, col)
+        col += padded[p, 1]
+        shelf = max(shelf, padded[p, 0])
+    return offset, row + shelf, width
+
+
+def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: float, gutter: int) -> Atlas:
+    """Packs the planes and rasterizes each plane's triangles into texel coverage.
+
+    Args:
+        planes: ``P`` planes (frames and extents).
+        plane_triangles: per plane, ``[T_p, 3, 3]`` world-space triangles that make up its surface.
+        texel: texel size, metres; gutter: empty texels between planes.
+    """
+    extent = planes.extent.double().cpu().numpy()
+    shape = np.maximum(np.ceil(extent / texel - 1e-6), 1).astype(np.int64)[:, ::-1].copy()  # (rows, cols)
+    offset, height, width = _shelf_pack(shape, gutter)
+
+    texel_plane = torch.full((height, width), -1, dtype=torch.int64)
+    texel_ij = torch.full((height, width, 2), -1, dtype=torch.int64)
+    for p, ((r, c), (h, w)) in enumerate(zip(offset.tolist(), shape.tolist())):
+        texel_plane[r:r + h, c:c + w] = p
+        jj, ii = torch.meshgrid(torch.arange(h), torch.arange(w), indexing="ij")
+        texel_ij[r:r + h, c:c + w] = torch.stack([jj, ii], -1)
+
+    owned = texel_plane >= 0
+    p_of = texel_plane.clamp_min(0)
+    ij = texel_ij.clamp_min(0).double() + 0.5
+    origin, u, v, n = (t.double().cpu() for t in (planes.origin, planes.u, planes.v, planes.normal))
+    centre = origin[p_of] + ij[..., 1:] * texel * u[p_of] + ij[..., :1] * texel * v[p_of]
+    centre = torch.where(owned[..., None], centre, torch.zeros(()).double()).float()
+    normal = torch.where(owned[..., None], n[p_of], torch.zeros(()).double()).float()
+
+    # Triangles in atlas texel units (x = column, y = row), grouped by plane, for the coverage op.
+    tri_xy, counts = [], []
+    for p, tris in enumerate(plane_triangles):
+        rel = tris.double().cpu() - origin[p]
+        x = (rel @ u[p]) / texel + float(offset[p, 1])
+        y = (rel @ v[p]) / texel + float(offset[p, 0])
+        tri_xy.append(torch.stack([x, y], -1))
+        counts.append(len(tris))
+    tri_xy = torch.cat(tri_xy).float() if tri_xy else torch.zeros(0, 3, 2)
+    offsets = torch.zeros(len(counts) + 1, dtype=torch.int64)
+    offsets[1:] = torch.cumsum(torch.tensor(counts, dtype=torch.int64), 0)
+    coverage = texel_coverage(tri_xy, offsets, texel_plane)
+    return Atlas(texel=float(texel), gutter=int(gutter), offset=torch.from_numpy(offset),
+                 shape=torch.from_numpy(shape), texel_plane=texel_plane, texel_ij=texel_ij, centre=centre,
+                 normal=normal, coverage=coverage, mask=coverage > 0)

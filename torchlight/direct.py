@@ -1,0 +1,170 @@
+"""Forward direct illumination from standard lights, with shadows, differentiable in the lights.
+
+A standard light of power Φ and normal n_c at c gives a receiver s with normal n_s (paper eq. 2)::
+
+    E(s, c) = Φ · max(0, <n_c, s − c>) · max(0, <n_s, c − s>) / (π · |c − s|⁴)
+
+The area form integrates this over the light's square (edge ``size``) with a Gauss–Legendre rule of
+``samples_per_side²`` nodes, each node carrying its share of Φ; ``samples_per_side=1`` is the point form.
+Shadows come from :mod:`torchlight.visibility`; with a precomputed visibility mask the result is a plain
+torch expression, so autograd gives gradients in light positions and powers (visibility held fixed).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from torchlight.lights import Lights
+from torchlight.planes import tangent_frame
+from torchlight.visibility import SURFACE_OFFSET, segments_visible
+
+# Light squares are oriented by tangent_frame(normal, world z) whatever the scene's up axis, so the
+# sample points (and any visibility computed for them) depend on the lights alone.
+_LIGHT_FRAME_UP = torch.tensor([0.0, 0.0, 1.0])
+# Work per chunk, in (receiver, light sample) pairs: bounds memory at a few hundred MB.
+CHUNK_PAIRS = 1 << 22
+
+
+def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Tensor, torch.Tensor]:
+    """Quadrature nodes on each light's square.
+
+    Returns:
+        points ``[L, K, 3]`` (metres, K = samples_per_side²) and weights ``[K]`` summing to 1.
+    """
+    if samples_per_side < 1:
+        raise ValueError(f"samples_per_side must be >= 1, got {samples_per_side}")
+    x, w = np.polynomial.legendre.leggauss(samples_per_side)
+    dev, dt = lights.position.device, lights.position.dtype
+    x = torch.as_tensor(0.5 * x, dtype=dt, device=dev)
+    w = torch.as_tensor(0.5 * w, dtype=dt, device=dev)
+    gx, gy = torch.meshgrid(x, x, indexing="ij")
+    weights = (w[:, None] * w[None, :]).reshape(-1)
+    u, v = tangent_frame(lights.normal.detach(), _LIGHT_FRAME_UP.to(dev, dt))
+    offsets = gx.reshape(1, -1, 1) * u[:, None] + gy.reshape(1, -1, 1) * v[:, None]  # [L, K, 3] per unit size
+    return lights.position[:, None, :] + lights.size[:, None, None] * offsets, weights
+
+
+def _chunks(count: int, per_item: int):
+    step = max(1, CHUNK_PAIRS // max(1, per_item))
+    return [(a, min(count, a + step)) for a in range(0, count, step)]
+
+
+def _geometry(points, normals, samples, light_normal):
+    """Cosines and squared distances for every (receiver, light, node): each ``[n, L, K]``."""
+    d = samples[None] - points[:, None, None, :]  # receiver -> emitter
+    r2 = (d * d).sum(-1).clamp_min(1e-12)
+    cos_s = (d * normals[:, None, None, :]).sum(-1).clamp_min(0)
+    cos_c = -(d * light_normal[None, :, None, :]).sum(-1)
+    return cos_s, cos_c.clamp_min(0), r2
+
+
+def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, samples_per_side: int = 3,
+               progress: bool | None = None) -> torch.Tensor:
+    """Which light nodes each receiver sees: ``[N, L, K]`` bool (False also where no light can arrive).
+
+    Args:
+        scene: a :class:`torchlight.Scene` (its occluders block; mid-air planes do not).
+        points, normals: ``[N, 3]`` receivers (metres, unit normals).
+    """
+    samples, _ = light_sample_points(lights, samples_per_side)
+    samples, light_normal = samples.detach(), lights.normal.detach()
+    count, per = points.shape[0], samples.shape[0] * samples.shape[1]
+    out = torch.zeros((count, samples.shape[0], samples.shape[1]), dtype=torch.bool, device=points.device)
+    chunks = _chunks(count, per)
+    show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
+    for a, b in tqdm(chunks, desc="shadow rays", unit="chunk", disable=not show, leave=False):
+        p, n = points[a:b].detach(), normals[a:b].detach()
+        cos_s, cos_c, _ = _geometry(p, n, samples, light_normal)
+        lit = (cos_s > 0) & (cos_c > 0)  # only these need a ray
+        idx = torch.nonzero(lit)
+        start = p[idx[:, 0]] + SURFACE_OFFSET * n[idx[:, 0]]
+        end = samples[idx[:, 1], idx[:, 2]] + SURFACE_OFFSET * light_normal[idx[:, 1]]
+        block = torch.zeros_like(lit)
+        block[lit] = segments_visible(scene.raycaster, start, end)
+        out[a:b] = block
+    return out
+
+
+def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, scene=None,
+               visible: torch.Tensor | None = None, samples_per_side: int = 3, penumbra_samples_per_side: int = 16,
+               progress: bool | None = None, per_light: bool = False) -> torch.Tensor:
+    """Direct irradiance at receivers.
+
+    Args:
+        points, normals: ``[N, 3]`` receiver positions (metres) and unit normals.
+        lights: the lights (``L`` of them); gradients flow to ``position`` and ``power``.
+        scene: casts shadows when given (and ``visible`` is None); None means no occluders.
+        visible: ``[N, L, K]`` bool from :func:`visibility`, to hold visibility fixed.
+        samples_per_side: Gauss–Legendre nodes per edge of each light square (1 = point form).
+        penumbra_samples_per_side: where ``scene`` casts shadows and a receiver sees only part of a light
+            (penumbra), that light is integrated again with this many nodes per edge (0 = never).
+        per_light: return ``[N, L]`` contributions instead of their sum.
+
+    Returns:
+        ``[N]`` (or ``[N, L]``) irradiance in W/m² (power unit per m²).
+    """
+    refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
+    if visible is None and scene is not None:
+        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)
+    samples, weights = light_sample_points(lights, samples_per_side)
+    out = []
+    for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
+        cos_s, cos_c, r2 = _geometry(points[a:b], normals[a:b], samples, lights.normal)
+        e = cos_s * cos_c / (math.pi * r2 * r2) * weights
+        if visible is not None:
+            e = e * visible[a:b]
+        out.append(e.sum(-1) * lights.power)
+    if not out:
+        return points.new_zeros((0, len(lights)) if per_light else (0,))
+    e = torch.cat(out)
+    if refine:  # a shadow edge crosses the light as seen from here: integrate that light more finely
+        partial = visible.any(-1) & ~visible.all(-1)
+        for k in torch.nonzero(partial.any(0))[:, 0].tolist():
+            rows = torch.nonzero(partial[:, k])[:, 0]
+            one = Lights(lights.position[k:k + 1], lights.normal[k:k + 1], lights.power[k:k + 1], lights.size[k:k + 1])
+            fine = irradiance(points[rows], normals[rows], one, scene=scene, samples_per_side=penumbra_samples_per_side,
+                              penumbra_samples_per_side=0, progress=False)
+            e = e.index_put((rows, torch.full_like(rows, k)), fine)
+    return e if per_light else e.sum(-1)
+
+
+def texel_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
+    """Direct irradiance at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
+    rc, centre, normal = scene.texel_points()
+    values = irradiance(centre, normal, lights.to(centre.device), scene=scene, **kwargs)
+    out = torch.zeros(scene.atlas.size, dtype=values.dtype, device=values.device)
+    out[rc[:, 0], rc[:, 1]] = values
+    return out
+
+
+def vertex_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
+    """Direct irradiance at every input vertex: ``[V]`` (0 for vertices no face uses).
+
+    A vertex shared by several planes (a room corner) gets the area-weighted mean of the irradiance each
+    plane receives there; each is evaluated a millimetre inside one of the plane's faces at that vertex.
+    """
+    mesh = scene.mesh
+    faces = torch.from_numpy(mesh.faces)
+    face_plane = scene.face_plane
+    corner_vertex = faces.reshape(-1)
+    corner_face = torch.arange(len(faces)).repeat_interleave(3)
+    key = corner_vertex * scene.num_mesh_planes + face_plane[corner_face]
+    uniq, inverse = torch.unique(key, return_inverse=True)
+    first = torch.full((len(uniq),), len(corner_vertex), dtype=torch.int64).scatter_reduce(
+        0, inverse, torch.arange(len(corner_vertex)), reduce="amin")
+    vertices = torch.from_numpy(mesh.vertices)
+    vertex, face = corner_vertex[first], corner_face[first]
+    toward = vertices[faces[face]].mean(1) - vertices[vertex]
+    step = torch.clamp(0.25 * toward.norm(dim=-1, keepdim=True), max=1e-3)
+    points = (vertices[vertex] + step * toward / toward.norm(dim=-1, keepdim=True).clamp_min(1e-12)).float()
+    normals = torch.from_numpy(mesh.face_normals).float()[face]
+    device = scene.device
+    values = irradiance(points.to(device), normals.to(device), lights.to(device), scene=scene, **kwargs).cpu()
+    area = torch.from_numpy(mesh.face_areas).float()
+    weight = torch.zeros(len(uniq)).index_add_(0, inverse, area[corner_face])
+    total = torch.zeros(len(mesh.vertices)).index_add_(0, vertex, values * weight)
+    norm = torch.zeros(len(mesh.vertices)).index_add_(0, vertex, weight)
+    return torch.where(norm > 0, total / norm.clamp_min(1e-30), torch.zeros(()))

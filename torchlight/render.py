@@ -1,0 +1,164 @@
+"""Pictures: false-colour renders of a lit scene, with a colour bar (numpy + open3d raycasting + Pillow)."""
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+import torch
+from PIL import Image, ImageDraw, ImageFont
+
+
+def turbo(x: np.ndarray) -> np.ndarray:
+    """Turbo colour map (polynomial fit by its authors): ``[...]`` in [0, 1] -> ``[..., 3]`` in [0, 1]."""
+    x = np.clip(x, 0.0, 1.0)[..., None]
+    c = np.array([[0.13572138, 0.09140261, 0.10667330], [4.61539260, 2.19418839, 12.64194608],
+                  [-42.66032258, 4.84296658, -60.58204836], [132.13108234, -14.18503333, 110.36276771],
+                  [-152.94239396, 4.27729857, -89.90310912], [59.28637943, 2.82956604, 27.34824973]])
+    return np.clip(sum(c[k] * x ** k for k in range(6)), 0.0, 1.0)
+
+
+def default_camera(bounds: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eye and look-at point of a bird's-eye view from one corner, framing the whole scene."""
+    lo, hi = bounds
+    centre = 0.5 * (lo + hi)
+    size = hi - lo
+    axis = int(np.argmax(up))
+    horizontal = np.ones(3)
+    horizontal[axis] = 0.0
+    direction = -np.array([0.45, 1.0, 0.0]) * horizontal if axis == 2 else -np.array([0.45, 0.0, 1.0]) * horizontal
+    direction = direction / np.linalg.norm(direction) + 1.5 * up
+    direction /= np.linalg.norm(direction)
+    distance = 1.25 * np.linalg.norm(size) / (2 * np.tan(np.radians(25)))
+    return centre + distance * direction, centre
+
+
+def _camera_rays(eye, target, up, width, height, fov_deg):
+    forward = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, forward)
+    f = 0.5 * height / np.tan(np.radians(fov_deg) / 2)
+    xs, ys = np.meshgrid(np.arange(width) + 0.5 - width / 2, np.arange(height) + 0.5 - height / 2)
+    d = forward * f + xs[..., None] * right - ys[..., None] * true_up
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    project = lambda p: (  # noqa: E731  world point -> pixel (x, y), depth
+        f * ((p - eye) @ right) / ((p - eye) @ forward) + width / 2,
+        -f * ((p - eye) @ true_up) / ((p - eye) @ forward) + height / 2, (p - eye) @ forward)
+    return d.reshape(-1, 3), project
+
+
+def _front_hits(raycaster, eye, dirs, max_layers: int = 8):
+    """First hit of each ray on a face that faces the camera (back faces are seen through, which opens
+    rooms like a doll's house). Returns primitive ids ``[R]`` (-1 for none) and hit points ``[R, 3]``."""
+    count = len(dirs)
+    origin = np.repeat(eye[None].astype(np.float32), count, 0)
+    prim = np.full(count, -1, dtype=np.int64)
+    point = np.zeros((count, 3))
+    todo = np.arange(count)
+    for _ in range(max_layers):
+        if len(todo) == 0:
+            break
+        rays = np.concatenate([origin[todo], dirs[todo]], 1).astype(np.float32)
+        hit = raycaster.cast_rays(o3d.core.Tensor(rays))
+        t = hit["t_hit"].numpy()
+        ids = hit["primitive_ids"].numpy().astype(np.int64)
+        normal = hit["primitive_normals"].numpy()
+        found = np.isfinite(t)
+        front = found & ((normal * dirs[todo]).sum(1) < 0)
+        done = todo[front]
+        prim[done] = ids[front]
+        point[done] = origin[done] + t[front, None] * dirs[done]
+        back = todo[found & ~front]
+        origin[back] = origin[back] + (t[found & ~front, None] + 1e-4) * dirs[back]
+        todo = back
+    return prim, point
+
+
+def plane_bilinear(scene, texel_values: torch.Tensor, plane: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Bilinear lookup of an atlas-shaped ``[H, W]`` map at world points ``[N, 3]`` on planes ``[N]``,
+    using only covered texels of each point's own plane."""
+    atlas = scene.atlas
+    values = texel_values.detach().float().cpu().numpy()
+    mask = atlas.mask.cpu().numpy()
+    origin, u, v = (x.cpu().numpy().astype(np.float64)[plane] for x in (scene.planes.origin, scene.planes.u, scene.planes.v))
+    offset, shape = atlas.offset.cpu().numpy()[plane], atlas.shape.cpu().numpy()[plane]
+    x = ((points - origin) * u).sum(1) / atlas.texel - 0.5
+    y = ((points - origin) * v).sum(1) / atlas.texel - 0.5
+    x = np.clip(x, 0, shape[:, 1] - 1)
+    y = np.clip(y, 0, shape[:, 0] - 1)
+    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+    total, weight = np.zeros(len(points)), np.zeros(len(points))
+    for dy in (0, 1):
+        for dx in (0, 1):
+            xi = np.minimum(x0 + dx, shape[:, 1] - 1)
+            yi = np.minimum(y0 + dy, shape[:, 0] - 1)
+            w = (1 - np.abs(x - (x0 + dx))) * (1 - np.abs(y - (y0 + dy)))
+            r, c = offset[:, 0] + yi, offset[:, 1] + xi
+            w = w * mask[r, c]
+            total += w * values[r, c]
+            weight += w
+    return np.where(weight > 0, total / np.maximum(weight, 1e-12), 0.0)
+
+
+def _font(size: int):
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:  # Pillow < 10.1 has one fixed-size bitmap font
+        return ImageFont.load_default()
+
+
+def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, height: int) -> None:
+    """Draws a vertical turbo colour bar for ``0 .. vmax`` with ticks and ``label`` on ``image``."""
+    draw = ImageDraw.Draw(image)
+    bar = (turbo(np.linspace(1, 0, height))[:, None, :].repeat(18, 1) * 255).astype(np.uint8)
+    image.paste(Image.fromarray(bar), (x0, y0))
+    draw.rectangle([x0 - 1, y0 - 1, x0 + 18, y0 + height], outline=(230, 230, 230))
+    font = _font(14)
+    for k in range(6):
+        value = vmax * k / 5
+        y = y0 + height - round(height * k / 5)
+        draw.line([x0 + 18, y, x0 + 24, y], fill=(230, 230, 230))
+        draw.text((x0 + 28, y - 8), f"{value:.3g}", fill=(230, 230, 230), font=font)
+    draw.text((x0 - 10, y0 - 28), label, fill=(230, 230, 230), font=font)
+
+
+def render_scene(scene, texel_values: torch.Tensor, path: str, *, lights=None, title: str = "",
+                 label: str = "E (W/m2)", vmax: float | None = None, width: int = 960, height: int = 640,
+                 camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0) -> float:
+    """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
+
+    Args:
+        texel_values: ``[H, W]`` values on the atlas (as from :func:`torchlight.direct.texel_irradiance`).
+        lights: optional :class:`torchlight.Lights`, drawn as white dots.
+        vmax: top of the colour scale (default: 99.5th percentile of the visible values).
+        camera: ``(eye, target)``; default :func:`default_camera`.
+
+    Returns:
+        the ``vmax`` used.
+    """
+    eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
+    dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
+    prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
+    hit = prim >= 0
+    values = np.zeros(len(dirs))
+    plane = scene.face_plane.numpy()[prim[hit]]
+    values[hit] = plane_bilinear(scene, texel_values, plane, point[hit])
+    if vmax is None:
+        vmax = float(np.percentile(values[hit], 99.5)) if hit.any() else 1.0
+    vmax = vmax if vmax > 0 else 1.0
+    normals = scene.mesh.face_normals[prim[hit]]
+    shade = 0.7 + 0.3 * np.abs((normals * dirs[hit]).sum(1))
+    rgb = np.full((len(dirs), 3), 0.12)
+    rgb[hit] = turbo(values[hit] / vmax) * shade[:, None]
+    canvas = Image.new("RGB", (width + 130, height), (31, 31, 31))
+    canvas.paste(Image.fromarray((rgb.reshape(height, width, 3) * 255).astype(np.uint8)), (0, 0))
+    draw = ImageDraw.Draw(canvas)
+    if lights is not None and len(lights):
+        px, py, depth = project(lights.position.detach().cpu().double().numpy())
+        for x, y, z in zip(px, py, depth):
+            if z > 0:
+                draw.ellipse([x - 5, y - 5, x + 5, y + 5], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+    if title:
+        draw.text((12, 10), title, fill=(240, 240, 240), font=_font(16))
+    colour_bar(canvas, vmax, label, width + 30, 60, height - 120)
+    canvas.save(path)
+    return vmax

@@ -1,0 +1,138 @@
+"""Scene: the mesh, its planes and texel atlas, mid-air planes, and the open3d occluder scene."""
+from __future__ import annotations
+
+import numpy as np
+import open3d as o3d
+import torch
+
+from torchlight.atlas import Atlas, build_atlas
+from torchlight.errors import TorchlightError
+from torchlight.mesh import MeshData, load_mesh
+from torchlight.planes import Planes, group_faces, plane_frames, up_vector
+
+
+class Scene:
+    """A room ready for lighting: planes, atlas and occluders.
+
+    Build one with :meth:`Scene.from_mesh`. Mesh planes come first (``0 .. num_mesh_planes - 1``), then
+    mid-air planes, which get atlas texels but never block rays.
+
+    Attributes:
+        mesh: the mesh as read (input vertex order kept, degenerate faces dropped).
+        face_plane: ``[F]`` int64 plane of each kept face.
+        planes: all planes' frames and extents (on ``device``).
+        atlas: the texel atlas (on ``device``).
+        up: ``[3]`` float64 world up axis.
+        raycaster: open3d ``RaycastingScene`` of the mesh's faces (the occluders), on the CPU;
+            its primitive ids are face indices of ``mesh.faces``.
+    """
+
+    def __init__(self, mesh: MeshData, *, texel: float = 0.1, gutter: int = 2, up: str = "z",
+                 angle_tol_deg: float = 1.0, distance_tol: float = 1e-3, device="cpu"):
+        if not (isinstance(texel, (int, float)) and np.isfinite(texel) and texel > 0):
+            raise TorchlightError(f"texel must be a positive size in metres, got {texel!r}")
+        if not (isinstance(gutter, int) and gutter >= 1):
+            raise TorchlightError(f"gutter must be a positive number of texels, got {gutter!r}")
+        self.mesh = mesh
+        self.up = up_vector(up)
+        self.texel, self.gutter = float(texel), gutter
+        self.device = torch.device(device)
+        self.bounds = np.stack([mesh.vertices[mesh.faces].reshape(-1, 3).min(0),
+                                mesh.vertices[mesh.faces].reshape(-1, 3).max(0)])
+        if texel > np.linalg.norm(self.bounds[1] - self.bounds[0]):
+            raise TorchlightError(f"texel {texel} m is larger than the whole scene "
+                                  f"(diagonal {np.linalg.norm(self.bounds[1] - self.bounds[0]):.3g} m)")
+        face_plane = group_faces(mesh.vertices, mesh.faces, angle_tol_deg=angle_tol_deg, distance_tol=distance_tol)
+        self.face_plane = torch.from_numpy(face_plane)
+        self.num_mesh_planes = int(face_plane.max()) + 1
+        self._mesh_planes = plane_frames(mesh.vertices, mesh.faces, face_plane, self.up)
+        order = np.argsort(face_plane, kind="stable")
+        tris = torch.from_numpy(mesh.vertices[mesh.faces[order]])
+        counts = np.bincount(face_plane, minlength=self.num_mesh_planes).tolist()
+        self._plane_triangles = list(torch.split(tris, counts))
+        self._midair = Planes(*(t[:0] for t in self._mesh_planes.fields()))
+        self._midair_triangles: list[torch.Tensor] = []
+        self.raycaster = o3d.t.geometry.RaycastingScene()
+        self.raycaster.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
+                                     o3d.core.Tensor(mesh.faces.astype(np.uint32)))
+        self._rebuild()
+
+    @classmethod
+    def from_mesh(cls, source, texel: float = 0.1, **kwargs) -> "Scene":
+        """Scene from a mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or a ``trimesh.Trimesh``.
+
+        Args:
+            source: path or ``trimesh.Trimesh``.
+            texel: atlas texel size, metres (default 0.1).
+            **kwargs: ``gutter`` (texels, default 2), ``up`` (``"z"``), ``angle_tol_deg`` (1.0) and
+                ``distance_tol`` (metres, 1e-3) for plane grouping, ``device``.
+        """
+        return cls(load_mesh(source), texel=texel, **kwargs)
+
+    # -- planes -----------------------------------------------------------------------------------------
+    @property
+    def num_planes(self) -> int:
+        return len(self.planes)
+
+    def add_midair_plane(self, height: float) -> int:
+        """Adds a horizontal non-occluding plane at ``height`` (metres, along ``up``) over the scene's
+        footprint, facing down (lights on it shine down). Returns its plane index."""
+        lo, hi = self.bounds
+        axis = int(np.argmax(self.up))
+        if not (np.isfinite(height) and lo[axis] < height < hi[axis]):
+            raise TorchlightError(f"mid-air plane at height {height} m is outside the scene "
+                                  f"(its {'xyz'[axis]} range is {lo[axis]:.3g} .. {hi[axis]:.3g} m)")
+        a, b = [k for k in range(3) if k != axis]
+        corner = lo.copy()
+        corner[axis] = height
+        edge_a, edge_b = np.zeros(3), np.zeros(3)
+        edge_a[a], edge_b[b] = hi[a] - lo[a], hi[b] - lo[b]
+        # Order the edges so that edge_a x edge_b points down.
+        if np.dot(np.cross(edge_a, edge_b), self.up) > 0:
+            edge_a, edge_b = edge_b, edge_a
+        return self.add_midair_rectangle(corner, edge_a, edge_b)
+
+    def add_midair_rectangle(self, corner, edge_u, edge_v) -> int:
+        """Adds the non-occluding rectangle ``corner + s·edge_u + t·edge_v`` (s, t in [0, 1]); its normal
+        (the side lights face) is ``edge_u x edge_v``. Returns its plane index."""
+        corner, edge_u, edge_v = (np.asarray(x, dtype=np.float64).reshape(3) for x in (corner, edge_u, edge_v))
+        if not np.isfinite(np.stack([corner, edge_u, edge_v])).all():
+            raise TorchlightError("mid-air rectangle: corner and edges must be finite 3-vectors")
+        normal = np.cross(edge_u, edge_v)
+        if np.linalg.norm(normal) < 1e-9:
+            raise TorchlightError("mid-air rectangle: its edges are parallel or zero")
+        lo, hi = self.bounds
+        centre = corner + 0.5 * (edge_u + edge_v)
+        if not ((centre > lo - 1e-9) & (centre < hi + 1e-9)).all():
+            raise TorchlightError(f"mid-air rectangle centred at {centre.round(3).tolist()} is outside the scene "
+                                  f"bounds {lo.round(3).tolist()} .. {hi.round(3).tolist()}")
+        quad = np.stack([corner, corner + edge_u, corner + edge_u + edge_v, corner + edge_v])
+        tris = torch.from_numpy(quad[[[0, 1, 2], [0, 2, 3]]])
+        frame = plane_frames(quad, np.array([[0, 1, 2], [0, 2, 3]]), np.zeros(2, dtype=np.int64), self.up)
+        frame.midair[:] = True
+        self._midair = self._midair.cat(frame)
+        self._midair_triangles.append(tris)
+        self._rebuild()
+        return self.num_planes - 1
+
+    def _rebuild(self) -> None:
+        planes = self._mesh_planes.cat(self._midair)
+        atlas = build_atlas(planes, self._plane_triangles + self._midair_triangles, self.texel, self.gutter)
+        self.planes, self.atlas = planes.to(self.device), atlas.to(self.device)
+
+    def to(self, device) -> "Scene":
+        """Moves planes and atlas to ``device`` (raycasting stays on the CPU); returns self."""
+        self.device = torch.device(device)
+        self.planes, self.atlas = self.planes.to(self.device), self.atlas.to(self.device)
+        return self
+
+    # -- surface samples --------------------------------------------------------------------------------
+    def texel_points(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Covered texels as surface samples: ``(rows_cols [N, 2], centres [N, 3], normals [N, 3])``."""
+        rc = torch.nonzero(self.atlas.mask)
+        return rc, self.atlas.centre[rc[:, 0], rc[:, 1]], self.atlas.normal[rc[:, 0], rc[:, 1]]
+
+    def __repr__(self) -> str:
+        h, w = self.atlas.size
+        return (f"Scene({len(self.mesh.faces)} faces, {self.num_mesh_planes} planes + "
+                f"{self.num_planes - self.num_mesh_planes} mid-air, atlas {h}x{w} at {self.texel} m, {self.mesh.source})")

@@ -1,0 +1,180 @@
+"""Built-in scenes with known standard lights, all deterministic.
+
+- ``room``: a plain 6 × 4 × 3 m room, two ceiling lights.
+- ``office``: an 8 × 6 × 3 m office with four desks and a partition wall (occlusion), five lights.
+- ``teaser`` and ``floor``: generated at the paper's scale (§5.2): about 14,600 triangles on about 517
+  planes, and about 46,000 triangles on about 649 planes (a building floor with 20 lights, its Fig. 8).
+
+Walls, floors and ceilings are tessellated on a grid, as CAD exports are; furniture faces point out and
+room shells point in, so every surface's normal faces the room.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import trimesh
+
+from torchlight.errors import TorchlightError
+from torchlight.lights import Lights
+
+
+@dataclass
+class BuiltinScene:
+    """A built-in scene: its mesh, the lights that light it, and a line describing it."""
+
+    name: str
+    mesh: trimesh.Trimesh
+    lights: Lights
+    description: str
+
+
+class MeshBuilder:
+    """Accumulates grid-tessellated quads and boxes into one indexed mesh."""
+
+    def __init__(self):
+        self.vertices: list[np.ndarray] = []
+        self.faces: list[np.ndarray] = []
+        self.count = 0
+
+    def quad(self, corner, edge_u, edge_v, cell: float | None = None) -> None:
+        """Rectangle ``corner + s·edge_u + t·edge_v``, front side ``edge_u x edge_v``, split into cells of
+        at most ``cell`` metres (one cell if None)."""
+        corner, edge_u, edge_v = (np.asarray(x, dtype=np.float64) for x in (corner, edge_u, edge_v))
+        nu = max(1, math.ceil(np.linalg.norm(edge_u) / cell - 1e-9)) if cell else 1
+        nv = max(1, math.ceil(np.linalg.norm(edge_v) / cell - 1e-9)) if cell else 1
+        s, t = np.meshgrid(np.linspace(0, 1, nu + 1), np.linspace(0, 1, nv + 1), indexing="ij")
+        self.vertices.append((corner + s[..., None] * edge_u + t[..., None] * edge_v).reshape(-1, 3))
+        idx = np.arange((nu + 1) * (nv + 1)).reshape(nu + 1, nv + 1) + self.count
+        a, b, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
+        self.faces.append(np.stack([np.stack([a, b, c], -1), np.stack([a, c, d], -1)], -2).reshape(-1, 3))
+        self.count += (nu + 1) * (nv + 1)
+
+    def box(self, lo, hi, cell: float | None = None, inward: bool = False, skip: tuple[str, ...] = ()) -> None:
+        """Axis-aligned box; faces point out (or in, for a room shell). ``skip`` names faces to leave out
+        (``"-x" "+x" "-y" "+y" "-z" "+z"``)."""
+        lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
+        size = hi - lo
+        ex, ey, ez = np.diag(size)
+        sides = {  # outward-facing (corner, edge_u, edge_v) with edge_u x edge_v pointing out
+            "-x": (lo, ez, ey), "+x": (lo + ex, ey, ez),
+            "-y": (lo, ex, ez), "+y": (lo + ey, ez, ex),
+            "-z": (lo, ey, ex), "+z": (lo + ez, ex, ey),
+        }
+        for name, (corner, eu, ev) in sides.items():
+            if name in skip:
+                continue
+            self.quad(corner, ev, eu, cell) if inward else self.quad(corner, eu, ev, cell)
+
+    def build(self) -> trimesh.Trimesh:
+        return trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
+
+
+def _ceiling_lights(xy, height: float, power: float = 100.0, size: float = 0.2) -> Lights:
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    pos = np.concatenate([xy, np.full((len(xy), 1), height)], 1)
+    return Lights.create(pos, [0.0, 0.0, -1.0], power, size)
+
+
+def _cat(*lights: Lights) -> Lights:
+    import torch
+
+    return Lights(*(torch.cat([getattr(x, f) for x in lights]) for f in ("position", "normal", "power", "size")))
+
+
+def room(width: float = 6.0, depth: float = 4.0, height: float = 3.0, cell: float = 0.5) -> BuiltinScene:
+    """A plain box room (floor at z = 0) with two 100 W ceiling lights."""
+    b = MeshBuilder()
+    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True)
+    lights = _ceiling_lights([[width / 3, depth / 2], [2 * width / 3, depth / 2]], height)
+    return BuiltinScene("room", b.build(), lights, f"plain {width:g} x {depth:g} x {height:g} m room, 2 ceiling lights")
+
+
+def office(cell: float = 0.5) -> BuiltinScene:
+    """An 8 × 6 × 3 m office: four desks (two pairs of coplanar tops), a 2 m partition wall, five 100 W
+    lights: four on the ceiling (two of them 1.2 m apart) and one on a wall."""
+    w, d, h = 8.0, 6.0, 3.0
+    b = MeshBuilder()
+    b.box([0, 0, 0], [w, d, h], cell=cell, inward=True)
+    for x0, y0 in ((1.0, 1.0), (1.0, 4.2), (5.6, 1.0), (5.6, 4.2)):
+        b.box([x0, y0, 0], [x0 + 1.6, y0 + 0.8, 0.75], cell=cell, skip=("-z",))
+    b.box([4.45, 0.0, 0.0], [4.55, 3.6, 2.0], cell=cell, skip=("-z", "-y"))  # partition wall
+    lights = _cat(_ceiling_lights([[2.0, 2.0], [2.4, 4.6], [6.2, 1.8], [6.2, 3.0]], h),
+                  Lights.create([[0.0, 3.0, 2.2]], [1.0, 0.0, 0.0], 100.0, 0.2))
+    return BuiltinScene("office", b.build(), lights, "8 x 6 x 3 m office, 4 desks, partition wall, 5 lights")
+
+
+def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3.0, corridor: float = 2.0,
+             furniture: int = 36, lights_per_room: int = 1, cell: float = 0.5, seed: int = 0) -> BuiltinScene:
+    """A building floor: ``rooms_y`` rows of ``rooms_x`` rooms with corridors between the rows, walls with
+    door gaps, ``furniture`` random boxes in all (spread over the rooms), ``lights_per_room`` ceiling lights.
+
+    Deterministic for a given ``seed``. Walls are boxes 0.12 m thick; everything is tessellated with ``cell``.
+    """
+    rng = np.random.default_rng(seed)
+    rw, rd = room_size
+    t = 0.12
+    width = rooms_x * rw
+    depth = rooms_y * rd + (rooms_y - 1) * corridor
+    b = MeshBuilder()
+    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True)
+    lights_xy = []
+    for j in range(rooms_y):
+        y0 = j * (rd + corridor)
+        # Wall between the room row and the corridor above it, with one door gap per room.
+        if j + 1 < rooms_y:
+            for i in range(rooms_x):
+                x0 = i * rw
+                door = x0 + 0.5 * rw
+                b.box([x0 + t / 2, y0 + rd - t, 0], [door - 0.5, y0 + rd, height], cell=cell, skip=("-z", "+z"))
+                b.box([door + 0.5, y0 + rd - t, 0], [x0 + rw - t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"))
+        if j > 0:
+            for i in range(rooms_x):
+                x0 = i * rw
+                door = x0 + 0.5 * rw
+                b.box([x0 + t / 2, y0, 0], [door - 0.5, y0 + t, height], cell=cell, skip=("-z", "+z"))
+                b.box([door + 0.5, y0, 0], [x0 + rw - t / 2, y0 + t, height], cell=cell, skip=("-z", "+z"))
+        for i in range(rooms_x):
+            x0 = i * rw
+            room_index = j * rooms_x + i
+            in_room = furniture // (rooms_x * rooms_y) + (room_index < furniture % (rooms_x * rooms_y))
+            if i > 0:  # partition between neighbouring rooms
+                b.box([x0 - t / 2, y0, 0], [x0 + t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"))
+            placed = 0
+            while placed < in_room:  # desks, cabinets, shelves away from the walls
+                sx, sy = rng.uniform(0.5, 1.6), rng.uniform(0.4, 0.9)
+                sz = rng.choice([0.45, 0.75, 0.75, 1.1, 1.8])
+                px = rng.uniform(x0 + 0.3, x0 + rw - 0.3 - sx)
+                py = rng.uniform(y0 + 0.4, y0 + rd - 0.4 - sy)
+                b.box([px, py, 0], [px + sx, py + sy, sz], cell=cell, skip=("-z",))
+                placed += 1
+            for k in range(lights_per_room):
+                fx = (k + 0.5) / lights_per_room
+                lights_xy.append([x0 + rw * (0.25 + 0.5 * fx), y0 + rd * 0.5 + (0.6 if k % 2 else -0.6) * (lights_per_room > 1)])
+    return BuiltinScene("building", b.build(), _ceiling_lights(lights_xy, height),
+                        f"{rooms_x} x {rooms_y} rooms of {rw:g} x {rd:g} m, {len(lights_xy)} lights")
+
+
+def teaser() -> BuiltinScene:
+    """Paper-scale scene like the paper's teaser: about 14,600 triangles on about 517 planes."""
+    s = building(3, 2, room_size=(6.0, 5.0), furniture=90, lights_per_room=1, cell=0.47, seed=1)
+    s.name, s.description = "teaser", "paper-scale teaser: " + s.description
+    return s
+
+
+def floor() -> BuiltinScene:
+    """Paper-scale building floor like the paper's Fig. 8: about 46,000 triangles on about 649 planes, 20 lights."""
+    s = building(5, 2, room_size=(7.0, 5.5), furniture=106, lights_per_room=2, cell=0.334, seed=2)
+    s.name, s.description = "floor", "paper-scale building floor: " + s.description
+    return s
+
+
+BUILTINS = {"room": room, "office": office, "teaser": teaser, "floor": floor}
+
+
+def get(name: str) -> BuiltinScene:
+    """A built-in scene by name (``room``, ``office``, ``teaser``, ``floor``)."""
+    if name not in BUILTINS:
+        raise TorchlightError(f"unknown built-in scene {name!r}; choose one of {', '.join(BUILTINS)}")
+    return BUILTINS[name]()
