@@ -20,4 +20,17 @@ TORCH_LIBRARY(torchlight, m) {
   //   texel_plane [H, W] int64, owning plane of each texel or -1
   //   returns [H, W] float32 in [0, 1]
   m.def("texel_coverage(Tensor tri_xy, Tensor plane_tri_offsets, Tensor texel_plane) -> Tensor");
+
+  // (vote, texel) candidates: texels whose corners straddle the iso-irradiance contour of a vote.
+  //   vote_pos, vote_normal [S, 3], vote_irradiance [S] float32: vote points and their target E_s
+  //   pair_vote, pair_plane [M] int64: the culled (vote, plane) pairs to rasterize
+  //   plane_frame [P, 4, 3] float32: origin, u, v, normal of every plane (metres)
+  //   plane_grid [P, 4] int64: atlas row0, col0, rows, cols of every plane
+  //   texel_mask [H, W] bool: covered texels (only those get votes)
+  //   texel (m), power (W): texel size and the standard light's power
+  //   contour: "exact" (sign change over the texel's corners); room for the paper's "ellipse"
+  //   returns (pair_index [K], texel_index [K]) int64: pair m and flat atlas texel row * W + col
+  m.def("contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor pair_vote, "
+        "Tensor pair_plane, Tensor plane_frame, Tensor plane_grid, Tensor texel_mask, float texel, float power, "
+        "str contour) -> (Tensor, Tensor)");
 }

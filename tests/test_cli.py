@@ -143,3 +143,49 @@ def test_bad_input_from_the_console_has_no_traceback(tmp_path, room_files):
     assert result.returncode == 2
     assert result.stderr.strip() == f"torchlight: error: {tmp_path / 'nope.obj'}: mesh file not found"
     assert not (tmp_path / "o").exists()
+
+
+def test_locate_round_trip_through_files(room_files, tmp_path):
+    # simulate writes a samples file and a PLY with per-vertex irradiance: both are locate targets.
+    sim = tmp_path / "sim"
+    assert run("simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--out", sim,
+               "--quiet").returncode == 0
+    truth = scenes.room().lights
+    for target, mesh in ((sim / "samples.csv", room_files / "room.ply"), ("vertex:irradiance", sim / "irradiance.ply")):
+        out = tmp_path / f"loc-{len(os.listdir(tmp_path))}"
+        result = run("locate", mesh, "--target", target, "--power", "100", "--out", out, "--quiet")
+        assert result.returncode == 0, result.stderr
+        assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "votes.png"]
+        data = json.loads((out / "lights.json").read_text())["lights"]
+        assert len(data) == 2 and all({"votes", "plane", "midair"} <= set(d) for d in data)
+        found = torch.tensor([d["position"] for d in data])
+        assert torch.cdist(truth.position, found).min(1).values.max() < 0.15
+        assert "found 2 light(s)" in result.stdout and "contour raster" in result.stdout
+
+
+def test_demo(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path / "demo"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "found 5 of 5 lights" in out
+    assert {"demo.png", "votes.png", "lights.json", "target.png", "found.png", "simulated.png", "scene.png"} <= set(
+        os.listdir(tmp_path / "demo"))
+
+
+def test_locate_bad_input(room_files, tmp_path, capsys):
+    dark = tmp_path / "dark.csv"
+    dark.write_text("x,y,z,nx,ny,nz,E\n1,1,0,0,0,1,0\n2,2,0,0,0,1,0\n")
+    mesh = room_files / "room.ply"
+    cases = [
+        (["--target", dark, "--power", "100"], "target is dark everywhere"),
+        (["--target", dark, "--power", "0"], "expected a positive number"),
+        (["--target", dark, "--power", "100", "--midair", "10"], "outside the scene"),
+        (["--target", dark, "--power", "100", "--texel", "50"], "larger than the whole scene"),
+    ]
+    for extra, message in cases:
+        out = tmp_path / "o"
+        try:
+            code = main(["locate", str(mesh), *map(str, extra), "--out", str(out)])
+        except SystemExit as exit_:
+            code = exit_.code
+        assert code != 0 and message in capsys.readouterr().err, message
+        assert not out.exists()

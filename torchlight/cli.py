@@ -1,5 +1,8 @@
 """The ``torchlight`` command.
 
+    torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
+    torchlight locate MESH --target TARGET --power W --out DIR [--texel M] [--density N] [--threshold T]
+                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
@@ -12,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import shutil
 import sys
@@ -71,18 +75,22 @@ def _device(name: str) -> torch.device:
     return torch.device(name)
 
 
-def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size):
-    """``(Scene, Lights, mesh source)`` from the CLI's MESH and --lights arguments."""
+def mesh_source(mesh_arg: str):
+    """``(mesh path or trimesh, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
     from torchlight import scenes
+
+    if mesh_arg.startswith("builtin:"):
+        builtin = scenes.get(mesh_arg[len("builtin:"):])
+        return builtin.mesh, builtin.lights
+    return mesh_arg, None
+
+
+def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size):
+    """``(Scene, Lights)`` from the CLI's MESH and --lights arguments."""
     from torchlight.lights import DEFAULT_SIZE, Lights
     from torchlight.scene import Scene
 
-    builtin_lights = None
-    if mesh_arg.startswith("builtin:"):
-        builtin = scenes.get(mesh_arg[len("builtin:"):])
-        source, builtin_lights = builtin.mesh, builtin.lights
-    else:
-        source = mesh_arg
+    source, builtin_lights = mesh_source(mesh_arg)
     if lights_arg is None and builtin_lights is None:
         raise TorchlightError("--lights LIGHTS.json is required (only builtin: scenes come with lights)")
     scene = Scene.from_mesh(source, texel=texel, up=up, device=device)
@@ -145,14 +153,12 @@ def cmd_simulate(args) -> None:
 
 
 def cmd_target(args) -> None:
-    from torchlight import scenes
     from torchlight.render import render_scene
     from torchlight.scene import Scene
     from torchlight.targets import load_target, write_samples_csv
 
     device = _device(args.device)
-    source = scenes.get(args.mesh[len("builtin:"):]).mesh if args.mesh.startswith("builtin:") else args.mesh
-    scene = Scene.from_mesh(source, texel=args.texel, up=args.up, device=device)
+    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
     target = load_target(args.target, scene, albedo=args.albedo)
     values = target.at_texels(scene)
     rc, centre, normal = scene.texel_points()
@@ -165,6 +171,110 @@ def cmd_target(args) -> None:
     print(f"target {args.target}: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} W/m2 "
           f"over {int(scene.atlas.mask.sum())} texels")
     print(f"wrote {os.path.join(args.out, 'samples.csv')}, target.png")
+
+
+def _locate_options(args) -> dict:
+    return dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
+                light_size=args.light_size, refine=not args.no_refine, contour=args.contour)
+
+
+def _print_lights(lights, truth=None) -> None:
+    """One line per light; with ``truth``, each found light's nearest true light and the distance."""
+    for k in range(len(lights)):
+        p, n = lights.position[k].tolist(), lights.normal[k].tolist()
+        line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
+                f"{n[2]:.2f}), plane {int(lights.plane[k])}{' (mid-air)' if bool(lights.midair[k]) else ''}, "
+                f"{float(lights.votes[k]):.0f} votes")
+        if truth is not None and len(truth):
+            d = (truth.position - lights.position[k]).norm(dim=1)
+            line += f"; nearest true light {int(d.argmin())} at {100 * float(d.min()):.1f} cm"
+        print(line)
+
+
+def _print_result(result) -> None:
+    stats, t = result.stats, result.timings
+    print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
+          f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
+    stages = ["sampling", "culling", "contour raster", "visibility", "accumulation", "extraction", "refinement"]
+    print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
+    print(f"forward error at the vote points: {100 * result.forward_error:.2f} % relative RMSE")
+
+
+def _write_locate_outputs(folder: str, scene, result) -> None:
+    from torchlight.render import render_votes
+
+    result.lights.to_json(os.path.join(folder, "lights.json"))
+    render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
+                 title=f"votes (first pass), {len(result.lights)} lights found")
+    summary = {"params": __import__("dataclasses").asdict(result.params), "timings": result.timings,
+               "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error}
+    with open(os.path.join(folder, "locate.json"), "w", encoding="utf-8") as f:
+        json.dump(summary, f, indent=2)
+
+
+def cmd_locate(args) -> None:
+    from torchlight.locate import locate
+    from torchlight.scene import Scene
+    from torchlight.targets import load_target
+
+    device = _device(args.device)
+    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    for height in args.midair or []:
+        scene.add_midair_plane(height)
+    target = load_target(args.target, scene, albedo=args.albedo)
+    result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
+    with output_dir(args.out) as tmp:
+        _write_locate_outputs(tmp, scene, result)
+    print(f"scene: {scene}")
+    print(f"found {len(result.lights)} light(s) of {args.power:g} W:")
+    _print_lights(result.lights)
+    _print_result(result)
+    print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json")
+
+
+def cmd_demo(args) -> None:
+    from PIL import Image
+
+    from torchlight import scenes
+    from torchlight.direct import texel_irradiance
+    from torchlight.locate import locate
+    from torchlight.render import render_scene
+    from torchlight.scene import Scene
+    from torchlight.targets import SimulatedTarget
+
+    built = scenes.get(args.scene)
+    scene = Scene.from_mesh(built.mesh, device=_device(args.device))
+    truth = built.lights
+    print(f"demo: {built.description}")
+    target = SimulatedTarget(scene, truth)
+    result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **_locate_options(args))
+    found = result.lights
+    print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} W each):")
+    _print_lights(found, truth)
+    _print_result(result)
+    with output_dir(args.out) as tmp:
+        E_target = target.at_texels(scene)
+        E_found = texel_irradiance(scene, found)
+        vmax = float(E_target[scene.atlas.mask].quantile(0.995))
+        rel = float((E_found - E_target)[scene.atlas.mask].norm() / E_target[scene.atlas.mask].norm())
+        panels = [
+            render_scene(scene, None, None, lights=truth, title="(a) scene and true lights"),
+            render_scene(scene, E_target, None, title="(b) target irradiance", vmax=vmax),
+            render_scene(scene, None, None, markers=[(found, (230, 40, 40))], title="(c) found lights (red)"),
+            render_scene(scene, E_found, None, markers=[(found, (230, 40, 40))], vmax=vmax,
+                         title=f"(d) found lights simulated: {100 * rel:.2f} % RMSE"),
+        ]
+        names = ["scene.png", "target.png", "found.png", "simulated.png"]
+        for panel, name in zip(panels, names):
+            panel.save(os.path.join(tmp, name))
+        cell_w, cell_h = max(p.width for p in panels), panels[0].height
+        grid = Image.new("RGB", (2 * cell_w, 2 * cell_h), (31, 31, 31))  # the four columns of the paper's Fig. 6
+        for k, panel in enumerate(panels):
+            grid.paste(panel, ((k % 2) * cell_w, (k // 2) * cell_h))
+        grid.resize((cell_w, cell_h), Image.LANCZOS).save(os.path.join(tmp, "demo.png"))
+        _write_locate_outputs(tmp, scene, result)
+    print(f"re-simulated found lights vs target at all texels: {100 * rel:.2f} % relative RMSE")
+    print(f"wrote {args.out}/demo.png (target, votes, found lights, their simulation), votes.png, lights.json")
 
 
 def cmd_scene(args) -> None:
@@ -216,6 +326,39 @@ def build_parser() -> argparse.ArgumentParser:
     scn.add_argument("name", help="room, office, teaser or floor")
     scn.add_argument("--out", required=True)
     scn.set_defaults(func=cmd_scene)
+
+    def locate_arguments(cmd, with_power=True):
+        if with_power:
+            cmd.add_argument("--power", type=_positive(float), required=True, help="standard light power, W")
+        cmd.add_argument("--density", type=_positive(float), default=20.0, help="vote points per m² (20)")
+        cmd.add_argument("--threshold", type=_positive(float), default=0.1,
+                         help="peak threshold: a fraction (< 1) of the strongest first-pass peak, or votes (0.1)")
+        cmd.add_argument("--passes", type=_positive(int), default=12,
+                         help="most voting passes on the residual; 1 = the paper's single pass (12)")
+        cmd.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
+        cmd.add_argument("--light-size", type=float, default=0.2, help="light square edge in the forward model, m (0.2)")
+        cmd.add_argument("--contour", choices=["exact"], default="exact", help="contour rasterization (exact)")
+        cmd.add_argument("--no-refine", action="store_true", help="skip the joint least-squares refinement")
+        cmd.add_argument("--device", default="cpu", help="cpu or cuda")
+        cmd.add_argument("--quiet", action="store_true", help="no progress bars")
+
+    loc = sub.add_parser("locate", help="find standard lights that produce a target: lights.json, votes.png")
+    loc.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
+    loc.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
+    loc.add_argument("--out", required=True, help="output folder")
+    loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
+    loc.add_argument("--midair", type=float, action="append", metavar="Z",
+                     help="add a non-occluding horizontal plane at height Z (lights face down); repeatable")
+    loc.add_argument("--albedo", type=_albedo, default=0.7, help="reflectance converting painted colours (0.7)")
+    loc.add_argument("--up", choices=["x", "y", "z"], default="z")
+    locate_arguments(loc)
+    loc.set_defaults(func=cmd_locate)
+
+    demo = sub.add_parser("demo", help="built-in office: simulate known lights, locate them, compare")
+    demo.add_argument("--out", default="demo", help="output folder (demo)")
+    demo.add_argument("--scene", default="office", help="built-in scene (office)")
+    locate_arguments(demo, with_power=False)
+    demo.set_defaults(func=cmd_demo)
 
     lst = sub.add_parser("scenes", help="list the built-in scenes")
     lst.set_defaults(func=cmd_scenes)

@@ -42,3 +42,42 @@ def texel_coverage_reference(tri_xy: torch.Tensor, plane_tri_offsets: torch.Tens
             total += _area(poly) if len(poly) >= 3 else 0.0
         coverage[row, col] = min(total, 1.0)
     return coverage.to(tri_xy.device)
+
+
+def point_irradiance_reference(s, n_s, c, n_c):
+    """Paper eq. 2 per unit power, broadcasting ``[..., 3]`` tensors (float64)."""
+    d = c - s
+    r2 = (d * d).sum(-1)
+    cos_s = (n_s * d).sum(-1)
+    cos_c = -(n_c * d).sum(-1)
+    lit = (cos_s > 0) & (cos_c > 0) & (r2 > 1e-24)
+    return torch.where(lit, cos_s * cos_c / (torch.pi * r2.clamp_min(1e-24) ** 2), torch.zeros((), dtype=d.dtype))
+
+
+def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, pair_vote, pair_plane, plane_frame,
+                                 plane_grid, texel_mask, *, texel, power, contour="exact"):
+    """Same function as :func:`torchlight.ops.contour_candidates`: every corner of every plane evaluated
+    in float64, no bounding box, no culling shortcuts."""
+    assert contour == "exact"
+    W = texel_mask.shape[1]
+    pairs, texels = [], []
+    for m, (sv, p) in enumerate(zip(pair_vote.tolist(), pair_plane.tolist())):
+        s, n_s = vote_pos[sv].double(), vote_normal[sv].double()
+        origin, u, v, n_c = plane_frame[p].double()
+        row0, col0, rows, cols = plane_grid[p].tolist()
+        if ((s - origin) * n_c).sum() <= 0:  # a light on the plane emits only to its front
+            continue
+        jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64), torch.arange(cols + 1, dtype=torch.float64),
+                                indexing="ij")
+        corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
+        f = power * point_irradiance_reference(s, n_s, corners, n_c) - float(vote_irradiance[sv])
+        inside = (f >= 0).to(torch.int64)
+        count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
+        rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
+        flat = (row0 + rr) * W + (col0 + cc)
+        flat = flat[texel_mask.reshape(-1)[flat]]
+        pairs.append(torch.full_like(flat, m))
+        texels.append(flat)
+    if not pairs:
+        return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
+    return torch.cat(pairs), torch.cat(texels)

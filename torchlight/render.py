@@ -121,44 +121,94 @@ def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, he
     draw.text((x0 - 10, y0 - 28), label, fill=(230, 230, 230), font=font)
 
 
-def render_scene(scene, texel_values: torch.Tensor, path: str, *, lights=None, title: str = "",
+def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, lights=None, title: str = "",
                  label: str = "E (W/m2)", vmax: float | None = None, width: int = 960, height: int = 640,
-                 camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0) -> float:
+                 camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0,
+                 markers: list | None = None) -> Image.Image:
     """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
 
     Args:
-        texel_values: ``[H, W]`` values on the atlas (as from :func:`torchlight.direct.texel_irradiance`).
+        texel_values: ``[H, W]`` values on the atlas (as from :func:`torchlight.direct.texel_irradiance`),
+            or None for plain grey geometry (no colour bar).
+        path: where to write the PNG (None: only return the picture).
         lights: optional :class:`torchlight.Lights`, drawn as white dots.
         vmax: top of the colour scale (default: 99.5th percentile of the visible values).
         camera: ``(eye, target)``; default :func:`default_camera`.
+        markers: more ``(Lights, (r, g, b))`` to draw as dots of that colour.
 
     Returns:
-        the ``vmax`` used.
+        the picture.
     """
     eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
     dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
     prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
     hit = prim >= 0
-    values = np.zeros(len(dirs))
-    plane = scene.face_plane.numpy()[prim[hit]]
-    values[hit] = plane_bilinear(scene, texel_values, plane, point[hit])
-    if vmax is None:
-        vmax = float(np.percentile(values[hit], 99.5)) if hit.any() else 1.0
-    vmax = vmax if vmax > 0 else 1.0
     normals = scene.mesh.face_normals[prim[hit]]
     shade = 0.7 + 0.3 * np.abs((normals * dirs[hit]).sum(1))
     rgb = np.full((len(dirs), 3), 0.12)
-    rgb[hit] = turbo(values[hit] / vmax) * shade[:, None]
-    canvas = Image.new("RGB", (width + 130, height), (31, 31, 31))
+    if texel_values is not None:
+        values = np.zeros(len(dirs))
+        plane = scene.face_plane.numpy()[prim[hit]]
+        values[hit] = plane_bilinear(scene, texel_values, plane, point[hit])
+        if vmax is None:
+            vmax = float(np.percentile(values[hit], 99.5)) if hit.any() else 1.0
+        vmax = vmax if vmax > 0 else 1.0
+        rgb[hit] = turbo(values[hit] / vmax) * shade[:, None]
+    else:
+        rgb[hit] = 0.75 * shade[:, None]
+    canvas = Image.new("RGB", (width + (130 if texel_values is not None else 0), height), (31, 31, 31))
     canvas.paste(Image.fromarray((rgb.reshape(height, width, 3) * 255).astype(np.uint8)), (0, 0))
     draw = ImageDraw.Draw(canvas)
-    if lights is not None and len(lights):
-        px, py, depth = project(lights.position.detach().cpu().double().numpy())
+    for group, colour in ([(lights, (255, 255, 255))] if lights is not None else []) + list(markers or []):
+        if group is None or not len(group):
+            continue
+        px, py, depth = project(group.position.detach().cpu().double().numpy())
         for x, y, z in zip(px, py, depth):
             if z > 0:
-                draw.ellipse([x - 5, y - 5, x + 5, y + 5], fill=(255, 255, 255), outline=(0, 0, 0), width=2)
+                draw.ellipse([x - 6, y - 6, x + 6, y + 6], fill=colour, outline=(0, 0, 0), width=2)
     if title:
         draw.text((12, 10), title, fill=(240, 240, 240), font=_font(16))
-    colour_bar(canvas, vmax, label, width + 30, 60, height - 120)
+    if texel_values is not None:
+        colour_bar(canvas, vmax, label, width + 30, 60, height - 120)
+    if path is not None:
+        canvas.save(path)
+    return canvas
+
+
+def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: str = "votes", zoom: int = 2) -> None:
+    """The vote atlas as a heat map (like the paper's Fig. 4), every plane outlined and labelled with its
+    index, found lights circled.
+
+    Args:
+        votes: ``[H, W]`` vote atlas; lights: optional lights with ``plane`` set.
+    """
+    atlas = scene.atlas
+    v = votes.detach().float().cpu().numpy()
+    covered = atlas.mask.cpu().numpy()
+    vmax = float(np.percentile(v[covered & (v > 0)], 99.9)) if (covered & (v > 0)).any() else 1.0
+    rgb = turbo(v / max(vmax, 1e-12))
+    rgb[~covered] = 0.08
+    rgb[atlas.texel_plane.cpu().numpy() < 0] = 0.0
+    h, w = v.shape
+    image = Image.fromarray((rgb * 255).astype(np.uint8)).resize((w * zoom, h * zoom), Image.NEAREST)
+    canvas = Image.new("RGB", (w * zoom + 130, max(h * zoom, 360) + 40), (31, 31, 31))
+    canvas.paste(image, (0, 40))
+    draw = ImageDraw.Draw(canvas)
+    font = _font(11)
+    for p, ((r, c), (rows, cols)) in enumerate(zip(atlas.offset.tolist(), atlas.shape.tolist())):
+        box = [c * zoom - 1, 40 + r * zoom - 1, (c + cols) * zoom, 40 + (r + rows) * zoom]
+        draw.rectangle(box, outline=(110, 110, 110))
+        if cols * zoom >= 24 and rows * zoom >= 14:
+            label = f"{p}" + (" mid-air" if bool(scene.planes.midair[p]) and cols * zoom > 70 else "")
+            draw.text((box[0] + 3, box[1] + 2), label, fill=(230, 230, 230), font=font)
+    if lights is not None and lights.plane is not None:
+        planes = scene.planes
+        for k in range(len(lights)):
+            p = int(lights.plane[k])
+            rel = lights.position[k].detach().cpu() - planes.origin[p].cpu()
+            x = (atlas.offset[p, 1].item() + float(rel @ planes.u[p].cpu()) / atlas.texel) * zoom
+            y = 40 + (atlas.offset[p, 0].item() + float(rel @ planes.v[p].cpu()) / atlas.texel) * zoom
+            draw.ellipse([x - 7, y - 7, x + 7, y + 7], outline=(255, 255, 255), width=2)
+    draw.text((12, 12), title, fill=(240, 240, 240), font=_font(16))
+    colour_bar(canvas, vmax, "votes", w * zoom + 30, 70, max(h * zoom, 360) - 80)
     canvas.save(path)
-    return vmax

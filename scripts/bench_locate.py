@@ -1,0 +1,91 @@
+#!/usr/bin/env python
+"""Benchmark of `locate` on a paper-scale built-in scene: time per stage, counts, peak memory.
+
+    python scripts/bench_locate.py [--scene teaser|floor] [--device cpu|cuda] [--density 20] [--texel 0.1]
+                                   [--repeat 3] [--json bench_results/locate_teaser.json]
+
+The target is the direct-light simulation of the scene's known lights (standard power 100 W). Prints a
+table on stdout and writes the same figures as JSON. Timings are the best of --repeat runs.
+"""
+import argparse
+import json
+import os
+import platform
+import resource
+import sys
+import time
+
+import torch
+
+from torchlight import scenes
+from torchlight.locate import locate
+from torchlight.scene import Scene
+from torchlight.targets import SimulatedTarget
+
+STAGES = ["sampling", "culling", "contour raster", "visibility", "accumulation", "extraction", "residual passes",
+          "refinement", "total"]
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--scene", default="teaser", choices=["teaser", "floor", "office", "room"])
+    parser.add_argument("--device", default="cpu")
+    parser.add_argument("--density", type=float, default=20.0)
+    parser.add_argument("--texel", type=float, default=0.1)
+    parser.add_argument("--repeat", type=int, default=3)
+    parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
+    args = parser.parse_args()
+
+    built = scenes.get(args.scene)
+    scene = Scene.from_mesh(built.mesh, texel=args.texel, device=args.device)
+    target = SimulatedTarget(scene, built.lights)
+    target_texels = target.at_texels(scene)  # warm caches (and the target) outside the timed runs
+    del target_texels
+    rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    if args.device.startswith("cuda"):
+        torch.cuda.reset_peak_memory_stats()
+    best = None
+    for _ in range(args.repeat):
+        t = time.perf_counter()
+        result = locate(scene, target, float(built.lights.power[0]), density=args.density, progress=False)
+        wall = time.perf_counter() - t
+        if best is None or wall < best[0]:
+            best = (wall, result)
+    wall, result = best
+    d = torch.cdist(built.lights.position, result.lights.position.cpu())
+    report = {
+        "scene": args.scene, "triangles": len(scene.mesh.faces), "planes": scene.num_mesh_planes,
+        "texels": int(scene.atlas.mask.sum()), "density": args.density, "texel": args.texel,
+        "device": args.device, "torch_threads": torch.get_num_threads(),
+        "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
+        "cuda_device": torch.cuda.get_device_name() if args.device.startswith("cuda") else None,
+        "date": time.strftime("%Y-%m-%d"), "seconds": {k: result.timings.get(k, 0.0) for k in STAGES},
+        "wall_seconds": wall, "stats": result.stats, "lights_true": len(built.lights), "lights_found": len(result.lights),
+        "max_error_m": float(d.min(0).values.max()) if len(result.lights) else None,
+        "forward_error": result.forward_error,
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "rss_growth_mb": (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before) / 1024,
+        "cuda_peak_mb": torch.cuda.max_memory_allocated() / 2**20 if args.device.startswith("cuda") else None,
+    }
+    print(f"locate on '{args.scene}': {report['triangles']} triangles, {report['planes']} planes, "
+          f"{report['texels']} texels of {args.texel} m, {args.density:g} votes/m², {args.device}, "
+          f"{report['torch_threads']} threads")
+    print(f"{'stage':<18}{'seconds':>10}")
+    for k in STAGES:
+        print(f"{k:<18}{report['seconds'][k]:>10.3f}")
+    s = result.stats
+    print(f"vote points {s['vote_points']} ({s['voting_points']} lit), pairs {s['pairs']}, candidates {s['candidates']}, "
+          f"rays {s['rays']}, passes {s['passes']}")
+    print(f"lights {report['lights_found']} found / {report['lights_true']} true, worst error "
+          f"{100 * (report['max_error_m'] or 0):.2f} cm, forward error {100 * result.forward_error:.2f} %")
+    print(f"peak RSS {report['peak_rss_mb']:.0f} MB (growth during locate {report['rss_growth_mb']:.0f} MB)")
+    path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}.json")
+    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
+    with open(path, "w") as f:
+        json.dump(report, f, indent=2)
+    print(f"wrote {path}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,62 @@
+"""Extraction: smoothing, NMS, threshold, sub-texel refinement, 3D positions, cross-plane merge."""
+import math
+
+import torch
+
+from tests.conftest import box_room
+from torchlight.extract import find_peaks, merge_peaks, smooth_votes
+from torchlight.scene import Scene
+
+
+def blob(scene, plane, x, y, sigma=1.5, height=100.0):
+    """Votes shaped like a Gaussian around plane coordinates (x, y) metres."""
+    a = scene.atlas
+    votes = torch.zeros(a.size)
+    block = a.plane_view(votes, plane)
+    jj, ii = torch.meshgrid(torch.arange(block.shape[0]), torch.arange(block.shape[1]), indexing="ij")
+    cx, cy = x / a.texel - 0.5, y / a.texel - 0.5
+    block += height * torch.exp(-((ii - cx) ** 2 + (jj - cy) ** 2) / (2 * sigma**2))
+    return votes
+
+
+def test_peak_found_below_the_texel_on_its_plane():
+    scene = Scene.from_mesh(box_room((6, 4, 3)))
+    ceiling = int(torch.nonzero(scene.planes.normal[:, 2] < -0.9)[0])
+    votes = blob(scene, ceiling, 2.137, 1.281)
+    peaks = find_peaks(scene, smooth_votes(votes, scene.atlas.mask), threshold=10.0)
+    assert len(peaks) == 1 and int(peaks.plane[0]) == ceiling
+    p = scene.planes
+    want = p.origin[ceiling] + 2.137 * p.u[ceiling] + 1.281 * p.v[ceiling]
+    assert (peaks.position[0] - want).norm() < 0.1 * scene.texel  # sub-texel
+    assert torch.allclose(peaks.normal[0], p.normal[ceiling])
+
+
+def test_threshold_and_merge_across_planes():
+    scene = Scene.from_mesh(box_room((6, 4, 3)))
+    p = scene.planes
+    ceiling = int(torch.nonzero(p.normal[:, 2] < -0.9)[0])
+    wall = int(torch.nonzero(p.normal[:, 0] > 0.9)[0])  # the wall x = 0
+    # A light near the ceiling-wall corner shows on both; a weak cluster elsewhere is below threshold.
+    corner = torch.tensor([0.05, 2.0, 2.95])
+    def plane_xy(k, point):
+        rel = point - p.origin[k]
+        return float(rel @ p.u[k]), float(rel @ p.v[k])
+    votes = blob(scene, ceiling, *plane_xy(ceiling, corner), height=100.0)
+    votes += blob(scene, wall, *plane_xy(wall, corner), height=80.0)
+    votes += blob(scene, ceiling, *plane_xy(ceiling, torch.tensor([4.0, 2.0, 3.0])), height=5.0)
+    peaks = find_peaks(scene, smooth_votes(votes, scene.atlas.mask), threshold=20.0)
+    assert len(peaks) == 2 and peaks.strength[0] > peaks.strength[1]
+    merged = merge_peaks(peaks, radius=0.3)
+    assert len(merged) == 1 and int(merged.plane[0]) == ceiling
+    assert (merged.position[0] - corner).norm() < 0.1
+
+
+def test_smoothing_stays_within_planes():
+    scene = Scene.from_mesh(box_room((6, 4, 3)))
+    votes = torch.zeros(scene.atlas.size)
+    votes[scene.atlas.mask] = 1.0
+    smoothed = smooth_votes(votes, scene.atlas.mask)
+    assert (smoothed[~scene.atlas.mask] == 0).all()
+    # Deep inside a plane a flat field stays flat (the kernel sums to one).
+    r, c = (scene.atlas.offset[0] + 10).tolist()
+    assert math.isclose(float(smoothed[r, c]), 1.0, rel_tol=1e-5)

@@ -1,0 +1,103 @@
+"""Light extraction from the vote atlas (paper §4.2): smoothing, non-maxima suppression, threshold,
+sub-texel peak refinement, 3D positions, and the merge of peaks that stand for one light.
+
+Smoothing: the paper names a "Laplace filter" for it; a Laplacian is a high-pass that would amplify
+single-vote noise, while the text asks for smoothing that enhances clusters, so torchlight uses a
+Gaussian low-pass (5 × 5, σ = 1 texel; it fits inside the atlas's 2-texel gutters, so planes never mix).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import kornia
+import torch
+
+
+@dataclass
+class Peaks:
+    """``N`` vote peaks, strongest first.
+
+    Attributes:
+        strength: ``[N]`` smoothed votes at the peak texel.
+        row, col: ``[N]`` int64 atlas texel.
+        plane: ``[N]`` int64 plane.
+        position, normal: ``[N, 3]`` light centre (metres, sub-texel) and the plane normal.
+    """
+
+    strength: torch.Tensor
+    row: torch.Tensor
+    col: torch.Tensor
+    plane: torch.Tensor
+    position: torch.Tensor
+    normal: torch.Tensor
+
+    def __len__(self) -> int:
+        return self.strength.shape[0]
+
+    def subset(self, keep) -> "Peaks":
+        return Peaks(*(t[keep] for t in (self.strength, self.row, self.col, self.plane, self.position, self.normal)))
+
+
+def smooth_votes(votes: torch.Tensor, mask: torch.Tensor, sigma: float = 1.0) -> torch.Tensor:
+    """Gaussian-smoothed votes ``[H, W]``, zero outside covered texels."""
+    kernel = 2 * int(round(2 * sigma)) + 1
+    smoothed = kornia.filters.gaussian_blur2d(votes[None, None].float(), (kernel, kernel), (sigma, sigma),
+                                              border_type="constant")[0, 0]
+    return smoothed * mask
+
+
+def _quadratic_offset(left, centre, right):
+    """Vertex of the parabola through three samples at -1, 0, +1, clamped to ±0.5."""
+    curvature = left - 2 * centre + right
+    offset = torch.where(curvature < 0, 0.5 * (left - right) / curvature.clamp(max=-1e-12), torch.zeros_like(centre))
+    return offset.clamp(-0.5, 0.5)
+
+
+def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5) -> Peaks:
+    """Local maxima of the smoothed vote atlas at or above ``threshold`` (votes), strongest first.
+
+    Positions are refined below the texel by a parabola through each peak and its neighbours on the
+    same plane, then mapped to 3D on the peak's plane; the light normal is the plane normal.
+    """
+    atlas, planes = scene.atlas, scene.planes
+    # kornia's nms2d keeps no maximum within half a window of the map's border: pad so the atlas's
+    # outer planes are searched like the others.
+    half = nms_size // 2
+    # nms2d keeps strict maxima only, so a plateau of equal votes (common: votes are counts) would vanish;
+    # a ramp far below any real difference breaks such ties, deterministically.
+    H, W = smoothed.shape
+    ramp = torch.arange(H * W, device=smoothed.device, dtype=torch.float64).reshape(H, W) / (H * W)
+    untied = smoothed.double() + ramp * (1e-4 * float(smoothed.max()))
+    padded = torch.nn.functional.pad(untied[None, None], (half, half, half, half))
+    maxima = kornia.geometry.subpix.nms2d(padded, (nms_size, nms_size), mask_only=True)[0, 0, half:-half, half:-half]
+    row, col = torch.nonzero(maxima & (smoothed >= threshold) & (smoothed > 0), as_tuple=True)
+    strength = smoothed[row, col]
+    order = torch.argsort(strength, descending=True, stable=True)
+    row, col, strength = row[order], col[order], strength[order]
+    plane = atlas.texel_plane[row, col]
+
+    def neighbour(dr, dc):
+        r, c = (row + dr).clamp(0, H - 1), (col + dc).clamp(0, W - 1)
+        same = (atlas.texel_plane[r, c] == plane) & atlas.mask[r, c]
+        return torch.where(same, smoothed[r, c], strength)  # off the plane: flat, no shift that way
+
+    dx = _quadratic_offset(neighbour(0, -1), strength, neighbour(0, 1))
+    dy = _quadratic_offset(neighbour(-1, 0), strength, neighbour(1, 0))
+    j = (row - atlas.offset[plane, 0]).to(smoothed.dtype) + 0.5 + dy
+    i = (col - atlas.offset[plane, 1]).to(smoothed.dtype) + 0.5 + dx
+    position = planes.origin[plane] + (i * atlas.texel)[:, None] * planes.u[plane] + (j * atlas.texel)[:, None] * planes.v[plane]
+    return Peaks(strength, row, col, plane, position, planes.normal[plane])
+
+
+def merge_peaks(peaks: Peaks, radius: float) -> Peaks:
+    """Keeps the strongest of peaks closer than ``radius`` metres (a light near a corner shows on both
+    planes). ``peaks`` must be strongest first."""
+    keep = torch.ones(len(peaks), dtype=torch.bool, device=peaks.strength.device)
+    if len(peaks) > 1:
+        close = torch.cdist(peaks.position, peaks.position) < radius
+        for k in range(len(peaks)):
+            if keep[k]:
+                later = close[k].clone()
+                later[: k + 1] = False
+                keep &= ~later
+    return peaks.subset(keep)

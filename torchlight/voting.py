@@ -1,0 +1,125 @@
+"""Casting votes: cull (vote point, plane) pairs, rasterize contours, test visibility, accumulate.
+
+Every vote point s with target E_s votes for the texels where a standard light would give it exactly
+E_s (paper §4.1), as far as the segment s → texel is unblocked (mid-air planes never block).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import torch
+from tqdm.auto import tqdm
+
+from torchlight.ops import contour_candidates
+from torchlight.visibility import SURFACE_OFFSET, segments_visible
+
+# Vote points per chunk: bounds the (vote, plane) pair and candidate lists in memory.
+CHUNK_VOTES = 4096
+
+
+@dataclass
+class VoteStats:
+    """Counts and seconds of one vote, per stage."""
+
+    vote_points: int = 0
+    pairs: int = 0
+    candidates: int = 0
+    rays: int = 0
+    seconds: dict = field(default_factory=lambda: {"culling": 0.0, "contour raster": 0.0, "visibility": 0.0,
+                                                    "accumulation": 0.0})
+
+    def add(self, other: "VoteStats") -> None:
+        self.vote_points += other.vote_points
+        self.pairs += other.pairs
+        self.candidates += other.candidates
+        self.rays += other.rays
+        for k, v in other.seconds.items():
+            self.seconds[k] = self.seconds.get(k, 0.0) + v
+
+
+def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
+    """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (DESIGN.md §2.2); same as the C++."""
+    denominator = 2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * sin_a**2)
+    vq = sin_a / denominator.clamp_min(1e-30)
+    lit = vq * sin_a + cos_a
+    e = lit / (1 + vq**2) ** 2
+    return torch.where((denominator > 0) & (lit > 0), e, torch.zeros_like(e))
+
+
+def candidate_pairs(position, normal, own_plane, irradiance, planes, plane_corners, power, allowed=None):
+    """(vote, plane) pairs worth rasterizing: ``([M] vote, [M] plane)`` int64.
+
+    A pair is culled when the plane is the vote's own, when the whole plane (its bounding rectangle) is
+    behind the vote's tangent plane, when the vote is behind the plane (lights emit to their front),
+    or when the closed-form maximum says the contour is empty; ``allowed`` ([P] bool) limits the planes.
+    """
+    rel = position[:, None, :] - planes.origin[None]  # [S, P, 3]
+    h = (rel * planes.normal[None]).sum(-1)
+    front = ((plane_corners[None] - position[:, None, None, :]) * normal[:, None, None, :]).sum(-1).amax(-1) > 0
+    cos_a = -(normal @ planes.normal.T)
+    sin_a = torch.sqrt(torch.clamp(1 - cos_a**2, min=0))
+    e_s = irradiance[:, None] * math.pi * h**2 / power
+    keep = (h > SURFACE_OFFSET) & front & (e_s < max_normalised_irradiance(cos_a, sin_a))
+    keep &= own_plane[:, None] != torch.arange(planes.origin.shape[0], device=position.device)[None]
+    if allowed is not None:
+        keep &= allowed[None]
+    vote, plane = torch.nonzero(keep, as_tuple=True)
+    return vote, plane
+
+
+def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
+               allowed_planes: torch.Tensor | None = None, progress: bool | None = None) -> tuple[torch.Tensor, VoteStats]:
+    """Accumulates the votes of ``S`` vote points into a vote atlas.
+
+    Args:
+        scene: the :class:`torchlight.Scene`.
+        position, normal: ``[S, 3]`` vote points; own_plane: ``[S]`` their planes (never voted for).
+        irradiance: ``[S]`` target E_s each must receive from one standard light (W/m²).
+        power: the standard light's power Φ (W).
+        contour: ``"exact"`` (iso-line sign change over texel corners).
+        allowed_planes: ``[P]`` bool, vote only for these planes (default all).
+
+    Returns:
+        votes ``[H, W]`` float32 (visible contour texels per vote, summed) and the stage statistics.
+    """
+    atlas, planes = scene.atlas, scene.planes
+    device = position.device
+    H, W = atlas.size
+    votes = torch.zeros(H * W, dtype=torch.float32, device=device)
+    frame = torch.stack([planes.origin, planes.u, planes.v, planes.normal], 1)
+    grid = torch.cat([atlas.offset, atlas.shape], 1).to(device)
+    extent = planes.extent
+    corners = torch.stack([planes.origin, planes.origin + extent[:, :1] * planes.u,
+                           planes.origin + extent[:, 1:] * planes.v,
+                           planes.origin + extent[:, :1] * planes.u + extent[:, 1:] * planes.v], 1)
+    centre = atlas.centre.reshape(-1, 3)
+    texel_normal = atlas.normal.reshape(-1, 3)
+    stats = VoteStats(vote_points=int(position.shape[0]))
+    count = position.shape[0]
+    chunks = range(0, count, CHUNK_VOTES)
+    show = progress if progress is not None else count > 4 * CHUNK_VOTES
+    for a in tqdm(chunks, desc="voting", unit="chunk", disable=not show, leave=False):
+        b = min(count, a + CHUNK_VOTES)
+        t = time.perf_counter()
+        pv, pp = candidate_pairs(position[a:b], normal[a:b], own_plane[a:b], irradiance[a:b], planes, corners, power,
+                                 allowed_planes)
+        stats.pairs += int(pv.shape[0])
+        stats.seconds["culling"] += time.perf_counter() - t
+        t = time.perf_counter()
+        pair, texel = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], pv, pp, frame, grid, atlas.mask,
+                                         texel=atlas.texel, power=power, contour=contour)
+        stats.candidates += int(pair.shape[0])
+        stats.seconds["contour raster"] += time.perf_counter() - t
+        t = time.perf_counter()
+        vote = pv[pair] + a
+        start = position[vote] + SURFACE_OFFSET * normal[vote]
+        end = centre[texel] + SURFACE_OFFSET * texel_normal[texel]
+        visible = segments_visible(scene.raycaster, start, end)
+        stats.rays += int(start.shape[0])
+        stats.seconds["visibility"] += time.perf_counter() - t
+        t = time.perf_counter()
+        votes.index_add_(0, texel[visible], torch.ones(int(visible.sum()), device=device))
+        stats.seconds["accumulation"] += time.perf_counter() - t
+    return votes.reshape(H, W), stats
