@@ -48,13 +48,17 @@ def _use_cuda() -> bool:
 def _extension():
     here = os.path.dirname(os.path.abspath(__file__))
     sources = sorted(glob.glob(os.path.join("csrc", "*.cpp")) + glob.glob(os.path.join("csrc", "cpu", "*.cpp")))
-    cxx_flags = ["-O3", "-std=c++17", "-fdiagnostics-color=always"]
+    # at::parallel_for runs on OpenMP in torch's CPU builds; without -fopenmp its pragma is ignored and
+    # the kernels run on one thread.
+    cxx_flags = ["-O3", "-std=c++17", "-fdiagnostics-color=always", "-fopenmp"]
+    link_flags = ["-fopenmp"]
     include_dirs = [os.path.join(here, "csrc")]
     if _use_cuda():
         sources += sorted(glob.glob(os.path.join("csrc", "cuda", "*.cu")))
-        return CUDAExtension("torchlight._C", sources, include_dirs=include_dirs,
+        return CUDAExtension("torchlight._C", sources, include_dirs=include_dirs, extra_link_args=link_flags,
                              extra_compile_args={"cxx": cxx_flags, "nvcc": ["-O3", "-std=c++17"]})
-    return CppExtension("torchlight._C", sources, include_dirs=include_dirs, extra_compile_args={"cxx": cxx_flags})
+    return CppExtension("torchlight._C", sources, include_dirs=include_dirs, extra_compile_args={"cxx": cxx_flags},
+                        extra_link_args=link_flags)
 
 
 setup(

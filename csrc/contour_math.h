@@ -34,6 +34,12 @@ C10_HOST_DEVICE inline double point_irradiance(Vec3 s, Vec3 n_s, Vec3 c, Vec3 n_
   return cos_s * cos_c / (M_PI * r2 * r2);
 }
 
+// Offset v_q (in units of h, along the receiver's tilt) of the brightest point on the plane.
+C10_HOST_DEVICE inline double max_normalised_irradiance_offset(double cos_alpha, double sin_alpha) {
+  const double denominator = 2.0 * cos_alpha + sqrt(4.0 * cos_alpha * cos_alpha + 3.0 * sin_alpha * sin_alpha);
+  return denominator > 0.0 ? sin_alpha / denominator : 0.0;
+}
+
 // Brightest normalised irradiance e = E·pi·h²/power that a light on a plane can give a receiver at
 // angle alpha between the normals (cos_alpha = <n_s, n_c>, up to sign): on the symmetry axis at
 // v_q = sin a / (2 cos a + sqrt(4 cos² a + 3 sin² a)) (DESIGN.md §2.2).
@@ -98,6 +104,14 @@ C10_HOST_DEVICE inline double contour_value(Vec3 s, Vec3 n_s, double e_target, d
                                             Vec3 v, Vec3 n_c, double x, double y) {
   const Vec3 c = axpy(y, v, axpy(x, u, origin));
   return power * point_irradiance(s, n_s, c, n_c) - e_target;
+}
+
+// Whether a plane rectangle (corner `origin`, edges ex·u and ey·v) has any point strictly in front of
+// the receiver's tangent plane; if not, cos_s <= 0 on all of it and it gets no votes.
+C10_HOST_DEVICE inline bool rectangle_in_front(Vec3 s, Vec3 n_s, Vec3 origin, Vec3 u, Vec3 v, double ex, double ey) {
+  const double base = dot(n_s, sub(origin, s)), du = ex * dot(n_s, u), dv = ey * dot(n_s, v);
+  const double best = base + (du > 0.0 ? du : 0.0) + (dv > 0.0 ? dv : 0.0);
+  return best > 0.0;
 }
 
 // A texel is on the contour iff its corners are not all on one side (>= 0 vs < 0).

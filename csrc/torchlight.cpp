@@ -23,14 +23,16 @@ TORCH_LIBRARY(torchlight, m) {
 
   // (vote, texel) candidates: texels whose corners straddle the iso-irradiance contour of a vote.
   //   vote_pos, vote_normal [S, 3], vote_irradiance [S] float32: vote points and their target E_s
-  //   pair_vote, pair_plane [M] int64: the culled (vote, plane) pairs to rasterize
+  //   vote_plane [S] int64: each vote's own plane (never voted for)
   //   plane_frame [P, 4, 3] float32: origin, u, v, normal of every plane (metres)
   //   plane_grid [P, 4] int64: atlas row0, col0, rows, cols of every plane
+  //   plane_allowed [P] bool: planes that may receive votes
   //   texel_mask [H, W] bool: covered texels (only those get votes)
   //   texel (m), power (W): texel size and the standard light's power
   //   contour: "exact" (sign change over the texel's corners); room for the paper's "ellipse"
-  //   returns (pair_index [K], texel_index [K]) int64: pair m and flat atlas texel row * W + col
-  m.def("contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor pair_vote, "
-        "Tensor pair_plane, Tensor plane_frame, Tensor plane_grid, Tensor texel_mask, float texel, float power, "
-        "str contour) -> (Tensor, Tensor)");
+  //   returns vote_index [K], texel_index [K] (flat atlas row * W + col), and the number of
+  //   (vote, plane) pairs left after culling (int64 scalar)
+  m.def("contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor vote_plane, "
+        "Tensor plane_frame, Tensor plane_grid, Tensor plane_allowed, Tensor texel_mask, float texel, float power, "
+        "str contour) -> (Tensor, Tensor, Tensor)");
 }

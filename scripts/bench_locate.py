@@ -22,7 +22,7 @@ from torchlight.locate import locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
 
-STAGES = ["sampling", "culling", "contour raster", "visibility", "accumulation", "extraction", "residual passes",
+STAGES = ["sampling", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
 
 

@@ -9,7 +9,7 @@ from torchlight.reference import contour_candidates_reference, point_irradiance_
 from torchlight.voting import max_normalised_irradiance
 
 
-def random_case(seed, votes=12, planes=5, size=24, texel=0.1):
+def random_case(seed, votes=12, planes=5, size=24, texel=0.1, dim=False):
     """Random planes (random frames, side by side in an atlas) and random vote points in front of them."""
     g = torch.Generator().manual_seed(seed)
     frames, grids = [], []
@@ -29,9 +29,11 @@ def random_case(seed, votes=12, planes=5, size=24, texel=0.1):
                    + n * (0.3 + 2 * torch.rand(1, generator=g)))
         nrm.append(torch.nn.functional.normalize(-n + 0.8 * torch.randn(3, generator=g), dim=0))
     pos, nrm = torch.stack(pos), torch.stack(nrm)
-    irr = 2.0 + 20 * torch.rand(votes, generator=g)
-    pv, pp = torch.arange(votes).repeat_interleave(planes), torch.arange(planes).repeat(votes)
-    return (pos, nrm, irr, pv, pp, frame, grid, mask), dict(texel=texel, power=100.0)
+    irr = (0.3 + 3 * torch.rand(votes, generator=g)) if dim else (2.0 + 20 * torch.rand(votes, generator=g))
+    irr[0] = 0.0  # an unlit point casts no votes
+    own = torch.arange(votes) % planes  # each vote sits in front of plane k % P, and belongs to another one
+    own = (own + 1 + torch.arange(votes) % 2) % planes
+    return (pos, nrm, irr, own, frame, grid, mask), dict(texel=texel, power=100.0)
 
 
 @pytest.mark.parametrize("seed", range(4))
@@ -41,12 +43,40 @@ def test_matches_reference(seed, device):
     want = contour_candidates_reference(*args, **kw)
     assert len(want[0]) > 50  # the case exercises real contours
     assert torch.equal(got[0].cpu(), want[0]) and torch.equal(got[1].cpu(), want[1])
+    assert 0 < got[2] <= args[0].shape[0] * (args[4].shape[0] - 1)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_matches_reference_on_large_contours(seed):
+    # Dim targets on big planes: contours span hundreds of texels, so the kernel's row march runs
+    # (boxes over 400 corners); it must mark exactly the texels the dense reference marks.
+    args, kw = random_case(seed, votes=8, planes=3, size=90, texel=0.05, dim=True)
+    got = ops.contour_candidates(*args, **kw)
+    want = contour_candidates_reference(*args, **kw)
+    assert len(want[0]) > 500
+    assert torch.equal(got[0], want[0]) and torch.equal(got[1], want[1])
+
+
+def test_allowed_planes_and_own_plane():
+    args, kw = random_case(1)
+    allowed = torch.zeros(args[4].shape[0], dtype=torch.bool)
+    allowed[2] = True
+    vote, texel, _ = ops.contour_candidates(*args, **kw, plane_allowed=allowed)
+    want = contour_candidates_reference(*args, **kw, plane_allowed=allowed)
+    assert torch.equal(vote, want[0]) and torch.equal(texel, want[1])
+    grid, W = args[5], args[6].shape[1]
+    col = texel % W
+    assert ((col >= grid[2, 1]) & (col < grid[2, 1] + grid[2, 3])).all()  # only plane 2's texels
+    assert not (args[3][vote] == 2).any()  # never a vote's own plane
 
 
 def test_opcheck():
     args, kw = random_case(0, votes=4, planes=2, size=10)
+    pos, nrm, irr, own, frame, grid, mask = args
+    allowed = torch.ones(frame.shape[0], dtype=torch.bool)
     torch.library.opcheck(torch.ops.torchlight.contour_candidates.default,
-                          (*args, kw["texel"], kw["power"], "exact"), test_utils=("test_schema", "test_faketensor"))
+                          (pos, nrm, irr, own, frame, grid, allowed, mask, kw["texel"], kw["power"], "exact"),
+                          test_utils=("test_schema", "test_faketensor"))
 
 
 def single_plane(size=200, texel=0.05):
@@ -56,8 +86,8 @@ def single_plane(size=200, texel=0.05):
 
 
 def marked_centres(pos, nrm, irr, frame, grid, mask, texel, power=100.0):
-    pair, flat = ops.contour_candidates(pos, nrm, irr, torch.zeros(1, dtype=torch.int64), torch.zeros(1, dtype=torch.int64),
-                                        frame, grid, mask, texel=texel, power=power)
+    own = torch.full((pos.shape[0],), -1, dtype=torch.int64)  # the vote belongs to no plane here
+    _, flat, _ = ops.contour_candidates(pos, nrm, irr, own, frame, grid, mask, texel=texel, power=power)
     W = mask.shape[1]
     row, col = flat // W, flat % W
     return torch.stack([frame[0, 0, 0] + (col + 0.5) * texel, frame[0, 0, 1] + (row + 0.5) * texel], 1), flat

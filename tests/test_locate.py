@@ -21,21 +21,7 @@ def match(truth: Lights, found: Lights, radius: float = 0.15):
     return hits.sum() / len(truth), hits.sum() / max(1, len(found)), d[rows, cols][hits]
 
 
-def ceiling(*xy, z=3.0):
-    return Lights.create([[x, y, z] for x, y in xy], [0, 0, -1], 100.0, 0.2)
-
-
-def cat(*groups):
-    return Lights(*(torch.cat([getattr(g, f) for g in groups]) for f in ("position", "normal", "power", "size")))
-
-
-CASES = {
-    "1 light": ceiling((2.3, 2.1)),
-    "4 lights, two 1.2 m apart, one on a wall": cat(ceiling((1.5, 1.5), (2.7, 1.5), (6.5, 4.0)),
-                                                    Lights.create([[8.0, 2.0, 2.0]], [-1, 0, 0], 100.0, 0.2)),
-    "8 lights, close pairs, two walls": cat(ceiling((1.2, 1.2), (2.4, 1.4), (1.8, 4.8), (3.0, 4.6), (6.0, 1.5), (7.0, 4.5)),
-                                            Lights.create([[0.0, 3.0, 2.2], [5.0, 6.0, 2.0]], [[1, 0, 0], [0, -1, 0]], 100.0, 0.2)),
-}
+CASES = {k: v for k, v in scenes.office_light_sets().items() if k != "3 pendants"}
 
 
 def round_trip(truth, midair=None, **options):
@@ -70,7 +56,7 @@ def test_round_trip(name):
 
 def test_midair_pendants():
     # Three pendants 0.7 m below the 3 m ceiling, 1.2 m apart, a mid-air plane at their height.
-    truth = ceiling((2.8, 3.0), (4.0, 3.0), (5.2, 3.0), z=2.3)
+    truth = scenes.office_light_sets()["3 pendants"]
     result, rmse = round_trip(truth, midair=[2.3])
     recall, precision, errors = match(truth, result.lights)
     assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
@@ -78,7 +64,7 @@ def test_midair_pendants():
 
 
 def test_single_pass_is_available_and_residual_voting_beats_it():
-    truth = CASES["4 lights, two 1.2 m apart, one on a wall"]
+    truth = CASES["4 lights"]
     single, _ = round_trip(truth, passes=1, refine=False)
     residual, _ = round_trip(truth)
     assert single.stats["passes"] == 1 and len(single.lights) >= 1
@@ -87,7 +73,7 @@ def test_single_pass_is_available_and_residual_voting_beats_it():
 
 def test_result_reports_stages_and_counts():
     result, _ = round_trip(CASES["1 light"])
-    for stage in ("sampling", "culling", "contour raster", "visibility", "accumulation", "extraction",
+    for stage in ("sampling", "culling + contour raster", "visibility", "accumulation", "extraction",
                   "residual passes", "refinement", "total"):
         assert stage in result.timings and result.timings[stage] >= 0
     assert result.stats["rays"] == result.stats["candidates"] > 0

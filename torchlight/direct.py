@@ -53,8 +53,9 @@ def _chunks(count: int, per_item: int):
 
 
 def _geometry(points, normals, samples, light_normal):
-    """Cosines and squared distances for every (receiver, light, node): each ``[n, L, K]``."""
-    d = samples[None] - points[:, None, None, :]  # receiver -> emitter
+    """Cosines and squared distances for every (receiver, light, node): each ``[n, L, K]``.
+    ``samples`` is ``[L, K, 3]``, or ``[n, L, K, 3]`` to give every receiver its own light positions."""
+    d = (samples if samples.dim() == 4 else samples[None]) - points[:, None, None, :]  # receiver -> emitter
     r2 = (d * d).sum(-1).clamp_min(1e-12)
     cos_s = (d * normals[:, None, None, :]).sum(-1).clamp_min(0)
     cos_c = -(d * light_normal[None, :, None, :]).sum(-1)
@@ -88,6 +89,16 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
     return out
 
 
+def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None) -> torch.Tensor:
+    """``[n, L]`` irradiance at receivers ``[n, 3]`` from each light, its nodes ``samples`` (``[L, K, 3]``
+    or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``."""
+    cos_s, cos_c, r2 = _geometry(points, normals, samples, lights.normal)
+    e = cos_s * cos_c / (math.pi * r2 * r2) * weights
+    if visible is not None:
+        e = e * visible
+    return e.sum(-1) * lights.power
+
+
 def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, scene=None,
                visible: torch.Tensor | None = None, samples_per_side: int = 3, penumbra_samples_per_side: int = 16,
                progress: bool | None = None, per_light: bool = False) -> torch.Tensor:
@@ -112,11 +123,8 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
     samples, weights = light_sample_points(lights, samples_per_side)
     out = []
     for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
-        cos_s, cos_c, r2 = _geometry(points[a:b], normals[a:b], samples, lights.normal)
-        e = cos_s * cos_c / (math.pi * r2 * r2) * weights
-        if visible is not None:
-            e = e * visible[a:b]
-        out.append(e.sum(-1) * lights.power)
+        out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights,
+                                   None if visible is None else visible[a:b]))
     if not out:
         return points.new_zeros((0, len(lights)) if per_light else (0,))
     e = torch.cat(out)

@@ -19,7 +19,7 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 
-from torchlight.direct import irradiance, visibility
+from torchlight.direct import irradiance, light_sample_points, node_irradiance, visibility
 from torchlight.errors import TorchlightError
 from torchlight.extract import Peaks, find_peaks, merge_peaks, smooth_votes
 from torchlight.lights import DEFAULT_SIZE, Lights
@@ -142,10 +142,12 @@ class _Pipeline:
         return _lights_from(position, plane, self.scene, self.p.power, self.p.light_size,
                             torch.zeros(n, device=position.device))
 
-    def simulate(self, position, plane) -> torch.Tensor:
-        """``[S]`` irradiance of one light at the vote points (area form, shadows)."""
+    def simulate(self, position, plane, *, quick: bool = False) -> torch.Tensor:
+        """``[S]`` irradiance of one light at the vote points, with shadows: the area form, or with
+        ``quick`` the point form (a ninth of the rays; enough to judge a candidate)."""
         return irradiance(self.points.position, self.points.normal, self.light(position[None], plane[None]),
-                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False)
+                          scene=self.scene, samples_per_side=1 if quick else self.p.samples_per_side,
+                          progress=False)
 
     def vote(self, values, weights_mask, allowed_planes=None):
         pts = self.points
@@ -271,9 +273,7 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
     run = _Pipeline(scene, points, params, progress)
     everyone = torch.ones(len(points), dtype=torch.bool, device=scene.device)
 
-    t = time.perf_counter()
     first_votes = run.vote(run.target, everyone)
-    timings["first vote"] = time.perf_counter() - t
     first = run.peaks(first_votes, threshold=0.0)
     if len(first) == 0:
         raise TorchlightError("no vote cluster at all: no plane can hold a light of this power that gives the "
@@ -290,6 +290,7 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
     else:
         peaks = first
         t = time.perf_counter()
+        voting_before = sum(run.stats.seconds.values()) + run.timings["extraction"]
         for number in range(1, params.passes + 1):
             if number > 1:
                 for k in range(len(run.position)):  # re-fit every light on its local votes
@@ -305,9 +306,8 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
                     continue  # an existing light seen again
                 if any(float((pos - q).norm()) < params.min_separation for q in accepted_now):
                     continue  # let the next pass, on the residual, decide
-                light_e = run.simulate(pos, peaks.plane[k])
-                if run.consistent(light_e):
-                    run.accept(pos, peaks.plane[k], peaks.strength[k], light_e)
+                if run.consistent(run.simulate(pos, peaks.plane[k], quick=True)):
+                    run.accept(pos, peaks.plane[k], peaks.strength[k], run.simulate(pos, peaks.plane[k]))
                     accepted_now.append(pos)
             if not accepted_now:  # before giving up, split lights that explain too little around them
                 split = [k for k in range(len(run.position)) if len(run.position) < params.max_lights
@@ -316,7 +316,10 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
             history.append({"pass": number, "peaks": len(peaks), "accepted": len(accepted_now)})
             if not accepted_now:
                 break
-        timings["residual passes"] = time.perf_counter() - t - run.timings["extraction"]
+        # What the passes cost beyond voting and extraction (counted in their own stages): simulating
+        # candidate lights, re-fitting, splitting.
+        voting_after = sum(run.stats.seconds.values()) + run.timings["extraction"]
+        timings["residual passes"] = time.perf_counter() - t - (voting_after - voting_before)
     timings["extraction"] = run.timings["extraction"]
 
     lights = _lights_from(run.position, run.plane, scene, params.power, params.light_size, run.strength)
@@ -339,34 +342,57 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
 
 
 def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values: torch.Tensor, lights: Lights, *,
-                     samples_per_side: int = 3, iterations: int = 30, max_shift: float = 0.5) -> Lights:
+                     samples_per_side: int = 3, iterations: int = 10, max_shift: float = 0.5) -> Lights:
     """Joint least squares: moves every light within its plane (at most ``max_shift`` m) so the simulated
-    irradiance at ``points`` ``[N, 3]`` (normals ``[N, 3]``) best matches ``values`` ``[N]``; visibility
-    is held at the start positions."""
+    irradiance at ``points`` ``[N, 3]`` (normals ``[N, 3]``) best matches ``values`` ``[N]``.
+
+    Levenberg–Marquardt on the forward model, visibility held at the start positions. Each light's two
+    in-plane shifts move only its own contribution, so giving every (point, light) pair its own copy of
+    the shift makes one autograd backward pass return the whole Jacobian ``[N, L, 2]``.
+    """
     planes = scene.planes
     u, v = planes.u[lights.plane], planes.v[lights.plane]
     visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
+    # Points no light reaches add a constant to the loss: leave them out of the iterations.
+    seen = visible.flatten(1).any(1)
+    points, normals, values, visible = points[seen], normals[seen], values[seen], visible[seen]
     start = lights.position.detach()
-    shift = torch.zeros(len(lights), 2, dtype=start.dtype, device=start.device, requires_grad=True)
-    scale = values.norm().clamp_min(1e-30)
+    count, n = len(lights), len(values)
+    unit = Lights(torch.zeros_like(start), lights.normal, lights.power, torch.ones_like(lights.size))
+    offsets, weights = light_sample_points(unit, samples_per_side)
+    nodes = start[:, None] + lights.size[:, None, None] * offsets  # [L, K, 3] at the start positions
 
-    def moved(s):
-        s = max_shift * torch.tanh(s / max_shift)
-        return start + s[:, :1] * u + s[:, 1:] * v
+    def contributions(shift):  # shift [L, 2] or per point [N, L, 2] -> [N, L]
+        moved = shift[..., :1] * u + shift[..., 1:] * v  # [(N,) L, 3]
+        samples = nodes + moved[..., None, :]
+        return node_irradiance(points, normals, samples, weights, lights, visible)
 
-    optimizer = torch.optim.LBFGS([shift], max_iter=iterations, line_search_fn="strong_wolfe")
+    def with_jacobian(shift):
+        per_point = shift.detach()[None].expand(n, count, 2).clone().requires_grad_(True)
+        e = contributions(per_point)
+        (jac,) = torch.autograd.grad(e.sum(), per_point)
+        return e.detach(), jac
 
-    def closure():
-        optimizer.zero_grad()
-        model = irradiance(points, normals, Lights(moved(shift), lights.normal, lights.power, lights.size),
-                           visible=visible, samples_per_side=samples_per_side)
-        loss = ((model - values) / scale).pow(2).sum()
-        loss.backward()
-        return loss
-
-    optimizer.step(closure)
-    with torch.no_grad():
-        position = moved(shift)
+    shift = torch.zeros(count, 2, dtype=start.dtype, device=start.device)
+    damping = 1e-3
+    residual = contributions(shift).sum(1) - values
+    for _ in range(iterations):
+        _, jac = with_jacobian(shift)
+        J = jac.reshape(n, 2 * count).double()
+        A, g = J.T @ J, J.T @ residual.double()
+        A = A + damping * torch.diag(A.diagonal().clamp_min(1e-12))
+        step = torch.linalg.solve(A, -g).reshape(count, 2).to(shift)
+        trial = (shift + step).clamp(-max_shift, max_shift)
+        with torch.no_grad():
+            trial_residual = contributions(trial).sum(1) - values
+        old, new = float(residual.norm()), float(trial_residual.norm())
+        if new < old:
+            shift, residual, damping = trial, trial_residual, damping / 3
+            if old - new < 1e-4 * old or float(step.abs().max()) < 1e-5:
+                break  # converged: the last step changed the fit by less than 0.01 %
+        else:
+            damping *= 4
+    position = start + shift[:, :1] * u + shift[:, 1:] * v
     return Lights(position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=lights.plane,
                   midair=lights.midair)
 

@@ -52,45 +52,51 @@ CONTOURS = ("exact",)
 
 
 @torch.library.register_fake("torchlight::contour_candidates")
-def _contour_candidates_fake(vote_pos, vote_normal, vote_irradiance, pair_vote, pair_plane, plane_frame, plane_grid,
+def _contour_candidates_fake(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, plane_allowed,
                              texel_mask, texel, power, contour):
     count = torch.library.get_ctx().new_dynamic_size()
-    return pair_vote.new_empty((count,)), pair_vote.new_empty((count,))
+    return vote_plane.new_empty((count,)), vote_plane.new_empty((count,)), vote_plane.new_empty(())
 
 
 def contour_candidates(vote_pos: torch.Tensor, vote_normal: torch.Tensor, vote_irradiance: torch.Tensor,
-                       pair_vote: torch.Tensor, pair_plane: torch.Tensor, plane_frame: torch.Tensor,
-                       plane_grid: torch.Tensor, texel_mask: torch.Tensor, *, texel: float, power: float,
-                       contour: str = "exact") -> tuple[torch.Tensor, torch.Tensor]:
-    """Texels crossed by the iso-irradiance contour of each (vote point, plane) pair.
+                       vote_plane: torch.Tensor, plane_frame: torch.Tensor, plane_grid: torch.Tensor,
+                       texel_mask: torch.Tensor, *, texel: float, power: float, plane_allowed: torch.Tensor | None = None,
+                       contour: str = "exact") -> tuple[torch.Tensor, torch.Tensor, int]:
+    """Texels crossed by the iso-irradiance contour of every vote point on every other plane.
 
     Vote point s with target E_s votes for texel x of plane P when ``E(s, ·) − E_s`` (paper eq. 2, a
-    light of power ``power`` on P) changes sign over x's four corners (``contour="exact"``).
+    light of power ``power`` on P) changes sign over x's four corners (``contour="exact"``). The kernel
+    culls (vote, plane) pairs first: the vote's own plane, planes behind the vote's tangent plane, planes
+    the vote is behind, and empty contours (closed-form maximum, DESIGN.md §2.2).
 
     Args:
         vote_pos, vote_normal: ``[S, 3]`` vote points (metres) and unit normals.
-        vote_irradiance: ``[S]`` target E_s (W/m²).
-        pair_vote, pair_plane: ``[M]`` int64 (vote, plane) pairs to rasterize (already culled).
+        vote_irradiance: ``[S]`` target E_s (W/m²); points with E_s <= 0 cast no votes.
+        vote_plane: ``[S]`` int64 each vote's own plane.
         plane_frame: ``[P, 4, 3]`` origin, u, v, normal per plane.
         plane_grid: ``[P, 4]`` int64 atlas (row0, col0, rows, cols) per plane.
         texel_mask: ``[H, W]`` bool, texels that may receive votes.
         texel: texel size (m); power: standard light power (W).
+        plane_allowed: ``[P]`` bool, planes that may receive votes (default all).
 
     Returns:
-        ``(pair_index [K], texel_index [K])`` int64: the pair and the flat atlas texel ``row·W + col``,
-        ordered by pair, then row, then column.
+        ``(vote_index [K], texel_index [K], pairs)``: the vote and the flat atlas texel ``row·W + col`` of
+        every candidate, ordered by vote, plane, row, column; and the number of pairs left after culling.
     """
     if contour not in CONTOURS:
         raise ValueError(f"contour must be one of {CONTOURS}, got {contour!r}")
     device = vote_pos.device
+    if plane_allowed is None:
+        plane_allowed = torch.ones(plane_frame.shape[0], dtype=torch.bool, device=device)
     # Until a device has its own kernel, run there on the CPU kernel (a host round trip).
     run_on = device if has_kernel("contour_candidates", device) else torch.device("cpu")
     f32 = lambda t: t.to(device=run_on, dtype=torch.float32).contiguous()  # noqa: E731
     i64 = lambda t: t.to(device=run_on, dtype=torch.int64)  # noqa: E731
-    pair, texel_index = torch.ops.torchlight.contour_candidates(
-        f32(vote_pos), f32(vote_normal), f32(vote_irradiance), i64(pair_vote), i64(pair_plane), f32(plane_frame),
-        i64(plane_grid), texel_mask.to(device=run_on, dtype=torch.bool), float(texel), float(power), contour)
-    return pair.to(device), texel_index.to(device)
+    b8 = lambda t: t.to(device=run_on, dtype=torch.bool)  # noqa: E731
+    vote, texel_index, pairs = torch.ops.torchlight.contour_candidates(
+        f32(vote_pos), f32(vote_normal), f32(vote_irradiance), i64(vote_plane), f32(plane_frame), i64(plane_grid),
+        b8(plane_allowed), b8(texel_mask), float(texel), float(power), contour)
+    return vote.to(device), texel_index.to(device), int(pairs)
 
 
 def has_kernel(op: str, device: torch.device) -> bool:

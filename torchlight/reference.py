@@ -54,30 +54,35 @@ def point_irradiance_reference(s, n_s, c, n_c):
     return torch.where(lit, cos_s * cos_c / (torch.pi * r2.clamp_min(1e-24) ** 2), torch.zeros((), dtype=d.dtype))
 
 
-def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, pair_vote, pair_plane, plane_frame,
-                                 plane_grid, texel_mask, *, texel, power, contour="exact"):
-    """Same function as :func:`torchlight.ops.contour_candidates`: every corner of every plane evaluated
-    in float64, no bounding box, no culling shortcuts."""
+def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
+                                 texel_mask, *, texel, power, plane_allowed=None, contour="exact"):
+    """Same function as :func:`torchlight.ops.contour_candidates` (without the pair count): every corner
+    of every plane evaluated in float64, no culling, no bounding boxes."""
     assert contour == "exact"
     W = texel_mask.shape[1]
-    pairs, texels = [], []
-    for m, (sv, p) in enumerate(zip(pair_vote.tolist(), pair_plane.tolist())):
-        s, n_s = vote_pos[sv].double(), vote_normal[sv].double()
-        origin, u, v, n_c = plane_frame[p].double()
-        row0, col0, rows, cols = plane_grid[p].tolist()
-        if ((s - origin) * n_c).sum() <= 0:  # a light on the plane emits only to its front
+    P = plane_frame.shape[0]
+    allowed = torch.ones(P, dtype=torch.bool) if plane_allowed is None else plane_allowed
+    votes, texels = [], []
+    for sv in range(vote_pos.shape[0]):
+        s, n_s, e_s = vote_pos[sv].double(), vote_normal[sv].double(), float(vote_irradiance[sv])
+        if e_s <= 0:
             continue
-        jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64), torch.arange(cols + 1, dtype=torch.float64),
-                                indexing="ij")
-        corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
-        f = power * point_irradiance_reference(s, n_s, corners, n_c) - float(vote_irradiance[sv])
-        inside = (f >= 0).to(torch.int64)
-        count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
-        rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
-        flat = (row0 + rr) * W + (col0 + cc)
-        flat = flat[texel_mask.reshape(-1)[flat]]
-        pairs.append(torch.full_like(flat, m))
-        texels.append(flat)
-    if not pairs:
+        for p in range(P):
+            if p == int(vote_plane[sv]) or not bool(allowed[p]):
+                continue
+            origin, u, v, n_c = plane_frame[p].double()
+            row0, col0, rows, cols = plane_grid[p].tolist()
+            jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64),
+                                    torch.arange(cols + 1, dtype=torch.float64), indexing="ij")
+            corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
+            f = power * point_irradiance_reference(s, n_s, corners, n_c) - e_s
+            inside = (f >= 0).to(torch.int64)
+            count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
+            rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
+            flat = (row0 + rr) * W + (col0 + cc)
+            flat = flat[texel_mask.reshape(-1)[flat]]
+            votes.append(torch.full_like(flat, sv))
+            texels.append(flat)
+    if not votes:
         return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
-    return torch.cat(pairs), torch.cat(texels)
+    return torch.cat(votes), torch.cat(texels)

@@ -12,8 +12,8 @@ from torchlight.errors import TorchlightError
 
 # Disc radius r = DISC_CONSTANT / sqrt(density): with OVERSAMPLE candidates per wanted point, dart
 # elimination then keeps about `density` points per m² (measured in tests/test_sampling.py).
-DISC_CONSTANT = 0.71
-OVERSAMPLE = 6
+DISC_CONSTANT = 0.68
+OVERSAMPLE = 4
 
 
 @dataclass

@@ -105,6 +105,21 @@ def office(cell: float = 0.5) -> BuiltinScene:
     return BuiltinScene("office", b.build(), lights, "8 x 6 x 3 m office, 4 desks, partition wall, 5 lights")
 
 
+def office_light_sets() -> dict[str, Lights]:
+    """Known light sets for round trips in :func:`office`: 1, 4 and 8 lights of 100 W on the ceiling and
+    on walls, some closer than 1.5 m to each other, and 3 pendants 0.7 m below the ceiling, 1.2 m apart
+    (for a mid-air plane at 2.3 m)."""
+    walls = lambda pos, normals: Lights.create(pos, normals, 100.0, 0.2)  # noqa: E731
+    return {
+        "1 light": _ceiling_lights([[2.3, 2.1]], 3.0),
+        "4 lights": _cat(_ceiling_lights([[1.5, 1.5], [2.7, 1.5], [6.5, 4.0]], 3.0),
+                         walls([[8.0, 2.0, 2.0]], [-1.0, 0.0, 0.0])),
+        "8 lights": _cat(_ceiling_lights([[1.2, 1.2], [2.4, 1.4], [1.8, 4.8], [3.0, 4.6], [6.0, 1.5], [7.0, 4.5]], 3.0),
+                         walls([[0.0, 3.0, 2.2], [5.0, 6.0, 2.0]], [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])),
+        "3 pendants": _ceiling_lights([[2.8, 3.0], [4.0, 3.0], [5.2, 3.0]], 2.3),
+    }
+
+
 def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3.0, corridor: float = 2.0,
              furniture: int = 36, lights_per_room: int = 1, cell: float = 0.5, seed: int = 0) -> BuiltinScene:
     """A building floor: ``rooms_y`` rows of ``rooms_x`` rooms with corridors between the rows, walls with

@@ -1,4 +1,4 @@
-"""Casting votes: cull (vote point, plane) pairs, rasterize contours, test visibility, accumulate.
+"""Casting votes: cull (vote point, plane) pairs and rasterize contours (one op), test visibility, accumulate.
 
 Every vote point s with target E_s votes for the texels where a standard light would give it exactly
 E_s (paper §4.1), as far as the segment s → texel is unblocked (mid-air planes never block).
@@ -27,7 +27,7 @@ class VoteStats:
     pairs: int = 0
     candidates: int = 0
     rays: int = 0
-    seconds: dict = field(default_factory=lambda: {"culling": 0.0, "contour raster": 0.0, "visibility": 0.0,
+    seconds: dict = field(default_factory=lambda: {"culling + contour raster": 0.0, "visibility": 0.0,
                                                     "accumulation": 0.0})
 
     def add(self, other: "VoteStats") -> None:
@@ -46,27 +46,6 @@ def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch
     lit = vq * sin_a + cos_a
     e = lit / (1 + vq**2) ** 2
     return torch.where((denominator > 0) & (lit > 0), e, torch.zeros_like(e))
-
-
-def candidate_pairs(position, normal, own_plane, irradiance, planes, plane_corners, power, allowed=None):
-    """(vote, plane) pairs worth rasterizing: ``([M] vote, [M] plane)`` int64.
-
-    A pair is culled when the plane is the vote's own, when the whole plane (its bounding rectangle) is
-    behind the vote's tangent plane, when the vote is behind the plane (lights emit to their front),
-    or when the closed-form maximum says the contour is empty; ``allowed`` ([P] bool) limits the planes.
-    """
-    rel = position[:, None, :] - planes.origin[None]  # [S, P, 3]
-    h = (rel * planes.normal[None]).sum(-1)
-    front = ((plane_corners[None] - position[:, None, None, :]) * normal[:, None, None, :]).sum(-1).amax(-1) > 0
-    cos_a = -(normal @ planes.normal.T)
-    sin_a = torch.sqrt(torch.clamp(1 - cos_a**2, min=0))
-    e_s = irradiance[:, None] * math.pi * h**2 / power
-    keep = (h > SURFACE_OFFSET) & front & (e_s < max_normalised_irradiance(cos_a, sin_a))
-    keep &= own_plane[:, None] != torch.arange(planes.origin.shape[0], device=position.device)[None]
-    if allowed is not None:
-        keep &= allowed[None]
-    vote, plane = torch.nonzero(keep, as_tuple=True)
-    return vote, plane
 
 
 def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
@@ -90,10 +69,6 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
     votes = torch.zeros(H * W, dtype=torch.float32, device=device)
     frame = torch.stack([planes.origin, planes.u, planes.v, planes.normal], 1)
     grid = torch.cat([atlas.offset, atlas.shape], 1).to(device)
-    extent = planes.extent
-    corners = torch.stack([planes.origin, planes.origin + extent[:, :1] * planes.u,
-                           planes.origin + extent[:, 1:] * planes.v,
-                           planes.origin + extent[:, :1] * planes.u + extent[:, 1:] * planes.v], 1)
     centre = atlas.centre.reshape(-1, 3)
     texel_normal = atlas.normal.reshape(-1, 3)
     stats = VoteStats(vote_points=int(position.shape[0]))
@@ -103,17 +78,14 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
     for a in tqdm(chunks, desc="voting", unit="chunk", disable=not show, leave=False):
         b = min(count, a + CHUNK_VOTES)
         t = time.perf_counter()
-        pv, pp = candidate_pairs(position[a:b], normal[a:b], own_plane[a:b], irradiance[a:b], planes, corners, power,
-                                 allowed_planes)
-        stats.pairs += int(pv.shape[0])
-        stats.seconds["culling"] += time.perf_counter() - t
+        vote, texel, pairs = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b], frame, grid,
+                                                atlas.mask, texel=atlas.texel, power=power,
+                                                plane_allowed=allowed_planes, contour=contour)
+        vote = vote + a
+        stats.pairs += pairs
+        stats.candidates += int(vote.shape[0])
+        stats.seconds["culling + contour raster"] += time.perf_counter() - t
         t = time.perf_counter()
-        pair, texel = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], pv, pp, frame, grid, atlas.mask,
-                                         texel=atlas.texel, power=power, contour=contour)
-        stats.candidates += int(pair.shape[0])
-        stats.seconds["contour raster"] += time.perf_counter() - t
-        t = time.perf_counter()
-        vote = pv[pair] + a
         start = position[vote] + SURFACE_OFFSET * normal[vote]
         end = centre[texel] + SURFACE_OFFSET * texel_normal[texel]
         visible = segments_visible(scene.raycaster, start, end)

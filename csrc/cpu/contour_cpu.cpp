@@ -1,8 +1,10 @@
-// CPU kernel of torchlight::contour_candidates: the (vote, texel) pairs on exact iso-irradiance contours.
+// CPU kernel of torchlight::contour_candidates: (vote, texel) pairs on exact iso-irradiance contours.
 #include <ATen/Parallel.h>
 #include <torch/library.h>
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cmath>
 #include <string>
 #include <vector>
 
@@ -11,6 +13,9 @@
 namespace torchlight {
 
 namespace {
+
+// Bounding boxes with more corners than this are rasterized by the row march, smaller ones densely.
+constexpr int64_t kDenseCorners = 400;
 
 void check_float(const at::Tensor& t, const char* name, std::initializer_list<int64_t> shape) {
   TORCH_CHECK(t.scalar_type() == at::kFloat, "contour_candidates: ", name, " must be float32, got ", t.scalar_type());
@@ -24,109 +29,282 @@ void check_float(const at::Tensor& t, const char* name, std::initializer_list<in
   }
 }
 
+
+// Inputs of one (vote, plane) pair that the row march needs.
+struct PairGeometry {
+  Vec3 s, n_s, origin, u, v, n_c;
+  double e_target, power, texel;
+  double foot_x, foot_y, radius;  // radius bound around the foot point, metres
+  double lit0, lit_x, lit_y;      // cos_s > 0  <=>  lit0 + x·lit_x + y·lit_y > 0 (plane coordinates)
+};
+
+// Contour value at corner (i, j) of the plane's grid; corners outside the radius bound or behind the
+// receiver are outside the contour for certain, so eq. 2 is not evaluated there.
+inline double corner_value(const PairGeometry& g, int64_t i, int64_t j) {
+  const double x = i * g.texel, y = j * g.texel, dx = x - g.foot_x, dy = y - g.foot_y;
+  if (dx * dx + dy * dy > g.radius * g.radius || g.lit0 + x * g.lit_x + y * g.lit_y <= 0.0) return -1.0;
+  return contour_value(g.s, g.n_s, g.e_target, g.power, g.origin, g.u, g.v, g.n_c, x, y);
+}
+
+// Largest contour value on corner row j between columns lo and hi (metres lo·t .. hi·t), by golden
+// section on the lit part of the row. E is quasi-concave there (every level set {E >= E_s} is convex),
+// so the search is sound. Returns the column (corner index, possibly fractional) of the maximum.
+inline double row_argmax(const PairGeometry& g, int64_t j, int64_t lo, int64_t hi, double* best) {
+  const double y = j * g.texel;
+  double a = lo * g.texel, b = hi * g.texel;
+  if (g.lit_x != 0.0) {  // keep the lit half-line only
+    const double edge = -(g.lit0 + y * g.lit_y) / g.lit_x;
+    if (g.lit_x > 0.0) a = std::max(a, edge); else b = std::min(b, edge);
+  } else if (g.lit0 + y * g.lit_y <= 0.0) {
+    *best = -1.0;
+    return lo;
+  }
+  if (a > b) {
+    *best = -1.0;
+    return lo;
+  }
+  const double r = 0.6180339887498949;
+  double c = b - r * (b - a), d = a + r * (b - a);
+  auto f = [&](double x) { return contour_value(g.s, g.n_s, g.e_target, g.power, g.origin, g.u, g.v, g.n_c, x, y); };
+  double fc = f(c), fd = f(d);
+  for (int it = 0; it < 60 && b - a > 1e-9 * g.texel; ++it) {
+    if (fc > fd) { b = d; d = c; fd = fc; c = b - r * (b - a); fc = f(c); }
+    else { a = c; c = d; fc = fd; d = a + r * (b - a); fd = f(d); }
+  }
+  const double x = 0.5 * (a + b);
+  *best = f(x);
+  return x / g.texel;
+}
+
+// The inside corners [*a, *b] of row j (an interval: the region is convex), found by marching from the
+// neighbouring row's interval [hint_a, hint_b]; with no usable hint, from the row's maximum.
+// Returns false when the row has no inside corner; *continues says whether the continuous region
+// still meets this row (so rows beyond it may have inside corners).
+inline bool row_interval(const PairGeometry& g, int64_t j, int64_t i0, int64_t i1, int64_t hint_a, int64_t hint_b,
+                         int64_t* a, int64_t* b, bool* continues) {
+  auto in = [&](int64_t i) { return corner_value(g, i, j) >= 0.0; };
+  int64_t k = -1;
+  if (hint_a <= hint_b) {
+    for (int64_t i = std::max(hint_a, i0); i <= std::min(hint_b, i1); ++i) {
+      if (in(i)) { k = i; break; }
+    }
+  }
+  *continues = true;
+  if (k < 0) {
+    double best;
+    const double x = row_argmax(g, j, i0, i1, &best);
+    if (best < 0.0) {
+      *continues = false;
+      return false;
+    }
+    const int64_t f = std::max(i0, std::min(i1, (int64_t)std::floor(x))), c = std::min(i1, f + 1);
+    if (in(f)) k = f; else if (in(c)) k = c;
+    if (k < 0) return false;  // the region crosses this row between two corners
+  }
+  int64_t lo = k, hi = k;
+  while (lo - 1 >= i0 && in(lo - 1)) --lo;
+  int64_t start = (hint_a <= hint_b) ? std::min(std::max(hint_b, k), i1) : k;
+  if (start > k && in(start)) {
+    hi = start;
+    while (hi + 1 <= i1 && in(hi + 1)) ++hi;
+  } else {
+    // the right end lies between k and start
+    int64_t m = start;
+    while (m > k && !in(m)) --m;
+    hi = m;
+    while (hi + 1 <= i1 && in(hi + 1)) ++hi;
+  }
+  *a = lo;
+  *b = hi;
+  return true;
+}
+
+
+// Row march over one pair: the inside interval of every corner row in [j0, j1], rows visited outward
+// from row js, each found from its neighbour's interval. Cost grows with the contour's length, not
+// its area. Empty intervals have a > b. Returns false if no row from js finds the region (the caller
+// then scans densely).
+inline bool march_rows(const PairGeometry& g, int64_t i0, int64_t i1, int64_t j0, int64_t j1, int64_t js,
+                       std::vector<int64_t>& a, std::vector<int64_t>& b) {
+  const int64_t rows = j1 - j0 + 1;
+  a.assign(rows, 1);
+  b.assign(rows, 0);
+  bool cont;
+  if (!row_interval(g, js, i0, i1, 1, 0, &a[js - j0], &b[js - j0], &cont)) return false;
+  for (int step : {-1, 1}) {
+    int64_t ha = a[js - j0], hb = b[js - j0];
+    for (int64_t j = js + step; j >= j0 && j <= j1; j += step) {
+      int64_t ra, rb;
+      if (row_interval(g, j, i0, i1, ha, hb, &ra, &rb, &cont)) {
+        a[j - j0] = ra;
+        b[j - j0] = rb;
+        ha = ra;
+        hb = rb;
+      } else if (!cont) {
+        break;  // the convex region has ended in this direction
+      }  // else: the region passes between corners here; keep the last interval as the hint
+    }
+  }
+  return true;
+}
+
+// Texels of texel row j (between corner rows j and j + 1) whose corners straddle the contour, given
+// both rows' inside intervals, in increasing column order. Only texels next to an interval end, or
+// over corners whose inside-ness differs between the rows, can qualify.
+template <typename Emit>
+inline void emit_row(int64_t j, int64_t a0, int64_t b0, int64_t a1, int64_t b1, int64_t i0, int64_t i1,
+                     std::vector<int64_t>& cand, Emit emit) {
+  cand.clear();
+  const bool e0 = a0 <= b0, e1 = a1 <= b1;
+  if (!e0 && !e1) return;
+  auto add_corner = [&](int64_t k) { cand.push_back(k - 1); cand.push_back(k); };  // both texels at corner k
+  const bool overlap = e0 && e1 && a0 <= b1 && a1 <= b0;
+  if (overlap) {
+    for (int64_t k = std::min(a0, a1); k <= std::max(a0, a1); ++k) add_corner(k);
+    for (int64_t k = std::min(b0, b1); k <= std::max(b0, b1); ++k) add_corner(k);
+  } else {
+    if (e0) for (int64_t k = a0; k <= b0; ++k) add_corner(k);
+    if (e1) for (int64_t k = a1; k <= b1; ++k) add_corner(k);
+  }
+  std::sort(cand.begin(), cand.end());
+  cand.erase(std::unique(cand.begin(), cand.end()), cand.end());
+  auto in0 = [&](int64_t k) { return e0 && a0 <= k && k <= b0; };
+  auto in1 = [&](int64_t k) { return e1 && a1 <= k && k <= b1; };
+  for (int64_t i : cand) {
+    if (i < i0 || i >= i1) continue;
+    const int inside = in0(i) + in0(i + 1) + in1(i) + in1(i + 1);
+    if (inside > 0 && inside < 4) emit(i, j);
+  }
+}
+
 }  // namespace
 
 void check_contour_inputs(const at::Tensor& vote_pos, const at::Tensor& vote_normal, const at::Tensor& vote_irradiance,
-                          const at::Tensor& pair_vote, const at::Tensor& pair_plane, const at::Tensor& plane_frame,
-                          const at::Tensor& plane_grid, const at::Tensor& texel_mask, double texel, double power,
+                          const at::Tensor& vote_plane, const at::Tensor& plane_frame, const at::Tensor& plane_grid,
+                          const at::Tensor& plane_allowed, const at::Tensor& texel_mask, double texel, double power,
                           const std::string& contour, c10::DeviceType device) {
   const int64_t S = vote_pos.size(0), P = plane_frame.size(0);
   check_float(vote_pos, "vote_pos", {-1, 3});
   check_float(vote_normal, "vote_normal", {S, 3});
   check_float(vote_irradiance, "vote_irradiance", {S});
   check_float(plane_frame, "plane_frame", {-1, 4, 3});
-  TORCH_CHECK(pair_vote.scalar_type() == at::kLong && pair_plane.scalar_type() == at::kLong && pair_vote.dim() == 1 &&
-                  pair_plane.sizes() == pair_vote.sizes(),
-              "contour_candidates: pair_vote and pair_plane must be int64 [M]");
+  TORCH_CHECK(vote_plane.scalar_type() == at::kLong && vote_plane.dim() == 1 && vote_plane.size(0) == S,
+              "contour_candidates: vote_plane must be int64 [S]");
   TORCH_CHECK(plane_grid.scalar_type() == at::kLong && plane_grid.dim() == 2 && plane_grid.size(0) == P &&
                   plane_grid.size(1) == 4,
               "contour_candidates: plane_grid must be int64 [P, 4] (row0, col0, rows, cols)");
-  TORCH_CHECK(texel_mask.scalar_type() == at::kBool && texel_mask.dim() == 2, "contour_candidates: texel_mask must be bool [H, W]");
+  TORCH_CHECK(plane_allowed.scalar_type() == at::kBool && plane_allowed.dim() == 1 && plane_allowed.size(0) == P,
+              "contour_candidates: plane_allowed must be bool [P]");
+  TORCH_CHECK(texel_mask.scalar_type() == at::kBool && texel_mask.dim() == 2,
+              "contour_candidates: texel_mask must be bool [H, W]");
   TORCH_CHECK(texel > 0 && power > 0, "contour_candidates: texel and power must be positive");
-  TORCH_CHECK(contour == "exact", "contour_candidates: contour='", contour,
-              "' is not implemented; available: 'exact'");
-  for (const at::Tensor* t : {&vote_pos, &vote_normal, &vote_irradiance, &pair_vote, &pair_plane, &plane_frame,
-                              &plane_grid, &texel_mask}) {
+  TORCH_CHECK(contour == "exact", "contour_candidates: contour='", contour, "' is not implemented; available: 'exact'");
+  for (const at::Tensor* t : {&vote_pos, &vote_normal, &vote_irradiance, &vote_plane, &plane_frame, &plane_grid,
+                              &plane_allowed, &texel_mask}) {
     TORCH_CHECK(t->device().type() == device, "contour_candidates: all inputs must be on ", device);
   }
-  (void)S;
 }
 
-std::tuple<at::Tensor, at::Tensor> contour_candidates_cpu(const at::Tensor& vote_pos_in, const at::Tensor& vote_normal_in,
-                                                          const at::Tensor& vote_irradiance_in, const at::Tensor& pair_vote_in,
-                                                          const at::Tensor& pair_plane_in, const at::Tensor& plane_frame_in,
-                                                          const at::Tensor& plane_grid_in, const at::Tensor& texel_mask_in,
-                                                          double texel, double power, c10::string_view contour) {
-  check_contour_inputs(vote_pos_in, vote_normal_in, vote_irradiance_in, pair_vote_in, pair_plane_in, plane_frame_in,
-                       plane_grid_in, texel_mask_in, texel, power, std::string(contour), c10::DeviceType::CPU);
+std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
+    const at::Tensor& vote_pos_in, const at::Tensor& vote_normal_in, const at::Tensor& vote_irradiance_in,
+    const at::Tensor& vote_plane_in, const at::Tensor& plane_frame_in, const at::Tensor& plane_grid_in,
+    const at::Tensor& plane_allowed_in, const at::Tensor& texel_mask_in, double texel, double power,
+    c10::string_view contour) {
+  check_contour_inputs(vote_pos_in, vote_normal_in, vote_irradiance_in, vote_plane_in, plane_frame_in, plane_grid_in,
+                       plane_allowed_in, texel_mask_in, texel, power, std::string(contour), c10::DeviceType::CPU);
   const at::Tensor vote_pos = vote_pos_in.contiguous(), vote_normal = vote_normal_in.contiguous();
-  const at::Tensor vote_irr = vote_irradiance_in.contiguous(), pair_vote = pair_vote_in.contiguous();
-  const at::Tensor pair_plane = pair_plane_in.contiguous(), plane_frame = plane_frame_in.contiguous();
-  const at::Tensor plane_grid = plane_grid_in.contiguous(), texel_mask = texel_mask_in.contiguous();
-  const int64_t M = pair_vote.size(0), S = vote_pos.size(0), P = plane_frame.size(0);
-  const int64_t W = texel_mask.size(1);
+  const at::Tensor vote_irr = vote_irradiance_in.contiguous(), vote_plane = vote_plane_in.contiguous();
+  const at::Tensor plane_frame = plane_frame_in.contiguous(), plane_grid = plane_grid_in.contiguous();
+  const at::Tensor plane_allowed = plane_allowed_in.contiguous(), texel_mask = texel_mask_in.contiguous();
+  const int64_t S = vote_pos.size(0), P = plane_frame.size(0), W = texel_mask.size(1);
   const float* pos = vote_pos.data_ptr<float>();
   const float* nrm = vote_normal.data_ptr<float>();
   const float* irr = vote_irr.data_ptr<float>();
-  const int64_t* pv = pair_vote.data_ptr<int64_t>();
-  const int64_t* pp = pair_plane.data_ptr<int64_t>();
+  const int64_t* own = vote_plane.data_ptr<int64_t>();
   const float* frame = plane_frame.data_ptr<float>();
   const int64_t* grid = plane_grid.data_ptr<int64_t>();
+  const bool* allowed = plane_allowed.data_ptr<bool>();
   const bool* mask = texel_mask.data_ptr<bool>();
 
-  // Fixed blocks of pairs, each with its own output, concatenated in block order: the result does not
+  // Fixed blocks of votes, each with its own output, concatenated in block order: the result does not
   // depend on the number of threads.
-  const int64_t block = 256;
-  const int64_t blocks = (M + block - 1) / block;
-  std::vector<std::vector<int64_t>> out_pair(blocks), out_texel(blocks);
+  const int64_t block = 64;
+  const int64_t blocks = (S + block - 1) / block;
+  std::vector<std::vector<int64_t>> out_vote(blocks), out_texel(blocks);
+  std::vector<int64_t> out_pairs(blocks, 0);
   at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
-    std::vector<double> corner;  // corner values of one pair's bounding box
+    std::vector<double> corner;           // corner values of one pair's bounding box (dense scan)
+    std::vector<int64_t> row_a, row_b, cand;  // row intervals and candidate texels (row march)
     for (int64_t b = b0; b < b1; ++b) {
-      for (int64_t m = b * block; m < std::min(M, (b + 1) * block); ++m) {
-        const int64_t sv = pv[m], p = pp[m];
-        TORCH_CHECK(sv >= 0 && sv < S && p >= 0 && p < P, "contour_candidates: pair ", m, " refers to vote ", sv,
-                    " / plane ", p, " out of range");
+      for (int64_t sv = b * block; sv < std::min(S, (b + 1) * block); ++sv) {
         const Vec3 s = make_vec3(pos + 3 * sv), n_s = make_vec3(nrm + 3 * sv);
         const double e_t = irr[sv];
-        const float* f = frame + 12 * p;
-        const Vec3 origin = make_vec3(f), u = make_vec3(f + 3), v = make_vec3(f + 6), n_c = make_vec3(f + 9);
-        const PairFrame pf = pair_frame(s, n_s, e_t, power, origin, u, v, n_c);
-        if (!contour_possible(pf)) continue;
-        const double radius = contour_radius_bound(pf);
-        const int64_t row0 = grid[4 * p], col0 = grid[4 * p + 1], rows = grid[4 * p + 2], cols = grid[4 * p + 3];
-        int64_t i0, i1, j0, j1;
-        corner_range(pf.foot_x, radius, texel, cols, &i0, &i1);
-        corner_range(pf.foot_y, radius, texel, rows, &j0, &j1);
-        if (i1 <= i0 || j1 <= j0) continue;
-        const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
-        corner.resize(ni * nj);
-        for (int64_t j = 0; j < nj; ++j)
-          for (int64_t i = 0; i < ni; ++i)
-            corner[j * ni + i] = contour_value(s, n_s, e_t, power, origin, u, v, n_c, (i0 + i) * texel, (j0 + j) * texel);
-        for (int64_t j = 0; j + 1 < nj; ++j) {
-          for (int64_t i = 0; i + 1 < ni; ++i) {
-            const double* c = &corner[j * ni + i];
-            if (!sign_changes(c[0], c[1], c[ni], c[ni + 1])) continue;
-            const int64_t flat = (row0 + j0 + j) * W + (col0 + i0 + i);
-            if (!mask[flat]) continue;
-            out_pair[b].push_back(m);
+        if (!(e_t > 0.0)) continue;
+        for (int64_t p = 0; p < P; ++p) {
+          if (p == own[sv] || !allowed[p]) continue;
+          const float* f = frame + 12 * p;
+          const Vec3 origin = make_vec3(f), u = make_vec3(f + 3), v = make_vec3(f + 6), n_c = make_vec3(f + 9);
+          const int64_t row0 = grid[4 * p], col0 = grid[4 * p + 1], rows = grid[4 * p + 2], cols = grid[4 * p + 3];
+          // Culling: the vote behind the plane (lights emit to their front), the plane behind the vote's
+          // tangent plane, or the contour empty by the closed-form maximum.
+          const PairFrame pf = pair_frame(s, n_s, e_t, power, origin, u, v, n_c);
+          if (!contour_possible(pf)) continue;
+          if (!rectangle_in_front(s, n_s, origin, u, v, cols * texel, rows * texel)) continue;
+          const double radius = contour_radius_bound(pf);
+          int64_t i0, i1, j0, j1;
+          corner_range(pf.foot_x, radius, texel, cols, &i0, &i1);
+          corner_range(pf.foot_y, radius, texel, rows, &j0, &j1);
+          if (i1 <= i0 || j1 <= j0) continue;
+          ++out_pairs[b];
+          PairGeometry g{s, n_s, origin, u, v, n_c, e_t, power, texel, pf.foot_x, pf.foot_y, radius,
+                         dot(n_s, sub(origin, s)), dot(n_s, u), dot(n_s, v)};
+          auto emit = [&](int64_t i, int64_t j) {
+            const int64_t flat = (row0 + j) * W + (col0 + i);
+            if (!mask[flat]) return;
+            out_vote[b].push_back(sv);
             out_texel[b].push_back(flat);
+          };
+          const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
+          if (ni * nj > kDenseCorners) {
+            // Start the march on the corner row nearest the brightest point q (DESIGN.md §2.2).
+            const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
+            const double vq = tilt > 1e-12 ? pf.h * max_normalised_irradiance_offset(-dot(n_s, n_c), tilt) : 0.0;
+            const double qy = pf.foot_y + (tilt > 1e-12 ? vq * g.lit_y / tilt : 0.0);
+            const int64_t js = std::max(j0, std::min(j1, (int64_t)std::llround(qy / texel)));
+            if (march_rows(g, i0, i1, j0, j1, js, row_a, row_b)) {
+              for (int64_t j = j0; j < j1; ++j)
+                emit_row(j, row_a[j - j0], row_b[j - j0], row_a[j - j0 + 1], row_b[j - j0 + 1], i0, i1, cand, emit);
+              continue;
+            }
+          }
+          // Small boxes (and the rare pair whose region misses the start row): every corner.
+          corner.resize(ni * nj);
+          for (int64_t j = 0; j < nj; ++j)
+            for (int64_t i = 0; i < ni; ++i) corner[j * ni + i] = corner_value(g, i0 + i, j0 + j);
+          for (int64_t j = 0; j + 1 < nj; ++j) {
+            for (int64_t i = 0; i + 1 < ni; ++i) {
+              const double* c = &corner[j * ni + i];
+              if (sign_changes(c[0], c[1], c[ni], c[ni + 1])) emit(i0 + i, j0 + j);
+            }
           }
         }
       }
     }
   });
-  int64_t total = 0;
-  for (const auto& v : out_pair) total += (int64_t)v.size();
-  at::Tensor pair_index = at::empty({total}, pair_vote.options());
-  at::Tensor texel_index = at::empty({total}, pair_vote.options());
+  int64_t total = 0, pairs = 0;
+  for (int64_t b = 0; b < blocks; ++b) {
+    total += (int64_t)out_vote[b].size();
+    pairs += out_pairs[b];
+  }
+  const auto options = vote_plane.options();
+  at::Tensor vote_index = at::empty({total}, options), texel_index = at::empty({total}, options);
   int64_t at_ = 0;
   for (int64_t b = 0; b < blocks; ++b) {
-    std::copy(out_pair[b].begin(), out_pair[b].end(), pair_index.data_ptr<int64_t>() + at_);
+    std::copy(out_vote[b].begin(), out_vote[b].end(), vote_index.data_ptr<int64_t>() + at_);
     std::copy(out_texel[b].begin(), out_texel[b].end(), texel_index.data_ptr<int64_t>() + at_);
-    at_ += (int64_t)out_pair[b].size();
+    at_ += (int64_t)out_vote[b].size();
   }
-  return {pair_index, texel_index};
+  return {vote_index, texel_index, at::full({}, pairs, options)};
 }
 
 TORCH_LIBRARY_IMPL(torchlight, CPU, m) { m.impl("contour_candidates", &contour_candidates_cpu); }

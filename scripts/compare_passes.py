@@ -1,0 +1,66 @@
+#!/usr/bin/env python
+"""Single pass vs residual voting vs residual voting + refinement, on the office round trips.
+
+    python scripts/compare_passes.py [--json bench_results/compare_passes.json]
+
+Targets are the direct-light simulation of known 100 W lights (torchlight.scenes.office_light_sets);
+found lights are matched one-to-one to the true ones (Hungarian, within 15 cm). Prints a table and
+writes JSON.
+"""
+import argparse
+import json
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+
+from torchlight import scenes
+from torchlight.locate import locate
+from torchlight.scene import Scene
+from torchlight.targets import SimulatedTarget
+
+MODES = {"single pass": dict(passes=1, refine=False), "residual voting": dict(refine=False),
+         "residual + refinement": dict()}
+
+
+def match(truth, found, radius=0.15):
+    from scipy.optimize import linear_sum_assignment  # test dependency: pip install -e .[test]
+
+    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
+    if d.size == 0:
+        return 0.0, 0.0, float("nan")
+    rows, cols = linear_sum_assignment(d)
+    hit = d[rows, cols] <= radius
+    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), float(np.median(d[rows, cols][hit])) if hit.any() else float("nan")
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", default=os.path.join("bench_results", "compare_passes.json"))
+    args = parser.parse_args()
+    rows = []
+    print(f"{'case':<12}{'mode':<24}{'found':>6}{'recall':>8}{'precision':>11}{'median cm':>11}{'time s':>8}")
+    for name, truth in scenes.office_light_sets().items():
+        scene = Scene.from_mesh(scenes.office().mesh)
+        if name == "3 pendants":
+            scene.add_midair_plane(2.3)
+        target = SimulatedTarget(scene, truth)
+        for mode, options in MODES.items():
+            t = time.perf_counter()
+            result = locate(scene, target, 100.0, progress=False, **options)
+            seconds = time.perf_counter() - t
+            recall, precision, median = match(truth, result.lights)
+            rows.append(dict(case=name, mode=mode, found=len(result.lights), recall=recall, precision=precision,
+                             median_m=median, seconds=seconds))
+            print(f"{name:<12}{mode:<24}{len(result.lights):>6}{recall:>8.0%}{precision:>11.0%}{100 * median:>11.2f}{seconds:>8.2f}")
+    os.makedirs(os.path.dirname(args.json) or ".", exist_ok=True)
+    with open(args.json, "w") as f:
+        json.dump(rows, f, indent=2)
+    print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
