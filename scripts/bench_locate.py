@@ -22,7 +22,7 @@ from torchlight.locate import locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
 
-STAGES = ["sampling", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
+STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
 
 
@@ -76,6 +76,7 @@ def main():
     s = result.stats
     print(f"vote points {s['vote_points']} ({s['voting_points']} lit), pairs {s['pairs']}, candidates {s['candidates']}, "
           f"rays {s['rays']}, passes {s['passes']}")
+    print(f"first vote distribution (sampling + one pass, what the paper timed): {s['first_pass_seconds']:.3f} s")
     print(f"lights {report['lights_found']} found / {report['lights_true']} true, worst error "
           f"{100 * (report['max_error_m'] or 0):.2f} cm, forward error {100 * result.forward_error:.2f} %")
     print(f"peak RSS {report['peak_rss_mb']:.0f} MB (growth during locate {report['rss_growth_mb']:.0f} MB)")

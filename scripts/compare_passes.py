@@ -21,8 +21,8 @@ from torchlight.locate import locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
 
-MODES = {"single pass": dict(passes=1, refine=False), "residual voting": dict(refine=False),
-         "residual + refinement": dict()}
+MODES = {"single pass": dict(passes=1, refine=False), "single pass, thr 0.5": dict(passes=1, refine=False, threshold=0.5),
+         "residual voting": dict(refine=False), "residual + refinement": dict()}
 
 
 def match(truth, found, radius=0.15):

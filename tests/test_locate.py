@@ -73,10 +73,13 @@ def test_single_pass_is_available_and_residual_voting_beats_it():
 
 def test_result_reports_stages_and_counts():
     result, _ = round_trip(CASES["1 light"])
-    for stage in ("sampling", "culling + contour raster", "visibility", "accumulation", "extraction",
+    for stage in ("sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction",
                   "residual passes", "refinement", "total"):
         assert stage in result.timings and result.timings[stage] >= 0
     assert result.stats["rays"] == result.stats["candidates"] > 0
+    stages = sum(v for k, v in result.timings.items() if k != "total")
+    assert stages == pytest.approx(result.timings["total"], rel=0.05)  # the stages add up
+    assert 0 < result.stats["first_pass_seconds"] < result.timings["total"]
     assert result.votes.shape == Scene.from_mesh(scenes.office().mesh).atlas.size
     assert result.lights.votes is not None and result.lights.plane is not None
 

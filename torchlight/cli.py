@@ -195,7 +195,7 @@ def _print_result(result) -> None:
     stats, t = result.stats, result.timings
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
-    stages = ["sampling", "culling + contour raster", "visibility", "accumulation", "extraction", "refinement"]
+    stages = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "refinement"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
     print(f"forward error at the vote points: {100 * result.forward_error:.2f} % relative RMSE")
 

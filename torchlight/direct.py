@@ -11,6 +11,7 @@ torch expression, so autograd gives gradients in light positions and powers (vis
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -28,6 +29,11 @@ _LIGHT_FRAME_UP = torch.tensor([0.0, 0.0, 1.0])
 CHUNK_PAIRS = 1 << 22
 
 
+@functools.lru_cache(maxsize=None)
+def _gauss_legendre(count: int) -> tuple[np.ndarray, np.ndarray]:
+    return np.polynomial.legendre.leggauss(count)
+
+
 def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Tensor, torch.Tensor]:
     """Quadrature nodes on each light's square.
 
@@ -36,7 +42,7 @@ def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Te
     """
     if samples_per_side < 1:
         raise ValueError(f"samples_per_side must be >= 1, got {samples_per_side}")
-    x, w = np.polynomial.legendre.leggauss(samples_per_side)
+    x, w = _gauss_legendre(samples_per_side)
     dev, dt = lights.position.device, lights.position.dtype
     x = torch.as_tensor(0.5 * x, dtype=dt, device=dev)
     w = torch.as_tensor(0.5 * w, dtype=dt, device=dev)
@@ -89,11 +95,20 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
     return out
 
 
+def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Tensor:
+    """Eq. 2 per unit power for receiver → emitter vectors ``d`` ``[..., 3]``, receiver normals ``n_s`` and
+    emitter normals ``n_c`` (broadcast against ``d``): ``[...]``."""
+    r2 = (d * d).sum(-1).clamp_min(1e-12)
+    cos_s = (d * n_s).sum(-1).clamp_min(0)
+    cos_c = -(d * n_c).sum(-1)
+    return cos_s * cos_c.clamp_min(0) / (math.pi * r2 * r2)
+
+
 def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None) -> torch.Tensor:
     """``[n, L]`` irradiance at receivers ``[n, 3]`` from each light, its nodes ``samples`` (``[L, K, 3]``
     or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``."""
-    cos_s, cos_c, r2 = _geometry(points, normals, samples, lights.normal)
-    e = cos_s * cos_c / (math.pi * r2 * r2) * weights
+    d = (samples if samples.dim() == 4 else samples[None]) - points[:, None, None, :]
+    e = transfer(d, normals[:, None, None, :], lights.normal[None, :, None, :]) * weights
     if visible is not None:
         e = e * visible
     return e.sum(-1) * lights.power

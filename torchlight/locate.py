@@ -19,11 +19,11 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 
-from torchlight.direct import irradiance, light_sample_points, node_irradiance, visibility
+from torchlight.direct import irradiance, light_sample_points, transfer, visibility
 from torchlight.errors import TorchlightError
 from torchlight.extract import Peaks, find_peaks, merge_peaks, smooth_votes
 from torchlight.lights import DEFAULT_SIZE, Lights
-from torchlight.sampling import VotePoints, vote_points
+from torchlight.sampling import VotePoints, sample_surface
 from torchlight.voting import VoteStats, cast_votes
 
 
@@ -50,6 +50,8 @@ class LocateParams:
             lights (those getting over 5 % of its maximum).
         split_above: a light whose neighbourhood keeps more than this much unexplained target (relative
             to its own light there) is tested as two close lights (the paper's Fig. 7).
+        refit_radius: a light re-fitted on its local votes moves to the nearest local peak within this, m.
+        max_rejections: a pass stops judging peaks after this many inconsistent ones in a row.
         max_lights: stop after this many lights.
         samples_per_side: quadrature nodes per light edge in the forward model.
     """
@@ -69,6 +71,8 @@ class LocateParams:
     over_tolerance: float = 0.1
     over_fraction: float = 0.1
     split_above: float = 0.3
+    refit_radius: float = 1.0
+    max_rejections: int = 40
     max_lights: int = 64
     samples_per_side: int = 3
 
@@ -96,8 +100,9 @@ class LocateResult:
         votes: ``[H, W]`` vote atlas of the first pass (what the paper shows).
         last_votes: ``[H, W]`` vote atlas of the last pass (on the residual).
         params: the parameters used.
-        timings: seconds per stage.
-        stats: counts: vote points, pairs, candidates, rays, passes.
+        timings: seconds per stage (they add up to ``total``).
+        stats: counts (vote points, pairs, candidates, rays, passes) and ``first_pass_seconds``: sampling
+            plus the first vote distribution and its peaks, what the paper timed.
         passes: per pass, the peaks seen and the lights accepted.
         forward_error: relative RMSE of the found lights' simulation against the target at the vote points.
         vote_points: the vote points (with the target at each).
@@ -136,18 +141,35 @@ class _Pipeline:
         self.contribution = torch.zeros(len(points), 0, device=scene.device)  # [S, L] simulated light
         self.stats = VoteStats()
         self.timings = {"residual passes": 0.0, "extraction": 0.0}
+        # A candidate light is judged on the vote points it could give over 5 % of the brightest target
+        # even unshadowed and face on: power / (π r²) >= 0.05 · max E, i.e. within this radius.
+        self.reach = math.sqrt(params.power / (math.pi * 0.05 * max(float(self.target.max()), 1e-30)))
 
     def light(self, position, plane) -> Lights:
         n = position.shape[0]
         return _lights_from(position, plane, self.scene, self.p.power, self.p.light_size,
                             torch.zeros(n, device=position.device))
 
-    def simulate(self, position, plane, *, quick: bool = False) -> torch.Tensor:
-        """``[S]`` irradiance of one light at the vote points, with shadows: the area form, or with
-        ``quick`` the point form (a ninth of the rays; enough to judge a candidate)."""
+    def simulate(self, position, plane) -> torch.Tensor:
+        """``[S]`` irradiance of one light at the vote points (area form, shadows)."""
         return irradiance(self.points.position, self.points.normal, self.light(position[None], plane[None]),
-                          scene=self.scene, samples_per_side=1 if quick else self.p.samples_per_side,
-                          progress=False)
+                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False)
+
+    def consistent(self, position, plane) -> bool:
+        """The light alone must not over-explain the residual: not in total, nor at too many points.
+        Judged on the point form, at the vote points within its reach."""
+        pts = self.points
+        k = torch.nonzero((pts.position - position).norm(dim=1) < self.reach)[:, 0]
+        light_e = irradiance(pts.position[k], pts.normal[k], self.light(position[None], plane[None]), scene=self.scene,
+                             samples_per_side=1, progress=False)
+        residual, target = self.residual[k], self.target[k]
+        lit = light_e > 0.05 * light_e.max()
+        if not lit.any():
+            return False
+        slack = self.p.over_tolerance * target + 0.01 * float(self.target.max())
+        over = (light_e > residual + slack) & lit
+        energy_ok = float(light_e.sum()) <= 1.1 * float(residual.clamp_min(0).sum())  # within its reach
+        return energy_ok and float(over.sum()) <= self.p.over_fraction * float(lit.sum())
 
     def vote(self, values, weights_mask, allowed_planes=None):
         pts = self.points
@@ -164,16 +186,6 @@ class _Pipeline:
                             self.p.merge_radius)
         self.timings["extraction"] += time.perf_counter() - t
         return peaks
-
-    def consistent(self, light_e) -> bool:
-        """The light alone must not over-explain the residual: not in total, nor at too many points."""
-        lit = light_e > 0.05 * light_e.max()
-        if not lit.any():
-            return False
-        slack = self.p.over_tolerance * self.target + 0.01 * float(self.target.max())
-        over = (light_e > self.residual + slack) & lit
-        energy_ok = float(light_e.sum()) <= 1.1 * float(self.residual.clamp_min(0).sum())
-        return energy_ok and float(over.sum()) <= self.p.over_fraction * float(lit.sum())
 
     def accept(self, position, plane, strength, light_e) -> None:
         self.position = torch.cat([self.position, position[None]])
@@ -241,7 +253,7 @@ class _Pipeline:
             return
         d = (peaks.position - self.position[k]).norm(dim=1)
         best = int(torch.argmin(d))
-        if float(d[best]) > 2 * self.p.merge_radius:
+        if float(d[best]) > self.p.refit_radius:
             return
         new_e = self.simulate(peaks.position[best], self.plane[k])
         self.residual = own - new_e
@@ -266,15 +278,20 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
     params.validate()
     timings = {}
     t0 = time.perf_counter()
-    points = vote_points(scene, target, density=params.density, seed=params.seed)
+    position, normal, plane, area = sample_surface(scene, density=params.density, seed=params.seed)
     timings["sampling"] = time.perf_counter() - t0
+    t = time.perf_counter()
+    points = VotePoints(position, normal, plane, target.at(position, normal).float().to(position.device), area)
+    timings["target lookup"] = time.perf_counter() - t
     if float(points.irradiance.max()) <= 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
     run = _Pipeline(scene, points, params, progress)
     everyone = torch.ones(len(points), dtype=torch.bool, device=scene.device)
 
+    t = time.perf_counter()
     first_votes = run.vote(run.target, everyone)
     first = run.peaks(first_votes, threshold=0.0)
+    first_pass = timings["sampling"] + time.perf_counter() - t  # the paper's figure: one vote distribution
     if len(first) == 0:
         raise TorchlightError("no vote cluster at all: no plane can hold a light of this power that gives the "
                               "target (is the power far too small, or the target far too bright?)")
@@ -297,18 +314,23 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
                     run.refit(k)
                 last_votes = run.vote(run.residual, run.residual > params.residual_floor * run.target)
                 peaks = run.peaks(last_votes, threshold=threshold)
-            accepted_now = []
+            accepted_now, rejected = [], 0
             for k in range(len(peaks)):
                 if len(run.position) >= params.max_lights or float(peaks.strength[k]) < threshold:
                     break
+                if rejected >= params.max_rejections:
+                    break  # the rest are weaker still; the next pass votes on what is left
                 pos = peaks.position[k]
                 if len(run.position) and float((run.position - pos).norm(dim=1).min()) < params.merge_radius:
                     continue  # an existing light seen again
                 if any(float((pos - q).norm()) < params.min_separation for q in accepted_now):
                     continue  # let the next pass, on the residual, decide
-                if run.consistent(run.simulate(pos, peaks.plane[k], quick=True)):
+                if run.consistent(pos, peaks.plane[k]):
                     run.accept(pos, peaks.plane[k], peaks.strength[k], run.simulate(pos, peaks.plane[k]))
                     accepted_now.append(pos)
+                    rejected = 0
+                else:
+                    rejected += 1
             if not accepted_now:  # before giving up, split lights that explain too little around them
                 split = [k for k in range(len(run.position)) if len(run.position) < params.max_lights
                          and run.under_explained(k) > params.split_above and run.try_split(k)]
@@ -325,8 +347,12 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
     lights = _lights_from(run.position, run.plane, scene, params.power, params.light_size, run.strength)
     t = time.perf_counter()
     if params.refine and len(lights):
-        lights = refine_positions(scene, points.position, points.normal, points.irradiance, lights,
-                                  samples_per_side=params.samples_per_side)
+        for _ in range(3):  # visibility is held fixed per round: recompute it while lights still move
+            before = lights.position
+            lights = refine_positions(scene, points.position, points.normal, points.irradiance, lights,
+                                      samples_per_side=params.samples_per_side)
+            if float((lights.position - before).norm(dim=1).max()) < 0.05:
+                break
     timings["refinement"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     for name, seconds in run.stats.seconds.items():
@@ -336,7 +362,7 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
     error = float((model - points.irradiance).norm() / points.irradiance.norm().clamp_min(1e-30))
     stats = {"vote_points": len(points), "voting_points": int((points.irradiance > run.floor).sum()),
              "pairs": run.stats.pairs, "candidates": run.stats.candidates, "rays": run.stats.rays,
-             "passes": len(history)}
+             "passes": len(history), "first_pass_seconds": first_pass}
     return LocateResult(lights=lights, votes=first_votes, last_votes=last_votes, params=params, timings=timings,
                         stats=stats, passes=history, forward_error=error, vote_points=points)
 
@@ -346,45 +372,49 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
     """Joint least squares: moves every light within its plane (at most ``max_shift`` m) so the simulated
     irradiance at ``points`` ``[N, 3]`` (normals ``[N, 3]``) best matches ``values`` ``[N]``.
 
-    Levenberg–Marquardt on the forward model, visibility held at the start positions. Each light's two
-    in-plane shifts move only its own contribution, so giving every (point, light) pair its own copy of
-    the shift makes one autograd backward pass return the whole Jacobian ``[N, L, 2]``.
+    Levenberg–Marquardt on the forward model, visibility held at the start positions, over the
+    (point, light) pairs that see each other. A light's two in-plane shifts move only its own
+    contribution, so giving every pair its own copy of the shift makes one autograd backward pass
+    return the whole Jacobian.
     """
     planes = scene.planes
-    u, v = planes.u[lights.plane], planes.v[lights.plane]
     visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
-    # Points no light reaches add a constant to the loss: leave them out of the iterations.
-    seen = visible.flatten(1).any(1)
-    points, normals, values, visible = points[seen], normals[seen], values[seen], visible[seen]
+    pn, pl = torch.nonzero(visible.any(-1), as_tuple=True)  # the P pairs that see each other
+    if len(pn) == 0:
+        return lights
+    vis = visible[pn, pl]  # [P, K]
     start = lights.position.detach()
     count, n = len(lights), len(values)
+    u, v = planes.u[lights.plane][pl], planes.v[lights.plane][pl]  # [P, 3]
     unit = Lights(torch.zeros_like(start), lights.normal, lights.power, torch.ones_like(lights.size))
     offsets, weights = light_sample_points(unit, samples_per_side)
-    nodes = start[:, None] + lights.size[:, None, None] * offsets  # [L, K, 3] at the start positions
+    nodes = (start[:, None] + lights.size[:, None, None] * offsets)[pl]  # [P, K, 3] at the start positions
+    receiver, receiver_n = points[pn][:, None, :], normals[pn][:, None, :]
+    emitter_n, power = lights.normal[pl][:, None, :], lights.power[pl]
 
-    def contributions(shift):  # shift [L, 2] or per point [N, L, 2] -> [N, L]
-        moved = shift[..., :1] * u + shift[..., 1:] * v  # [(N,) L, 3]
-        samples = nodes + moved[..., None, :]
-        return node_irradiance(points, normals, samples, weights, lights, visible)
+    def pair_irradiance(shift):  # per pair shift [P, 2] -> [P]
+        moved = nodes + (shift[:, :1] * u + shift[:, 1:] * v)[:, None, :]
+        return (transfer(moved - receiver, receiver_n, emitter_n) * weights * vis).sum(-1) * power
 
-    def with_jacobian(shift):
-        per_point = shift.detach()[None].expand(n, count, 2).clone().requires_grad_(True)
-        e = contributions(per_point)
-        (jac,) = torch.autograd.grad(e.sum(), per_point)
-        return e.detach(), jac
+    def residual_of(shift):  # shift [L, 2] -> [N]
+        return torch.zeros(n, dtype=values.dtype, device=values.device).index_add_(
+            0, pn, pair_irradiance(shift[pl])) - values
 
     shift = torch.zeros(count, 2, dtype=start.dtype, device=start.device)
     damping = 1e-3
-    residual = contributions(shift).sum(1) - values
+    residual = residual_of(shift)
     for _ in range(iterations):
-        _, jac = with_jacobian(shift)
-        J = jac.reshape(n, 2 * count).double()
+        per_pair = shift[pl].detach().requires_grad_(True)
+        (grad,) = torch.autograd.grad(pair_irradiance(per_pair).sum(), per_pair)  # [P, 2]: d E_pair / d shift
+        J = torch.zeros(n, count, 2, dtype=torch.float64, device=values.device)
+        J[pn, pl] = grad.double()
+        J = J.reshape(n, 2 * count)
         A, g = J.T @ J, J.T @ residual.double()
         A = A + damping * torch.diag(A.diagonal().clamp_min(1e-12))
         step = torch.linalg.solve(A, -g).reshape(count, 2).to(shift)
         trial = (shift + step).clamp(-max_shift, max_shift)
         with torch.no_grad():
-            trial_residual = contributions(trial).sum(1) - values
+            trial_residual = residual_of(trial)
         old, new = float(residual.norm()), float(trial_residual.norm())
         if new < old:
             shift, residual, damping = trial, trial_residual, damping / 3
@@ -392,7 +422,7 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
                 break  # converged: the last step changed the fit by less than 0.01 %
         else:
             damping *= 4
-    position = start + shift[:, :1] * u + shift[:, 1:] * v
+    position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:] * planes.v[lights.plane]
     return Lights(position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=lights.plane,
                   midair=lights.midair)
 

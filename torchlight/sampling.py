@@ -91,16 +91,9 @@ def _disc_elimination(points: torch.Tensor, plane: torch.Tensor, radius: float, 
         state[undecided & ~keep & near_kept] = -1
 
 
-def vote_points(scene, target, *, density: float = 20.0, seed: int = 0) -> VotePoints:
-    """Poisson-disc vote points over all mesh planes, with the target looked up at each (unlit points
-    included: they vote for nothing but still tell the pipeline where no light may shine).
-
-    Args:
-        scene: the :class:`torchlight.Scene` (mid-air planes carry no target and get no points).
-        target: a :class:`torchlight.Target`.
-        density: vote points per m² (the paper's default is 20).
-        seed: makes the points deterministic.
-    """
+def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
+    """Poisson-disc points over all mesh planes: ``(position [S, 3], normal [S, 3], plane [S], area)``,
+    ``area`` being the m² each point stands for."""
     if not (math.isfinite(density) and density > 0):
         raise TorchlightError(f"density must be a positive number of vote points per m², got {density}")
     generator = torch.Generator().manual_seed(int(seed))
@@ -114,6 +107,19 @@ def vote_points(scene, target, *, density: float = 20.0, seed: int = 0) -> VoteP
     points, face, plane = points[kept].float(), face[kept], plane[kept]
     normals = torch.from_numpy(scene.mesh.face_normals).float()[face]
     device = scene.device
-    points, normals, plane = points.to(device), normals.to(device), plane.to(device)
-    irradiance = target.at(points, normals).float().to(device)
-    return VotePoints(points, normals, plane, irradiance, total_area / len(points))
+    return points.to(device), normals.to(device), plane.to(device), total_area / len(points)
+
+
+def vote_points(scene, target, *, density: float = 20.0, seed: int = 0) -> VotePoints:
+    """Poisson-disc vote points over all mesh planes, with the target looked up at each (unlit points
+    included: they vote for nothing but still tell the pipeline where no light may shine).
+
+    Args:
+        scene: the :class:`torchlight.Scene` (mid-air planes carry no target and get no points).
+        target: a :class:`torchlight.Target`.
+        density: vote points per m² (the paper's default is 20).
+        seed: makes the points deterministic.
+    """
+    points, normals, plane, area = sample_surface(scene, density=density, seed=seed)
+    irradiance = target.at(points, normals).float().to(points.device)
+    return VotePoints(points, normals, plane, irradiance, area)
