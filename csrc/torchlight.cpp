@@ -29,7 +29,8 @@ TORCH_LIBRARY(torchlight, m) {
   //   plane_allowed [P] bool: planes that may receive votes
   //   texel_mask [H, W] bool: covered texels (only those get votes)
   //   texel (m), power (W): texel size and the standard light's power
-  //   contour: "exact" (sign change over the texel's corners); room for the paper's "ellipse"
+  //   contour: "exact" (sign change over the texel's corners), "cull" (culling only: no candidates, the
+  //   pair count; for benchmarks); room for the paper's "ellipse"
   //   returns vote_index [K], texel_index [K] (flat atlas row * W + col), and the number of
   //   (vote, plane) pairs left after culling (int64 scalar)
   m.def("contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor vote_plane, "

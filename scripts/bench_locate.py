@@ -52,6 +52,19 @@ def main():
         if best is None or wall < best[0]:
             best = (wall, result)
     wall, result = best
+    # Culling runs inside the contour kernel; time it alone on the first pass's voting points.
+    from torchlight import ops
+
+    pts = result.vote_points
+    lit = pts.irradiance > result.params.unlit_floor * pts.irradiance.max()
+    frame = torch.stack([scene.planes.origin, scene.planes.u, scene.planes.v, scene.planes.normal], 1)
+    grid = torch.cat([scene.atlas.offset, scene.atlas.shape], 1)
+    timed = {}
+    for mode in ("cull", "exact"):
+        t = time.perf_counter()
+        ops.contour_candidates(pts.position[lit], pts.normal[lit], pts.irradiance[lit], pts.plane[lit], frame, grid,
+                               scene.atlas.mask, texel=scene.texel, power=float(built.lights.power[0]), contour=mode)
+        timed[mode] = time.perf_counter() - t
     d = torch.cdist(built.lights.position, result.lights.position.cpu())
     report = {
         "scene": args.scene, "triangles": len(scene.mesh.faces), "planes": scene.num_mesh_planes,
@@ -60,7 +73,8 @@ def main():
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
         "cuda_device": torch.cuda.get_device_name() if args.device.startswith("cuda") else None,
         "date": time.strftime("%Y-%m-%d"), "seconds": {k: result.timings.get(k, 0.0) for k in STAGES},
-        "wall_seconds": wall, "stats": result.stats, "lights_true": len(built.lights), "lights_found": len(result.lights),
+        "wall_seconds": wall, "stats": result.stats,
+        "first_pass_kernel_seconds": {"culling": timed["cull"], "contour raster": timed["exact"] - timed["cull"]}, "lights_true": len(built.lights), "lights_found": len(result.lights),
         "max_error_m": float(d.min(0).values.max()) if len(result.lights) else None,
         "forward_error": result.forward_error,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
@@ -73,6 +87,8 @@ def main():
     print(f"{'stage':<18}{'seconds':>10}")
     for k in STAGES:
         print(f"{k:<18}{report['seconds'][k]:>10.3f}")
+    k = report["first_pass_kernel_seconds"]
+    print(f"  of which, first pass alone: culling {k['culling']:.3f} s, contour raster {k['contour raster']:.3f} s")
     s = result.stats
     print(f"vote points {s['vote_points']} ({s['voting_points']} lit), pairs {s['pairs']}, candidates {s['candidates']}, "
           f"rays {s['rays']}, passes {s['passes']}")

@@ -143,6 +143,13 @@ def test_closed_form_maximum(alpha_deg):
         assert (len(flat) > 0) == expect_votes
 
 
+def test_cull_mode_counts_the_same_pairs():
+    args, kw = random_case(2)
+    _, _, pairs = ops.contour_candidates(*args, **kw)
+    vote, texel, culled = ops.contour_candidates(*args, **kw, contour="cull")
+    assert culled == pairs and len(vote) == 0 and len(texel) == 0
+
+
 def test_bad_contour_mode():
     args, kw = random_case(0, votes=2, planes=1, size=4)
     with pytest.raises(ValueError, match="contour must be one of"):

@@ -48,7 +48,7 @@ def texel_coverage(tri_xy: torch.Tensor, plane_tri_offsets: torch.Tensor, texel_
     )
 
 
-CONTOURS = ("exact",)
+CONTOURS = ("exact", "cull")  # "cull": culling only (no candidates, just the pair count), for benchmarks
 
 
 @torch.library.register_fake("torchlight::contour_candidates")

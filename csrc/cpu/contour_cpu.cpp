@@ -198,7 +198,8 @@ void check_contour_inputs(const at::Tensor& vote_pos, const at::Tensor& vote_nor
   TORCH_CHECK(texel_mask.scalar_type() == at::kBool && texel_mask.dim() == 2,
               "contour_candidates: texel_mask must be bool [H, W]");
   TORCH_CHECK(texel > 0 && power > 0, "contour_candidates: texel and power must be positive");
-  TORCH_CHECK(contour == "exact", "contour_candidates: contour='", contour, "' is not implemented; available: 'exact'");
+  TORCH_CHECK(contour == "exact" || contour == "cull", "contour_candidates: contour='", contour,
+              "' is not implemented; available: 'exact' (and 'cull': culling only, for benchmarks)");
   for (const at::Tensor* t : {&vote_pos, &vote_normal, &vote_irradiance, &vote_plane, &plane_frame, &plane_grid,
                               &plane_allowed, &texel_mask}) {
     TORCH_CHECK(t->device().type() == device, "contour_candidates: all inputs must be on ", device);
@@ -225,6 +226,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
   const int64_t* grid = plane_grid.data_ptr<int64_t>();
   const bool* allowed = plane_allowed.data_ptr<bool>();
   const bool* mask = texel_mask.data_ptr<bool>();
+  const bool cull_only = contour == "cull";
 
   // Fixed blocks of votes, each with its own output, concatenated in block order: the result does not
   // depend on the number of threads.
@@ -256,6 +258,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
           corner_range(pf.foot_y, radius, texel, rows, &j0, &j1);
           if (i1 <= i0 || j1 <= j0) continue;
           ++out_pairs[b];
+          if (cull_only) continue;
           PairGeometry g{s, n_s, origin, u, v, n_c, e_t, power, texel, pf.foot_x, pf.foot_y, radius,
                          dot(n_s, sub(origin, s)), dot(n_s, u), dot(n_s, v)};
           auto emit = [&](int64_t i, int64_t j) {
