@@ -189,3 +189,46 @@ def test_locate_bad_input(room_files, tmp_path, capsys):
             code = exit_.code
         assert code != 0 and message in capsys.readouterr().err, message
         assert not out.exists()
+
+
+def test_simulate_with_bounces_and_face_albedo(tmp_path, capsys):
+    built = scenes.room()
+    faces = np.asarray(built.mesh.faces)
+    rho = np.full(len(faces), 0.5)
+    path = tmp_path / "room.ply"
+    write_ply(str(path), np.asarray(built.mesh.vertices), faces, {}, {"rho": rho})
+    built.lights.to_json(str(tmp_path / "lights.json"))
+    args = ["simulate", str(path), "--lights", str(tmp_path / "lights.json"), "--quiet"]
+    assert main([*args, "--out", str(tmp_path / "a"), "--bounces", "4", "--albedo", "face:rho"]) == 0
+    out = capsys.readouterr().out
+    assert "energy: emitted 200 W" in out and "4 bounces" in out
+    assert main([*args, "--out", str(tmp_path / "b"), "--bounces", "4", "--albedo", "0.5"]) == 0
+    capsys.readouterr()
+    # The same albedo given per face or for all faces gives the same result.
+    a = np.loadtxt(tmp_path / "a" / "samples.csv", delimiter=",", skiprows=1)
+    b = np.loadtxt(tmp_path / "b" / "samples.csv", delimiter=",", skiprows=1)
+    np.testing.assert_allclose(a, b, rtol=1e-5)
+    direct = np.loadtxt(run_direct(tmp_path, args), delimiter=",", skiprows=1)
+    assert (a[:, 6] > direct[:, 6]).mean() > 0.99  # interreflections add light nearly everywhere
+
+
+def run_direct(tmp_path, args):
+    assert main([*args, "--out", str(tmp_path / "c")]) == 0
+    return tmp_path / "c" / "samples.csv"
+
+
+def test_simulate_bad_radiosity_input(tmp_path, capsys):
+    built = scenes.room()
+    faces = np.asarray(built.mesh.faces)
+    path = tmp_path / "room.ply"
+    write_ply(str(path), np.asarray(built.mesh.vertices), faces, {}, {"rho": np.full(len(faces), 1.2)})
+    built.lights.to_json(str(tmp_path / "lights.json"))
+    base = ["simulate", str(path), "--lights", str(tmp_path / "lights.json"), "--out", str(tmp_path / "o")]
+    for extra, message in ((["--albedo", "1.5", "--bounces", "2"], "--albedo = 1.5; expected a reflectance in [0, 1)"),
+                           (["--albedo", "-0.2"], "--albedo = -0.2; expected a reflectance in [0, 1)"),
+                           (["--bounces", "-1"], "bounces = -1; expected a whole number >= 0"),
+                           (["--albedo", "face:rho", "--bounces", "2"], "face property 'rho': face 0 has reflectance"),
+                           (["--albedo", "face:paint"], "no face property 'paint' (face properties: rho)")):
+        assert main([*base, *extra]) == 2
+        assert message in capsys.readouterr().err, message
+        assert not (tmp_path / "o").exists()

@@ -5,15 +5,17 @@ The pieces, each in its own module:
 - :class:`Scene` (``scene``): mesh, planes, texel atlas, mid-air planes, open3d occluders;
 - :class:`Lights` (``lights``): standard lights and ``lights.json``;
 - ``direct``: forward direct illumination (differentiable in the lights);
+- ``radiosity``: forward radiosity with interreflections (:func:`simulate`);
 - ``targets``: target irradiance from vertex properties, colours, sample files or simulation;
 - ``scenes``: built-in scenes with known lights; ``render``: pictures; ``radiance``: Radiance export.
 """
 from torchlight.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
 from torchlight.errors import TorchlightError
 from torchlight.lights import Lights
+from torchlight.radiosity import Simulation, simulate
 from torchlight.scene import Scene
 from torchlight.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
 
-__all__ = ["Scene", "Lights", "TorchlightError", "irradiance", "texel_irradiance", "vertex_irradiance",
+__all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irradiance", "texel_irradiance", "vertex_irradiance",
            "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target"]
 __version__ = "0.1.0"

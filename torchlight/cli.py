@@ -3,7 +3,7 @@
     torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
     torchlight locate MESH --target TARGET --power W --out DIR [--texel M] [--density N] [--threshold T]
                       [--passes N] [--midair Z] [--seed S] [--device cpu|cuda]
-    torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M]
+    torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
     torchlight scenes                        list the built-in scenes
@@ -100,9 +100,28 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
     return scene, lights
 
 
+def albedo_argument(text: str, scene):
+    """``--albedo``: a reflectance in [0, 1), or ``face:NAME``, a per-face float property of the PLY."""
+    from torchlight.radiosity import check_albedo
+
+    if text.startswith("face:"):
+        name = text[len("face:"):]
+        props = scene.mesh.face_properties
+        if name not in props:
+            have = ", ".join(sorted(props)) or "none"
+            raise TorchlightError(f"{scene.mesh.source}: no face property {name!r} (face properties: {have})")
+        values = check_albedo(props[name], len(scene.mesh.input_faces), where=f"{scene.mesh.source}: face property {name!r}")
+        return values[scene.mesh.face_index]
+    try:
+        value = float(text)
+    except ValueError:
+        raise TorchlightError(f"--albedo {text!r}: expected a reflectance in [0, 1) or face:NAME") from None
+    return check_albedo(value, len(scene.mesh.faces), where="--albedo")
+
+
 def cmd_simulate(args) -> None:
-    from torchlight.direct import irradiance, texel_irradiance, vertex_irradiance
     from torchlight.mesh import write_ply
+    from torchlight.radiosity import simulate
     from torchlight.render import render_scene
     from torchlight.targets import read_points_csv, write_samples_csv
 
@@ -111,35 +130,44 @@ def cmd_simulate(args) -> None:
     device = _device(args.device)
     scene, lights = load_scene_and_lights(args.mesh, args.lights, texel=args.texel, up=args.up, device=device,
                                           light_size=args.light_size)
+    albedo = albedo_argument(args.albedo, scene)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
     times["load"] = time.perf_counter() - t0
 
     t = time.perf_counter()
-    kw = dict(samples_per_side=args.samples_per_side, progress=not args.quiet)
-    E_texel = texel_irradiance(scene, lights, **kw)
+    sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, patch_texels=args.patch_texels,
+                   rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=not args.quiet)
     times["texels"] = time.perf_counter() - t
     t = time.perf_counter()
-    E_vertex = vertex_irradiance(scene, lights, **kw).numpy()
+    E_vertex = sim.at_vertices().numpy()
     times["vertices"] = time.perf_counter() - t
     if at is not None:
         t = time.perf_counter()
-        E_at = irradiance(torch.from_numpy(at["points"]).float().to(device),
-                          torch.from_numpy(at["normals"]).float().to(device), lights.to(device), scene=scene, **kw)
+        E_at = sim.at(torch.from_numpy(at["points"]).float().to(device), torch.from_numpy(at["normals"]).float().to(device))
         times["points"] = time.perf_counter() - t
 
     t = time.perf_counter()
+    E_texel = sim.irradiance
     with output_dir(args.out) as tmp:
         mesh = scene.mesh
+        face_rho = np.broadcast_to(np.asarray(albedo, dtype=np.float64), (len(mesh.faces),))
+        area = mesh.face_areas
+        rho_v = np.zeros(len(mesh.vertices))
+        weight = np.zeros(len(mesh.vertices))
+        for k in range(3):
+            np.add.at(rho_v, mesh.faces[:, k], face_rho * area)
+            np.add.at(weight, mesh.faces[:, k], area)
+        rho_v = np.where(weight > 0, rho_v / np.maximum(weight, 1e-30), 0.0)
         write_ply(os.path.join(tmp, "irradiance.ply"), mesh.vertices, mesh.input_faces,
-                  {"irradiance": E_vertex, "radiosity": args.albedo * E_vertex})
+                  {"irradiance": E_vertex, "radiosity": rho_v * E_vertex})
         if at is not None:
             write_samples_csv(os.path.join(tmp, "samples.csv"), at["points"], at["normals"], E_at.cpu().numpy())
         else:
             rc, centre, normal = scene.texel_points()
             write_samples_csv(os.path.join(tmp, "samples.csv"), centre.cpu().numpy(), normal.cpu().numpy(),
                               E_texel[rc[:, 0], rc[:, 1]].cpu().numpy())
-        render_scene(scene, E_texel, os.path.join(tmp, "render.png"), lights=lights,
-                     title=f"direct irradiance, {len(lights)} lights")
+        kind = "direct irradiance" if sim.bounces == 0 else f"irradiance, {sim.bounces} bounces"
+        render_scene(scene, E_texel, os.path.join(tmp, "render.png"), lights=lights, title=f"{kind}, {len(lights)} lights")
     times["write"] = time.perf_counter() - t
 
     covered = E_texel[scene.atlas.mask]
@@ -147,6 +175,9 @@ def cmd_simulate(args) -> None:
     print(f"lights: {len(lights)}, total power {float(lights.power.sum()):.4g} W")
     print(f"irradiance on surfaces: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} W/m2"
           + (f"; at {len(E_at)} points: mean {float(E_at.mean()):.4g} W/m2" if at is not None else ""))
+    e = sim.energy
+    print(f"energy: emitted {e['emitted']:.4g} W, absorbed {e['absorbed']:.4g} W, escaped {e['escaped']:.4g} W, "
+          f"remaining {e['remaining']:.4g} W ({sim.bounces} bounces, last one added {100 * sim.residual:.3g} % of emitted)")
     print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items())
           + f", total {time.perf_counter() - t0:.2f} s")
     print(f"wrote {os.path.join(args.out, 'irradiance.ply')}, samples.csv, render.png")
@@ -303,7 +334,10 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--lights", help="lights.json (optional for builtin: scenes)")
     sim.add_argument("--out", required=True, help="output folder")
     sim.add_argument("--at", help="CSV of points x,y,z,nx,ny,nz: samples.csv then holds E at these, in order")
-    sim.add_argument("--albedo", type=_albedo, default=0.7, help="surface reflectance for radiosity = albedo·E (0.7)")
+    sim.add_argument("--albedo", default="0.7", help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property (0.7)")
+    sim.add_argument("--bounces", type=int, default=0, help="interreflected bounces (0 = direct light only)")
+    sim.add_argument("--patch-texels", type=_positive(int), default=4, help="patch edge for the indirect part, texels (4)")
+    sim.add_argument("--rays-per-patch", type=_positive(int), default=256, help="gather rays per patch (256)")
     sim.add_argument("--light-size", type=_positive(float), help="edge of every light square, m (default: lights.json, else 0.2)")
     sim.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     sim.add_argument("--samples-per-side", type=_positive(int), default=3, help="quadrature nodes per light edge (3)")

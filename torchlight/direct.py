@@ -163,18 +163,19 @@ def texel_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
     return out
 
 
-def vertex_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
-    """Direct irradiance at every input vertex: ``[V]`` (0 for vertices no face uses).
+def vertex_samples(scene):
+    """Where per-vertex results are evaluated: one point per (vertex, plane) pair, a millimetre inside
+    one of the plane's faces at that vertex.
 
-    A vertex shared by several planes (a room corner) gets the area-weighted mean of the irradiance each
-    plane receives there; each is evaluated a millimetre inside one of the plane's faces at that vertex.
+    Returns:
+        points ``[M, 3]``, normals ``[M, 3]``, plane ``[M]``, vertex ``[M]`` (input vertex index) and
+        weight ``[M]`` (area of the plane's faces at the vertex).
     """
     mesh = scene.mesh
     faces = torch.from_numpy(mesh.faces)
-    face_plane = scene.face_plane
     corner_vertex = faces.reshape(-1)
     corner_face = torch.arange(len(faces)).repeat_interleave(3)
-    key = corner_vertex * scene.num_mesh_planes + face_plane[corner_face]
+    key = corner_vertex * scene.num_mesh_planes + scene.face_plane[corner_face]
     uniq, inverse = torch.unique(key, return_inverse=True)
     first = torch.full((len(uniq),), len(corner_vertex), dtype=torch.int64).scatter_reduce(
         0, inverse, torch.arange(len(corner_vertex)), reduce="amin")
@@ -184,10 +185,27 @@ def vertex_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
     step = torch.clamp(0.25 * toward.norm(dim=-1, keepdim=True), max=1e-3)
     points = (vertices[vertex] + step * toward / toward.norm(dim=-1, keepdim=True).clamp_min(1e-12)).float()
     normals = torch.from_numpy(mesh.face_normals).float()[face]
-    device = scene.device
-    values = irradiance(points.to(device), normals.to(device), lights.to(device), scene=scene, **kwargs).cpu()
     area = torch.from_numpy(mesh.face_areas).float()
     weight = torch.zeros(len(uniq)).index_add_(0, inverse, area[corner_face])
-    total = torch.zeros(len(mesh.vertices)).index_add_(0, vertex, values * weight)
-    norm = torch.zeros(len(mesh.vertices)).index_add_(0, vertex, weight)
+    return points, normals, scene.face_plane[face], vertex, weight
+
+
+def per_vertex(scene, vertex: torch.Tensor, weight: torch.Tensor, values: torch.Tensor) -> torch.Tensor:
+    """Area-weighted mean of (vertex, plane) values per input vertex: ``[V]`` (0 for unused vertices)."""
+    count = len(scene.mesh.vertices)
+    values = values.detach().float().cpu()
+    total = torch.zeros(count).index_add_(0, vertex, values * weight)
+    norm = torch.zeros(count).index_add_(0, vertex, weight)
     return torch.where(norm > 0, total / norm.clamp_min(1e-30), torch.zeros(()))
+
+
+def vertex_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
+    """Direct irradiance at every input vertex: ``[V]`` (0 for vertices no face uses).
+
+    A vertex shared by several planes (a room corner) gets the area-weighted mean of the irradiance each
+    plane receives there (see :func:`vertex_samples`).
+    """
+    points, normals, _, vertex, weight = vertex_samples(scene)
+    device = scene.device
+    values = irradiance(points.to(device), normals.to(device), lights.to(device), scene=scene, **kwargs)
+    return per_vertex(scene, vertex, weight, values)

@@ -23,6 +23,7 @@ class MeshData:
         face_index: ``[F]`` int64 index of each kept face in the input's face list.
         input_faces: ``[F_in, 3]`` int64 every face as read, degenerate ones included (for writing results).
         vertex_properties: per-vertex arrays read from the file (PLY properties, ``rgb`` colours in [0, 1]).
+        face_properties: per-face float arrays of a PLY, indexed like ``input_faces``.
         source: the file it came from, or ``"<trimesh>"``.
     """
 
@@ -31,6 +32,7 @@ class MeshData:
     face_index: np.ndarray
     input_faces: np.ndarray
     vertex_properties: dict[str, np.ndarray] = field(default_factory=dict)
+    face_properties: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = "<trimesh>"
 
     @property
@@ -66,6 +68,17 @@ def _ply_vertex_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.nd
         values = np.asarray(values)
         if values.ndim == 1 and len(values) == count and values.dtype.kind in "fiu":
             props.setdefault(name, values.astype(np.float64))
+    return props
+
+
+def _ply_face_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.ndarray]:
+    raw = (mesh.metadata or {}).get("_ply_raw", {}).get("face", {}).get("data")
+    names = raw.dtype.names if isinstance(raw, np.ndarray) and raw.dtype.names else (list(raw) if isinstance(raw, dict) else [])
+    props = {}
+    for name in names:
+        values = np.asarray(raw[name])
+        if values.ndim == 1 and len(values) == count and values.dtype.kind in "fiu":
+            props[name] = values.astype(np.float64)
     return props
 
 
@@ -119,26 +132,33 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
     if getattr(mesh.visual, "kind", None) == "vertex" and colors is not None and len(colors) == len(vertices):
         props["rgb"] = np.asarray(colors, dtype=np.float64)[:, :3] / 255.0
     return MeshData(vertices=vertices, faces=faces[keep], face_index=np.nonzero(keep)[0].astype(np.int64),
-                    input_faces=faces, vertex_properties=props, source=name)
+                    input_faces=faces, vertex_properties=props, face_properties=_ply_face_properties(mesh, len(faces)),
+                    source=name)
 
 
-def write_ply(path: str, vertices: np.ndarray, faces: np.ndarray, properties: dict[str, np.ndarray]) -> None:
+def write_ply(path: str, vertices: np.ndarray, faces: np.ndarray, properties: dict[str, np.ndarray],
+              face_properties: dict[str, np.ndarray] | None = None) -> None:
     """Writes a binary little-endian PLY with float32 per-vertex ``properties`` after x, y, z.
 
     Args:
-        vertices: ``[V, 3]`` positions; faces: ``[F, 3]`` indices; properties: name -> ``[V]`` values.
+        vertices: ``[V, 3]`` positions; faces: ``[F, 3]`` indices; properties: name -> ``[V]`` values;
+        face_properties: name -> ``[F]`` float values, after each face's vertex list.
     """
+    face_properties = face_properties or {}
     names = ["x", "y", "z", *properties]
     columns = [vertices[:, 0], vertices[:, 1], vertices[:, 2], *properties.values()]
     vertex_data = np.empty(len(vertices), dtype=[(n, "<f4") for n in names])
     for n, c in zip(names, columns):
         vertex_data[n] = c
-    face_data = np.empty(len(faces), dtype=[("n", "u1"), ("v", "<i4", (3,))])
+    face_data = np.empty(len(faces), dtype=[("n", "u1"), ("v", "<i4", (3,))] + [(n, "<f4") for n in face_properties])
     face_data["n"] = 3
     face_data["v"] = faces
+    for n, c in face_properties.items():
+        face_data[n] = c
     header = ["ply", "format binary_little_endian 1.0", f"element vertex {len(vertices)}"]
     header += [f"property float {n}" for n in names]
-    header += [f"element face {len(faces)}", "property list uchar int vertex_indices", "end_header"]
+    header += [f"element face {len(faces)}", "property list uchar int vertex_indices"]
+    header += [f"property float {n}" for n in face_properties] + ["end_header"]
     with open(path, "wb") as f:
         f.write(("\n".join(header) + "\n").encode("ascii"))
         f.write(vertex_data.tobytes())

@@ -6,6 +6,8 @@ import open3d as o3d
 import torch
 from PIL import Image, ImageDraw, ImageFont
 
+from torchlight.atlas import plane_bilinear
+
 
 def turbo(x: np.ndarray) -> np.ndarray:
     """Turbo colour map (polynomial fit by its authors): ``[...]`` in [0, 1] -> ``[..., 3]`` in [0, 1]."""
@@ -71,32 +73,6 @@ def _front_hits(raycaster, eye, dirs, max_layers: int = 8):
         origin[back] = origin[back] + (t[found & ~front, None] + 1e-4) * dirs[back]
         todo = back
     return prim, point
-
-
-def plane_bilinear(scene, texel_values: torch.Tensor, plane: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Bilinear lookup of an atlas-shaped ``[H, W]`` map at world points ``[N, 3]`` on planes ``[N]``,
-    using only covered texels of each point's own plane."""
-    atlas = scene.atlas
-    values = texel_values.detach().float().cpu().numpy()
-    mask = atlas.mask.cpu().numpy()
-    origin, u, v = (x.cpu().numpy().astype(np.float64)[plane] for x in (scene.planes.origin, scene.planes.u, scene.planes.v))
-    offset, shape = atlas.offset.cpu().numpy()[plane], atlas.shape.cpu().numpy()[plane]
-    x = ((points - origin) * u).sum(1) / atlas.texel - 0.5
-    y = ((points - origin) * v).sum(1) / atlas.texel - 0.5
-    x = np.clip(x, 0, shape[:, 1] - 1)
-    y = np.clip(y, 0, shape[:, 0] - 1)
-    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
-    total, weight = np.zeros(len(points)), np.zeros(len(points))
-    for dy in (0, 1):
-        for dx in (0, 1):
-            xi = np.minimum(x0 + dx, shape[:, 1] - 1)
-            yi = np.minimum(y0 + dy, shape[:, 0] - 1)
-            w = (1 - np.abs(x - (x0 + dx))) * (1 - np.abs(y - (y0 + dy)))
-            r, c = offset[:, 0] + yi, offset[:, 1] + xi
-            w = w * mask[r, c]
-            total += w * values[r, c]
-            weight += w
-    return np.where(weight > 0, total / np.maximum(weight, 1e-12), 0.0)
 
 
 def _font(size: int):

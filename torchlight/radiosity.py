@@ -1,0 +1,362 @@
+"""Forward radiosity with interreflections: Monte Carlo gathering over coarse patches.
+
+    B = ρ·(E_direct + E_indirect),   E_indirect(i) = ∫ B(hit) cos θ dω / π  over i's hemisphere
+
+Direct light is computed exactly at every atlas texel (:mod:`torchlight.direct`). The indirect part is
+smooth, so it is gathered on **patches** of ``patch_texels × patch_texels`` texels (default 4 × 4,
+40 cm at 10 cm texels): every patch casts ``rays_per_patch`` cosine-weighted rays once, from
+stratified points on the patch into stratified directions (open3d raycasting), and keeps the patch
+each ray hits. Each bounce is then a gather, E_ind(i) = mean over i's rays of B(hit patch), i.e. a
+Jacobi iteration of the radiosity system with Monte Carlo form factors. It stops after ``bounces``
+bounces or when the light still to be reflected falls below ``tolerance`` of the emitted power.
+The indirect irradiance is interpolated back to texels (bilinear within each plane).
+
+Energy accounting (W): emitted (the lights), direct on surfaces, absorbed (1 − ρ)·E·A, escaped (rays
+that leave the scene or reach a back face), and remaining (reflected light not yet gathered).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import open3d as o3d
+import torch
+from tqdm.auto import tqdm
+
+from torchlight.atlas import plane_bilinear
+from torchlight.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
+from torchlight.errors import TorchlightError
+from torchlight.lights import Lights
+from torchlight.planes import tangent_frame
+from torchlight.visibility import SURFACE_OFFSET
+
+
+@dataclass
+class Patches:
+    """``Q`` patches: blocks of texels of one plane that share one indirect irradiance.
+
+    Attributes:
+        of_texel: ``[H, W]`` int64 patch of every texel (-1 in gutters).
+        area: ``[Q]`` m² of covered surface.
+        plane: ``[Q]`` int64.
+        albedo: ``[Q]`` area-weighted mean reflectance.
+    """
+
+    of_texel: torch.Tensor
+    area: torch.Tensor
+    plane: torch.Tensor
+    albedo: torch.Tensor
+
+
+def make_patches(scene, texel_albedo: torch.Tensor, patch_texels: int) -> Patches:
+    """Groups every plane's texels into ``patch_texels × patch_texels`` blocks."""
+    atlas = scene.atlas
+    owner = atlas.texel_plane.cpu()
+    ij = atlas.texel_ij.cpu() // patch_texels
+    blocks_per_row = (atlas.shape[:, 1].cpu() + patch_texels - 1) // patch_texels
+    blocks = blocks_per_row * ((atlas.shape[:, 0].cpu() + patch_texels - 1) // patch_texels)
+    first = torch.cumsum(blocks, 0) - blocks
+    p = owner.clamp_min(0)
+    of_texel = torch.where(owner >= 0, first[p] + ij[..., 0] * blocks_per_row[p] + ij[..., 1], torch.full_like(owner, -1))
+    count = int(blocks.sum())
+    cover = (atlas.coverage.cpu() * atlas.texel ** 2).double()
+    ok = owner >= 0
+    area = torch.zeros(count, dtype=torch.float64).index_add_(0, of_texel[ok], cover[ok])
+    rho = torch.zeros(count, dtype=torch.float64).index_add_(0, of_texel[ok], (cover * texel_albedo.cpu().double())[ok])
+    plane = torch.zeros(count, dtype=torch.int64).index_put_((of_texel[ok],), owner[ok])
+    return Patches(of_texel, area, plane, rho / area.clamp_min(1e-30))
+
+
+def texel_albedo_map(scene, albedo) -> torch.Tensor:
+    """``[H, W]`` reflectance of every texel from a scalar or a ``[F]`` per-face array (kept faces)."""
+    atlas = scene.atlas
+    if isinstance(albedo, (int, float)):
+        return torch.full(atlas.size, float(albedo))
+    per_face = torch.as_tensor(albedo, dtype=torch.float64).cpu()
+    rc = torch.nonzero(atlas.mask.cpu())
+    centre = atlas.centre.cpu()[rc[:, 0], rc[:, 1]]
+    # The face under each texel centre, searched among the faces of the texel's own plane first.
+    hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(centre.numpy()))
+    face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
+    out = torch.zeros(atlas.size, dtype=torch.float64)
+    out[rc[:, 0], rc[:, 1]] = per_face[face]
+    return out.float()
+
+
+def check_albedo(albedo, face_count: int, where: str = "albedo"):
+    """A scalar in [0, 1) or ``[F]`` values in [0, 1); raises :class:`TorchlightError` otherwise."""
+    if isinstance(albedo, (int, float)) and not isinstance(albedo, bool):
+        if not (math.isfinite(albedo) and 0 <= albedo < 1):
+            raise TorchlightError(f"{where} = {albedo!r}; expected a reflectance in [0, 1)")
+        return float(albedo)
+    values = np.asarray(albedo, dtype=np.float64).reshape(-1)
+    if values.shape != (face_count,):
+        raise TorchlightError(f"{where}: expected one reflectance per face ({face_count} faces), got {values.size}")
+    bad = ~(np.isfinite(values) & (values >= 0) & (values < 1))
+    if bad.any():
+        k = int(np.argmax(bad))
+        raise TorchlightError(f"{where}: face {k} has reflectance {float(values[k])!r}; expected values in [0, 1)")
+    return values
+
+
+def _stratified_hemisphere(patches: int, count: int, generator: torch.Generator) -> torch.Tensor:
+    """``[patches, count, 3]`` cosine-weighted unit directions about +z, stratified per patch (a jittered
+    grid on the unit disk, lifted to the hemisphere: Malley's method)."""
+    side = max(1, int(math.sqrt(count)))
+    i, j = torch.meshgrid(torch.arange(side), torch.arange(side), indexing="ij")
+    cells = torch.stack([i.reshape(-1), j.reshape(-1)], 1).double()  # [side², 2]
+    extra = count - side * side  # leftovers: plain random
+    base = torch.cat([cells / side, torch.zeros(extra, 2, dtype=torch.float64)]) if extra else cells / side
+    scale = torch.cat([torch.full((side * side, 1), 1.0 / side, dtype=torch.float64),
+                       torch.ones(extra, 1, dtype=torch.float64)]) if extra else torch.full((side * side, 1), 1.0 / side,
+                                                                                              dtype=torch.float64)
+    u = base[None] + scale[None] * torch.rand(patches, count, 2, generator=generator, dtype=torch.float64)
+    r, phi = torch.sqrt(u[..., 0]), 2 * math.pi * u[..., 1]
+    return torch.stack([r * torch.cos(phi), r * torch.sin(phi), torch.sqrt(torch.clamp(1 - u[..., 0], min=0))], -1)
+
+
+@dataclass
+class GatherRays:
+    """Where every patch's rays land: ``hit [Q, M]`` patch index, or -1 for rays that escape or reach a
+    back face; ``escaped [Q]`` their fraction."""
+
+    hit: torch.Tensor
+    escaped: torch.Tensor
+
+
+def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0, progress: bool | None = None) -> GatherRays:
+    """Casts ``rays_per_patch`` stratified cosine-weighted rays from random points of every patch."""
+    atlas, planes = scene.atlas, scene.planes
+    generator = torch.Generator().manual_seed(seed)
+    count = len(patches.area)
+    live = torch.nonzero(patches.area > 0)[:, 0]
+    hit = torch.full((count, rays_per_patch), -1, dtype=torch.int64)
+    owner = atlas.texel_plane.cpu()
+    texel_patch = patches.of_texel
+    covered = atlas.mask.cpu()
+    flat_patch = texel_patch[covered]
+    flat_rc = torch.nonzero(covered)
+    weight = atlas.coverage.cpu()[covered].double()
+    # Texels of each patch, to start rays from random points of it.
+    order = torch.argsort(flat_patch, stable=True)
+    sorted_patch = flat_patch[order]
+    starts = torch.searchsorted(sorted_patch, live)
+    ends = torch.searchsorted(sorted_patch, live, right=True)
+    origin_p, normal_p = planes.origin.cpu().double(), planes.normal.cpu().double()
+    u_p, v_p = planes.u.cpu().double(), planes.v.cpu().double()
+    offset = atlas.offset.cpu()
+    chunk = max(1, (1 << 20) // rays_per_patch)
+    show = progress if progress is not None else len(live) * rays_per_patch > 8 << 20
+    for a in tqdm(range(0, len(live), chunk), desc="gather rays", unit="chunk", disable=not show, leave=False):
+        ids = live[a:a + chunk]
+        n = len(ids)
+        # A random covered texel of each patch per ray (by coverage), a random point in it.
+        s0, s1 = starts[a:a + chunk], ends[a:a + chunk]
+        cdf_w = weight[order]
+        pick_u = torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
+        cum = torch.cumsum(cdf_w, 0)
+        lo = torch.where(s0 > 0, cum[(s0 - 1).clamp_min(0)], torch.zeros(n, dtype=torch.float64))
+        hi = cum[s1 - 1]
+        target = lo[:, None] + pick_u * (hi - lo)[:, None]
+        k = torch.searchsorted(cum, target.reshape(-1)).clamp(max=len(cum) - 1).reshape(n, rays_per_patch)
+        k = torch.minimum(torch.maximum(k, s0[:, None]), (s1 - 1)[:, None])
+        rc = flat_rc[order[k]]  # [n, M, 2]
+        p = owner[rc[..., 0], rc[..., 1]]
+        jj = (rc[..., 0] - offset[p, 0]).double() + torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
+        ii = (rc[..., 1] - offset[p, 1]).double() + torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
+        start = origin_p[p] + (ii * atlas.texel)[..., None] * u_p[p] + (jj * atlas.texel)[..., None] * v_p[p]
+        frame_u, frame_v = tangent_frame(normal_p[patches.plane[ids]], torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))
+        local = _stratified_hemisphere(n, rays_per_patch, generator)
+        n_p = normal_p[patches.plane[ids]]
+        direction = (local[..., :1] * frame_u[:, None] + local[..., 1:2] * frame_v[:, None] + local[..., 2:] * n_p[:, None])
+        start = start + SURFACE_OFFSET * n_p[:, None]
+        rays = torch.cat([start, direction], -1).reshape(-1, 6).float().numpy()
+        result = scene.raycaster.cast_rays(o3d.core.Tensor(np.ascontiguousarray(rays)))
+        t_hit = torch.from_numpy(result["t_hit"].numpy()).double()
+        face = torch.from_numpy(result["primitive_ids"].numpy().astype(np.int64))
+        face_normal = torch.from_numpy(result["primitive_normals"].numpy()).double()
+        d = direction.reshape(-1, 3)
+        found = torch.isfinite(t_hit)
+        face = torch.where(found, face, torch.zeros_like(face))  # misses carry open3d's INVALID_ID
+        front = found & ((face_normal * d).sum(1) < 0)
+        point = start.reshape(-1, 3) + torch.where(found, t_hit, torch.zeros_like(t_hit))[:, None] * d
+        hp = scene.face_plane[face]
+        rel = point - origin_p[hp]
+        col = ((rel * u_p[hp]).sum(1) / atlas.texel).floor().long()
+        row = ((rel * v_p[hp]).sum(1) / atlas.texel).floor().long()
+        col = torch.minimum(col.clamp_min(0), atlas.shape.cpu()[hp, 1] - 1) + offset[hp, 1]
+        row = torch.minimum(row.clamp_min(0), atlas.shape.cpu()[hp, 0] - 1) + offset[hp, 0]
+        landed = torch.where(front, texel_patch[row, col], torch.full_like(face, -1))
+        hit[ids] = landed.reshape(n, rays_per_patch)
+    escaped = (hit < 0).double().mean(1)
+    return GatherRays(hit, escaped)
+
+
+@dataclass
+class Simulation:
+    """Result of :func:`simulate`.
+
+    Attributes:
+        direct, indirect, irradiance: ``[H, W]`` irradiance per atlas texel (W/m²), 0 outside covered texels.
+        radiosity: ``[H, W]`` B = ρ·E (W/m²).
+        albedo: ``[H, W]`` reflectance per texel.
+        energy: W: ``emitted``, ``direct_on_surfaces``, ``absorbed``, ``escaped``, ``remaining``.
+        bounces: bounces gathered; residual: light still to be reflected when it stopped, / emitted.
+    """
+
+    scene: object = field(repr=False)
+    lights: Lights = field(repr=False)
+    direct: torch.Tensor = field(repr=False)
+    indirect: torch.Tensor = field(repr=False)
+    albedo: torch.Tensor = field(repr=False)
+    energy: dict = field(default_factory=dict)
+    bounces: int = 0
+    residual: float = 0.0
+    samples_per_side: int = 3
+
+    @property
+    def irradiance(self) -> torch.Tensor:
+        return self.direct + self.indirect
+
+    @property
+    def radiosity(self) -> torch.Tensor:
+        return self.albedo.to(self.direct) * self.irradiance
+
+    def indirect_at(self, points: torch.Tensor, plane: torch.Tensor) -> torch.Tensor:
+        """Indirect irradiance ``[N]`` at points ``[N, 3]`` on planes ``[N]`` (bilinear in the patches' map)."""
+        if not bool(self.indirect.any()):
+            return torch.zeros(points.shape[0], device=points.device)
+        values = plane_bilinear(self.scene, self.indirect, plane.cpu().numpy(), points.detach().cpu().double().numpy())
+        return torch.from_numpy(values).float().to(points.device)
+
+    def at_vertices(self) -> torch.Tensor:
+        """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there)."""
+        points, normals, plane, vertex, weight = vertex_samples(self.scene)
+        device = self.direct.device
+        points, normals = points.to(device), normals.to(device)
+        direct = irradiance(points, normals, self.lights.to(device), scene=self.scene,
+                            samples_per_side=self.samples_per_side)
+        return per_vertex(self.scene, vertex, weight, direct + self.indirect_at(points, plane))
+
+    def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+        """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light
+        plus the indirect light of the surface the point lies on."""
+        direct = irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
+                            samples_per_side=self.samples_per_side)
+        hit = self.scene.raycaster.compute_closest_points(o3d.core.Tensor(points.detach().float().cpu().numpy()))
+        plane = self.scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
+        return direct + self.indirect_at(points, plane)
+
+
+def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,
+             tolerance: float = 1e-3, samples_per_side: int = 3, seed: int = 0, progress: bool | None = None) -> Simulation:
+    """Forward radiosity: direct light plus ``bounces`` interreflected bounces.
+
+    Args:
+        scene: a :class:`torchlight.Scene`; lights: the lights.
+        bounces: most indirect bounces (0 = direct light only).
+        albedo: reflectance in [0, 1), one for all surfaces or ``[F]`` per face (the scene's kept faces).
+        patch_texels: patch edge in texels for the indirect part.
+        rays_per_patch: gather rays per patch (stratified, cosine-weighted).
+        tolerance: stop when the light still to be reflected is below this fraction of the emitted power.
+        seed: seed of the gather rays.
+    """
+    if not (isinstance(bounces, int) and not isinstance(bounces, bool) and bounces >= 0):
+        raise TorchlightError(f"bounces = {bounces!r}; expected a whole number >= 0 (0 = direct light only)")
+    if not (isinstance(patch_texels, int) and patch_texels >= 1 and isinstance(rays_per_patch, int) and rays_per_patch >= 1):
+        raise TorchlightError("patch_texels and rays_per_patch must be positive integers")
+    albedo = check_albedo(albedo, len(scene.mesh.faces))
+    direct = texel_irradiance(scene, lights, samples_per_side=samples_per_side, progress=progress)
+    rho = texel_albedo_map(scene, albedo).to(direct.device)
+    emitted = float(lights.power.sum())
+    area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).to(direct)
+    energy = {"emitted": emitted, "direct_on_surfaces": float((direct * area_texel).sum())}
+    indirect = torch.zeros_like(direct)
+    done, residual = 0, 0.0
+    reflect_now = float((rho * direct * area_texel).sum())
+    if bounces > 0 and reflect_now > 0:
+        patches = make_patches(scene, rho, patch_texels)
+        rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress)
+        of_texel = patches.of_texel
+        ok = of_texel >= 0
+        e_direct = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
+            0, of_texel[ok], (direct.cpu().double() * area_texel.cpu().double())[ok]) / patches.area.clamp_min(1e-30)
+        e_ind = torch.zeros_like(e_direct)
+        hit = rays.hit
+        valid = hit >= 0
+        safe = hit.clamp_min(0)
+        for done in range(1, bounces + 1):
+            b = patches.albedo * (e_direct + e_ind)
+            new = torch.where(valid, b[safe], torch.zeros(())).mean(1)
+            # What this bounce still adds: light reflected once more than last time.
+            residual = float(((new - e_ind) * patches.area).sum()) / max(emitted, 1e-30)
+            e_ind = new
+            if residual < tolerance:
+                break
+        # Back to texels: the patch value, smoothed bilinearly within each plane.
+        indirect_patch = torch.zeros(scene.atlas.size, dtype=torch.float64)
+        indirect_patch[ok] = e_ind[of_texel[ok]]
+        indirect = _smooth_patches(scene, indirect_patch, patch_texels).to(direct)
+        e_total = e_direct + e_ind
+        reflected = (patches.albedo * e_total * patches.area)
+        energy["absorbed"] = float(((1 - patches.albedo) * e_total * patches.area).sum())
+        energy["escaped"] = (emitted - energy["direct_on_surfaces"]) + float((reflected * rays.escaped).sum())
+    else:  # direct light only: what the surfaces reflect is left "remaining"
+        energy["absorbed"] = float(((1 - rho) * direct * area_texel).sum())
+        energy["escaped"] = emitted - energy["direct_on_surfaces"]
+    energy["remaining"] = emitted - energy["absorbed"] - energy["escaped"]
+    return Simulation(scene=scene, lights=lights, direct=direct, indirect=indirect * scene.atlas.mask.to(direct),
+                      albedo=rho, energy=energy, bounces=done, residual=residual, samples_per_side=samples_per_side)
+
+
+def _smooth_patches(scene, patch_map: torch.Tensor, patch_texels: int) -> torch.Tensor:
+    """Turns a piecewise-constant patch map into a bilinear one: each texel interpolates between the
+    values at the centres of the patches around it (same plane only)."""
+    if patch_texels == 1:
+        return patch_map
+    atlas = scene.atlas
+    rc = torch.nonzero(atlas.texel_plane.cpu() >= 0)
+    plane = atlas.texel_plane.cpu()[rc[:, 0], rc[:, 1]]
+    # Patch-centre samples of each plane, looked up with the atlas's bilinear helper on a coarse map.
+    j = (rc[:, 0] - atlas.offset[plane, 0].cpu()).double()
+    i = (rc[:, 1] - atlas.offset[plane, 1].cpu()).double()
+    k = float(patch_texels)
+    # Coordinates in patch units, centred on patch centres.
+    pj, pi = (j + 0.5) / k - 0.5, (i + 0.5) / k - 0.5
+    rows = (atlas.shape[plane, 0].cpu() + patch_texels - 1) // patch_texels
+    cols = (atlas.shape[plane, 1].cpu() + patch_texels - 1) // patch_texels
+    pj = torch.minimum(pj.clamp_min(0), (rows - 1).double())
+    pi = torch.minimum(pi.clamp_min(0), (cols - 1).double())
+    j0, i0 = pj.floor().long(), pi.floor().long()
+    total = torch.zeros(len(rc), dtype=torch.float64)
+    weight = torch.zeros(len(rc), dtype=torch.float64)
+    for dj in (0, 1):
+        for di in (0, 1):
+            jj = torch.minimum(j0 + dj, rows - 1)
+            ii = torch.minimum(i0 + di, cols - 1)
+            w = (1 - (pj - (j0 + dj)).abs()).clamp_min(0) * (1 - (pi - (i0 + di)).abs()).clamp_min(0)
+            # Any texel of that patch carries its value; take its first texel.
+            tr = atlas.offset[plane, 0].cpu() + torch.minimum(jj * patch_texels, atlas.shape[plane, 0].cpu() - 1)
+            tc = atlas.offset[plane, 1].cpu() + torch.minimum(ii * patch_texels, atlas.shape[plane, 1].cpu() - 1)
+            value = patch_map[tr, tc]
+            has = value > 0
+            total += w * value * has
+            weight += w * has
+    out = torch.zeros_like(patch_map)
+    out[rc[:, 0], rc[:, 1]] = torch.where(weight > 0, total / weight.clamp_min(1e-30), patch_map[rc[:, 0], rc[:, 1]])
+    return out
+
+
+def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, seed: int = 0) -> torch.Tensor:
+    """Plane-to-plane form factors ``[P, P]`` from the solver's own gather rays: the area-weighted
+    fraction of plane p's cosine-weighted rays that land on plane q (F_pq)."""
+    patches = make_patches(scene, torch.zeros(scene.atlas.size), patch_texels)
+    rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
+    count = scene.num_planes
+    landed = torch.where(rays.hit >= 0, patches.plane[rays.hit.clamp_min(0)], torch.full_like(rays.hit, count))
+    share = torch.zeros(len(patches.area), count + 1, dtype=torch.float64)
+    share.scatter_add_(1, landed, torch.full(landed.shape, 1.0 / rays_per_patch, dtype=torch.float64))
+    F = torch.zeros(count, count + 1, dtype=torch.float64).index_add_(0, patches.plane, share * patches.area[:, None])
+    area = torch.zeros(count, dtype=torch.float64).index_add_(0, patches.plane, patches.area)
+    return (F[:, :count] / area.clamp_min(1e-30)[:, None]).float()
