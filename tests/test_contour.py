@@ -5,8 +5,7 @@ import pytest
 import torch
 
 from torchlight import ops
-from torchlight.reference import contour_candidates_reference, point_irradiance_reference
-from torchlight.voting import max_normalised_irradiance
+from torchlight.reference import contour_candidates_reference, max_normalised_irradiance, point_irradiance_reference
 
 
 def random_case(seed, votes=12, planes=5, size=24, texel=0.1, dim=False):

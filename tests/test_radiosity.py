@@ -7,7 +7,6 @@ import torch
 import trimesh
 
 from tests.conftest import box_room, quad
-from torchlight import scenes
 from torchlight.errors import TorchlightError
 from torchlight.lights import Lights
 from torchlight.radiosity import form_factors, simulate

@@ -1,5 +1,4 @@
 """Scene model: mesh reading, plane grouping, atlas, mid-air planes, built-in scenes."""
-import warnings
 
 import numpy as np
 import pytest

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import dataclasses
 import json
 import os
 import shutil
@@ -237,7 +238,7 @@ def _write_locate_outputs(folder: str, scene, result) -> None:
     result.lights.to_json(os.path.join(folder, "lights.json"))
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
-    summary = {"params": __import__("dataclasses").asdict(result.params), "timings": result.timings,
+    summary = {"params": dataclasses.asdict(result.params), "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error}
     with open(os.path.join(folder, "locate.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=2)

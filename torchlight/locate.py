@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import torch
 
@@ -425,7 +425,3 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
     position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:] * planes.v[lights.plane]
     return Lights(position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=lights.plane,
                   midair=lights.midair)
-
-
-def params_dict(params: LocateParams) -> dict:
-    return asdict(params)

@@ -86,3 +86,13 @@ def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
     if not votes:
         return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
     return torch.cat(votes), torch.cat(texels)
+
+
+def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
+    """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (DESIGN.md §2.2), as the C++ kernel
+    computes it (``max_normalised_irradiance`` in ``csrc/contour_math.h``)."""
+    denominator = 2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * sin_a**2)
+    vq = sin_a / denominator.clamp_min(1e-30)
+    lit = vq * sin_a + cos_a
+    e = lit / (1 + vq**2) ** 2
+    return torch.where((denominator > 0) & (lit > 0), e, torch.zeros_like(e))

@@ -5,7 +5,7 @@ import numpy as np
 import open3d as o3d
 import torch
 
-from torchlight.atlas import Atlas, build_atlas
+from torchlight.atlas import build_atlas
 from torchlight.errors import TorchlightError
 from torchlight.mesh import MeshData, load_mesh
 from torchlight.planes import Planes, group_faces, plane_frames, up_vector

@@ -5,7 +5,6 @@ E_s (paper §4.1), as far as the segment s → texel is unblocked (mid-air plane
 """
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass, field
 
@@ -37,15 +36,6 @@ class VoteStats:
         self.rays += other.rays
         for k, v in other.seconds.items():
             self.seconds[k] = self.seconds.get(k, 0.0) + v
-
-
-def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
-    """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (DESIGN.md §2.2); same as the C++."""
-    denominator = 2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * sin_a**2)
-    vq = sin_a / denominator.clamp_min(1e-30)
-    lit = vq * sin_a + cos_a
-    e = lit / (1 + vq**2) ** 2
-    return torch.where((denominator > 0) & (lit > 0), e, torch.zeros_like(e))
 
 
 def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
