@@ -232,3 +232,17 @@ def test_simulate_bad_radiosity_input(tmp_path, capsys):
         assert main([*base, *extra]) == 2
         assert message in capsys.readouterr().err, message
         assert not (tmp_path / "o").exists()
+
+
+def test_locate_with_bounces(room_files, tmp_path, capsys):
+    sim = tmp_path / "sim"
+    base = ["--lights", str(room_files / "lights.json"), "--quiet", "--albedo", "0.5"]
+    assert main(["simulate", str(room_files / "room.ply"), *base, "--out", str(sim), "--bounces", "8"]) == 0
+    capsys.readouterr()
+    assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
+                 "--out", str(tmp_path / "found"), "--bounces", "8", "--albedo", "0.5", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "outer pass 1:" in out and "forward error with interreflections" in out
+    found = torch.tensor([d["position"] for d in json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]])
+    assert len(found) == 2
+    assert torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15

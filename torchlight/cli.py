@@ -2,7 +2,7 @@
 
     torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
     torchlight locate MESH --target TARGET --power W --out DIR [--texel M] [--density N] [--threshold T]
-                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda]
+                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda] [--bounces N --albedo R]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
@@ -254,13 +254,26 @@ def cmd_locate(args) -> None:
     for height in args.midair or []:
         scene.add_midair_plane(height)
     target = load_target(args.target, scene, albedo=args.albedo)
-    result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
+    outer = None
+    if args.bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
+        from torchlight.interreflect import locate_interreflected
+
+        outer = locate_interreflected(scene, target, args.power, albedo=args.albedo, bounces=args.bounces,
+                                      progress=not args.quiet, **_locate_options(args))
+        result = outer.result
+    else:
+        result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
     with output_dir(args.out) as tmp:
         _write_locate_outputs(tmp, scene, result)
     print(f"scene: {scene}")
     print(f"found {len(result.lights)} light(s) of {args.power:g} W:")
     _print_lights(result.lights)
     _print_result(result)
+    if outer is not None:
+        for p in outer.passes:
+            before = "-" if p["error_before"] is None else f"{100 * p['error_before']:.2f} %"
+            print(f"outer pass {p['pass']}: {p['lights']} lights, forward error with interreflections "
+                  f"{before} before, {100 * p['error_after']:.2f} % after")
     print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json")
 
 
@@ -384,7 +397,10 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     loc.add_argument("--midair", type=float, action="append", metavar="Z",
                      help="add a non-occluding horizontal plane at height Z (lights face down); repeatable")
-    loc.add_argument("--albedo", type=_albedo, default=0.7, help="reflectance converting painted colours (0.7)")
+    loc.add_argument("--albedo", type=_albedo, default=0.7,
+                     help="surface reflectance: converts painted colours, and drives --bounces (0.7)")
+    loc.add_argument("--bounces", type=int, default=0,
+                     help="the target includes this many interreflected bounces: take them out in a loop (0 = direct only)")
     loc.add_argument("--up", choices=["x", "y", "z"], default="z")
     locate_arguments(loc)
     loc.set_defaults(func=cmd_locate)

@@ -230,6 +230,12 @@ class Simulation:
         values = plane_bilinear(self.scene, self.indirect, plane.cpu().numpy(), points.detach().cpu().double().numpy())
         return torch.from_numpy(values).float().to(points.device)
 
+    def indirect_at_surface(self, points: torch.Tensor) -> torch.Tensor:
+        """Indirect irradiance ``[N]`` at surface points ``[N, 3]``, on the plane of the nearest face."""
+        hit = self.scene.raycaster.compute_closest_points(o3d.core.Tensor(points.detach().float().cpu().numpy()))
+        plane = self.scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
+        return self.indirect_at(points, plane)
+
     def at_vertices(self) -> torch.Tensor:
         """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there)."""
         points, normals, plane, vertex, weight = vertex_samples(self.scene)
@@ -244,9 +250,7 @@ class Simulation:
         plus the indirect light of the surface the point lies on."""
         direct = irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
                             samples_per_side=self.samples_per_side)
-        hit = self.scene.raycaster.compute_closest_points(o3d.core.Tensor(points.detach().float().cpu().numpy()))
-        plane = self.scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
-        return direct + self.indirect_at(points, plane)
+        return direct + self.indirect_at_surface(points)
 
 
 def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,
@@ -360,3 +364,28 @@ def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, se
     F = torch.zeros(count, count + 1, dtype=torch.float64).index_add_(0, patches.plane, share * patches.area[:, None])
     area = torch.zeros(count, dtype=torch.float64).index_add_(0, patches.plane, patches.area)
     return (F[:, :count] / area.clamp_min(1e-30)[:, None]).float()
+
+
+def indirect_of_radiosity(scene, radiosity: torch.Tensor, *, patch_texels: int = 4, rays_per_patch: int = 256,
+                          seed: int = 0) -> Simulation:
+    """One gather of a known radiosity ``[H, W]`` (W/m²): the irradiance it sends to every surface.
+
+    When a target already holds the total irradiance E, its radiosity is B = ρ·E, and this gives the
+    target's own indirect part without knowing any light. Returned as a :class:`Simulation` with no
+    lights and no direct light, for its ``indirect`` map and lookups.
+    """
+    patches = make_patches(scene, torch.zeros(scene.atlas.size), patch_texels)
+    rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
+    of_texel = patches.of_texel
+    ok = of_texel >= 0
+    area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).cpu().double()
+    b = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
+        0, of_texel[ok], (radiosity.cpu().double() * area_texel)[ok]) / patches.area.clamp_min(1e-30)
+    e = torch.where(rays.hit >= 0, b[rays.hit.clamp_min(0)], torch.zeros(())).mean(1)
+    patch_map = torch.zeros(scene.atlas.size, dtype=torch.float64)
+    patch_map[ok] = e[of_texel[ok]]
+    device = radiosity.device
+    indirect = (_smooth_patches(scene, patch_map, patch_texels).float() * scene.atlas.mask.cpu()).to(device)
+    none = Lights(torch.zeros(0, 3), torch.zeros(0, 3), torch.zeros(0), torch.zeros(0))
+    return Simulation(scene=scene, lights=none, direct=torch.zeros_like(indirect), indirect=indirect,
+                      albedo=torch.zeros_like(indirect))

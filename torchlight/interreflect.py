@@ -1,0 +1,109 @@
+"""Interreflections in the inverse loop (paper §6.1.1 and §7, DESIGN.md §2.7).
+
+A measured or globally-simulated target carries interreflected light, which no standard light
+explains: contours shrink and wrong planes win. So alternate inverse and forward passes: take an
+estimate of the indirect light out of the target; locate lights on the rest; simulate them with
+interreflections; take their simulated indirect part out of the target; locate again, until the
+lights stop moving.
+
+The first estimate needs no lights: the target holds the total irradiance E, so the surfaces'
+radiosity is B = ρ·E, and one gather of it gives the indirect light every surface receives.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import torch
+
+from torchlight.locate import LocateResult, locate
+from torchlight.radiosity import Simulation, check_albedo, indirect_of_radiosity, simulate, texel_albedo_map
+from torchlight.targets import Target
+
+
+class DirectPart(Target):
+    """The target with a simulation's indirect light taken out: what direct light alone must give."""
+
+    def __init__(self, target: Target, simulation: Simulation | None):
+        self.target, self.simulation = target, simulation
+
+    def at(self, points, normals):
+        values = self.target.at(points, normals)
+        if self.simulation is None:
+            return values
+        return (values - self.simulation.indirect_at_surface(points).to(values)).clamp_min(0)
+
+
+@dataclass
+class InterreflectedResult:
+    """What :func:`locate_interreflected` found.
+
+    Attributes:
+        result: the last inner :class:`LocateResult` (lights, votes, timings of that pass).
+        simulation: the found lights simulated with interreflections.
+        passes: per outer pass: lights found, their largest move since the last pass (m), and the
+            forward error with interreflections (relative RMSE at the vote points) before and after it.
+        seconds: total time.
+    """
+
+    result: LocateResult
+    simulation: Simulation
+    passes: list = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def lights(self):
+        return self.result.lights
+
+
+def forward_error(simulation: Simulation, result: LocateResult) -> float:
+    """Relative RMSE of ``simulation`` (with interreflections) against the target at the vote points."""
+    pts = result.vote_points
+    model = simulation.at(pts.position, pts.normal)
+    return float((model - pts.irradiance).norm() / pts.irradiance.norm().clamp_min(1e-30))
+
+
+def locate_interreflected(scene, target: Target, power: float, *, albedo=0.7, bounces: int = 8, outer_passes: int = 4,
+                          tolerance: float = 0.01, estimate_rays: int = 1024, progress: bool | None = None,
+                          **options) -> InterreflectedResult:
+    """Locates lights for a target that includes interreflected light.
+
+    Args:
+        scene, target, power: as for :func:`torchlight.locate.locate`.
+        albedo: surface reflectance in [0, 1), uniform or ``[F]`` per face; bounces: indirect bounces.
+        outer_passes: most inverse/forward alternations.
+        tolerance: stop when no light moved more than this (m) and their number stayed the same; a pass
+            that makes the forward error worse also stops it, and the best pass is returned.
+        estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
+            (its noise goes straight into the direct target, so more than a forward solve uses).
+        **options: passed to :func:`torchlight.locate.locate`.
+    """
+    albedo = check_albedo(albedo, len(scene.mesh.faces))
+    t0 = time.perf_counter()
+    # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered once.
+    total = target.at_texels(scene)
+    simulation = indirect_of_radiosity(scene, texel_albedo_map(scene, albedo).to(total) * total,
+                                       rays_per_patch=estimate_rays)
+    previous, history, best = None, [], None
+    for number in range(1, outer_passes + 1):
+        inner = locate(scene, DirectPart(target, simulation), power, progress=progress, **options)
+        # Score against the full target: re-express the vote points' target without the correction.
+        full = target.at(inner.vote_points.position, inner.vote_points.normal)
+        inner.vote_points.irradiance = full.float().to(inner.vote_points.irradiance)
+        before = forward_error(simulation, inner) if len(simulation.lights) else None
+        simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False)
+        after = forward_error(simulation, inner)
+        moved = None
+        if previous is not None and len(previous) == len(inner.lights) and len(previous):
+            moved = float(torch.cdist(inner.lights.position, previous).min(1).values.max())
+        history.append({"pass": number, "lights": len(inner.lights), "moved_m": moved, "error_before": before,
+                        "error_after": after})
+        previous = inner.lights.position
+        if best is None or after < best[0]:
+            best = (after, inner, simulation)
+        elif after > best[0] * 1.05:
+            break  # this pass made it worse: keep the best one
+        if moved is not None and moved < tolerance:
+            break
+    _, inner, simulation = best
+    return InterreflectedResult(result=inner, simulation=simulation, passes=history, seconds=time.perf_counter() - t0)
