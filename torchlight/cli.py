@@ -423,6 +423,8 @@ def main(argv=None) -> int:
     except TorchlightError as error:
         print(f"torchlight: error: {error}", file=sys.stderr)
         return 2
+    except BrokenPipeError:  # output piped into `head` and the like: the outputs are written, stop quietly
+        sys.stdout = open(os.devnull, "w")
     return 0
 
 
