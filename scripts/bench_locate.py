@@ -8,7 +8,6 @@ The target is the direct-light simulation of the scene's known lights (standard 
 table on stdout and writes the same figures as JSON. Timings are the best of --repeat runs.
 """
 import argparse
-import json
 import os
 import platform
 import resource
@@ -17,6 +16,7 @@ import time
 
 import torch
 
+from _report import write_json
 from torchlight import scenes
 from torchlight.locate import locate
 from torchlight.scene import Scene
@@ -97,10 +97,7 @@ def main():
           f"{100 * (report['max_error_m'] or 0):.2f} cm, forward error {100 * result.forward_error:.2f} %")
     print(f"peak RSS {report['peak_rss_mb']:.0f} MB (growth during locate {report['rss_growth_mb']:.0f} MB)")
     path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}.json")
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    with open(path, "w") as f:
-        json.dump(report, f, indent=2)
-    print(f"wrote {path}")
+    write_json(report, path)
     return 0
 
 

@@ -8,7 +8,6 @@ Prints a table (seconds, peak memory, bounces, the residual reached, energy acco
 Timings are the best of --repeat runs.
 """
 import argparse
-import json
 import os
 import platform
 import resource
@@ -17,6 +16,7 @@ import time
 
 import torch
 
+from _report import write_json
 from torchlight import scenes
 from torchlight.radiosity import simulate
 from torchlight.scene import Scene
@@ -61,10 +61,7 @@ def main():
               f"{e['absorbed']:>12.1f}{e['escaped']:>11.1f}{e['remaining']:>13.2f}{r['mean_irradiance']:>9.3f}")
     print(f"peak RSS {report['peak_rss_mb']:.0f} MB")
     path = args.json or os.path.join("bench_results", f"simulate_{args.scene}.json")
-    os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
-    with open(path, "w") as f:
-        json.dump(report, f, indent=2)
-    print(f"wrote {path}")
+    write_json(report, path)
     return 0
 
 

@@ -8,7 +8,6 @@ found lights are matched one-to-one to the true ones (Hungarian, within 15 cm). 
 writes JSON.
 """
 import argparse
-import json
 import os
 import sys
 import time
@@ -16,6 +15,7 @@ import time
 import numpy as np
 import torch
 
+from _report import write_json
 from torchlight import scenes
 from torchlight.locate import locate
 from torchlight.scene import Scene
@@ -55,10 +55,7 @@ def main():
             rows.append(dict(case=name, mode=mode, found=len(result.lights), recall=recall, precision=precision,
                              median_m=median, seconds=seconds))
             print(f"{name:<12}{mode:<24}{len(result.lights):>6}{recall:>8.0%}{precision:>11.0%}{100 * median:>11.2f}{seconds:>8.2f}")
-    os.makedirs(os.path.dirname(args.json) or ".", exist_ok=True)
-    with open(args.json, "w") as f:
-        json.dump(rows, f, indent=2)
-    print(f"wrote {args.json}")
+    write_json(rows, args.json)
     return 0
 
 

@@ -7,20 +7,6 @@ from torchlight import scenes
 from torchlight.interreflect import locate_interreflected
 from torchlight.radiosity import simulate
 from torchlight.scene import Scene
-from torchlight.targets import Target
-
-
-class Simulated(Target):
-    """A target made by the radiosity solver (its own gather seed, not the one locate uses)."""
-
-    def __init__(self, simulation):
-        self.simulation = simulation
-
-    def at(self, points, normals):
-        return self.simulation.at(points, normals)
-
-    def at_texels(self, scene):
-        return self.simulation.irradiance
 
 
 @pytest.mark.parametrize("rho", [0.5, 0.7])
@@ -29,7 +15,8 @@ def test_round_trip_with_interreflections(rho, case):
     truth = scenes.office_light_sets()[case]
     scene = Scene.from_mesh(scenes.office().mesh)  # desks and a partition wall occlude
     target_sim = simulate(scene, truth, bounces=8, albedo=rho, seed=1, progress=False)
-    found = locate_interreflected(scene, Simulated(target_sim), 100.0, albedo=rho, progress=False)
+    # A simulation is a target (its own gather seed, not the one locate uses).
+    found = locate_interreflected(scene, target_sim, 100.0, albedo=rho, progress=False)
     recall, precision, errors = match(truth, found.lights)
     mask = scene.atlas.mask
     rmse = float((found.simulation.irradiance - target_sim.irradiance)[mask].norm() / target_sim.irradiance[mask].norm())
@@ -47,7 +34,7 @@ def test_direct_only_voting_fails_on_interreflected_target():
 
     truth = scenes.office_light_sets()["4 lights"]
     scene = Scene.from_mesh(scenes.office().mesh)
-    target = Simulated(simulate(scene, truth, bounces=8, albedo=0.5, seed=1, progress=False))
+    target = simulate(scene, truth, bounces=8, albedo=0.5, seed=1, progress=False)
     naive = locate(scene, target, 100.0, progress=False)
     recall, precision, _ = match(truth, naive.lights)
     assert recall < 1 or precision < 1

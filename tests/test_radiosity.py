@@ -42,6 +42,7 @@ def test_form_factor_opposed_unit_squares():
     top = quad([0, 0, 1], [0, 1, 0], [1, 0, 0])  # facing down, 1 m above
     scene = Scene.from_mesh(trimesh.util.concatenate([bottom, top]), texel=0.05)
     F = form_factors(scene, rays_per_patch=4096)
+    print(f"\nopposed unit squares: F01 {float(F[0, 1]):.4f}, F10 {float(F[1, 0]):.4f} (closed form 0.1998)")
     assert float(F[0, 1]) == pytest.approx(0.1998, rel=0.01)
     assert float(F[1, 0]) == pytest.approx(0.1998, rel=0.01)
 
@@ -51,6 +52,7 @@ def test_form_factor_perpendicular_unit_squares_sharing_an_edge():
     wall = quad([0, 0, 0], [0, 1, 0], [0, 0, 1])  # the plane x = 0, facing +x
     scene = Scene.from_mesh(trimesh.util.concatenate([floor, wall]), texel=0.05)
     F = form_factors(scene, rays_per_patch=4096)
+    print(f"\nperpendicular unit squares: F01 {float(F[0, 1]):.4f}, F10 {float(F[1, 0]):.4f} (closed form 0.2000)")
     assert float(F[0, 1]) == pytest.approx(0.2000, rel=0.01)
     assert float(F[1, 0]) == pytest.approx(0.2000, rel=0.01)
 

@@ -71,3 +71,41 @@ def rtrace_irradiance(rad: str, points: np.ndarray, normals: np.ndarray, *, para
     if len(values) != len(points):
         raise RuntimeError(f"rtrace returned {len(values)} values for {len(points)} points")
     return values.mean(1)
+
+
+def compare_irradiance(scene, lights: Lights, ours, points: np.ndarray, normals: np.ndarray, *, albedo: float,
+                       params: list[str]) -> dict:
+    """torchlight's irradiance ``ours`` ``[N]`` at surface points ``[N, 3]`` against ``rtrace -I`` on the
+    same scene and lights (Radiance starts 1 mm off the surface).
+
+    Returns:
+        ``theirs [N]``, ``bright [N]`` (points above 5 % of Radiance's maximum), ``relative [N]``
+        difference, and ``table``: per plane (index, normal, points, mean |difference|, mean E of both)
+        over the bright points.
+    """
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=albedo, light_lift=0.0)
+    points, normals = np.asarray(points, dtype=np.float64), np.asarray(normals, dtype=np.float64)
+    theirs = rtrace_irradiance(rad, points + 1e-3 * normals, normals, params=params)
+    ours = np.asarray(ours, dtype=np.float64)
+    bright = theirs > 0.05 * theirs.max()
+    relative = np.abs(ours - theirs) / np.maximum(theirs, 1e-12)
+    import open3d as o3d
+
+    face = scene.raycaster.compute_closest_points(o3d.core.Tensor(points.astype(np.float32)))["primitive_ids"].numpy()
+    plane = scene.face_plane.numpy()[face.astype(np.int64)]
+    table = []
+    for p in np.unique(plane[bright]):
+        m = bright & (plane == p)
+        table.append((int(p), scene.planes.normal[p].cpu().numpy().round(2).tolist(), int(m.sum()),
+                      float(relative[m].mean()), float(theirs[m].mean()), float(ours[m].mean())))
+    return {"theirs": theirs, "bright": bright, "relative": relative, "table": table}
+
+
+def print_comparison(comparison: dict, title: str) -> None:
+    """Prints :func:`compare_irradiance`'s per-surface table."""
+    bright, rel = comparison["bright"], comparison["relative"]
+    print(f"{title}, {int(bright.sum())} points above 5 % of max:")
+    print(f"{'plane':>5} {'normal':>18} {'points':>7} {'mean |diff|':>12} {'mean E Radiance':>16} {'mean E ours':>12}")
+    for p, n, count, diff, theirs, ours in comparison["table"]:
+        print(f"{p:>5} {str(n):>18} {count:>7} {100 * diff:>11.2f}% {theirs:>16.3f} {ours:>12.3f}")
+    print(f"all: mean |diff| {100 * rel[bright].mean():.2f} %, median {100 * np.median(rel[bright]):.2f} %")

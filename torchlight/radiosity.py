@@ -29,6 +29,7 @@ from torchlight.direct import irradiance, per_vertex, texel_irradiance, vertex_s
 from torchlight.errors import TorchlightError
 from torchlight.lights import Lights
 from torchlight.planes import tangent_frame
+from torchlight.targets import Target
 from torchlight.visibility import SURFACE_OFFSET
 
 
@@ -76,7 +77,7 @@ def texel_albedo_map(scene, albedo) -> torch.Tensor:
     per_face = torch.as_tensor(albedo, dtype=torch.float64).cpu()
     rc = torch.nonzero(atlas.mask.cpu())
     centre = atlas.centre.cpu()[rc[:, 0], rc[:, 1]]
-    # The face under each texel centre, searched among the faces of the texel's own plane first.
+    # The face nearest each texel centre carries the texel's reflectance.
     hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(centre.numpy()))
     face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
     out = torch.zeros(atlas.size, dtype=torch.float64)
@@ -146,6 +147,7 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
     origin_p, normal_p = planes.origin.cpu().double(), planes.normal.cpu().double()
     u_p, v_p = planes.u.cpu().double(), planes.v.cpu().double()
     offset = atlas.offset.cpu()
+    cum = torch.cumsum(weight[order], 0)  # coverage CDF over texels sorted by patch
     chunk = max(1, (1 << 20) // rays_per_patch)
     show = progress if progress is not None else len(live) * rays_per_patch > 8 << 20
     for a in tqdm(range(0, len(live), chunk), desc="gather rays", unit="chunk", disable=not show, leave=False):
@@ -153,9 +155,7 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
         n = len(ids)
         # A random covered texel of each patch per ray (by coverage), a random point in it.
         s0, s1 = starts[a:a + chunk], ends[a:a + chunk]
-        cdf_w = weight[order]
         pick_u = torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
-        cum = torch.cumsum(cdf_w, 0)
         lo = torch.where(s0 > 0, cum[(s0 - 1).clamp_min(0)], torch.zeros(n, dtype=torch.float64))
         hi = cum[s1 - 1]
         target = lo[:, None] + pick_u * (hi - lo)[:, None]
@@ -194,8 +194,8 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
 
 
 @dataclass
-class Simulation:
-    """Result of :func:`simulate`.
+class Simulation(Target):
+    """Result of :func:`simulate`; also a :class:`torchlight.Target` (a forward simulation as target).
 
     Attributes:
         direct, indirect, irradiance: ``[H, W]`` irradiance per atlas texel (W/m²), 0 outside covered texels.
@@ -244,6 +244,12 @@ class Simulation:
         direct = irradiance(points, normals, self.lights.to(device), scene=self.scene,
                             samples_per_side=self.samples_per_side)
         return per_vertex(self.scene, vertex, weight, direct + self.indirect_at(points, plane))
+
+    def at_texels(self, scene) -> torch.Tensor:
+        """Total irradiance at the atlas texels ``[H, W]`` (``scene`` must be the simulated scene)."""
+        if scene is not self.scene:
+            raise TorchlightError("Simulation.at_texels: give the scene that was simulated")
+        return self.irradiance
 
     def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light

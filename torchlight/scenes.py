@@ -91,6 +91,15 @@ def room(width: float = 6.0, depth: float = 4.0, height: float = 3.0, cell: floa
     return BuiltinScene("room", b.build(), lights, f"plain {width:g} x {depth:g} x {height:g} m room, 2 ceiling lights")
 
 
+def room_with_desk() -> BuiltinScene:
+    """The plain room with a 1.6 × 1.0 × 0.75 m desk under its two lights (an occluder)."""
+    built = room()
+    desk = trimesh.creation.box((1.6, 1.0, 0.75))
+    desk.apply_translation([3.0, 2.0, 0.375])
+    return BuiltinScene("room_with_desk", trimesh.util.concatenate([built.mesh, desk]), built.lights,
+                        "plain 6 x 4 x 3 m room with a desk, 2 ceiling lights")
+
+
 def office(cell: float = 0.5) -> BuiltinScene:
     """An 8 × 6 × 3 m office: four desks (two pairs of coplanar tops), a 2 m partition wall, five 100 W
     lights: four on the ceiling (two of them 1.2 m apart) and one on a wall."""
