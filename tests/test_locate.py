@@ -21,7 +21,7 @@ def match(truth: Lights, found: Lights, radius: float = 0.15):
     return hits.sum() / len(truth), hits.sum() / max(1, len(found)), d[rows, cols][hits]
 
 
-CASES = {k: v for k, v in scenes.office_light_sets().items() if k != "3 pendants"}
+CASES = {k: v for k, v in scenes.office_light_sets().items() if k in ("1 light", "4 lights", "8 lights")}
 
 
 def round_trip(truth, midair=None, **options):

@@ -1,8 +1,9 @@
 """The ``torchlight`` command.
 
     torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
-    torchlight locate MESH --target TARGET --power W --out DIR [--texel M] [--density N] [--threshold T]
-                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda] [--bounces N --albedo R]
+    torchlight locate MESH --target TARGET --out DIR [--power W] [--texel M] [--density N] [--threshold T]
+                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda] [--bounces N --albedo R|face:NAME]
+                      [--same-power]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
@@ -58,16 +59,6 @@ def _positive(kind):
             raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
         return value
     return parse
-
-
-def _albedo(text):
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a reflectance in [0, 1), got {text!r}") from None
-    if not 0 <= value < 1:
-        raise argparse.ArgumentTypeError(f"expected a reflectance in [0, 1), got {text!r}")
-    return value
 
 
 def _device(name: str) -> torch.device:
@@ -191,7 +182,7 @@ def cmd_target(args) -> None:
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
-    target = load_target(args.target, scene, albedo=args.albedo)
+    target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
     values = target.at_texels(scene)
     rc, centre, normal = scene.texel_points()
     with output_dir(args.out) as tmp:
@@ -207,7 +198,8 @@ def cmd_target(args) -> None:
 
 def _locate_options(args) -> dict:
     return dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
-                light_size=args.light_size, refine=not args.no_refine, contour=args.contour)
+                light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
+                fit_power=not args.same_power)
 
 
 def _print_lights(lights, truth=None) -> None:
@@ -215,8 +207,8 @@ def _print_lights(lights, truth=None) -> None:
     for k in range(len(lights)):
         p, n = lights.position[k].tolist(), lights.normal[k].tolist()
         line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
-                f"{n[2]:.2f}), plane {int(lights.plane[k])}{' (mid-air)' if bool(lights.midair[k]) else ''}, "
-                f"{float(lights.votes[k]):.0f} votes")
+                f"{n[2]:.2f}), {float(lights.power[k]):.4g} W, plane {int(lights.plane[k])}"
+                f"{' (mid-air)' if bool(lights.midair[k]) else ''}, {float(lights.votes[k]):.0f} votes")
         if truth is not None and len(truth):
             d = (truth.position - lights.position[k]).norm(dim=1)
             line += f"; nearest true light {int(d.argmin())} at {100 * float(d.min()):.1f} cm"
@@ -232,14 +224,17 @@ def _print_result(result) -> None:
     print(f"forward error at the vote points: {100 * result.forward_error:.2f} % relative RMSE")
 
 
-def _write_locate_outputs(folder: str, scene, result) -> None:
+def _write_locate_outputs(folder: str, scene, result, outer=None) -> None:
     from torchlight.render import render_votes
 
     result.lights.to_json(os.path.join(folder, "lights.json"))
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
     summary = {"params": dataclasses.asdict(result.params), "timings": result.timings,
-               "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error}
+               "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
+               "power_choice": outer.power_choice if outer is not None else result.power_choice}
+    if outer is not None:
+        summary["outer_passes"] = outer.passes
     with open(os.path.join(folder, "locate.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=2)
 
@@ -251,22 +246,32 @@ def cmd_locate(args) -> None:
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    if args.bounces < 0:
+        raise TorchlightError(f"--bounces must be >= 0, got {args.bounces}")
     for height in args.midair or []:
         scene.add_midair_plane(height)
-    target = load_target(args.target, scene, albedo=args.albedo)
+    albedo = albedo_argument(args.albedo, scene)
+    target = load_target(args.target, scene, albedo=albedo)
     outer = None
     if args.bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.interreflect import locate_interreflected
 
-        outer = locate_interreflected(scene, target, args.power, albedo=args.albedo, bounces=args.bounces,
+        outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=args.bounces,
                                       progress=not args.quiet, **_locate_options(args))
-        result = outer.result
+        result, choice = outer.result, outer.power_choice
     else:
         result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
+        choice = result.power_choice
     with output_dir(args.out) as tmp:
-        _write_locate_outputs(tmp, scene, result)
+        _write_locate_outputs(tmp, scene, result, outer)
     print(f"scene: {scene}")
-    print(f"found {len(result.lights)} light(s) of {args.power:g} W:")
+    if choice is not None:
+        print(f"standard power: {choice['power']:.4g} W, chosen (no --power): the target's surfaces receive "
+              f"{choice['received_flux']:.4g} W; forward error at each power tried:")
+        for run in choice["sweep"]:
+            print(f"  {run['power']:.4g} W: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
+    power = result.params.power
+    print(f"found {len(result.lights)} light(s), standard power {power:.4g} W, each fitted to its own power:")
     _print_lights(result.lights)
     _print_result(result)
     if outer is not None:
@@ -364,7 +369,8 @@ def build_parser() -> argparse.ArgumentParser:
     tgt.add_argument("mesh", help="mesh file or builtin:NAME")
     tgt.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
     tgt.add_argument("--out", required=True, help="output folder")
-    tgt.add_argument("--albedo", type=_albedo, default=0.7, help="reflectance converting painted colours to irradiance (0.7)")
+    tgt.add_argument("--albedo", default="0.7",
+                     help="reflectance in (0, 1), or face:NAME, converting painted colours to irradiance (0.7)")
     tgt.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     tgt.add_argument("--up", choices=["x", "y", "z"], default="z")
     tgt.add_argument("--device", default="cpu")
@@ -377,7 +383,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     def locate_arguments(cmd, with_power=True):
         if with_power:
-            cmd.add_argument("--power", type=_positive(float), required=True, help="standard light power, W")
+            cmd.add_argument("--power", type=_positive(float), default=None,
+                             help="standard light power, W (omitted: chosen by a sweep scored by forward error)")
         cmd.add_argument("--density", type=_positive(float), default=20.0, help="vote points per m² (20)")
         cmd.add_argument("--threshold", type=_positive(float), default=0.1,
                          help="peak threshold: a fraction (< 1) of the strongest first-pass peak, or votes (0.1)")
@@ -387,6 +394,8 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--light-size", type=float, default=0.2, help="light square edge in the forward model, m (0.2)")
         cmd.add_argument("--contour", choices=["exact"], default="exact", help="contour rasterization (exact)")
         cmd.add_argument("--no-refine", action="store_true", help="skip the joint least-squares refinement")
+        cmd.add_argument("--same-power", action="store_true",
+                         help="all lights keep the standard power (default: each light's power is fitted)")
         cmd.add_argument("--device", default="cpu", help="cpu or cuda")
         cmd.add_argument("--quiet", action="store_true", help="no progress bars")
 
@@ -397,8 +406,9 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     loc.add_argument("--midair", type=float, action="append", metavar="Z",
                      help="add a non-occluding horizontal plane at height Z (lights face down); repeatable")
-    loc.add_argument("--albedo", type=_albedo, default=0.7,
-                     help="surface reflectance: converts painted colours, and drives --bounces (0.7)")
+    loc.add_argument("--albedo", default="0.7",
+                     help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property: converts "
+                          "painted colours, and drives --bounces (0.7)")
     loc.add_argument("--bounces", type=int, default=0,
                      help="the target includes this many interreflected bounces: take them out in a loop (0 = direct only)")
     loc.add_argument("--up", choices=["x", "y", "z"], default="z")

@@ -7,7 +7,9 @@ interreflections; take their simulated indirect part out of the target; locate a
 lights stop moving.
 
 The first estimate needs no lights: the target holds the total irradiance E, so the surfaces'
-radiosity is B = ρ·E, and one gather of it gives the indirect light every surface receives.
+radiosity is B = ρ·E, and one gather of it gives the indirect light every surface receives (all
+bounces; a target of N bounces takes a short series more, see
+:func:`torchlight.radiosity.indirect_of_irradiance`).
 """
 from __future__ import annotations
 
@@ -17,7 +19,8 @@ from dataclasses import dataclass, field
 import torch
 
 from torchlight.locate import LocateResult, locate
-from torchlight.radiosity import Simulation, check_albedo, indirect_of_radiosity, simulate, texel_albedo_map
+from torchlight.standard_power import choose_power
+from torchlight.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
 from torchlight.targets import Target
 
 
@@ -44,12 +47,14 @@ class InterreflectedResult:
         passes: per outer pass: lights found, their largest move since the last pass (m), and the
             forward error with interreflections (relative RMSE at the vote points) before and after it.
         seconds: total time.
+        power_choice: how the standard power was chosen (on the first pass) when none was given, else None.
     """
 
     result: LocateResult
     simulation: Simulation
     passes: list = field(default_factory=list)
     seconds: float = 0.0
+    power_choice: dict | None = None
 
     @property
     def lights(self):
@@ -63,14 +68,16 @@ def forward_error(simulation: Simulation, result: LocateResult) -> float:
     return float((model - pts.irradiance).norm() / pts.irradiance.norm().clamp_min(1e-30))
 
 
-def locate_interreflected(scene, target: Target, power: float, *, albedo=0.7, bounces: int = 8, outer_passes: int = 4,
+def locate_interreflected(scene, target: Target, power: float | None = None, *, albedo=0.7, bounces: int = 8, outer_passes: int = 4,
                           tolerance: float = 0.01, estimate_rays: int = 1024, progress: bool | None = None,
                           **options) -> InterreflectedResult:
     """Locates lights for a target that includes interreflected light.
 
     Args:
-        scene, target, power: as for :func:`torchlight.locate.locate`.
-        albedo: surface reflectance in [0, 1), uniform or ``[F]`` per face; bounces: indirect bounces.
+        scene, target, power: as for :func:`torchlight.locate.locate` (power None: chosen on the first
+            pass, then kept).
+        albedo: surface reflectance in [0, 1), uniform or ``[F]`` per face.
+        bounces: the interreflected bounces the target holds (and the forward simulations compute).
         outer_passes: most inverse/forward alternations.
         tolerance: stop when no light moved more than this (m) and their number stayed the same; a pass
             that makes the forward error worse also stops it, and the best pass is returned.
@@ -80,13 +87,16 @@ def locate_interreflected(scene, target: Target, power: float, *, albedo=0.7, bo
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
-    # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered once.
-    total = target.at_texels(scene)
-    simulation = indirect_of_radiosity(scene, texel_albedo_map(scene, albedo).to(total) * total,
-                                       rays_per_patch=estimate_rays)
-    previous, history, best = None, [], None
+    # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
+    simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
+                                        rays_per_patch=estimate_rays)
+    previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
-        inner = locate(scene, DirectPart(target, simulation), power, progress=progress, **options)
+        if power is None:
+            choice = choose_power(scene, DirectPart(target, simulation), progress=progress, **options)
+            power, inner, power_choice = choice.power, choice.result, choice.as_dict()
+        else:
+            inner = locate(scene, DirectPart(target, simulation), power, progress=progress, **options)
         # Score against the full target: re-express the vote points' target without the correction.
         full = target.at(inner.vote_points.position, inner.vote_points.normal)
         inner.vote_points.irradiance = full.float().to(inner.vote_points.irradiance)
@@ -106,4 +116,5 @@ def locate_interreflected(scene, target: Target, power: float, *, albedo=0.7, bo
         if moved is not None and moved < tolerance:
             break
     _, inner, simulation = best
-    return InterreflectedResult(result=inner, simulation=simulation, passes=history, seconds=time.perf_counter() - t0)
+    return InterreflectedResult(result=inner, simulation=simulation, passes=history, seconds=time.perf_counter() - t0,
+                                power_choice=power_choice)

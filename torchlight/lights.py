@@ -65,6 +65,11 @@ class Lights:
         return replace(self, **{f.name: getattr(self, f.name).to(device) for f in fields(self)
                                 if getattr(self, f.name) is not None})
 
+    def subset(self, keep: torch.Tensor) -> "Lights":
+        """The lights selected by ``keep`` (``[L]`` bool or indices)."""
+        return replace(self, **{f.name: getattr(self, f.name)[keep] for f in fields(self)
+                                if getattr(self, f.name) is not None})
+
     def with_size(self, size: float) -> "Lights":
         return replace(self, size=torch.full_like(self.power, float(size)))
 

@@ -6,8 +6,11 @@
 4. Many lights (DESIGN.md §2.6): accept the strongest peak whose light is consistent with the residual
    target (it must not over-explain it), subtract its simulated light, re-fit earlier lights on local
    votes, vote again on the residual; stop when no peak is strong enough.
-5. Refine all lights jointly: least squares on the target through the forward model (autograd,
-   visibility held fixed), each light moving within its plane.
+5. Lights of different power (``fit_power``): a candidate too bright for the standard power is judged
+   at the power that fits it, after every pass all powers are fitted by non-negative least squares, a
+   light re-fits on votes cast at its own power, and lights whose power fits to about zero are dropped.
+6. Refine all lights jointly: least squares on the target through the forward model (autograd,
+   visibility held fixed), each light moving within its plane and, with ``fit_power``, scaling its power.
 
 ``passes=1`` is the paper's single pass: every peak above the threshold is a light.
 """
@@ -23,6 +26,7 @@ from torchlight.direct import irradiance, light_sample_points, transfer, visibil
 from torchlight.errors import TorchlightError
 from torchlight.extract import Peaks, find_peaks, merge_peaks, smooth_votes
 from torchlight.lights import DEFAULT_SIZE, Lights
+from torchlight.powers import nonnegative_least_squares
 from torchlight.sampling import VotePoints, sample_surface
 from torchlight.voting import VoteStats, cast_votes
 
@@ -54,6 +58,8 @@ class LocateParams:
         max_rejections: a pass stops judging peaks after this many inconsistent ones in a row.
         max_lights: stop after this many lights.
         samples_per_side: quadrature nodes per light edge in the forward model.
+        fit_power: fit every light's own power (lights of different power); off, all have ``power``.
+        drop_power: with ``fit_power``, a light whose power fits below this fraction of ``power`` is dropped.
     """
 
     power: float
@@ -75,6 +81,8 @@ class LocateParams:
     max_rejections: int = 40
     max_lights: int = 64
     samples_per_side: int = 3
+    fit_power: bool = True
+    drop_power: float = 0.1
 
     def validate(self) -> None:
         if not (isinstance(self.power, (int, float)) and math.isfinite(self.power) and self.power > 0):
@@ -106,6 +114,8 @@ class LocateResult:
         passes: per pass, the peaks seen and the lights accepted.
         forward_error: relative RMSE of the found lights' simulation against the target at the vote points.
         vote_points: the vote points (with the target at each).
+        power_choice: how the standard power was chosen when none was given (see
+            :func:`torchlight.standard_power.choose_power`), else None.
     """
 
     lights: Lights
@@ -117,12 +127,15 @@ class LocateResult:
     passes: list
     forward_error: float
     vote_points: VotePoints = field(repr=False)
+    power_choice: dict | None = None
 
 
 def _lights_from(positions, peaks_plane, scene, power, size, votes) -> Lights:
+    """Lights on their planes; ``power`` a number (W) or ``[L]`` per light."""
     planes = scene.planes
     count = positions.shape[0]
-    return Lights(position=positions, normal=planes.normal[peaks_plane], power=torch.full((count,), float(power), device=positions.device),
+    power = torch.as_tensor(power, dtype=positions.dtype, device=positions.device).expand(count).clone()
+    return Lights(position=positions, normal=planes.normal[peaks_plane], power=power,
                   size=torch.full((count,), float(size), device=positions.device), votes=votes,
                   plane=peaks_plane, midair=planes.midair[peaks_plane])
 
@@ -138,7 +151,8 @@ class _Pipeline:
         self.position = torch.zeros(0, 3, device=scene.device)
         self.plane = torch.zeros(0, dtype=torch.int64, device=scene.device)
         self.strength = torch.zeros(0, device=scene.device)
-        self.contribution = torch.zeros(len(points), 0, device=scene.device)  # [S, L] simulated light
+        self.scale = torch.zeros(0, device=scene.device)  # [L] each light's power over the standard power
+        self.contribution = torch.zeros(len(points), 0, device=scene.device)  # [S, L] at the standard power
         self.stats = VoteStats()
         self.timings = {"residual passes": 0.0, "extraction": 0.0}
         # A candidate light is judged on the vote points it could give over 5 % of the brightest target
@@ -146,18 +160,21 @@ class _Pipeline:
         self.reach = math.sqrt(params.power / (math.pi * 0.05 * max(float(self.target.max()), 1e-30)))
 
     def light(self, position, plane) -> Lights:
+        """Standard lights at ``position [N, 3]`` on ``plane [N]``."""
         n = position.shape[0]
         return _lights_from(position, plane, self.scene, self.p.power, self.p.light_size,
                             torch.zeros(n, device=position.device))
 
     def simulate(self, position, plane) -> torch.Tensor:
-        """``[S]`` irradiance of one light at the vote points (area form, shadows)."""
+        """``[S]`` irradiance of one standard light at the vote points (area form, shadows)."""
         return irradiance(self.points.position, self.points.normal, self.light(position[None], plane[None]),
                           scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False)
 
-    def consistent(self, position, plane) -> bool:
-        """The light alone must not over-explain the residual: not in total, nor at too many points.
-        Judged on the point form, at the vote points within its reach."""
+    def consistent(self, position, plane, dimmer: bool = False) -> float | None:
+        """The power (over the standard power) at which a candidate light alone does not over-explain the
+        residual, not in total nor at too many points; None if there is none. Judged on the point form, at
+        the vote points within its reach: at the standard power, then (``dimmer``) at the most the
+        residual allows."""
         pts = self.points
         k = torch.nonzero((pts.position - position).norm(dim=1) < self.reach)[:, 0]
         light_e = irradiance(pts.position[k], pts.normal[k], self.light(position[None], plane[None]), scene=self.scene,
@@ -165,17 +182,32 @@ class _Pipeline:
         residual, target = self.residual[k], self.target[k]
         lit = light_e > 0.05 * light_e.max()
         if not lit.any():
-            return False
+            return None
         slack = self.p.over_tolerance * target + 0.01 * float(self.target.max())
-        over = (light_e > residual + slack) & lit
-        energy_ok = float(light_e.sum()) <= 1.1 * float(residual.clamp_min(0).sum())  # within its reach
-        return energy_ok and float(over.sum()) <= self.p.over_fraction * float(lit.sum())
+        energy = 1.1 * float(residual.clamp_min(0).sum())  # the most light it may give within its reach
 
-    def vote(self, values, weights_mask, allowed_planes=None):
+        def passes(scale: float) -> bool:
+            over = (scale * light_e > residual + slack) & lit
+            return scale * float(light_e.sum()) <= energy and float(over.sum()) <= self.p.over_fraction * float(lit.sum())
+
+        if passes(1.0):
+            return 1.0
+        if not dimmer:
+            return None
+        # The largest scale that over-explains at most over_fraction of the lit points and stays within the
+        # energy, capped by the least-squares fit of the residual it lights.
+        ratio = ((residual + slack) / light_e)[lit]
+        fit = float((light_e * residual.clamp_min(0))[lit].sum() / light_e[lit].pow(2).sum())
+        scale = 0.999 * min(float(torch.quantile(ratio, self.p.over_fraction)), energy / float(light_e.sum()), fit)
+        return scale if scale >= self.p.drop_power and passes(scale) else None
+
+    def vote(self, values, weights_mask, allowed_planes=None, scale: float = 1.0):
+        """Vote atlas of the points in ``weights_mask`` with target ``values``, for lights of ``scale`` times
+        the standard power."""
         pts = self.points
         active = weights_mask & (values > self.floor)
         votes, stats = cast_votes(self.scene, pts.position[active], pts.normal[active], pts.plane[active], values[active],
-                                  power=self.p.power, contour=self.p.contour, allowed_planes=allowed_planes,
+                                  power=scale * self.p.power, contour=self.p.contour, allowed_planes=allowed_planes,
                                   progress=self.progress)
         self.stats.add(stats)
         return votes
@@ -187,12 +219,52 @@ class _Pipeline:
         self.timings["extraction"] += time.perf_counter() - t
         return peaks
 
-    def accept(self, position, plane, strength, light_e) -> None:
+    def judge(self, peaks: Peaks, threshold: float, dimmer: bool = False) -> list:
+        """Accepts the peaks, strongest first, whose lights are consistent with the residual (``dimmer``:
+        also at less than the standard power); returns the accepted positions."""
+        accepted, rejected = [], 0
+        for k in range(len(peaks)):
+            if len(self.position) >= self.p.max_lights or float(peaks.strength[k]) < threshold:
+                break
+            if rejected >= self.p.max_rejections:
+                break  # the rest are weaker still; the next pass votes on what is left
+            pos = peaks.position[k]
+            if len(self.position) and float((self.position - pos).norm(dim=1).min()) < self.p.merge_radius:
+                continue  # an existing light seen again
+            if any(float((pos - q).norm()) < self.p.min_separation for q in accepted):
+                continue  # let the next pass, on the residual, decide
+            scale = self.consistent(pos, peaks.plane[k], dimmer)
+            if scale is None:
+                rejected += 1
+                continue
+            self.accept(pos, peaks.plane[k], peaks.strength[k], self.simulate(pos, peaks.plane[k]), scale)
+            accepted.append(pos)
+            rejected = 0
+        return accepted
+
+    def accept(self, position, plane, strength, light_e, scale: float = 1.0) -> None:
+        """Adds a light of ``scale`` times the standard power; ``light_e [S]`` its light at the standard power."""
         self.position = torch.cat([self.position, position[None]])
         self.plane = torch.cat([self.plane, plane[None]])
         self.strength = torch.cat([self.strength, strength[None]])
+        self.scale = torch.cat([self.scale, self.scale.new_tensor([scale])])
         self.contribution = torch.cat([self.contribution, light_e[:, None]], 1)
-        self.residual = self.residual - light_e
+        self.residual = self.residual - scale * light_e
+
+    def light_of(self, k: int) -> torch.Tensor:
+        """``[S]`` light k gives the vote points, at its own power."""
+        return self.scale[k] * self.contribution[:, k]
+
+    def fit_powers(self, upper: float | None = None) -> None:
+        """All powers by non-negative least squares on the target, each at most ``upper`` times the
+        standard power, but never below what a split gave a light; drops lights that fit to about zero."""
+        if not self.p.fit_power or len(self.position) == 0:
+            return
+        self.scale = nonnegative_least_squares(self.contribution, self.target, upper)
+        keep = self.scale >= self.p.drop_power
+        self.position, self.plane, self.strength = self.position[keep], self.plane[keep], self.strength[keep]
+        self.scale, self.contribution = self.scale[keep], self.contribution[:, keep]
+        self.residual = self.target - self.contribution @ self.scale
 
     def near(self, k: int) -> torch.Tensor:
         """``[S]`` bool: the vote points light k lights well (over 20 % of its maximum)."""
@@ -202,17 +274,21 @@ class _Pipeline:
     def under_explained(self, k: int) -> float:
         """How much target is left unexplained where light k shines, relative to what it gives there."""
         near = self.near(k)
-        return float(self.residual[near].clamp_min(0).sum() / self.contribution[near, k].sum().clamp_min(1e-30))
+        return float(self.residual[near].clamp_min(0).sum() / self.light_of(k)[near].sum().clamp_min(1e-30))
 
     def try_split(self, k: int, radius: float = 2.0, spacing: float = 0.25) -> bool:
         """Fig. 7's overlap problem: two lights close together vote like one light near them. If the
         target around light k stays under-explained, search all pairs of positions on a grid around it
         (its plane, ``spacing`` m, within ``radius`` m) for the pair that best explains the target there,
-        by least squares through the forward model; keep it if it explains the neighbourhood far better."""
+        by least squares through the forward model; keep it if it explains the neighbourhood far better
+        than one light does. With ``fit_power`` the pair's powers are fitted too, and one light brighter
+        than the standard is the other explanation: if it is the better one, light k gets that power.
+        Returns whether anything changed."""
         scene, pts, atlas = self.scene, self.points, self.scene.atlas
         plane = self.plane[k]
         near = self.near(k)
-        own = (self.residual + self.contribution[:, k])[near]
+        own = (self.residual + self.light_of(k))[near]
+        own_sq = float(own.pow(2).sum())
         stride = max(1, round(spacing / atlas.texel))
         ij = atlas.texel_ij
         grid = (atlas.texel_plane == plane) & atlas.mask & (ij[..., 0] % stride == 0) & (ij[..., 1] % stride == 0)
@@ -222,33 +298,57 @@ class _Pipeline:
             return False
         lights = self.light(sites, plane.repeat(len(sites)))
         A = irradiance(pts.position[near], pts.normal[near], lights, scene=scene, samples_per_side=self.p.samples_per_side,
-                       penumbra_samples_per_side=0, per_light=True, progress=False)  # [N, C]
-        gram, b = A.T @ A, A.T @ own
-        # ||own - A_i - A_j||² = |own|² - 2 b_i - 2 b_j + G_ii + G_jj + 2 G_ij, for all pairs i < j at once.
-        single = gram.diagonal() - 2 * b
-        pair = single[:, None] + single[None, :] + 2 * gram
+                       penumbra_samples_per_side=0, per_light=True, progress=False).double()  # [N, C]
+        gram, b = A.T @ A, A.T @ own.double()
+        d = gram.diagonal()
+        scales = None
+        if self.p.fit_power:  # each pair's powers by least squares (2 x 2 normal equations, all pairs at once)
+            det = (d[:, None] * d[None, :] - gram.pow(2)).clamp_min(1e-30)
+            sa, sb = (d[None, :] * b[:, None] - gram * b[None, :]) / det, (d[:, None] * b[None, :] - gram * b[:, None]) / det
+            pair = -(sa * b[:, None] + sb * b[None, :])  # ||own - sa A_i - sb A_j||² - |own|²
+            pair = pair.masked_fill((sa < self.p.drop_power) | (sb < self.p.drop_power), float("inf"))
+            one = -(b.clamp_min(0).pow(2) / d.clamp_min(1e-30))  # one light of fitted power, per site
+        else:  # ||own - A_i - A_j||² - |own|² = -2 b_i - 2 b_j + G_ii + G_jj + 2 G_ij
+            single = d - 2 * b
+            pair = single[:, None] + single[None, :] + 2 * gram
+            one = single
         pair = pair + torch.triu(torch.full_like(pair, float("inf")))  # i > j only, no self pairs
         best = int(torch.argmin(pair))
         i, j = divmod(best, pair.shape[1])
-        current = float((own - self.contribution[near, k]).pow(2).sum())
-        if float(own.pow(2).sum() + pair[i, j]) > 0.25 * min(current, float(own.pow(2).sum() + single.min())):
-            return False
-        two = refine_positions(scene, pts.position[near], pts.normal[near], own, self.light(sites[[i, j]], plane.repeat(2)),
+        current = float((own - self.light_of(k)[near]).pow(2).sum())
+        one_best = own_sq + float(one.min())
+        if own_sq + float(pair[i, j]) > 0.25 * min(current, one_best):
+            if not self.p.fit_power:
+                return False
+            # No pair: is light k itself brighter than the standard? Its own power by least squares.
+            e = self.contribution[near, k].double()
+            fitted = float((e * own.double()).sum() / e.pow(2).sum().clamp_min(1e-30))
+            if fitted <= float(self.scale[k]) * 1.05 or own_sq - fitted ** 2 * float(e.pow(2).sum()) > 0.5 * current:
+                return False
+            self.residual = self.residual + (float(self.scale[k]) - fitted) * self.contribution[:, k]
+            self.scale[k] = fitted
+            return True
+        start = self.light(sites[[i, j]], plane.repeat(2))
+        if self.p.fit_power:
+            start.power = start.power * torch.tensor([float(sa[i, j]), float(sb[i, j])]).to(start.power)
+        two = refine_positions(scene, pts.position[near], pts.normal[near], own, start, fit_power=self.p.fit_power,
                                samples_per_side=self.p.samples_per_side, iterations=20, max_shift=spacing)
+        scale = (two.power / self.p.power).tolist()
         ea, eb = (self.simulate(two.position[m], plane) for m in range(2))
-        self.residual = self.residual + self.contribution[:, k] - ea
-        self.position[k], self.contribution[:, k] = two.position[0], ea
-        self.accept(two.position[1], plane, self.strength[k], eb)
+        self.residual = self.residual + self.light_of(k) - scale[0] * ea
+        self.position[k], self.contribution[:, k], self.scale[k] = two.position[0], ea, scale[0]
+        self.accept(two.position[1], plane, self.strength[k], eb, scale[1])
         return True
 
     def refit(self, k: int) -> None:
-        """Re-locate light k on votes of the points it lights, with its own light added back to the
-        residual: once its neighbours are subtracted, those votes meet where it really is."""
-        own = self.residual + self.contribution[:, k]
-        near = self.contribution[:, k] > 0.2 * self.contribution[:, k].max()
+        """Re-locate light k on votes of the points it lights, cast at its own power, with its own light
+        added back to the residual: once its neighbours are subtracted, those votes meet where it is."""
+        scale = float(self.scale[k])
+        own = self.residual + self.light_of(k)
+        near = self.near(k)
         allowed = torch.zeros(self.scene.num_planes, dtype=torch.bool, device=own.device)
         allowed[self.plane[k]] = True
-        peaks = self.peaks(self.vote(own, near, allowed), threshold=1e-6)
+        peaks = self.peaks(self.vote(own, near, allowed, scale=scale), threshold=1e-6)
         if len(peaks) == 0:
             return
         d = (peaks.position - self.position[k]).norm(dim=1)
@@ -256,33 +356,42 @@ class _Pipeline:
         if float(d[best]) > self.p.refit_radius:
             return
         new_e = self.simulate(peaks.position[best], self.plane[k])
-        self.residual = own - new_e
+        self.residual = own - scale * new_e
         self.position[k] = peaks.position[best]
         self.contribution[:, k] = new_e
 
 
-def locate(scene, target, power: float, *, progress: bool | None = None, **options) -> LocateResult:
+def locate(scene, target, power: float | None = None, *, progress: bool | None = None,
+           vote_points: VotePoints | None = None, **options) -> LocateResult:
     """Finds standard lights that give ``scene`` the ``target`` irradiance.
 
     Args:
         scene: a :class:`torchlight.Scene` (add mid-air planes first for pendant lights).
         target: a :class:`torchlight.Target`.
-        power: the standard light's power Φ (W).
+        power: the standard light's power Φ (W); None chooses it
+            (:func:`torchlight.standard_power.choose_power`, reported in ``power_choice``).
         progress: tqdm bars (default: on long work).
+        vote_points: the vote points of an earlier run on the same scene and target (same density and
+            seed), to skip sampling and the target lookup.
         **options: fields of :class:`LocateParams` (``density``, ``threshold``, ``passes``, ``seed``, ...).
 
     Returns:
         a :class:`LocateResult`.
     """
+    if power is None:
+        from torchlight.standard_power import choose_power
+
+        return choose_power(scene, target, progress=progress, **options).result
     params = LocateParams(power=power, **options)
     params.validate()
     timings = {}
     t0 = time.perf_counter()
-    position, normal, plane, area = sample_surface(scene, density=params.density, seed=params.seed)
-    timings["sampling"] = time.perf_counter() - t0
-    t = time.perf_counter()
-    points = VotePoints(position, normal, plane, target.at(position, normal).float().to(position.device), area)
-    timings["target lookup"] = time.perf_counter() - t
+    if vote_points is None:
+        vote_points = sample_vote_points(scene, target, params.density, params.seed, timings)
+    else:
+        timings["sampling"] = timings["target lookup"] = 0.0
+    points = VotePoints(vote_points.position, vote_points.normal, vote_points.plane, vote_points.irradiance.clone(),
+                        vote_points.area)
     if float(points.irradiance.max()) <= 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
     run = _Pipeline(scene, points, params, progress)
@@ -303,6 +412,7 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
         chosen = chosen.subset(torch.arange(min(len(chosen), params.max_lights)))
         for k in range(len(chosen)):
             run.accept(chosen.position[k], chosen.plane[k], chosen.strength[k], run.simulate(chosen.position[k], chosen.plane[k]))
+        run.fit_powers()
         history.append({"pass": 1, "peaks": len(chosen), "accepted": len(chosen)})
     else:
         peaks = first
@@ -310,48 +420,46 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
         voting_before = sum(run.stats.seconds.values()) + run.timings["extraction"]
         for number in range(1, params.passes + 1):
             if number > 1:
+                run.fit_powers(upper=1.0)  # brighter than the standard only where one light explains it best
                 for k in range(len(run.position)):  # re-fit every light on its local votes
                     run.refit(k)
                 last_votes = run.vote(run.residual, run.residual > params.residual_floor * run.target)
                 peaks = run.peaks(last_votes, threshold=threshold)
-            accepted_now, rejected = [], 0
-            for k in range(len(peaks)):
-                if len(run.position) >= params.max_lights or float(peaks.strength[k]) < threshold:
-                    break
-                if rejected >= params.max_rejections:
-                    break  # the rest are weaker still; the next pass votes on what is left
-                pos = peaks.position[k]
-                if len(run.position) and float((run.position - pos).norm(dim=1).min()) < params.merge_radius:
-                    continue  # an existing light seen again
-                if any(float((pos - q).norm()) < params.min_separation for q in accepted_now):
-                    continue  # let the next pass, on the residual, decide
-                if run.consistent(pos, peaks.plane[k]):
-                    run.accept(pos, peaks.plane[k], peaks.strength[k], run.simulate(pos, peaks.plane[k]))
-                    accepted_now.append(pos)
-                    rejected = 0
-                else:
-                    rejected += 1
+            accepted_now = run.judge(peaks, threshold)
             if not accepted_now:  # before giving up, split lights that explain too little around them
                 split = [k for k in range(len(run.position)) if len(run.position) < params.max_lights
                          and run.under_explained(k) > params.split_above and run.try_split(k)]
                 accepted_now.extend(split)
+            if not accepted_now and params.fit_power:  # then lights dimmer than the standard one
+                accepted_now = run.judge(peaks, threshold, dimmer=True)
             history.append({"pass": number, "peaks": len(peaks), "accepted": len(accepted_now)})
             if not accepted_now:
                 break
+        run.fit_powers()
         # What the passes cost beyond voting and extraction (counted in their own stages): simulating
         # candidate lights, re-fitting, splitting.
         voting_after = sum(run.stats.seconds.values()) + run.timings["extraction"]
         timings["residual passes"] = time.perf_counter() - t - (voting_after - voting_before)
     timings["extraction"] = run.timings["extraction"]
 
-    lights = _lights_from(run.position, run.plane, scene, params.power, params.light_size, run.strength)
+    lights = _lights_from(run.position, run.plane, scene, params.power * run.scale, params.light_size, run.strength)
     t = time.perf_counter()
     if params.refine and len(lights):
-        for _ in range(3):  # visibility is held fixed per round: recompute it while lights still move
-            before = lights.position
+        for _ in range(4):  # visibility is held fixed per round: recompute it while lights still move
+            before = lights
             lights = refine_positions(scene, points.position, points.normal, points.irradiance, lights,
-                                      samples_per_side=params.samples_per_side)
-            if float((lights.position - before).norm(dim=1).max()) < 0.05:
+                                      samples_per_side=params.samples_per_side, fit_power=params.fit_power)
+            keep = lights.power >= params.drop_power * params.power
+            if not bool(keep.all()):  # a light the others made redundant: drop it and refine again
+                lights = lights.subset(keep)
+                continue
+            merged = merge_close_lights(lights, params.merge_radius)
+            if len(merged) < len(lights):  # two lights drawn together are one brighter light
+                lights = merged
+                continue
+            moved = float((lights.position - before.position).norm(dim=1).max())
+            rescaled = float((lights.power / before.power - 1).abs().max())
+            if moved < 0.05 and rescaled < 0.05:
                 break
     timings["refinement"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
@@ -367,15 +475,45 @@ def locate(scene, target, power: float, *, progress: bool | None = None, **optio
                         stats=stats, passes=history, forward_error=error, vote_points=points)
 
 
+def sample_vote_points(scene, target, density: float, seed: int, timings: dict | None = None) -> VotePoints:
+    """Poisson-disc vote points (``density`` per m²) carrying the target; stage seconds into ``timings``."""
+    timings = {} if timings is None else timings
+    t = time.perf_counter()
+    position, normal, plane, area = sample_surface(scene, density=density, seed=seed)
+    timings["sampling"] = time.perf_counter() - t
+    t = time.perf_counter()
+    points = VotePoints(position, normal, plane, target.at(position, normal).float().to(position.device), area)
+    timings["target lookup"] = time.perf_counter() - t
+    return points
+
+
+def merge_close_lights(lights: Lights, radius: float) -> Lights:
+    """Lights on the same plane closer than ``radius`` m become one: powers summed, placed at their
+    power-weighted mean."""
+    position, power, keep = lights.position.clone(), lights.power.clone(), torch.ones(len(lights), dtype=torch.bool)
+    for a in range(len(lights)):
+        for b in range(a + 1, len(lights)):
+            if keep[a] and keep[b] and int(lights.plane[a]) == int(lights.plane[b]) \
+                    and float((position[a] - position[b]).norm()) < radius:
+                position[a] = (power[a] * position[a] + power[b] * position[b]) / (power[a] + power[b])
+                power[a] = power[a] + power[b]
+                keep[b] = False
+    merged = Lights(position, lights.normal, power, lights.size, votes=lights.votes, plane=lights.plane,
+                    midair=lights.midair)
+    return merged.subset(keep.to(position.device))
+
+
 def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values: torch.Tensor, lights: Lights, *,
-                     samples_per_side: int = 3, iterations: int = 10, max_shift: float = 0.5) -> Lights:
-    """Joint least squares: moves every light within its plane (at most ``max_shift`` m) so the simulated
-    irradiance at ``points`` ``[N, 3]`` (normals ``[N, 3]``) best matches ``values`` ``[N]``.
+                     samples_per_side: int = 3, iterations: int = 10, max_shift: float = 0.5,
+                     fit_power: bool = False) -> Lights:
+    """Joint least squares: moves every light within its plane (at most ``max_shift`` m), and with
+    ``fit_power`` scales its power, so the simulated irradiance at ``points`` ``[N, 3]`` (normals
+    ``[N, 3]``) best matches ``values`` ``[N]``.
 
     Levenberg–Marquardt on the forward model, visibility held at the start positions, over the
-    (point, light) pairs that see each other. A light's two in-plane shifts move only its own
-    contribution, so giving every pair its own copy of the shift makes one autograd backward pass
-    return the whole Jacobian.
+    (point, light) pairs that see each other. A light's parameters (two in-plane shifts, the log of its
+    power's scale) change only its own contribution, so giving every pair its own copy of them makes one
+    autograd backward pass return the whole Jacobian.
     """
     planes = scene.planes
     visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
@@ -392,27 +530,32 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
     receiver, receiver_n = points[pn][:, None, :], normals[pn][:, None, :]
     emitter_n, power = lights.normal[pl][:, None, :], lights.power[pl]
 
-    def pair_irradiance(shift):  # per pair shift [P, 2] -> [P]
-        moved = nodes + (shift[:, :1] * u + shift[:, 1:] * v)[:, None, :]
-        return (transfer(moved - receiver, receiver_n, emitter_n) * weights * vis).sum(-1) * power
+    def pair_irradiance(shift):  # per pair (shift u, shift v[, log scale]) [P, 2 or 3] -> [P]
+        moved = nodes + (shift[:, :1] * u + shift[:, 1:2] * v)[:, None, :]
+        e = (transfer(moved - receiver, receiver_n, emitter_n) * weights * vis).sum(-1) * power
+        return e * torch.exp(shift[:, 2]) if fit_power else e
 
-    def residual_of(shift):  # shift [L, 2] -> [N]
+    def residual_of(shift):  # shift [L, 2 or 3] -> [N]
         return torch.zeros(n, dtype=values.dtype, device=values.device).index_add_(
             0, pn, pair_irradiance(shift[pl])) - values
 
-    shift = torch.zeros(count, 2, dtype=start.dtype, device=start.device)
+    dims = 3 if fit_power else 2
+    shift = torch.zeros(count, dims, dtype=start.dtype, device=start.device)
+    # Bounds: shifts within max_shift, powers between 1/64 and 16 times the start.
+    low = torch.tensor([-max_shift, -max_shift, math.log(1 / 64)][:dims], dtype=start.dtype, device=start.device)
+    high = torch.tensor([max_shift, max_shift, math.log(16)][:dims], dtype=start.dtype, device=start.device)
     damping = 1e-3
     residual = residual_of(shift)
     for _ in range(iterations):
         per_pair = shift[pl].detach().requires_grad_(True)
-        (grad,) = torch.autograd.grad(pair_irradiance(per_pair).sum(), per_pair)  # [P, 2]: d E_pair / d shift
-        J = torch.zeros(n, count, 2, dtype=torch.float64, device=values.device)
+        (grad,) = torch.autograd.grad(pair_irradiance(per_pair).sum(), per_pair)  # [P, dims]: d E_pair / d param
+        J = torch.zeros(n, count, dims, dtype=torch.float64, device=values.device)
         J[pn, pl] = grad.double()
-        J = J.reshape(n, 2 * count)
+        J = J.reshape(n, dims * count)
         A, g = J.T @ J, J.T @ residual.double()
         A = A + damping * torch.diag(A.diagonal().clamp_min(1e-12))
-        step = torch.linalg.solve(A, -g).reshape(count, 2).to(shift)
-        trial = (shift + step).clamp(-max_shift, max_shift)
+        step = torch.linalg.solve(A, -g).reshape(count, dims).to(shift)
+        trial = torch.maximum(torch.minimum(shift + step, high), low)
         with torch.no_grad():
             trial_residual = residual_of(trial)
         old, new = float(residual.norm()), float(trial_residual.norm())
@@ -422,6 +565,7 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
                 break  # converged: the last step changed the fit by less than 0.01 %
         else:
             damping *= 4
-    position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:] * planes.v[lights.plane]
-    return Lights(position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=lights.plane,
+    position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:2] * planes.v[lights.plane]
+    power = lights.power * torch.exp(shift[:, 2]) if fit_power else lights.power
+    return Lights(position, lights.normal, power, lights.size, votes=lights.votes, plane=lights.plane,
                   midair=lights.midair)

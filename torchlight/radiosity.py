@@ -372,26 +372,43 @@ def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, se
     return (F[:, :count] / area.clamp_min(1e-30)[:, None]).float()
 
 
-def indirect_of_radiosity(scene, radiosity: torch.Tensor, *, patch_texels: int = 4, rays_per_patch: int = 256,
-                          seed: int = 0) -> Simulation:
-    """One gather of a known radiosity ``[H, W]`` (W/m²): the irradiance it sends to every surface.
+def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int | None = None, patch_texels: int = 4,
+                           rays_per_patch: int = 256, seed: int = 0) -> Simulation:
+    """The indirect part of a known total irradiance ``[H, W]`` (W/m²) that holds ``bounces`` bounces
+    (None: all of them), without knowing any light.
 
-    When a target already holds the total irradiance E, its radiosity is B = ρ·E, and this gives the
-    target's own indirect part without knowing any light. Returned as a :class:`Simulation` with no
-    lights and no direct light, for its ``indirect`` map and lookups.
+    With G one gather of the reflected light (E -> irradiance of the radiosity ρ·E), a target of N bounces
+    is E = (1 + G + ... + G^N) E_d, so E_d = (1 - G)(1 - G^(N+1))^-1 E and the indirect part is
+    I = E - E_d = G S - (S - E), with S = E + G^(N+1) E + G^(2(N+1)) E + ... (just G E for all bounces).
+    Returned as a :class:`Simulation` with no lights and no direct light, for its ``indirect`` map and
+    lookups.
     """
-    patches = make_patches(scene, torch.zeros(scene.atlas.size), patch_texels)
+    rho = texel_albedo_map(scene, albedo).to(total.device)
+    patches = make_patches(scene, rho, patch_texels)
     rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
     of_texel = patches.of_texel
     ok = of_texel >= 0
     area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).cpu().double()
-    b = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
-        0, of_texel[ok], (radiosity.cpu().double() * area_texel)[ok]) / patches.area.clamp_min(1e-30)
-    e = torch.where(rays.hit >= 0, b[rays.hit.clamp_min(0)], torch.zeros(())).mean(1)
+    e = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
+        0, of_texel[ok], (total.cpu().double() * area_texel)[ok]) / patches.area.clamp_min(1e-30)
+    valid, safe = rays.hit >= 0, rays.hit.clamp_min(0)
+
+    def gather(x):  # patch irradiance -> the irradiance its reflected light gives every patch
+        return torch.where(valid, (patches.albedo * x)[safe], torch.zeros(())).mean(1)
+
+    extra = torch.zeros_like(e)  # S - E
+    if bounces is not None:
+        term = e
+        for _ in range(100):  # the terms shrink like ρ^(N+1)
+            for _ in range(bounces + 1):
+                term = gather(term)
+            extra += term
+            if float((term * patches.area).sum()) <= 1e-4 * float((e * patches.area).sum()):
+                break
+    indirect_patch = (gather(e + extra) - extra).clamp_min(0)
     patch_map = torch.zeros(scene.atlas.size, dtype=torch.float64)
-    patch_map[ok] = e[of_texel[ok]]
-    device = radiosity.device
-    indirect = (_smooth_patches(scene, patch_map, patch_texels).float() * scene.atlas.mask.cpu()).to(device)
+    patch_map[ok] = indirect_patch[of_texel[ok]]
+    indirect = (_smooth_patches(scene, patch_map, patch_texels).float() * scene.atlas.mask.cpu()).to(total.device)
     none = Lights(torch.zeros(0, 3), torch.zeros(0, 3), torch.zeros(0), torch.zeros(0))
     return Simulation(scene=scene, lights=none, direct=torch.zeros_like(indirect), indirect=indirect,
-                      albedo=torch.zeros_like(indirect))
+                      albedo=rho.to(indirect))

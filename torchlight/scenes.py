@@ -71,7 +71,7 @@ class MeshBuilder:
         return trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
 
 
-def _ceiling_lights(xy, height: float, power: float = 100.0, size: float = 0.2) -> Lights:
+def _ceiling_lights(xy, height: float, power=100.0, size: float = 0.2) -> Lights:
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     pos = np.concatenate([xy, np.full((len(xy), 1), height)], 1)
     return Lights.create(pos, [0.0, 0.0, -1.0], power, size)
@@ -116,8 +116,9 @@ def office(cell: float = 0.5) -> BuiltinScene:
 
 def office_light_sets() -> dict[str, Lights]:
     """Known light sets for round trips in :func:`office`: 1, 4 and 8 lights of 100 W on the ceiling and
-    on walls, some closer than 1.5 m to each other, and 3 pendants 0.7 m below the ceiling, 1.2 m apart
-    (for a mid-air plane at 2.3 m)."""
+    on walls, some closer than 1.5 m to each other, 3 pendants 0.7 m below the ceiling, 1.2 m apart
+    (for a mid-air plane at 2.3 m), and lights of different power: 50, 100 and 200 W ("mixed powers"),
+    and six of them, two on walls ("6 mixed powers")."""
     walls = lambda pos, normals: Lights.create(pos, normals, 100.0, 0.2)  # noqa: E731
     return {
         "1 light": _ceiling_lights([[2.3, 2.1]], 3.0),
@@ -126,6 +127,11 @@ def office_light_sets() -> dict[str, Lights]:
         "8 lights": _cat(_ceiling_lights([[1.2, 1.2], [2.4, 1.4], [1.8, 4.8], [3.0, 4.6], [6.0, 1.5], [7.0, 4.5]], 3.0),
                          walls([[0.0, 3.0, 2.2], [5.0, 6.0, 2.0]], [[1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])),
         "3 pendants": _ceiling_lights([[2.8, 3.0], [4.0, 3.0], [5.2, 3.0]], 2.3),
+        "mixed powers": _ceiling_lights([[1.5, 1.5], [2.7, 4.6], [6.5, 3.0]], 3.0, power=[200.0, 50.0, 100.0]),
+        "6 mixed powers": _cat(_ceiling_lights([[1.5, 1.5], [2.7, 1.8], [2.4, 4.6], [6.5, 3.0]], 3.0,
+                                               power=[50.0, 200.0, 100.0, 200.0]),
+                               Lights.create([[8.0, 2.0, 2.0], [0.0, 4.0, 2.2]], [[-1.0, 0.0, 0.0], [1.0, 0.0, 0.0]],
+                                             [100.0, 50.0], 0.2)),
     }
 
 

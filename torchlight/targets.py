@@ -183,23 +183,31 @@ class VertexTarget(Target):
         return cls(scene, _check_values(props[name], scene.mesh.source, f"vertex property {name!r}"))
 
     @classmethod
-    def from_colors(cls, scene, *, albedo: float = 0.7, scale: float = 1.0, srgb: bool = True) -> "VertexTarget":
+    def from_colors(cls, scene, *, albedo=0.7, scale: float = 1.0, srgb: bool = True) -> "VertexTarget":
         """Painted brightness from vertex colours: luminance (Rec. 709) × ``scale`` / ``albedo``.
 
         Args:
-            albedo: surface reflectance ρ in (0, 1); brightness B = ρ·E, so E = B / ρ.
+            albedo: surface reflectance ρ in (0, 1), or ``[F]`` per kept face (a vertex takes the
+                area-weighted mean of its faces'); brightness B = ρ·E, so E = B / ρ.
             scale: brightness (radiosity, W/m²) of a white vertex.
             srgb: colours are sRGB-encoded (as in most files) and are linearised first.
         """
         if "rgb" not in scene.mesh.vertex_properties:
             raise TorchlightError(f"{scene.mesh.source}: the mesh has no vertex colours")
-        if not 0 < albedo < 1:
-            raise TorchlightError(f"albedo must be in (0, 1), got {albedo}")
-        rgb = scene.mesh.vertex_properties["rgb"]
+        mesh = scene.mesh
+        face_albedo = np.broadcast_to(np.asarray(albedo, dtype=np.float64), (len(mesh.faces),))
+        area = mesh.face_areas
+        total = np.bincount(mesh.faces.reshape(-1), np.repeat(area * face_albedo, 3), minlength=len(mesh.vertices))
+        weight = np.bincount(mesh.faces.reshape(-1), np.repeat(area, 3), minlength=len(mesh.vertices))
+        vertex_albedo = np.where(weight > 0, total / np.maximum(weight, 1e-300), float(face_albedo.mean()))
+        if not ((vertex_albedo > 0) & (vertex_albedo < 1)).all():
+            raise TorchlightError(f"{mesh.source}: albedo must be in (0, 1) to turn painted brightness into "
+                                  f"irradiance (E = B / albedo), got {float(vertex_albedo.min()):g} at some vertex")
+        rgb = mesh.vertex_properties["rgb"]
         if srgb:
             rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
         luminance = rgb @ np.array([0.2126, 0.7152, 0.0722])
-        return cls(scene, scale * luminance / albedo)
+        return cls(scene, scale * luminance / vertex_albedo)
 
     def _closest(self, points, raycaster=None, face_ids=None):
         """Closest mesh point: face index ``[N]`` and barycentric (u, v) ``[N, 2]``."""
@@ -251,9 +259,9 @@ class SimulatedTarget(Target):
                           samples_per_side=self.samples_per_side)
 
 
-def load_target(spec: str, scene, *, albedo: float = 0.7) -> Target:
+def load_target(spec: str, scene, *, albedo=0.7) -> Target:
     """Target from a command-line spec: ``vertex:NAME`` (PLY property; ``vertex:rgb`` for vertex colours,
-    converted by ``albedo``) or a samples file path (``.csv`` / ``.npz``)."""
+    converted by ``albedo``, uniform or ``[F]`` per kept face) or a samples file path (``.csv`` / ``.npz``)."""
     if spec.startswith("vertex:"):
         name = spec[len("vertex:"):]
         if not name:
