@@ -246,3 +246,34 @@ def test_locate_with_bounces(room_files, tmp_path, capsys):
     found = torch.tensor([d["position"] for d in json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]])
     assert len(found) == 2
     assert torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15
+
+
+def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
+    # A room lit by a 60 W and a 150 W light; no --power: the command chooses one and fits each light's own.
+    built = scenes.room()
+    built.mesh.export(tmp_path / "room.ply")
+    truth = built.lights
+    truth.power = torch.tensor([60.0, 150.0])
+    truth.to_json(str(tmp_path / "truth.json"))
+    assert main(["simulate", str(tmp_path / "room.ply"), "--lights", str(tmp_path / "truth.json"), "--quiet",
+                 "--out", str(tmp_path / "sim")]) == 0
+    capsys.readouterr()
+    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
+                 "--out", str(tmp_path / "found"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "chosen (no --power)" in out and "forward error at each power tried" in out
+    lights = json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]
+    summary = json.loads((tmp_path / "found" / "locate.json").read_text())
+    assert summary["power_choice"]["power"] == summary["params"]["power"]
+    assert len(summary["power_choice"]["sweep"]) >= 2
+    found = torch.tensor([d["position"] for d in lights])
+    power = torch.tensor([d["power"] for d in lights])
+    d = torch.cdist(truth.position, found)
+    assert len(lights) == 2 and float(d.min(1).values.max()) < 0.15
+    order = d.argmin(1)
+    torch.testing.assert_close(power[order], truth.power, rtol=0.1, atol=0)
+    # --same-power keeps every light at the standard power.
+    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
+                 "--out", str(tmp_path / "same"), "--power", "100", "--same-power", "--quiet"]) == 0
+    same = json.loads((tmp_path / "same" / "lights.json").read_text())["lights"]
+    assert all(entry["power"] == 100.0 for entry in same)

@@ -1,4 +1,5 @@
-"""Direct illumination against Radiance (rtrace -I -ab 0), the reference simulator."""
+"""Against Radiance, the reference simulator: direct light (rtrace -I -ab 0), interreflections (-ab 2),
+and the inverse loop on a Radiance-rendered target."""
 import numpy as np
 import pytest
 
@@ -72,3 +73,28 @@ def test_room_with_interreflections_matches_radiance():
     bright = comparison["bright"]
     assert bright.sum() > 500
     assert comparison["relative"][bright].mean() <= 0.03
+
+
+def test_locate_on_radiance_target_with_interreflections():
+    # The inverse loop on a target rendered by Radiance (-ab 2, rho = 0.5) at every other texel centre of
+    # the office (desks and a partition occlude; a close pair and a wall light), standard power not given.
+    from tests.test_locate import match
+    from torchlight.interreflect import locate_interreflected
+    from torchlight.targets import SampleTarget
+
+    truth = scenes.office_light_sets()["4 lights"]  # 100 W each
+    scene = Scene.from_mesh(scenes.office().mesh)
+    rc, centre, normal = scene.texel_points()
+    keep = (rc[:, 0] % 2 == 0) & (rc[:, 1] % 2 == 0)  # a 0.2 m grid
+    centre, normal = centre[keep].double().numpy(), normal[keep].double().numpy()
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, truth, albedo=0.5)  # lights 1 mm off the ceiling
+    values = rtrace_irradiance(rad, centre + 1e-3 * normal, normal, params=RTRACE_AMBIENT)
+    target = SampleTarget(centre, normal, values)
+    found = locate_interreflected(scene, target, None, albedo=0.5, bounces=2, progress=False)
+    recall, precision, errors = match(truth, found.lights)
+    chosen = found.power_choice["power"]
+    print(f"\nRadiance -ab 2 target, {len(values)} samples: recall {recall:.0%}, precision {precision:.0%}, "
+          f"median {100 * np.median(errors):.2f} cm, largest {100 * errors.max():.2f} cm, standard power chosen "
+          f"{chosen:.1f} W, powers {found.lights.power.round().tolist()}, outer passes {found.passes}")
+    assert recall == 1 and precision == 1
+    assert abs(chosen / 100.0 - 1) <= 0.15

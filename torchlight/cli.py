@@ -271,7 +271,8 @@ def cmd_locate(args) -> None:
         for run in choice["sweep"]:
             print(f"  {run['power']:.4g} W: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
     power = result.params.power
-    print(f"found {len(result.lights)} light(s), standard power {power:.4g} W, each fitted to its own power:")
+    how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
+    print(f"found {len(result.lights)} light(s), standard power {power:.4g} W, {how}:")
     _print_lights(result.lights)
     _print_result(result)
     if outer is not None:

@@ -131,10 +131,13 @@ def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradi
 
 
 class SampleTarget(Target):
-    """Target given at scattered samples, interpolated by inverse distance over the nearest samples whose
-    normals agree (a 6D search on position and ``normal_weight``·normal)."""
+    """Target given at scattered samples, interpolated over the nearest samples whose normals agree (a 6D
+    search on position and ``normal_weight``·normal): a weighted least-squares plane in the query's
+    tangent plane (moving least squares of degree 1, exact for linear fields, so a coarse grid of samples
+    does not turn into flat spots), kept within the neighbours' range; inverse distance weighting where
+    the neighbours do not span the plane."""
 
-    def __init__(self, points, normals, irradiance, *, neighbours: int = 4, normal_weight: float = 1.0):
+    def __init__(self, points, normals, irradiance, *, neighbours: int = 8, normal_weight: float = 1.0):
         self.points = torch.as_tensor(points, dtype=torch.float32)
         self.normals = torch.as_tensor(normals, dtype=torch.float32)
         self.irradiance = torch.as_tensor(irradiance, dtype=torch.float32)
@@ -149,14 +152,38 @@ class SampleTarget(Target):
         return cls(s["points"], s["normals"], s["irradiance"], **kwargs)
 
     def at(self, points, normals):
-        q = torch.cat([points.detach().float().cpu(), self.normal_weight * normals.detach().float().cpu()], 1)
+        from torchlight.planes import tangent_frame
+
+        p, n = points.detach().float().cpu(), normals.detach().float().cpu()
+        q = torch.cat([p, self.normal_weight * n], 1)
         idx, d2 = self._index.knn_search(o3d.core.Tensor(np.ascontiguousarray(q.numpy())), self.neighbours)
         idx, d2 = torch.from_numpy(idx.numpy().astype(np.int64)), torch.from_numpy(d2.numpy())
-        agree = (self.normals[idx] * normals.detach().float().cpu()[:, None]).sum(-1) > 0.5
+        agree = (self.normals[idx] * n[:, None]).sum(-1) > 0.5
+        values = self.irradiance[idx]  # [N, K]
         weight = agree / (d2 + 1e-6)
         nearest_only = weight.sum(1) == 0
         weight[nearest_only, 0] = 1.0
-        value = (weight * self.irradiance[idx]).sum(1) / weight.sum(1)
+        idw = (weight * values).sum(1) / weight.sum(1)
+        # Degree-1 moving least squares: value ≈ a + b·x + c·y in the query's tangent plane, a at the query.
+        u, v = tangent_frame(n, torch.tensor([0.0, 0.0, 1.0]))
+        offset = (self.points[idx] - p[:, None]).double()
+        basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),
+                             (offset * v[:, None].double()).sum(-1)], -1)  # [N, K, 3]
+        w = weight.double()
+        normal_matrix = torch.einsum("nk,nki,nkj->nij", w, basis, basis)
+        rhs = torch.einsum("nk,nki,nk->ni", w, basis, values.double())
+        scale = normal_matrix[:, 0, 0].clamp_min(1e-30)
+        # Spanning the plane: the neighbours' weighted spread in both directions is not degenerate.
+        spread = torch.linalg.det(normal_matrix[:, 1:, 1:] * scale[:, None, None] - normal_matrix[:, 1:, :1]
+                                  * normal_matrix[:, :1, 1:]) / scale.pow(4)
+        reach = (d2.double() * agree).amax(1).clamp_min(1e-12)
+        ok = (agree.sum(1) >= 3) & (spread > 1e-3 * reach.pow(2))
+        safe = normal_matrix + torch.diag_embed(torch.tensor([0.0, 1e-9, 1e-9], dtype=torch.float64)) * scale[:, None, None]
+        fitted = torch.linalg.solve(safe, rhs[..., None])[:, 0, 0]
+        low = torch.where(agree, values, torch.full_like(values, float("inf"))).amin(1).double()
+        high = torch.where(agree, values, torch.full_like(values, -float("inf"))).amax(1).double()
+        fitted = torch.minimum(torch.maximum(fitted, low), high)
+        value = torch.where(ok, fitted.float(), idw)
         return value.to(points.device)
 
 

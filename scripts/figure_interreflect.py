@@ -1,0 +1,95 @@
+"""The README's interreflection figure: a target with interreflections, the direct-only answer, the final one.
+
+    python scripts/figure_interreflect.py [--out scripts/figures/interreflect.png] [--rho 0.7] [--case "8 lights"]
+
+Office (desks, partition wall), lights from ``scenes.office_light_sets()``, target from the radiosity
+solver (8 bounces, its own seed). Both answers are located with the standard power not given, and both
+are simulated with interreflections for their forward error (relative RMSE over all texels):
+
+(a) the target, true lights in white; (b) the direct-only answer (the paper's assumption: the target is
+direct light); (c) the final answer of the inverse/forward loop (``--bounces 8 --albedo RHO``).
+Prints the table the README quotes and writes the picture and a JSON next to it.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+
+import numpy as np
+import torch
+from PIL import Image
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _report import write_json  # noqa: E402
+
+from torchlight import scenes  # noqa: E402
+from torchlight.interreflect import locate_interreflected  # noqa: E402
+from torchlight.locate import locate  # noqa: E402
+from torchlight.radiosity import simulate  # noqa: E402
+from torchlight.render import render_scene  # noqa: E402
+from torchlight.scene import Scene  # noqa: E402
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--out", default=os.path.join("scripts", "figures", "interreflect.png"))
+    parser.add_argument("--json", default=os.path.join("bench_results", "figure_interreflect.json"))
+    parser.add_argument("--rho", type=float, default=0.7)
+    parser.add_argument("--case", default="8 lights")
+    args = parser.parse_args()
+
+    truth = scenes.office_light_sets()[args.case]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    mask = scene.atlas.mask
+    target = simulate(scene, truth, bounces=8, albedo=args.rho, seed=1, progress=False)
+    E_target = target.irradiance
+
+    def error(lights) -> tuple[float, torch.Tensor]:
+        E = simulate(scene, lights, bounces=8, albedo=args.rho, progress=False).irradiance
+        return float((E - E_target)[mask].norm() / E_target[mask].norm()), E
+
+    def matched(lights) -> tuple[int, float]:
+        d = torch.cdist(truth.position, lights.position) if len(lights) else torch.full((len(truth), 1), np.inf)
+        near = d.min(1).values
+        return int((near <= 0.15).sum()), float(near.median())
+
+    rows = []
+    t = time.perf_counter()
+    direct = locate(scene, target, None, progress=False)
+    rows.append(("direct-only (the paper's assumption)", direct.lights, time.perf_counter() - t,
+                 direct.power_choice["power"]))
+    t = time.perf_counter()
+    final = locate_interreflected(scene, target, None, albedo=args.rho, bounces=8, progress=False)
+    rows.append((f"inverse/forward loop, {len(final.passes)} outer passes", final.lights, time.perf_counter() - t,
+                 final.power_choice["power"]))
+
+    vmax = float(E_target[mask].quantile(0.995))
+    panels = [render_scene(scene, E_target, None, lights=truth, vmax=vmax,
+                           title=f"(a) target: {len(truth)} x 100 W, rho {args.rho}, 8 bounces")]
+    report = {"case": args.case, "rho": args.rho, "answers": []}
+    print(f"{'answer':<40}{'lights':>7}{'within 15 cm':>14}{'median cm':>11}{'power W':>9}{'forward error':>15}{'time s':>8}")
+    for (name, lights, seconds, power), letter in zip(rows, "bc"):
+        rmse, E = error(lights)
+        hits, median = matched(lights)
+        print(f"{name:<40}{len(lights):>7}{hits:>10} of {len(truth)}{100 * median:>11.2f}{power:>9.1f}"
+              f"{100 * rmse:>14.2f}%{seconds:>8.1f}")
+        report["answers"].append({"answer": name, "lights": len(lights), "within_15cm": hits, "median_m": median,
+                                  "standard_power": power, "powers": lights.power.tolist(), "forward_error": rmse,
+                                  "seconds": seconds})
+        short = "direct-only answer" if letter == "b" else "final answer"
+        panels.append(render_scene(scene, E, None, markers=[(lights, (230, 40, 40))], vmax=vmax,
+                                   title=f"({letter}) {short}: {len(lights)} lights, {100 * rmse:.1f} % RMSE"))
+    width, height = panels[0].width, panels[0].height
+    sheet = Image.new("RGB", (3 * width, height), (31, 31, 31))
+    for k, panel in enumerate(panels):
+        sheet.paste(panel, (k * width, 0))
+    os.makedirs(os.path.dirname(args.out) or ".", exist_ok=True)
+    sheet.resize((3 * width // 2, height // 2), Image.LANCZOS).save(args.out)
+    print(f"wrote {args.out}")
+    write_json(report, args.json)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,132 @@
+"""Lights of different power and an unknown standard power: fitting, merging, sweeping, round trips."""
+import numpy as np
+import pytest
+import torch
+from scipy.optimize import lsq_linear, nnls
+
+from tests.test_locate import match
+from torchlight import scenes
+from torchlight.errors import TorchlightError
+from torchlight.lights import Lights
+from torchlight.locate import locate, merge_close_lights, refine_positions
+from torchlight.powers import nonnegative_least_squares
+from torchlight.scene import Scene
+from torchlight.standard_power import choose_power
+from torchlight.targets import SimulatedTarget
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_nnls_matches_scipy(seed):
+    g = torch.Generator().manual_seed(seed)
+    columns = torch.rand(200, 7, generator=g, dtype=torch.float64)
+    columns[:, 3] = columns[:, 2] + 1e-3 * columns[:, 3]  # two nearly equal columns, like two close lights
+    target = columns @ torch.tensor([1.0, 0.0, 2.0, 0.5, 0.0, 3.0, 0.2], dtype=torch.float64)
+    target += 0.3 * torch.randn(200, generator=g, dtype=torch.float64)
+    ours = nonnegative_least_squares(columns, target).numpy()
+    theirs, _ = nnls(columns.numpy(), target.numpy())
+    assert (ours >= 0).all()
+    # Same optimum (the residual norm; the point itself is ill-conditioned along the near-equal pair).
+    assert np.linalg.norm(columns.numpy() @ ours - target.numpy()) == pytest.approx(
+        np.linalg.norm(columns.numpy() @ theirs - target.numpy()), rel=1e-9, abs=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_bounded_fit_matches_scipy(seed):
+    g = torch.Generator().manual_seed(100 + seed)
+    columns = torch.rand(300, 5, generator=g, dtype=torch.float64)
+    target = columns @ torch.tensor([2.0, 0.5, 0.0, 1.5, 0.8], dtype=torch.float64)
+    ours = nonnegative_least_squares(columns, target, upper=1.0).numpy()
+    theirs = lsq_linear(columns.numpy(), target.numpy(), bounds=(0, 1)).x
+    assert ((ours >= 0) & (ours <= 1)).all()
+    np.testing.assert_allclose(ours, theirs, atol=1e-6)
+
+
+def test_merge_close_lights_sums_power_at_weighted_mean():
+    lights = Lights.create([[0, 0, 3], [0.2, 0, 3], [2, 0, 3]], [0, 0, -1], [100.0, 300.0, 50.0],
+                           plane=torch.tensor([5, 5, 5]), votes=torch.zeros(3), midair=torch.zeros(3, dtype=torch.bool))
+    merged = merge_close_lights(lights, 0.3)
+    assert len(merged) == 2
+    torch.testing.assert_close(merged.power, torch.tensor([400.0, 50.0]))
+    torch.testing.assert_close(merged.position[0], torch.tensor([0.15, 0.0, 3.0]))
+    other_plane = Lights.create(lights.position[:2], [0, 0, -1], 100.0, plane=torch.tensor([5, 6]))
+    assert len(merge_close_lights(other_plane, 0.3)) == 2  # never across planes
+
+
+def test_refinement_recovers_power_and_position():
+    truth = scenes.office_light_sets()["mixed powers"]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    points, normals = scene.texel_points()[1:]
+    values = SimulatedTarget(scene, truth).at(points, normals)
+    plane = torch.full((len(truth),), int(torch.argmax(scene.planes.origin[:, 2] * (scene.planes.normal[:, 2] < -0.9))))
+    start = Lights(truth.position + torch.tensor([0.12, -0.08, 0.0]), truth.normal, torch.full((3,), 100.0),
+                   truth.size, plane=plane)
+    fixed = refine_positions(scene, points, normals, values, start)
+    fitted = refine_positions(scene, points, normals, values, start, fit_power=True)
+    # Visibility is held at the start positions (14 cm off): a second round, as locate runs, uses the new ones.
+    fitted = refine_positions(scene, points, normals, values, fitted, fit_power=True)
+    torch.testing.assert_close(fixed.power, start.power)  # without fit_power the power is held
+    torch.testing.assert_close(fitted.power, truth.power, rtol=0.01, atol=0)
+    assert float((fitted.position - truth.position).norm(dim=1).max()) < 0.01
+
+
+def powers_match(truth, found):
+    """Matched lights' relative power errors (Hungarian matching within 15 cm)."""
+    from scipy.optimize import linear_sum_assignment
+
+    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
+    rows, cols = linear_sum_assignment(d)
+    ok = d[rows, cols] <= 0.15
+    return np.abs(found.power[cols[ok]].numpy() / truth.power[rows[ok]].numpy() - 1)
+
+
+@pytest.mark.parametrize("case", ["mixed powers", "6 mixed powers"])
+@pytest.mark.parametrize("power", [100.0, None])
+def test_mixed_powers_round_trip(case, power):
+    truth = scenes.office_light_sets()[case]  # 50, 100 and 200 W lights, desks and a partition occlude
+    scene = Scene.from_mesh(scenes.office().mesh)
+    result = locate(scene, SimulatedTarget(scene, truth), power, progress=False)
+    recall, precision, errors = match(truth, result.lights)
+    power_error = powers_match(truth, result.lights)
+    chosen = result.power_choice["power"] if power is None else power
+    print(f"\n{case}, standard power {chosen:.1f} W: recall {recall:.0%}, precision {precision:.0%}, "
+          f"largest error {100 * errors.max():.1f} cm, powers {result.lights.power.round().tolist()}, "
+          f"largest power error {100 * power_error.max():.1f} %")
+    assert recall == 1 and precision == 1  # positions within 15 cm, no extra lights
+    assert power_error.max() <= 0.10
+
+
+def test_same_power_keeps_the_standard_power():
+    truth = scenes.office_light_sets()["mixed powers"]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    result = locate(scene, SimulatedTarget(scene, truth), 100.0, fit_power=False, progress=False)
+    assert torch.all(result.lights.power == 100.0)
+    # One standard power cannot give this target: the 50 W light is missed or lights land off.
+    recall, precision, _ = match(truth, result.lights)
+    assert recall < 1 or precision < 1 or result.forward_error > 0.05
+
+
+@pytest.mark.parametrize("case", ["1 light", "4 lights", "8 lights", "3 pendants"])
+def test_unknown_power_round_trip(case):
+    truth = scenes.office_light_sets()[case]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    if case == "3 pendants":
+        scene.add_midair_plane(2.3)
+    choice = choose_power(scene, SimulatedTarget(scene, truth), progress=False)
+    recall, precision, errors = match(truth, choice.result.lights)
+    print(f"\n{case}: chosen {choice.power:.1f} W of 100 W (received {choice.received:.0f} W), sweep "
+          + ", ".join(f"{r['power']:.0f} W: {r['lights']} lights {100 * r['forward_error']:.2f} %" for r in choice.sweep))
+    assert recall == 1 and precision == 1
+    assert abs(choice.power / 100.0 - 1) <= 0.15
+    assert choice.result.power_choice["power"] == choice.power
+    # The first run is one light carrying all the received flux; the sweep halves from there.
+    assert choice.sweep[0]["power"] == pytest.approx(choice.received)
+
+
+def test_choose_power_bad_input():
+    scene = Scene.from_mesh(scenes.room().mesh)
+    dark = SimulatedTarget(scene, Lights.create([[3.0, 2.0, 3.0]], [0, 0, -1], 0.0))
+    with pytest.raises(TorchlightError, match="dark everywhere"):
+        choose_power(scene, dark, progress=False)
+    lit = SimulatedTarget(scene, scenes.room().lights)
+    with pytest.raises(TorchlightError, match="chooses the power"):
+        choose_power(scene, lit, power=100.0, progress=False)
