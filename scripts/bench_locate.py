@@ -2,10 +2,11 @@
 """Benchmark of `locate` on a paper-scale built-in scene: time per stage, counts, peak memory.
 
     python scripts/bench_locate.py [--scene teaser|floor] [--device cpu|cuda] [--density 20] [--texel 0.1]
-                                   [--repeat 3] [--json bench_results/locate_teaser.json]
+                                   [--power W|auto] [--repeat 3] [--json bench_results/locate_teaser.json]
 
-The target is the direct-light simulation of the scene's known lights (standard power 100 W). Prints a
-table on stdout and writes the same figures as JSON. Timings are the best of --repeat runs.
+The target is the direct-light simulation of the scene's known lights (standard power: theirs, 100 W,
+unless --power; ``auto`` times the whole sweep that chooses it, and the stages are the chosen run's).
+Prints a table on stdout and writes the same figures as JSON. Timings are the best of --repeat runs.
 """
 import argparse
 import os
@@ -32,6 +33,7 @@ def main():
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--density", type=float, default=20.0)
     parser.add_argument("--texel", type=float, default=0.1)
+    parser.add_argument("--power", default=None, help="standard power, W, or auto (default: the scene lights')")
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
     args = parser.parse_args()
@@ -47,7 +49,8 @@ def main():
     best = None
     for _ in range(args.repeat):
         t = time.perf_counter()
-        result = locate(scene, target, float(built.lights.power[0]), density=args.density, progress=False)
+        power = None if args.power == "auto" else float(args.power or built.lights.power[0])
+        result = locate(scene, target, power, density=args.density, progress=False)
         wall = time.perf_counter() - t
         if best is None or wall < best[0]:
             best = (wall, result)
@@ -63,7 +66,7 @@ def main():
     for mode in ("cull", "exact"):
         t = time.perf_counter()
         ops.contour_candidates(pts.position[lit], pts.normal[lit], pts.irradiance[lit], pts.plane[lit], frame, grid,
-                               scene.atlas.mask, texel=scene.texel, power=float(built.lights.power[0]), contour=mode)
+                               scene.atlas.mask, texel=scene.texel, power=result.params.power, contour=mode)
         timed[mode] = time.perf_counter() - t
     d = torch.cdist(built.lights.position, result.lights.position.cpu())
     report = {
@@ -76,7 +79,8 @@ def main():
         "wall_seconds": wall, "stats": result.stats,
         "first_pass_kernel_seconds": {"culling": timed["cull"], "contour raster": timed["exact"] - timed["cull"]}, "lights_true": len(built.lights), "lights_found": len(result.lights),
         "max_error_m": float(d.min(0).values.max()) if len(result.lights) else None,
-        "forward_error": result.forward_error,
+        "forward_error": result.forward_error, "standard_power": result.params.power,
+        "power_choice": result.power_choice,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
         "rss_growth_mb": (resource.getrusage(resource.RUSAGE_SELF).ru_maxrss - rss_before) / 1024,
         "cuda_peak_mb": torch.cuda.max_memory_allocated() / 2**20 if args.device.startswith("cuda") else None,
@@ -96,7 +100,14 @@ def main():
     print(f"lights {report['lights_found']} found / {report['lights_true']} true, worst error "
           f"{100 * (report['max_error_m'] or 0):.2f} cm, forward error {100 * result.forward_error:.2f} %")
     print(f"peak RSS {report['peak_rss_mb']:.0f} MB (growth during locate {report['rss_growth_mb']:.0f} MB)")
-    path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}.json")
+    if result.power_choice is not None:
+        print(f"standard power chosen: {result.params.power:.4g} W (received flux "
+              f"{result.power_choice['received_flux']:.4g} W); whole sweep {wall:.2f} s:")
+        for run in result.power_choice["sweep"]:
+            print(f"  {run['power']:>9.4g} W: {run['lights']:>3} lights, forward error {100 * run['forward_error']:6.2f} %, "
+                  f"{run['seconds']:.2f} s")
+    suffix = "_auto" if args.power == "auto" else ""
+    path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}{suffix}.json")
     write_json(report, path)
     return 0
 

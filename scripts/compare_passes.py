@@ -1,9 +1,11 @@
 #!/usr/bin/env python
-"""Single pass vs residual voting vs residual voting + refinement, on the office round trips.
+"""Single pass vs residual voting vs residual voting + refinement (with each light's power fitted, and
+with all at the standard power), on the office round trips.
 
     python scripts/compare_passes.py [--json bench_results/compare_passes.json]
 
-Targets are the direct-light simulation of known 100 W lights (torchlight.scenes.office_light_sets);
+Targets are the direct-light simulation of known lights (torchlight.scenes.office_light_sets: 100 W, and
+50 / 100 / 200 W in the mixed sets), located at a standard power of 100 W;
 found lights are matched one-to-one to the true ones (Hungarian, within 15 cm). Prints a table and
 writes JSON.
 """
@@ -21,8 +23,11 @@ from torchlight.locate import locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
 
-MODES = {"single pass": dict(passes=1, refine=False), "single pass, thr 0.5": dict(passes=1, refine=False, threshold=0.5),
-         "residual voting": dict(refine=False), "residual + refinement": dict()}
+# The paper's single pass: every peak above the threshold is a light of the standard power.
+MODES = {"single pass": dict(passes=1, refine=False, fit_power=False),
+         "single pass, thr 0.5": dict(passes=1, refine=False, threshold=0.5, fit_power=False),
+         "residual voting": dict(refine=False), "residual + refinement": dict(),
+         "same power (paper)": dict(fit_power=False)}
 
 
 def match(truth, found, radius=0.15):
@@ -30,10 +35,13 @@ def match(truth, found, radius=0.15):
 
     d = torch.cdist(truth.position.double(), found.position.double()).numpy()
     if d.size == 0:
-        return 0.0, 0.0, float("nan")
+        return 0.0, 0.0, float("nan"), float("nan")
     rows, cols = linear_sum_assignment(d)
     hit = d[rows, cols] <= radius
-    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), float(np.median(d[rows, cols][hit])) if hit.any() else float("nan")
+    if not hit.any():
+        return 0.0, 0.0, float("nan"), float("nan")
+    power_error = np.abs(found.power[cols[hit]].numpy() / truth.power[rows[hit]].numpy() - 1).max()
+    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), float(np.median(d[rows, cols][hit])), float(power_error)
 
 
 def main():
@@ -41,7 +49,7 @@ def main():
     parser.add_argument("--json", default=os.path.join("bench_results", "compare_passes.json"))
     args = parser.parse_args()
     rows = []
-    print(f"{'case':<12}{'mode':<24}{'found':>6}{'recall':>8}{'precision':>11}{'median cm':>11}{'time s':>8}")
+    print(f"{'case':<16}{'mode':<24}{'found':>6}{'recall':>8}{'precision':>11}{'median cm':>11}{'power err':>11}{'time s':>8}")
     for name, truth in scenes.office_light_sets().items():
         scene = Scene.from_mesh(scenes.office().mesh)
         if name == "3 pendants":
@@ -51,10 +59,11 @@ def main():
             t = time.perf_counter()
             result = locate(scene, target, 100.0, progress=False, **options)
             seconds = time.perf_counter() - t
-            recall, precision, median = match(truth, result.lights)
+            recall, precision, median, power_error = match(truth, result.lights)
             rows.append(dict(case=name, mode=mode, found=len(result.lights), recall=recall, precision=precision,
-                             median_m=median, seconds=seconds))
-            print(f"{name:<12}{mode:<24}{len(result.lights):>6}{recall:>8.0%}{precision:>11.0%}{100 * median:>11.2f}{seconds:>8.2f}")
+                             median_m=median, largest_power_error=power_error, seconds=seconds))
+            print(f"{name:<16}{mode:<24}{len(result.lights):>6}{recall:>8.0%}{precision:>11.0%}{100 * median:>11.2f}"
+                  f"{100 * power_error:>10.1f}%{seconds:>8.2f}")
     write_json(rows, args.json)
     return 0
 

@@ -3,12 +3,13 @@
     python scripts/figure_interreflect.py [--out scripts/figures/interreflect.png] [--rho 0.7] [--case "8 lights"]
 
 Office (desks, partition wall), lights from ``scenes.office_light_sets()``, target from the radiosity
-solver (8 bounces, its own seed). Both answers are located with the standard power not given, and both
-are simulated with interreflections for their forward error (relative RMSE over all texels):
+solver (8 bounces, its own seed). Every answer is simulated with interreflections for its forward error
+(relative RMSE over all texels):
 
-(a) the target, true lights in white; (b) the direct-only answer (the paper's assumption: the target is
-direct light); (c) the final answer of the inverse/forward loop (``--bounces 8 --albedo RHO``).
-Prints the table the README quotes and writes the picture and a JSON next to it.
+(a) the target, true lights in white; (b) the direct-only answer at the true standard power (the paper's
+assumption: the target is direct light); (c) the final answer of the inverse/forward loop
+(``--bounces 8 --albedo RHO``) with the standard power not given. The table adds the direct-only answer
+with the power not given. Prints the table the README quotes and writes the picture and a JSON.
 """
 from __future__ import annotations
 
@@ -57,20 +58,24 @@ def main() -> None:
 
     rows = []
     t = time.perf_counter()
+    direct = locate(scene, target, 100.0, progress=False)
+    rows.append(("direct-only, power 100 W given", direct.lights, time.perf_counter() - t, 100.0))
+    t = time.perf_counter()
     direct = locate(scene, target, None, progress=False)
-    rows.append(("direct-only (the paper's assumption)", direct.lights, time.perf_counter() - t,
-                 direct.power_choice["power"]))
+    rows.append(("direct-only, power chosen", direct.lights, time.perf_counter() - t, direct.power_choice["power"]))
     t = time.perf_counter()
     final = locate_interreflected(scene, target, None, albedo=args.rho, bounces=8, progress=False)
-    rows.append((f"inverse/forward loop, {len(final.passes)} outer passes", final.lights, time.perf_counter() - t,
+    rows.append((f"loop, {len(final.passes)} outer passes, power chosen", final.lights, time.perf_counter() - t,
                  final.power_choice["power"]))
 
+    for p in final.passes:  # the loop's own record: forward error at the vote points after each outer pass
+        print(f"  loop pass {p['pass']}: {p['lights']} lights, forward error after {100 * p['error_after']:.2f} %")
     vmax = float(E_target[mask].quantile(0.995))
     panels = [render_scene(scene, E_target, None, lights=truth, vmax=vmax,
                            title=f"(a) target: {len(truth)} x 100 W, rho {args.rho}, 8 bounces")]
-    report = {"case": args.case, "rho": args.rho, "answers": []}
+    report = {"case": args.case, "rho": args.rho, "answers": [], "loop_passes": final.passes}
     print(f"{'answer':<40}{'lights':>7}{'within 15 cm':>14}{'median cm':>11}{'power W':>9}{'forward error':>15}{'time s':>8}")
-    for (name, lights, seconds, power), letter in zip(rows, "bc"):
+    for (name, lights, seconds, power), letter in zip(rows, "b-c"):
         rmse, E = error(lights)
         hits, median = matched(lights)
         print(f"{name:<40}{len(lights):>7}{hits:>10} of {len(truth)}{100 * median:>11.2f}{power:>9.1f}"
@@ -78,7 +83,9 @@ def main() -> None:
         report["answers"].append({"answer": name, "lights": len(lights), "within_15cm": hits, "median_m": median,
                                   "standard_power": power, "powers": lights.power.tolist(), "forward_error": rmse,
                                   "seconds": seconds})
-        short = "direct-only answer" if letter == "b" else "final answer"
+        if letter == "-":
+            continue  # in the table only
+        short = "direct-only answer (100 W)" if letter == "b" else "final answer (power chosen)"
         panels.append(render_scene(scene, E, None, markers=[(lights, (230, 40, 40))], vmax=vmax,
                                    title=f"({letter}) {short}: {len(lights)} lights, {100 * rmse:.1f} % RMSE"))
     width, height = panels[0].width, panels[0].height

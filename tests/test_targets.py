@@ -77,6 +77,19 @@ def test_vertex_colours_are_luminance_over_albedo(tmp_path):
     target = VertexTarget.from_colors(scene, albedo=0.5)
     points, normals = random_surface_points(scene, 20)
     np.testing.assert_allclose(target.at(points, normals).numpy(), want, rtol=1e-5)
+    # Per-face albedo: the same everywhere gives the same target; a vertex takes its faces' mean.
+    faces = len(scene.mesh.faces)
+    same = VertexTarget.from_colors(scene, albedo=np.full(faces, 0.5))
+    np.testing.assert_allclose(same.values.numpy(), target.values.numpy(), rtol=1e-6)
+    half = np.where(np.arange(faces) % 2 == 0, 0.4, 0.8)
+    mixed = VertexTarget.from_colors(scene, albedo=half).values.numpy()
+    area = scene.mesh.face_areas
+    v = int(scene.mesh.faces[0, 0])
+    around = (scene.mesh.faces == v).any(1)
+    rho_v = (area[around] * half[around]).sum() / area[around].sum()
+    assert mixed[v] == pytest.approx(want * 0.5 / rho_v, rel=1e-5)
+    with pytest.raises(TorchlightError, match="albedo must be in"):
+        VertexTarget.from_colors(scene, albedo=np.zeros(faces))
 
 
 def test_samples_csv_and_npz_round_trip(tmp_path):
@@ -92,9 +105,37 @@ def test_samples_csv_and_npz_round_trip(tmp_path):
         assert isinstance(target, SampleTarget)
         # At the samples themselves the lookup returns the sample value.
         np.testing.assert_allclose(target.at(points[:50], normals[:50]).numpy(), values[:50], rtol=1e-4)
-        # Elsewhere inverse-distance weighting of a smooth field stays close to it (samples ~5 cm apart).
+        # Elsewhere the local least-squares plane reproduces a linear field (samples ~5 cm apart); points
+        # near a room edge, whose neighbours sit on one side only, may fall back to inverse distance.
         err = np.abs(target.at(query, qn).numpy() - linear_field(query.numpy()))
-        assert np.median(err) < 0.02
+        assert np.median(err) < 1e-4 and np.quantile(err, 0.9) < 0.02
+
+
+def test_coarse_sample_grid_is_interpolated_linearly():
+    # A 0.3 m grid on a floor: the moving least-squares plane is exact for a linear field and beats
+    # inverse distance weighting (its flat spots) on a curved one.
+    xs, ys = np.meshgrid(np.arange(0.0, 3.01, 0.3), np.arange(0.0, 3.01, 0.3))
+    grid = np.stack([xs.ravel(), ys.ravel(), np.zeros(xs.size)], 1)
+    up = np.tile([0.0, 0.0, 1.0], (len(grid), 1))
+    rng = np.random.default_rng(0)
+    query = np.stack([rng.uniform(0.45, 2.55, 500), rng.uniform(0.45, 2.55, 500), np.zeros(500)], 1)
+    qn = torch.tensor(np.tile([0.0, 0.0, 1.0], (500, 1)), dtype=torch.float32)
+    target = SampleTarget(grid, up, linear_field(grid))
+    np.testing.assert_allclose(target.at(torch.tensor(query, dtype=torch.float32), qn).numpy(), linear_field(query),
+                               rtol=1e-5)
+    curved = lambda p: 10.0 / (1.0 + ((p[:, 0] - 1.5) ** 2 + (p[:, 1] - 1.4) ** 2))  # noqa: E731  a light's bump
+    mls = SampleTarget(grid, up, curved(grid)).at(torch.tensor(query, dtype=torch.float32), qn).numpy()
+    ref = torch.tensor(query, dtype=torch.float32)
+    d2 = ((ref[:, None, :2] - torch.tensor(grid[None, :, :2], dtype=torch.float32)) ** 2).sum(-1)
+    d2, idx = d2.topk(4, largest=False)  # inverse distance over the 4 nearest, the simplest alternative
+    w = 1 / (d2 + 1e-6)
+    idw = ((w * torch.tensor(curved(grid), dtype=torch.float32)[idx]).sum(1) / w.sum(1)).numpy()
+    truth = curved(query)
+    rms = lambda v: float(np.sqrt(np.mean((v - truth) ** 2)))  # noqa: E731
+    median = lambda v: float(np.median(np.abs(v - truth)))  # noqa: E731
+    print(f"\nbump on a 0.3 m grid: RMS error {rms(mls):.4f} (least-squares plane) vs {rms(idw):.4f} (inverse distance), "
+          f"median {median(mls):.4f} vs {median(idw):.4f}")
+    assert rms(mls) < 0.9 * rms(idw) and median(mls) < 0.9 * median(idw)
 
 
 def test_sample_lookup_respects_normals():

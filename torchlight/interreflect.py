@@ -19,8 +19,8 @@ from dataclasses import dataclass, field
 import torch
 
 from torchlight.locate import LocateResult, locate
-from torchlight.standard_power import choose_power
 from torchlight.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
+from torchlight.standard_power import choose_power
 from torchlight.targets import Target
 
 

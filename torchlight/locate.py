@@ -257,7 +257,7 @@ class _Pipeline:
 
     def fit_powers(self, upper: float | None = None) -> None:
         """All powers by non-negative least squares on the target, each at most ``upper`` times the
-        standard power, but never below what a split gave a light; drops lights that fit to about zero."""
+        standard power; drops lights that fit to about zero."""
         if not self.p.fit_power or len(self.position) == 0:
             return
         self.scale = nonnegative_least_squares(self.contribution, self.target, upper)
@@ -301,7 +301,6 @@ class _Pipeline:
                        penumbra_samples_per_side=0, per_light=True, progress=False).double()  # [N, C]
         gram, b = A.T @ A, A.T @ own.double()
         d = gram.diagonal()
-        scales = None
         if self.p.fit_power:  # each pair's powers by least squares (2 x 2 normal equations, all pairs at once)
             det = (d[:, None] * d[None, :] - gram.pow(2)).clamp_min(1e-30)
             sa, sb = (d[None, :] * b[:, None] - gram * b[None, :]) / det, (d[:, None] * b[None, :] - gram * b[:, None]) / det

@@ -137,7 +137,7 @@ class SampleTarget(Target):
     does not turn into flat spots), kept within the neighbours' range; inverse distance weighting where
     the neighbours do not span the plane."""
 
-    def __init__(self, points, normals, irradiance, *, neighbours: int = 8, normal_weight: float = 1.0):
+    def __init__(self, points, normals, irradiance, *, neighbours: int = 4, normal_weight: float = 1.0):
         self.points = torch.as_tensor(points, dtype=torch.float32)
         self.normals = torch.as_tensor(normals, dtype=torch.float32)
         self.irradiance = torch.as_tensor(irradiance, dtype=torch.float32)
@@ -169,7 +169,9 @@ class SampleTarget(Target):
         offset = (self.points[idx] - p[:, None]).double()
         basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),
                              (offset * v[:, None].double()).sum(-1)], -1)  # [N, K, 3]
-        w = weight.double()
+        # Weights for the fit stay finite at a sample (1/d² would make its neighbours count for nothing).
+        typical = ((d2 * agree).sum(1) / agree.sum(1).clamp_min(1)).double()
+        w = agree / (d2.double() + typical[:, None] + 1e-12)
         normal_matrix = torch.einsum("nk,nki,nkj->nij", w, basis, basis)
         rhs = torch.einsum("nk,nki,nk->ni", w, basis, values.double())
         scale = normal_matrix[:, 0, 0].clamp_min(1e-30)
@@ -178,11 +180,13 @@ class SampleTarget(Target):
                                   * normal_matrix[:, :1, 1:]) / scale.pow(4)
         reach = (d2.double() * agree).amax(1).clamp_min(1e-12)
         ok = (agree.sum(1) >= 3) & (spread > 1e-3 * reach.pow(2))
-        safe = normal_matrix + torch.diag_embed(torch.tensor([0.0, 1e-9, 1e-9], dtype=torch.float64)) * scale[:, None, None]
-        fitted = torch.linalg.solve(safe, rhs[..., None])[:, 0, 0]
+        safe = normal_matrix + 1e-9 * torch.eye(3, dtype=torch.float64) * scale[:, None, None]
+        fitted, info = torch.linalg.solve_ex(safe, rhs[..., None])
+        fitted = fitted[:, 0, 0]
+        ok = ok & (info == 0) & torch.isfinite(fitted)
         low = torch.where(agree, values, torch.full_like(values, float("inf"))).amin(1).double()
         high = torch.where(agree, values, torch.full_like(values, -float("inf"))).amax(1).double()
-        fitted = torch.minimum(torch.maximum(fitted, low), high)
+        fitted = torch.minimum(torch.maximum(fitted.nan_to_num(0.0), low), high)
         value = torch.where(ok, fitted.float(), idw)
         return value.to(points.device)
 
