@@ -179,6 +179,9 @@ def test_locate_bad_input(room_files, tmp_path, capsys):
         (["--target", dark, "--power", "100"], "target is dark everywhere"),
         (["--target", dark, "--power", "0"], "expected a positive number"),
         (["--target", dark, "--power", "100", "--midair", "10"], "outside the scene"),
+        (["--target", dark, "--power", "100", "--midair", "2:3"], "expected a height Z or a stack Z0:Z1:STEP"),
+        (["--target", dark, "--power", "100", "--midair", "high"], "expected a height Z or a stack Z0:Z1:STEP"),
+        (["--target", dark, "--power", "100", "--midair", "1.0:5.0:0.1"], "reaches outside the scene"),
         (["--target", dark, "--power", "100", "--texel", "50"], "larger than the whole scene"),
     ]
     for extra, message in cases:

@@ -63,6 +63,87 @@ def test_midair_pendants():
     assert bool(result.lights.midair.all())
 
 
+def test_midair_stack_finds_pendants_and_their_heights():
+    # Three pendants 0.7 m below a 3.2 m ceiling over a table, 1.2 m apart; a stack 2.0:3.0:0.1 finds
+    # their height (paper Fig. 5): all within 15 cm in 3D, nothing else.
+    built = scenes.dining()
+    scene = Scene.from_mesh(built.mesh)
+    stack = scene.add_midair_stack(2.0, 3.0, 0.1)
+    assert len(stack) == 11 and scene.stack_of(stack[4]) == stack and scene.stack_of(0) is None
+    result = locate(scene, SimulatedTarget(scene, built.lights), 100.0, progress=False)
+    recall, precision, errors = match(built.lights, result.lights)  # 3D distances: heights included
+    print(f"\nstack 2.0:3.0:0.1: recall {recall:.0%}, precision {precision:.0%}, largest error "
+          f"{100 * errors.max():.2f} cm, heights {result.lights.position[:, 2].tolist()}")
+    assert recall == 1 and precision == 1
+    assert bool(result.lights.midair.all())
+
+
+def test_midair_stack_on_sampled_target_reports_no_noise_lights():
+    # The same room, the target given as samples at texel centres (what `simulate` writes), interpolated:
+    # its few percent of interpolation error must not come back as extra dim lights.
+    from torchlight.targets import SampleTarget
+
+    built = scenes.dining()
+    plain = Scene.from_mesh(built.mesh)
+    _, centre, normal = plain.texel_points()  # surfaces only, 10 cm apart
+    target = SampleTarget(centre, normal, SimulatedTarget(plain, built.lights).at(centre, normal))
+    scene = Scene.from_mesh(built.mesh)
+    scene.add_midair_stack(2.0, 3.0, 0.1)
+    result = locate(scene, target, 100.0, progress=False)
+    recall, precision, errors = match(built.lights, result.lights)
+    print(f"\nsampled target: {len(result.lights)} lights, largest error {100 * errors.max():.2f} cm, "
+          f"powers {result.lights.power.tolist()}")
+    assert recall == 1 and precision == 1
+
+
+def test_significance_tells_lights_from_noise():
+    from torchlight.locate import significance
+    from torchlight.sampling import VotePoints, sample_surface
+
+    built = scenes.dining()
+    scene = Scene.from_mesh(built.mesh)
+    position, normal, plane, area = sample_surface(scene, density=20, seed=0)
+    exact = SimulatedTarget(scene, built.lights).at(position, normal)
+    noise = 0.03 * exact * torch.randn(len(exact), generator=torch.Generator().manual_seed(0))
+    points = VotePoints(position, normal, plane, exact + noise, area)
+    ghost = Lights.create([[1.0, 4.0, 3.2 - 1e-3]], [0, 0, -1], 3.0, 0.2)  # 3 W in a corner of the ceiling
+    lights = Lights(torch.cat([built.lights.position, ghost.position]), torch.cat([built.lights.normal, ghost.normal]),
+                    torch.cat([built.lights.power, ghost.power]), torch.cat([built.lights.size, ghost.size]))
+    ratio, share = significance(scene, points, lights)
+    print(f"\nsignificance of 3 pendants and a 3 W ghost under 3 % noise: {ratio.tolist()}, shares {share.tolist()}")
+    assert bool((ratio[:3] > 3).all()) and float(ratio[3]) < 3
+    assert bool((share[:3] > 0.2).all()) and float(share[3]) < 0.2
+
+
+def test_focus_of_one_pendant_is_at_its_height():
+    # One pendant between two slices: the volume's strongest 3D peak, with the parabola across slices,
+    # sits at its height; the end slices hold no peaks (focus there cannot be told).
+    from torchlight.extract import find_peaks, smooth_votes
+    from torchlight.sampling import sample_surface
+    from torchlight.voting import cast_votes
+
+    scene = Scene.from_mesh(scenes.dining().mesh)
+    stack = scene.add_midair_stack(2.0, 3.0, 0.1)
+    truth = Lights.create([[3.0, 2.5, 2.43]], [0, 0, -1], 100.0, 0.2)
+    position, normal, plane, _ = sample_surface(scene, density=20, seed=0)
+    E = SimulatedTarget(scene, truth).at(position, normal)
+    lit = E > 1e-3 * E.max()
+    votes, _ = cast_votes(scene, position[lit], normal[lit], plane[lit], E[lit], power=100.0, progress=False)
+    peaks = find_peaks(scene, smooth_votes(votes, scene.atlas.mask), threshold=0.0)
+    assert int(peaks.plane[0]) in stack[1:-1]
+    assert not any(int(p) in (stack[0], stack[-1]) for p in peaks.plane)
+    assert abs(float(peaks.position[0, 2]) - 2.43) < 0.05
+    assert float((peaks.position[0, :2] - truth.position[0, :2]).norm()) < 0.1
+
+
+def test_midair_stack_bad_input():
+    scene = Scene.from_mesh(scenes.dining().mesh)
+    for args, message in (((3.0, 2.0, 0.1), "expected BOTTOM < TOP and STEP > 0"), ((2.0, 3.0, 0.0), "STEP > 0"),
+                          ((2.0, 3.5, 0.1), "reaches outside the scene"), ((2.0, 2.05, 0.1), "1 planes; expected 2")):
+        with pytest.raises(TorchlightError, match=message):
+            scene.add_midair_stack(*args)
+
+
 def test_single_pass_is_available_and_residual_voting_beats_it():
     truth = CASES["4 lights"]
     single, _ = round_trip(truth, passes=1, refine=False)

@@ -2,7 +2,7 @@
 
     torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
     torchlight locate MESH --target TARGET --out DIR [--power W] [--texel M] [--density N] [--threshold T]
-                      [--passes N] [--midair Z] [--seed S] [--device cpu|cuda] [--bounces N --albedo R|face:NAME]
+                      [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S] [--device cpu|cuda] [--bounces N --albedo R|face:NAME]
                       [--same-power]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
@@ -109,6 +109,22 @@ def albedo_argument(text: str, scene):
     except ValueError:
         raise TorchlightError(f"--albedo {text!r}: expected a reflectance in [0, 1) or face:NAME") from None
     return check_albedo(value, len(scene.mesh.faces), where="--albedo")
+
+
+def add_midair(scene, specs) -> None:
+    """``--midair Z`` (one plane) or ``--midair Z0:Z1:STEP`` (a stack), each repeatable."""
+    for spec in specs or []:
+        parts = spec.split(":")
+        try:
+            values = [float(x) for x in parts]
+        except ValueError:
+            raise TorchlightError(f"--midair {spec!r}: expected a height Z or a stack Z0:Z1:STEP, in metres") from None
+        if len(values) == 1:
+            scene.add_midair_plane(values[0])
+        elif len(values) == 3:
+            scene.add_midair_stack(*values)
+        else:
+            raise TorchlightError(f"--midair {spec!r}: expected a height Z or a stack Z0:Z1:STEP, in metres")
 
 
 def cmd_simulate(args) -> None:
@@ -248,8 +264,7 @@ def cmd_locate(args) -> None:
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
     if args.bounces < 0:
         raise TorchlightError(f"--bounces must be >= 0, got {args.bounces}")
-    for height in args.midair or []:
-        scene.add_midair_plane(height)
+    add_midair(scene, args.midair)
     albedo = albedo_argument(args.albedo, scene)
     target = load_target(args.target, scene, albedo=albedo)
     outer = None
@@ -378,7 +393,7 @@ def build_parser() -> argparse.ArgumentParser:
     tgt.set_defaults(func=cmd_target)
 
     scn = sub.add_parser("scene", help="write a built-in scene as PLY + lights.json")
-    scn.add_argument("name", help="room, office, teaser or floor")
+    scn.add_argument("name", help="room, office, dining, teaser or floor")
     scn.add_argument("--out", required=True)
     scn.set_defaults(func=cmd_scene)
 
@@ -405,8 +420,9 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
     loc.add_argument("--out", required=True, help="output folder")
     loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
-    loc.add_argument("--midair", type=float, action="append", metavar="Z",
-                     help="add a non-occluding horizontal plane at height Z (lights face down); repeatable")
+    loc.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
+                     help="add a non-occluding horizontal plane at height Z (lights face down), or a stack of them "
+                          "from Z0 to Z1 every STEP m (a light's height is where it is in focus); repeatable")
     loc.add_argument("--albedo", default="0.7",
                      help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property: converts "
                           "painted colours, and drives --bounces (0.7)")

@@ -4,6 +4,13 @@ sub-texel peak refinement, 3D positions, and the merge of peaks that stand for o
 Smoothing: the paper names a "Laplace filter" for it; a Laplacian is a high-pass that would amplify
 single-vote noise, while the text asks for smoothing that enhances clusters, so torchlight uses a
 Gaussian low-pass (5 × 5, σ = 1 texel; it fits inside the atlas's 2-texel gutters, so planes never mix).
+
+Mid-air stacks (paper §4.3, Fig. 5) are a voting volume: their slices' votes, stacked, go through 3D
+non-maxima suppression (3 slices × 5 × 5 texels), so a light is found once, on the slice where its
+cluster is in focus. The focus measure is the smoothed vote count itself: the contours of the points a
+light shines on pass through one point only at its height; above or below they spread into a ring
+and the count at the centre falls. A parabola through the counts on the slices below and above puts
+the height between slices.
 """
 from __future__ import annotations
 
@@ -53,7 +60,7 @@ def _quadratic_offset(left, centre, right):
     return offset.clamp(-0.5, 0.5)
 
 
-def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5) -> Peaks:
+def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5, volume: bool = True) -> Peaks:
     """Local maxima of the smoothed vote atlas at or above ``threshold`` (votes), strongest first.
 
     Positions are refined below the texel by a parabola through each peak and its neighbours on the
@@ -70,6 +77,8 @@ def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int
     untied = smoothed.double() + ramp * (1e-4 * float(smoothed.max()))
     padded = torch.nn.functional.pad(untied[None, None], (half, half, half, half))
     maxima = kornia.geometry.subpix.nms2d(padded, (nms_size, nms_size), mask_only=True)[0, 0, half:-half, half:-half]
+    for stack in scene.midair_stacks if volume else []:
+        _stack_maxima(atlas, untied, maxima, stack, nms_size)
     row, col = torch.nonzero(maxima & (smoothed >= threshold) & (smoothed > 0), as_tuple=True)
     strength = smoothed[row, col]
     order = torch.argsort(strength, descending=True, stable=True)
@@ -86,7 +95,47 @@ def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int
     j = (row - atlas.offset[plane, 0]).to(smoothed.dtype) + 0.5 + dy
     i = (col - atlas.offset[plane, 1]).to(smoothed.dtype) + 0.5 + dx
     position = planes.origin[plane] + (i * atlas.texel)[:, None] * planes.u[plane] + (j * atlas.texel)[:, None] * planes.v[plane]
+    for stack in scene.midair_stacks if volume else []:  # heights between the slices of a stack
+        position = _stack_heights(atlas, planes, smoothed, stack, row, col, plane, strength, position)
     return Peaks(strength, row, col, plane, position, planes.normal[plane])
+
+
+def _stack_region(atlas, stack):
+    """Row and column offsets ``[Z]`` of a stack's slices, and their common shape."""
+    offset, shape = atlas.offset[stack], atlas.shape[stack]
+    if not bool((shape == shape[0]).all()):
+        raise ValueError("the planes of a mid-air stack must share one footprint")
+    return offset[:, 0].tolist(), offset[:, 1].tolist(), int(shape[0, 0]), int(shape[0, 1])
+
+
+def _stack_maxima(atlas, untied, maxima, stack, nms_size) -> None:
+    """Replaces, in ``maxima [H, W]``, the stack's 2D maxima by those of its volume (3D NMS)."""
+    rows, cols, h, w = _stack_region(atlas, stack)
+    volume = torch.stack([untied[r:r + h, c:c + w] for r, c in zip(rows, cols)])  # [Z, h, w]
+    half = nms_size // 2
+    padded = torch.nn.functional.pad(volume[None, None], (half, half, half, half, 1, 1))  # kornia's border quirk
+    peaks = kornia.geometry.subpix.nms3d(padded, (3, nms_size, nms_size), mask_only=True)[0, 0, 1:-1, half:-half, half:-half]
+    for z, (r, c) in enumerate(zip(rows, cols)):
+        # In focus means counts falling on both sides: the end slices cannot show that (the focus may be
+        # beyond the stack), so they hold no peaks.
+        maxima[r:r + h, c:c + w] = peaks[z] if 0 < z < len(stack) - 1 else False
+
+
+def _stack_heights(atlas, planes, smoothed, stack, row, col, plane, strength, position):
+    """Moves peaks on a stack's slices by the parabola through their counts on the slices around."""
+    rows, cols, _, _ = _stack_region(atlas, stack)
+    slice_of = {p: z for z, p in enumerate(stack)}
+    position = position.clone()
+    for k in range(len(row)):
+        z = slice_of.get(int(plane[k]))
+        if z is None or not 0 < z < len(stack) - 1:
+            continue
+        r, c = int(row[k]) - rows[z], int(col[k]) - cols[z]
+        below = smoothed[rows[z - 1] + r, cols[z - 1] + c]
+        above = smoothed[rows[z + 1] + r, cols[z + 1] + c]
+        step = 0.5 * (planes.origin[stack[z + 1]] - planes.origin[stack[z - 1]])
+        position[k] = position[k] + _quadratic_offset(below, strength[k], above) * step
+    return position
 
 
 def merge_peaks(peaks: Peaks, radius: float) -> Peaks:

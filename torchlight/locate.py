@@ -60,6 +60,11 @@ class LocateParams:
         samples_per_side: quadrature nodes per light edge in the forward model.
         fit_power: fit every light's own power (lights of different power); off, all have ``power``.
         drop_power: with ``fit_power``, a light whose power fits below this fraction of ``power`` is dropped.
+        min_significance: after refinement a light is dropped when, around it, the fit's RMS error without
+            it is less than this many times the error with it (:func:`significance`): what it adds is not
+            clearly above the target's noise (a light adding c to a target of noise σ scores about
+            sqrt(1 + (c/σ)²), so 3 keeps lights that add more than about 3σ) and it gives less than
+            ``noise_share`` of the target there.
     """
 
     power: float
@@ -83,6 +88,8 @@ class LocateParams:
     samples_per_side: int = 3
     fit_power: bool = True
     drop_power: float = 0.1
+    min_significance: float = 3.0
+    noise_share: float = 0.2
 
     def validate(self) -> None:
         if not (isinstance(self.power, (int, float)) and math.isfinite(self.power) and self.power > 0):
@@ -212,10 +219,10 @@ class _Pipeline:
         self.stats.add(stats)
         return votes
 
-    def peaks(self, votes, threshold) -> Peaks:
+    def peaks(self, votes, threshold, volume: bool = True) -> Peaks:
         t = time.perf_counter()
-        peaks = merge_peaks(find_peaks(self.scene, smooth_votes(votes, self.scene.atlas.mask), threshold=threshold),
-                            self.p.merge_radius)
+        found = find_peaks(self.scene, smooth_votes(votes, self.scene.atlas.mask), threshold=threshold, volume=volume)
+        peaks = merge_peaks(found, self.p.merge_radius) if volume else found
         self.timings["extraction"] += time.perf_counter() - t
         return peaks
 
@@ -346,17 +353,33 @@ class _Pipeline:
         own = self.residual + self.light_of(k)
         near = self.near(k)
         allowed = torch.zeros(self.scene.num_planes, dtype=torch.bool, device=own.device)
-        allowed[self.plane[k]] = True
-        peaks = self.peaks(self.vote(own, near, allowed, scale=scale), threshold=1e-6)
+        stack = self.scene.stack_of(int(self.plane[k]))
+        allowed[stack or self.plane[k]] = True  # a stack: any of its heights
+        peaks = self.peaks(self.vote(own, near, allowed, scale=scale), threshold=1e-6, volume=stack is None)
         if len(peaks) == 0:
             return
         d = (peaks.position - self.position[k]).norm(dim=1)
-        best = int(torch.argmin(d))
-        if float(d[best]) > self.p.refit_radius:
-            return
-        new_e = self.simulate(peaks.position[best], self.plane[k])
+        if stack is None:
+            best = int(torch.argmin(d))
+            if float(d[best]) > self.p.refit_radius:
+                return
+            new_e = self.simulate(peaks.position[best], peaks.plane[best])
+        else:  # on each slice the nearest peak; keep the one whose light best explains the points near k
+            best, new_e, error = None, None, float("inf")
+            for plane in stack:
+                on = torch.nonzero((peaks.plane == plane) & (d <= self.p.refit_radius))[:, 0]
+                if len(on) == 0:
+                    continue
+                m = int(on[torch.argmin(d[on])])
+                e = self.simulate(peaks.position[m], peaks.plane[m])
+                fit = float((e[near] * own[near]).sum() / e[near].pow(2).sum().clamp_min(1e-30))
+                err = float((own[near] - max(fit, 0.0) * e[near]).pow(2).sum())
+                if err < error:
+                    best, new_e, error = m, e, err
+            if best is None:
+                return
         self.residual = own - scale * new_e
-        self.position[k] = peaks.position[best]
+        self.position[k], self.plane[k] = peaks.position[best], peaks.plane[best]
         self.contribution[:, k] = new_e
 
 
@@ -444,22 +467,15 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
     lights = _lights_from(run.position, run.plane, scene, params.power * run.scale, params.light_size, run.strength)
     t = time.perf_counter()
     if params.refine and len(lights):
-        for _ in range(4):  # visibility is held fixed per round: recompute it while lights still move
-            before = lights
-            lights = refine_positions(scene, points.position, points.normal, points.irradiance, lights,
-                                      samples_per_side=params.samples_per_side, fit_power=params.fit_power)
-            keep = lights.power >= params.drop_power * params.power
-            if not bool(keep.all()):  # a light the others made redundant: drop it and refine again
-                lights = lights.subset(keep)
-                continue
-            merged = merge_close_lights(lights, params.merge_radius)
-            if len(merged) < len(lights):  # two lights drawn together are one brighter light
-                lights = merged
-                continue
-            moved = float((lights.position - before.position).norm(dim=1).max())
-            rescaled = float((lights.power / before.power - 1).abs().max())
-            if moved < 0.05 and rescaled < 0.05:
+        lights = _refine(scene, points, lights, params)
+        while len(lights) > 1:  # does every light stand above the target's noise?
+            ratio, share = significance(scene, points, lights, params.samples_per_side)
+            # Under a poor fit every light looks unimportant next to the error: only small ones can go.
+            weak = (ratio < params.min_significance) & (share < params.noise_share)
+            if not bool(weak.any()):
                 break
+            worst = int(torch.where(weak, ratio, torch.full_like(ratio, float("inf"))).argmin())
+            lights = _refine(scene, points, lights.subset(torch.arange(len(lights)) != worst), params)
     timings["refinement"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
     for name, seconds in run.stats.seconds.items():
@@ -474,6 +490,44 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
                         stats=stats, passes=history, forward_error=error, vote_points=points)
 
 
+def _refine(scene, points: VotePoints, lights: Lights, params: LocateParams) -> Lights:
+    """Rounds of :func:`refine_positions` (visibility is held per round, so recomputed while lights still
+    move), dropping lights whose power fits to about zero and merging lights drawn together."""
+    for _ in range(4):
+        before = lights
+        stacked = torch.tensor([scene.stack_of(int(p)) is not None for p in lights.plane], dtype=torch.bool)
+        lights = refine_positions(scene, points.position, points.normal, points.irradiance, lights,
+                                  samples_per_side=params.samples_per_side, fit_power=params.fit_power,
+                                  free_height=stacked)
+        lights = _nearest_slices(scene, lights)
+        keep = lights.power >= params.drop_power * params.power
+        if not bool(keep.all()):  # a light the others made redundant
+            lights = lights.subset(keep)
+            continue
+        merged = merge_close_lights(lights, params.merge_radius, scene)
+        if len(merged) < len(lights):  # two lights drawn together are one brighter light
+            lights = merged
+            continue
+        moved = float((lights.position - before.position).norm(dim=1).max())
+        rescaled = float((lights.power / before.power - 1).abs().max())
+        if moved < 0.05 and rescaled < 0.05:
+            break
+    return lights
+
+
+def _nearest_slices(scene, lights: Lights) -> Lights:
+    """Lights in a mid-air stack, moved in height by the refinement, name the slice nearest to them."""
+    plane = lights.plane.clone()
+    for k in range(len(lights)):
+        stack = scene.stack_of(int(plane[k]))
+        if stack is not None:
+            origins = scene.planes.origin[stack]
+            height = ((lights.position[k] - origins) * scene.planes.normal[stack]).sum(1).abs()
+            plane[k] = stack[int(torch.argmin(height))]
+    return Lights(lights.position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=plane,
+                  midair=lights.midair)
+
+
 def sample_vote_points(scene, target, density: float, seed: int, timings: dict | None = None) -> VotePoints:
     """Poisson-disc vote points (``density`` per m²) carrying the target; stage seconds into ``timings``."""
     timings = {} if timings is None else timings
@@ -486,14 +540,32 @@ def sample_vote_points(scene, target, density: float, seed: int, timings: dict |
     return points
 
 
-def merge_close_lights(lights: Lights, radius: float) -> Lights:
-    """Lights on the same plane closer than ``radius`` m become one: powers summed, placed at their
-    power-weighted mean."""
+def significance(scene, points: VotePoints, lights: Lights, samples_per_side: int = 3) -> tuple[torch.Tensor, torch.Tensor]:
+    """How much each light matters, around it (the vote points it gives over 20 % of its maximum):
+    ``[L]`` the fit's RMS error without it over the error with all lights, and ``[L]`` its share of the
+    target there (RMS over RMS). A light that explains light no other does leaves a hole (a large
+    ratio); one that only soaks up noise in the target (interpolation, a simulator's own noise) changes
+    little (a ratio near 1) and gives a small share."""
+    each = irradiance(points.position, points.normal, lights, scene=scene, samples_per_side=samples_per_side,
+                      per_light=True, progress=False)  # [S, L]
+    residual = each.sum(1) - points.irradiance
+    ratio, share = torch.empty(len(lights)), torch.empty(len(lights))
+    for k in range(len(lights)):
+        near = each[:, k] > 0.2 * each[:, k].max()
+        ratio[k] = (residual[near] - each[near, k]).norm() / residual[near].norm().clamp_min(1e-30)
+        share[k] = each[near, k].norm() / points.irradiance[near].norm().clamp_min(1e-30)
+    return ratio, share
+
+
+def merge_close_lights(lights: Lights, radius: float, scene=None) -> Lights:
+    """Lights on the same plane (or the same mid-air stack of ``scene``) closer than ``radius`` m become
+    one: powers summed, placed at their power-weighted mean."""
     position, power, keep = lights.position.clone(), lights.power.clone(), torch.ones(len(lights), dtype=torch.bool)
+    stacks = scene.midair_stacks if scene is not None else []
+    group = [next((min(s) for s in stacks if int(p) in s), int(p)) for p in lights.plane]  # a stack is one group
     for a in range(len(lights)):
         for b in range(a + 1, len(lights)):
-            if keep[a] and keep[b] and int(lights.plane[a]) == int(lights.plane[b]) \
-                    and float((position[a] - position[b]).norm()) < radius:
+            if keep[a] and keep[b] and group[a] == group[b] and float((position[a] - position[b]).norm()) < radius:
                 position[a] = (power[a] * position[a] + power[b] * position[b]) / (power[a] + power[b])
                 power[a] = power[a] + power[b]
                 keep[b] = False
@@ -504,15 +576,16 @@ def merge_close_lights(lights: Lights, radius: float) -> Lights:
 
 def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values: torch.Tensor, lights: Lights, *,
                      samples_per_side: int = 3, iterations: int = 10, max_shift: float = 0.5,
-                     fit_power: bool = False) -> Lights:
-    """Joint least squares: moves every light within its plane (at most ``max_shift`` m), and with
-    ``fit_power`` scales its power, so the simulated irradiance at ``points`` ``[N, 3]`` (normals
-    ``[N, 3]``) best matches ``values`` ``[N]``.
+                     fit_power: bool = False, free_height: torch.Tensor | None = None) -> Lights:
+    """Joint least squares: moves every light within its plane (at most ``max_shift`` m; along its
+    normal too where ``free_height [L]`` is True, for a light in a mid-air stack), and with ``fit_power``
+    scales its power, so the simulated irradiance at ``points`` ``[N, 3]`` (normals ``[N, 3]``) best
+    matches ``values`` ``[N]``.
 
     Levenberg–Marquardt on the forward model, visibility held at the start positions, over the
-    (point, light) pairs that see each other. A light's parameters (two in-plane shifts, the log of its
-    power's scale) change only its own contribution, so giving every pair its own copy of them makes one
-    autograd backward pass return the whole Jacobian.
+    (point, light) pairs that see each other. A light's parameters (two in-plane shifts, one along its
+    normal, the log of its power's scale) change only its own contribution, so giving every pair its own
+    copy of them makes one autograd backward pass return the whole Jacobian.
     """
     planes = scene.planes
     visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
@@ -528,32 +601,39 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
     nodes = (start[:, None] + lights.size[:, None, None] * offsets)[pl]  # [P, K, 3] at the start positions
     receiver, receiver_n = points[pn][:, None, :], normals[pn][:, None, :]
     emitter_n, power = lights.normal[pl][:, None, :], lights.power[pl]
+    height = torch.zeros(count, dtype=start.dtype, device=start.device) if free_height is None \
+        else free_height.to(start.device, start.dtype)
+    heights = bool(height.any())
+    normal_shift = (lights.normal * height[:, None])[pl]  # [P, 3], zero where the height is held
 
-    def pair_irradiance(shift):  # per pair (shift u, shift v[, log scale]) [P, 2 or 3] -> [P]
-        moved = nodes + (shift[:, :1] * u + shift[:, 1:2] * v)[:, None, :]
+    def pair_irradiance(shift):  # per pair (shift u, shift v, shift along n, log scale) [P, 4] -> [P]
+        moved = nodes + (shift[:, :1] * u + shift[:, 1:2] * v + shift[:, 2:3] * normal_shift)[:, None, :]
         e = (transfer(moved - receiver, receiver_n, emitter_n) * weights * vis).sum(-1) * power
-        return e * torch.exp(shift[:, 2]) if fit_power else e
+        return e * torch.exp(shift[:, 3])
 
-    def residual_of(shift):  # shift [L, 2 or 3] -> [N]
+    def residual_of(shift):  # shift [L, 4] -> [N]
         return torch.zeros(n, dtype=values.dtype, device=values.device).index_add_(
             0, pn, pair_irradiance(shift[pl])) - values
 
-    dims = 3 if fit_power else 2
-    shift = torch.zeros(count, dims, dtype=start.dtype, device=start.device)
+    # The parameters that move: in-plane shifts always, the height and the power when asked.
+    active = [0, 1] + ([2] if heights else []) + ([3] if fit_power else [])
+    dims = len(active)
+    shift = torch.zeros(count, 4, dtype=start.dtype, device=start.device)
     # Bounds: shifts within max_shift, powers between 1/64 and 16 times the start.
-    low = torch.tensor([-max_shift, -max_shift, math.log(1 / 64)][:dims], dtype=start.dtype, device=start.device)
-    high = torch.tensor([max_shift, max_shift, math.log(16)][:dims], dtype=start.dtype, device=start.device)
+    low = torch.tensor([-max_shift, -max_shift, -max_shift, math.log(1 / 64)], dtype=start.dtype, device=start.device)
+    high = torch.tensor([max_shift, max_shift, max_shift, math.log(16)], dtype=start.dtype, device=start.device)
     damping = 1e-3
     residual = residual_of(shift)
     for _ in range(iterations):
         per_pair = shift[pl].detach().requires_grad_(True)
-        (grad,) = torch.autograd.grad(pair_irradiance(per_pair).sum(), per_pair)  # [P, dims]: d E_pair / d param
+        (grad,) = torch.autograd.grad(pair_irradiance(per_pair).sum(), per_pair)  # [P, 4]: d E_pair / d param
         J = torch.zeros(n, count, dims, dtype=torch.float64, device=values.device)
-        J[pn, pl] = grad.double()
+        J[pn, pl] = grad[:, active].double()
         J = J.reshape(n, dims * count)
         A, g = J.T @ J, J.T @ residual.double()
         A = A + damping * torch.diag(A.diagonal().clamp_min(1e-12))
-        step = torch.linalg.solve(A, -g).reshape(count, dims).to(shift)
+        step = torch.zeros_like(shift)
+        step[:, active] = torch.linalg.solve(A, -g).reshape(count, dims).to(shift)
         trial = torch.maximum(torch.minimum(shift + step, high), low)
         with torch.no_grad():
             trial_residual = residual_of(trial)
@@ -564,7 +644,8 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
                 break  # converged: the last step changed the fit by less than 0.01 %
         else:
             damping *= 4
-    position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:2] * planes.v[lights.plane]
-    power = lights.power * torch.exp(shift[:, 2]) if fit_power else lights.power
+    position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:2] * planes.v[lights.plane] \
+        + shift[:, 2:3] * height[:, None] * lights.normal
+    power = lights.power * torch.exp(shift[:, 3])
     return Lights(position, lights.normal, power, lights.size, votes=lights.votes, plane=lights.plane,
                   midair=lights.midair)

@@ -52,6 +52,7 @@ class Scene:
         self._plane_triangles = list(torch.split(tris, counts))
         self._midair = Planes(*(t[:0] for t in self._mesh_planes.fields()))
         self._midair_triangles: list[torch.Tensor] = []
+        self.midair_stacks: list[list[int]] = []  # plane indices of each stack, bottom to top
         self.raycaster = o3d.t.geometry.RaycastingScene()
         self.raycaster.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
                                      o3d.core.Tensor(mesh.faces.astype(np.uint32)))
@@ -91,6 +92,33 @@ class Scene:
         if np.dot(np.cross(edge_a, edge_b), self.up) > 0:
             edge_a, edge_b = edge_b, edge_a
         return self.add_midair_rectangle(corner, edge_a, edge_b)
+
+    def add_midair_stack(self, bottom: float, top: float, step: float) -> list[int]:
+        """Adds a stack of mid-air planes (:meth:`add_midair_plane`) from ``bottom`` to ``top`` every
+        ``step`` metres: a voting volume in which a pendant's height is where its cluster is in focus
+        (paper §4.3, Fig. 5). Returns the planes' indices, bottom to top."""
+        values = (bottom, top, step)
+        if not all(isinstance(v, (int, float)) and np.isfinite(v) for v in values) or step <= 0 or top <= bottom:
+            raise TorchlightError(f"mid-air stack {bottom}:{top}:{step}: expected BOTTOM < TOP and STEP > 0, in metres")
+        count = int(np.floor((top - bottom) / step + 1e-6)) + 1
+        if count < 2 or count > 256:
+            raise TorchlightError(f"mid-air stack {bottom}:{top}:{step}: {count} planes; expected 2 to 256")
+        lo, hi = self.bounds
+        axis = int(np.argmax(self.up))
+        heights = bottom + step * np.arange(count)
+        if not (lo[axis] < heights[0] and heights[-1] < hi[axis]):
+            raise TorchlightError(f"mid-air stack {bottom}:{top}:{step} reaches outside the scene (its "
+                                  f"{'xyz'[axis]} range is {lo[axis]:.3g} .. {hi[axis]:.3g} m, ends excluded)")
+        indices = [self.add_midair_plane(float(h)) for h in heights]
+        self.midair_stacks.append(indices)
+        return indices
+
+    def stack_of(self, plane: int) -> list[int] | None:
+        """The stack plane ``plane`` belongs to (its planes, bottom to top), or None."""
+        for stack in self.midair_stacks:
+            if plane in stack:
+                return stack
+        return None
 
     def add_midair_rectangle(self, corner, edge_u, edge_v) -> int:
         """Adds the non-occluding rectangle ``corner + s·edge_u + t·edge_v`` (s, t in [0, 1]); its normal

@@ -186,6 +186,16 @@ def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3
                         f"{rooms_x} x {rooms_y} rooms of {rw:g} x {rd:g} m, {len(lights_xy)} lights")
 
 
+def dining() -> BuiltinScene:
+    """A 6 × 5 × 3.2 m dining room: a 2.4 × 1.2 m table, three 100 W pendants 0.7 m below the ceiling
+    (2.5 m), 1.2 m apart over it (the paper's Fig. 5 setting; locate them with a mid-air stack)."""
+    b = MeshBuilder()
+    b.box([0, 0, 0], [6.0, 5.0, 3.2], cell=0.5, inward=True)
+    b.box([1.8, 1.9, 0], [4.2, 3.1, 0.75], cell=0.5, skip=("-z",))
+    lights = _ceiling_lights([[1.8, 2.5], [3.0, 2.5], [4.2, 2.5]], 2.5)
+    return BuiltinScene("dining", b.build(), lights, "6 x 5 x 3.2 m dining room, a table, 3 pendants at 2.5 m")
+
+
 def teaser() -> BuiltinScene:
     """Paper-scale scene like the paper's teaser: about 14,600 triangles on about 517 planes."""
     s = building(3, 2, room_size=(6.0, 5.0), furniture=90, lights_per_room=1, cell=0.47, seed=1)
@@ -200,11 +210,11 @@ def floor() -> BuiltinScene:
     return s
 
 
-BUILTINS = {"room": room, "office": office, "teaser": teaser, "floor": floor}
+BUILTINS = {"room": room, "office": office, "dining": dining, "teaser": teaser, "floor": floor}
 
 
 def get(name: str) -> BuiltinScene:
-    """A built-in scene by name (``room``, ``office``, ``teaser``, ``floor``)."""
+    """A built-in scene by name (``room``, ``office``, ``dining``, ``teaser``, ``floor``)."""
     if name not in BUILTINS:
         raise TorchlightError(f"unknown built-in scene {name!r}; choose one of {', '.join(BUILTINS)}")
     return BUILTINS[name]()

@@ -2,7 +2,8 @@
 
 Every watt a light emits lands on some surface of a closed room, so the flux the target's surfaces
 receive, P = Σ E·A, is the lights' total power (less in an open scene). One light of power P is the
-largest standard power that makes sense. The sweep locates lights at P, P/2, P/4, ... and scores each
+largest standard power that makes sense (in a building of many rooms far too large: while a power finds
+no light at all the sweep divides it by 4). The sweep locates lights at P, P/2, P/4, ... and scores each
 by its forward error: a power too large merges neighbouring lights and leaves light unexplained (large
 error); once the error stops falling, smaller powers only add passes (each light is then found as
 several dim ones, merged again). Lights fit their own powers
@@ -83,6 +84,9 @@ def choose_power(scene, target, *, progress: bool | None = None, factor: float =
     while power >= smallest * (1 - 1e-9):
         before = min((r["forward_error"] for r in runs), default=math.inf)
         run(power)
+        if runs[-1]["lights"] == 0:  # not even one light this bright: far too large, descend faster
+            power /= factor ** 2
+            continue
         stalled = stalled + 1 if runs[-1]["forward_error"] > improvement * before - noise else 0
         # A run that does not improve on the best ends the sweep once the error has fallen well below the
         # first run's (or to the noise); before that (too large a power can stall on the same few merged
