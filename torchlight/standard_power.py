@@ -102,7 +102,7 @@ def choose_power(scene, target, *, progress: bool | None = None, factor: float =
         if abs(median / best["power"] - 1) > 0.05:  # the lights say what the standard power is: try it
             run(median)
             best = _best(runs, tie, noise, prefer=median)
-    if best["result"] is None:
+    if best["result"] is None or best["lights"] == 0:
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
                               "that gives the target (is it lit by anything this scene can hold?)")
     sweep = [{k: v for k, v in r.items() if k != "result"} for r in runs]
