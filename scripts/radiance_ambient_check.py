@@ -12,26 +12,12 @@ import argparse
 import sys
 import time
 
-import numpy as np
-import torch
-
 from torchlight import scenes
 from torchlight.lights import Lights
 from torchlight.radiance import compare_irradiance, print_comparison
 from torchlight.radiosity import simulate
+from torchlight.sampling import uniform_surface_points
 from torchlight.scene import Scene
-
-
-def surface_points(scene, count: int, seed: int):
-    """Area-uniform points on the faces (the same sampling as the tests)."""
-    g = np.random.default_rng(seed)
-    mesh = scene.mesh
-    face = g.choice(len(mesh.faces), count, p=mesh.face_areas / mesh.face_areas.sum())
-    a, b = g.random(count), g.random(count)
-    flip = a + b > 1
-    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
-    c = mesh.vertices[mesh.faces[face]]
-    return c[:, 0] + a[:, None] * (c[:, 1] - c[:, 0]) + b[:, None] * (c[:, 2] - c[:, 0]), mesh.face_normals[face]
 
 
 def main():
@@ -47,8 +33,9 @@ def main():
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)
     sim = simulate(scene, lights, bounces=2, albedo=0.5, progress=False)
-    points, normals = surface_points(scene, args.points, seed=5)
-    ours = sim.at(torch.tensor(points).float(), torch.tensor(normals).float()).numpy()
+    points, normals = uniform_surface_points(scene, args.points, seed=5)  # the test's probes
+    ours = sim.at(points, normals).numpy()
+    points, normals = points.numpy(), normals.numpy()
     params = ["-ab", "2", "-ad", args.ad, "-as", args.as_, "-aa", args.aa, "-ar", args.ar, "-lw", "1e-6", "-ds", "0.01",
               "-dj", "0", "-dt", "0", "-dc", "1", "-dr", "0", "-st", "0", "-n", "2"]
     t = time.perf_counter()

@@ -3,11 +3,11 @@ and the inverse loop on a Radiance-rendered target."""
 import numpy as np
 import pytest
 
-from tests.test_targets import random_surface_points
 from torchlight import scenes
 from torchlight.direct import irradiance
 from torchlight.lights import Lights
 from torchlight.radiance import rtrace_irradiance, scene_to_rad
+from torchlight.sampling import uniform_surface_points
 from torchlight.scene import Scene
 
 pytest.importorskip("pyradiance", reason="pyradiance is a test dependency: pip install -e .[test]")
@@ -34,7 +34,7 @@ def radiance_direct(rad, points, normals, *, repeats=8, penumbra_repeats=256):
 def test_office_direct_matches_radiance():
     built = scenes.office()  # five lights (one on a wall), four desks and a partition wall
     scene = Scene.from_mesh(built.mesh)
-    points, normals = random_surface_points(scene, 1600, seed=11)
+    points, normals = uniform_surface_points(scene, 1600, seed=11)
     # Both simulators get the same lights, 1 mm off their surfaces (Radiance needs them off the ceiling).
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)
@@ -65,7 +65,7 @@ def test_room_with_interreflections_matches_radiance():
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)
     sim = simulate(scene, lights, bounces=2, albedo=0.5, progress=False)
-    points, normals = random_surface_points(scene, 1000, seed=5)
+    points, normals = uniform_surface_points(scene, 1000, seed=5)
     comparison = compare_irradiance(scene, lights, sim.at(points, normals).numpy(), points.numpy(), normals.numpy(),
                                     albedo=0.5, params=RTRACE_AMBIENT)
     print()

@@ -8,25 +8,13 @@ from torchlight import scenes
 from torchlight.direct import irradiance, texel_irradiance
 from torchlight.errors import TorchlightError
 from torchlight.mesh import write_ply
+from torchlight.sampling import uniform_surface_points
 from torchlight.scene import Scene
 from torchlight.targets import SampleTarget, SimulatedTarget, VertexTarget, load_target, write_samples_csv
 
 
 def linear_field(p):
     return 1.0 + 0.5 * p[..., 0] + 0.25 * p[..., 1] + 0.1 * p[..., 2]
-
-
-def random_surface_points(scene, count, seed=0):
-    """Area-uniform points on the scene's faces, with the faces' normals."""
-    g = np.random.default_rng(seed)
-    mesh = scene.mesh
-    face = g.choice(len(mesh.faces), count, p=mesh.face_areas / mesh.face_areas.sum())
-    a, b = g.random(count), g.random(count)
-    flip = a + b > 1
-    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
-    c = mesh.vertices[mesh.faces[face]]
-    points = c[:, 0] + a[:, None] * (c[:, 1] - c[:, 0]) + b[:, None] * (c[:, 2] - c[:, 0])
-    return torch.tensor(points).float(), torch.tensor(mesh.face_normals[face]).float()
 
 
 @pytest.fixture
@@ -44,7 +32,7 @@ def office_ply(tmp_path):
 def test_ply_property_interpolates_linear_field_exactly(office_ply):
     scene = Scene.from_mesh(office_ply)
     target = load_target("vertex:lux", scene)
-    points, normals = random_surface_points(scene, 500)
+    points, normals = uniform_surface_points(scene, 500)
     # Barycentric interpolation reproduces a linear function of position exactly.
     np.testing.assert_allclose(target.at(points, normals).numpy(), linear_field(points.numpy()), rtol=1e-5)
     texels = target.at_texels(scene)
@@ -75,7 +63,7 @@ def test_vertex_colours_are_luminance_over_albedo(tmp_path):
     lin = lambda c: ((c / 255 + 0.055) / 1.055) ** 2.4  # noqa: E731  sRGB decode (all above the linear toe)
     want = (0.2126 * lin(200) + 0.7152 * lin(120) + 0.0722 * lin(40)) / 0.5
     target = VertexTarget.from_colors(scene, albedo=0.5)
-    points, normals = random_surface_points(scene, 20)
+    points, normals = uniform_surface_points(scene, 20)
     np.testing.assert_allclose(target.at(points, normals).numpy(), want, rtol=1e-5)
     # Per-face albedo: the same everywhere gives the same target; a vertex takes its faces' mean.
     faces = len(scene.mesh.faces)
@@ -94,12 +82,12 @@ def test_vertex_colours_are_luminance_over_albedo(tmp_path):
 
 def test_samples_csv_and_npz_round_trip(tmp_path):
     scene = Scene.from_mesh(box_room())
-    points, normals = random_surface_points(scene, 4000, seed=3)
+    points, normals = uniform_surface_points(scene, 4000, seed=3)
     values = linear_field(points.numpy())
     csv_path, npz_path = tmp_path / "s.csv", tmp_path / "s.npz"
     write_samples_csv(str(csv_path), points.numpy(), normals.numpy(), values)
     np.savez(npz_path, points=points.numpy(), normals=normals.numpy(), irradiance=values)
-    query, qn = random_surface_points(scene, 300, seed=4)
+    query, qn = uniform_surface_points(scene, 300, seed=4)
     for path in (csv_path, npz_path):
         target = load_target(str(path), scene)
         assert isinstance(target, SampleTarget)
@@ -174,5 +162,5 @@ def test_simulated_target_equals_forward_model():
     scene = Scene.from_mesh(built.mesh)
     target = SimulatedTarget(scene, built.lights)
     assert torch.allclose(target.at_texels(scene), texel_irradiance(scene, built.lights))
-    points, normals = random_surface_points(scene, 100)
+    points, normals = uniform_surface_points(scene, 100)
     assert torch.allclose(target.at(points, normals), irradiance(points, normals, built.lights, scene=scene))

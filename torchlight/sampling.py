@@ -123,3 +123,17 @@ def vote_points(scene, target, *, density: float = 20.0, seed: int = 0) -> VoteP
     points, normals, plane, area = sample_surface(scene, density=density, seed=seed)
     irradiance = target.at(points, normals).float().to(points.device)
     return VotePoints(points, normals, plane, irradiance, area)
+
+
+def uniform_surface_points(scene, count: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
+    """``count`` seeded, area-uniform random points ``[N, 3]`` on the scene's mesh faces, with their faces'
+    normals ``[N, 3]`` (float32): independent probes for checking against other simulators."""
+    g = np.random.default_rng(seed)
+    mesh = scene.mesh
+    face = g.choice(len(mesh.faces), count, p=mesh.face_areas / mesh.face_areas.sum())
+    a, b = g.random(count), g.random(count)
+    flip = a + b > 1
+    a[flip], b[flip] = 1 - a[flip], 1 - b[flip]
+    c = mesh.vertices[mesh.faces[face]]
+    points = c[:, 0] + a[:, None] * (c[:, 1] - c[:, 0]) + b[:, None] * (c[:, 2] - c[:, 0])
+    return torch.tensor(points).float(), torch.tensor(mesh.face_normals[face]).float()
