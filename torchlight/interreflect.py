@@ -14,13 +14,14 @@ bounces; a target of N bounces takes a short series more, see
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.locate import LocateResult, locate
+from torchlight.locate import LocateParams, LocateResult, locate, sample_vote_points
 from torchlight.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
 from torchlight.standard_power import choose_power
+from torchlight.sampling import VotePoints
 from torchlight.targets import Target
 
 
@@ -31,10 +32,17 @@ class DirectPart(Target):
         self.target, self.simulation = target, simulation
 
     def at(self, points, normals):
-        values = self.target.at(points, normals)
+        return self.of_total(self.target.at(points, normals), points)
+
+    def of_total(self, values: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
+        """The direct part ``[N]`` of the target ``values`` already looked up at ``points [N, 3]``."""
         if self.simulation is None:
             return values
         return (values - self.simulation.indirect_at_surface(points).to(values)).clamp_min(0)
+
+    def vote_points(self, points: VotePoints) -> VotePoints:
+        """``points`` (carrying the full target) carrying the direct part instead."""
+        return replace(points, irradiance=self.of_total(points.irradiance, points.position))
 
 
 @dataclass
@@ -90,16 +98,19 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
     simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
                                         rays_per_patch=estimate_rays)
+    # Every pass votes from the same points (same density and seed): look the full target up once.
+    defaults = LocateParams(power=1.0, **options)
+    points = sample_vote_points(scene, target, defaults.density, defaults.seed)
     previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
+        direct = DirectPart(target, simulation)
         if power is None:
-            choice = choose_power(scene, DirectPart(target, simulation), progress=progress, **options)
+            choice = choose_power(scene, direct, progress=progress, vote_points=direct.vote_points(points), **options)
             power, inner, power_choice = choice.power, choice.result, choice.as_dict()
         else:
-            inner = locate(scene, DirectPart(target, simulation), power, progress=progress, **options)
-        # Score against the full target: re-express the vote points' target without the correction.
-        full = target.at(inner.vote_points.position, inner.vote_points.normal)
-        inner.vote_points.irradiance = full.float().to(inner.vote_points.irradiance)
+            inner = locate(scene, direct, power, progress=progress, vote_points=direct.vote_points(points), **options)
+        # Score against the full target, not its direct part.
+        inner.vote_points.irradiance = points.irradiance
         before = forward_error(simulation, inner) if len(simulation.lights) else None
         simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False)
         after = forward_error(simulation, inner)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import torch
 
@@ -524,8 +524,7 @@ def _nearest_slices(scene, lights: Lights) -> Lights:
             origins = scene.planes.origin[stack]
             height = ((lights.position[k] - origins) * scene.planes.normal[stack]).sum(1).abs()
             plane[k] = stack[int(torch.argmin(height))]
-    return Lights(lights.position, lights.normal, lights.power, lights.size, votes=lights.votes, plane=plane,
-                  midair=lights.midair)
+    return replace(lights, plane=plane)
 
 
 def sample_vote_points(scene, target, density: float, seed: int, timings: dict | None = None) -> VotePoints:
@@ -561,17 +560,15 @@ def merge_close_lights(lights: Lights, radius: float, scene=None) -> Lights:
     """Lights on the same plane (or the same mid-air stack of ``scene``) closer than ``radius`` m become
     one: powers summed, placed at their power-weighted mean."""
     position, power, keep = lights.position.clone(), lights.power.clone(), torch.ones(len(lights), dtype=torch.bool)
-    stacks = scene.midair_stacks if scene is not None else []
-    group = [next((min(s) for s in stacks if int(p) in s), int(p)) for p in lights.plane]  # a stack is one group
+    # A stack is one group, named by its lowest plane.
+    group = [min((scene.stack_of(int(p)) if scene is not None else None) or [int(p)]) for p in lights.plane]
     for a in range(len(lights)):
         for b in range(a + 1, len(lights)):
             if keep[a] and keep[b] and group[a] == group[b] and float((position[a] - position[b]).norm()) < radius:
                 position[a] = (power[a] * position[a] + power[b] * position[b]) / (power[a] + power[b])
                 power[a] = power[a] + power[b]
                 keep[b] = False
-    merged = Lights(position, lights.normal, power, lights.size, votes=lights.votes, plane=lights.plane,
-                    midair=lights.midair)
-    return merged.subset(keep.to(position.device))
+    return replace(lights, position=position, power=power).subset(keep.to(position.device))
 
 
 def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values: torch.Tensor, lights: Lights, *,
@@ -646,6 +643,4 @@ def refine_positions(scene, points: torch.Tensor, normals: torch.Tensor, values:
             damping *= 4
     position = start + shift[:, :1] * planes.u[lights.plane] + shift[:, 1:2] * planes.v[lights.plane] \
         + shift[:, 2:3] * height[:, None] * lights.normal
-    power = lights.power * torch.exp(shift[:, 3])
-    return Lights(position, lights.normal, power, lights.size, votes=lights.votes, plane=lights.plane,
-                  midair=lights.midair)
+    return replace(lights, position=position, power=lights.power * torch.exp(shift[:, 3]))

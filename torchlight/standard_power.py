@@ -18,6 +18,7 @@ from dataclasses import dataclass
 
 from torchlight.errors import TorchlightError
 from torchlight.locate import LocateParams, LocateResult, locate, sample_vote_points
+from torchlight.sampling import VotePoints
 
 
 @dataclass
@@ -40,12 +41,13 @@ class PowerChoice:
         return {"power": self.power, "received_flux": self.received, "sweep": self.sweep}
 
 
-def choose_power(scene, target, *, progress: bool | None = None, factor: float = 2.0, improvement: float = 0.8,
-                 settle: float = 0.2, tie: float = 1.25, noise: float = 0.002, **options) -> PowerChoice:
+def choose_power(scene, target, *, progress: bool | None = None, vote_points: VotePoints | None = None,
+                 factor: float = 2.0, improvement: float = 0.8, settle: float = 0.2, tie: float = 1.25,
+                 noise: float = 0.002, **options) -> PowerChoice:
     """Locates lights at decreasing standard powers and keeps the best (see the module docstring).
 
     Args:
-        scene, target: as for :func:`torchlight.locate.locate`.
+        scene, target, vote_points: as for :func:`torchlight.locate.locate`.
         factor: each run's power is the last one's over this.
         improvement: a run improves when its forward error is below this times the best before it, less
             ``noise``.
@@ -61,7 +63,8 @@ def choose_power(scene, target, *, progress: bool | None = None, factor: float =
         raise TorchlightError("choose_power chooses the power: do not pass one")
     defaults = LocateParams(power=1.0, **options)
     defaults.validate()
-    points = sample_vote_points(scene, target, defaults.density, defaults.seed)
+    points = vote_points if vote_points is not None else sample_vote_points(scene, target, defaults.density,
+                                                                            defaults.seed)
     received = float(points.irradiance.clamp_min(0).sum()) * points.area
     if not received > 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
@@ -106,9 +109,9 @@ def choose_power(scene, target, *, progress: bool | None = None, factor: float =
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
                               "that gives the target (is it lit by anything this scene can hold?)")
     sweep = [{k: v for k, v in r.items() if k != "result"} for r in runs]
-    result = best["result"]
-    result.power_choice = {"power": best["power"], "received_flux": received, "sweep": sweep}
-    return PowerChoice(power=best["power"], received=received, sweep=sweep, result=result)
+    choice = PowerChoice(power=best["power"], received=received, sweep=sweep, result=best["result"])
+    choice.result.power_choice = choice.as_dict()
+    return choice
 
 
 def _best(runs: list, tie: float, noise: float, prefer: float | None = None) -> dict:
