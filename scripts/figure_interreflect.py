@@ -46,6 +46,8 @@ def main() -> None:
     mask = scene.atlas.mask
     target = simulate(scene, truth, bounces=8, albedo=args.rho, seed=1, progress=False)
     E_target = target.irradiance
+    indirect_share = float(target.indirect[mask].sum() / E_target[mask].sum())
+    print(f"target: {100 * indirect_share:.0f} % of its irradiance (summed over texels) is interreflected")
 
     def error(lights) -> tuple[float, torch.Tensor]:
         E = simulate(scene, lights, bounces=8, albedo=args.rho, progress=False).irradiance
@@ -73,7 +75,8 @@ def main() -> None:
     vmax = float(E_target[mask].quantile(0.995))
     panels = [render_scene(scene, E_target, None, lights=truth, vmax=vmax,
                            title=f"(a) target: {len(truth)} x 100 W, rho {args.rho}, 8 bounces")]
-    report = {"case": args.case, "rho": args.rho, "answers": [], "loop_passes": final.passes}
+    report = {"case": args.case, "rho": args.rho, "indirect_share": indirect_share, "answers": [],
+              "loop_passes": final.passes}
     print(f"{'answer':<40}{'lights':>7}{'within 15 cm':>14}{'median cm':>11}{'power W':>9}{'forward error':>15}{'time s':>8}")
     for (name, lights, seconds, power), letter in zip(rows, "b-c"):
         rmse, E = error(lights)

@@ -129,7 +129,13 @@ def test_focus_of_one_pendant_is_at_its_height():
     E = SimulatedTarget(scene, truth).at(position, normal)
     lit = E > 1e-3 * E.max()
     votes, _ = cast_votes(scene, position[lit], normal[lit], plane[lit], E[lit], power=100.0, progress=False)
-    peaks = find_peaks(scene, smooth_votes(votes, scene.atlas.mask), threshold=0.0)
+    smoothed = smooth_votes(votes, scene.atlas.mask)
+    peaks = find_peaks(scene, smoothed, threshold=0.0)
+    atlas = scene.atlas
+    counts = [float(smoothed[atlas.offset[p, 0]:atlas.offset[p, 0] + atlas.shape[p, 0],
+                             atlas.offset[p, 1]:atlas.offset[p, 1] + atlas.shape[p, 1]].max()) for p in stack]
+    print("\nstrongest smoothed count per slice, 2.0 to 3.0 m: " + ", ".join(f"{c:.0f}" for c in counts)
+          + f"; peak at {float(peaks.position[0, 2]):.3f} m")
     assert int(peaks.plane[0]) in stack[1:-1]
     assert not any(int(p) in (stack[0], stack[-1]) for p in peaks.plane)
     assert abs(float(peaks.position[0, 2]) - 2.43) < 0.05

@@ -2,6 +2,7 @@
 and the inverse loop on a Radiance-rendered target."""
 import numpy as np
 import pytest
+import torch
 
 from torchlight import scenes
 from torchlight.direct import irradiance
@@ -93,6 +94,17 @@ def test_locate_on_radiance_target_with_interreflections():
     found = locate_interreflected(scene, target, None, albedo=0.5, bounces=2, progress=False)
     recall, precision, errors = match(truth, found.lights)
     chosen = found.power_choice["power"]
+    # What the two simulators and the interpolation leave: the true lights scored like the found ones.
+    from torchlight.radiosity import simulate
+
+    true_sim = simulate(scene, truth, bounces=2, albedo=0.5, progress=False)
+    pts = found.result.vote_points
+    truth_error = float((true_sim.at(pts.position, pts.normal) - pts.irradiance).norm() / pts.irradiance.norm())
+    ours = true_sim.at(torch.from_numpy(centre).float(), torch.from_numpy(normal).float()).double().numpy()
+    at_samples = np.linalg.norm(ours - values) / np.linalg.norm(values)
+    print(f"\nforward error at the vote points: found lights {100 * min(p['error_after'] for p in found.passes):.2f} % "
+          f"(best pass kept), true lights {100 * truth_error:.2f} %; true lights vs Radiance at the samples "
+          f"{100 * at_samples:.2f} % RMSE")
     print(f"\nRadiance -ab 2 target, {len(values)} samples: recall {recall:.0%}, precision {precision:.0%}, "
           f"median {100 * np.median(errors):.2f} cm, largest {100 * errors.max():.2f} cm, standard power chosen "
           f"{chosen:.1f} W, powers {found.lights.power.round().tolist()}, outer passes {found.passes}")
