@@ -29,11 +29,20 @@ TORCH_LIBRARY(torchlight, m) {
   //   plane_allowed [P] bool: planes that may receive votes
   //   texel_mask [H, W] bool: covered texels (only those get votes)
   //   texel (m), power (W): texel size and the standard light's power
-  //   contour: "exact" (sign change over the texel's corners), "cull" (culling only: no candidates, the
-  //   pair count; for benchmarks); room for the paper's "ellipse"
+  //   contour: "exact" (sign change over the texel's corners), "ellipse" (the paper's deformed ellipse,
+  //   eq. 3, from the vote table), "ellipse-fit" (the same, fitted per pair as in §3.3), "cull" (culling
+  //   only: no candidates, the pair count; for benchmarks)
   //   returns vote_index [K], texel_index [K] (flat atlas row * W + col), and the number of
   //   (vote, plane) pairs left after culling (int64 scalar)
   m.def("contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor vote_plane, "
         "Tensor plane_frame, Tensor plane_grid, Tensor plane_allowed, Tensor texel_mask, float texel, float power, "
         "str contour) -> (Tensor, Tensor, Tensor)");
+
+  // The paper's deformed ellipse (eq. 3) for contours in the normalised frame (csrc/deformed_ellipse.h).
+  //   alpha [N] radians in [0, pi): angle between the receiver's normal and the light plane's -normal
+  //   ratio [N] in (0, 1): target e_s / brightest e_max
+  //   method: "fit" (20 line searches + eq. 8 per entry) or "table" (the vote table, bilinear; entries
+  //   outside it are fitted)
+  //   returns [N, 4] float64 (a, b, d, y_m), units of the vote point's height
+  m.def("deformed_ellipses(Tensor alpha, Tensor ratio, str method) -> Tensor");
 }

@@ -2,7 +2,8 @@
 """Benchmark of `locate` on a paper-scale built-in scene: time per stage, counts, peak memory.
 
     python scripts/bench_locate.py [--scene teaser|floor] [--device cpu|cuda] [--density 20] [--texel 0.1]
-                                   [--power W|auto] [--repeat 3] [--json bench_results/locate_teaser.json]
+                                   [--power W|auto] [--contour exact|ellipse|ellipse-fit] [--repeat 3]
+                                   [--json bench_results/locate_teaser.json]
 
 The target is the direct-light simulation of the scene's known lights (standard power: theirs, 100 W,
 unless --power; ``auto`` times the whole sweep that chooses it, and the stages are the chosen run's).
@@ -34,6 +35,7 @@ def main():
     parser.add_argument("--density", type=float, default=20.0)
     parser.add_argument("--texel", type=float, default=0.1)
     parser.add_argument("--power", default=None, help="standard power, W, or auto (default: the scene lights')")
+    parser.add_argument("--contour", default="exact", choices=["exact", "ellipse", "ellipse-fit"])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
     args = parser.parse_args()
@@ -50,7 +52,7 @@ def main():
     for _ in range(args.repeat):
         t = time.perf_counter()
         power = None if args.power == "auto" else float(args.power or built.lights.power[0])
-        result = locate(scene, target, power, density=args.density, progress=False)
+        result = locate(scene, target, power, density=args.density, contour=args.contour, progress=False)
         wall = time.perf_counter() - t
         if best is None or wall < best[0]:
             best = (wall, result)
@@ -63,7 +65,7 @@ def main():
     frame = torch.stack([scene.planes.origin, scene.planes.u, scene.planes.v, scene.planes.normal], 1)
     grid = torch.cat([scene.atlas.offset, scene.atlas.shape], 1)
     timed = {}
-    for mode in ("cull", "exact"):
+    for mode in ("cull", args.contour):
         t = time.perf_counter()
         ops.contour_candidates(pts.position[lit], pts.normal[lit], pts.irradiance[lit], pts.plane[lit], frame, grid,
                                scene.atlas.mask, texel=scene.texel, power=result.params.power, contour=mode)
@@ -71,13 +73,13 @@ def main():
     d = torch.cdist(built.lights.position, result.lights.position.cpu())
     report = {
         "scene": args.scene, "triangles": len(scene.mesh.faces), "planes": scene.num_mesh_planes,
-        "texels": int(scene.atlas.mask.sum()), "density": args.density, "texel": args.texel,
+        "texels": int(scene.atlas.mask.sum()), "density": args.density, "texel": args.texel, "contour": args.contour,
         "device": args.device, "torch_threads": torch.get_num_threads(),
         "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
         "cuda_device": torch.cuda.get_device_name() if args.device.startswith("cuda") else None,
         "date": time.strftime("%Y-%m-%d"), "seconds": {k: result.timings.get(k, 0.0) for k in STAGES},
         "wall_seconds": wall, "stats": result.stats,
-        "first_pass_kernel_seconds": {"culling": timed["cull"], "contour raster": timed["exact"] - timed["cull"]}, "lights_true": len(built.lights), "lights_found": len(result.lights),
+        "first_pass_kernel_seconds": {"culling": timed["cull"], "contour raster": timed[args.contour] - timed["cull"]}, "lights_true": len(built.lights), "lights_found": len(result.lights),
         "max_error_m": float(d.min(0).values.max()) if len(result.lights) else None,
         "forward_error": result.forward_error, "standard_power": result.params.power,
         "power_choice": result.power_choice,
@@ -86,7 +88,7 @@ def main():
         "cuda_peak_mb": torch.cuda.max_memory_allocated() / 2**20 if args.device.startswith("cuda") else None,
     }
     print(f"locate on '{args.scene}': {report['triangles']} triangles, {report['planes']} planes, "
-          f"{report['texels']} texels of {args.texel} m, {args.density:g} votes/m², {args.device}, "
+          f"{report['texels']} texels of {args.texel} m, {args.density:g} votes/m², {args.contour} contours, {args.device}, "
           f"{report['torch_threads']} threads")
     print(f"{'stage':<18}{'seconds':>10}")
     for k in STAGES:
@@ -106,7 +108,7 @@ def main():
         for run in result.power_choice["sweep"]:
             print(f"  {run['power']:>9.4g} W: {run['lights']:>3} lights, forward error {100 * run['forward_error']:6.2f} %, "
                   f"{run['seconds']:.2f} s")
-    suffix = "_auto" if args.power == "auto" else ""
+    suffix = ("_auto" if args.power == "auto" else "") + ("" if args.contour == "exact" else "_" + args.contour)
     path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}{suffix}.json")
     write_json(report, path)
     return 0

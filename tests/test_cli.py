@@ -280,3 +280,22 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
                  "--out", str(tmp_path / "same"), "--power", "100", "--same-power", "--quiet"]) == 0
     same = json.loads((tmp_path / "same" / "lights.json").read_text())["lights"]
     assert all(entry["power"] == 100.0 for entry in same)
+
+
+def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
+    from torchlight.cli import CONTOUR_MODES
+    from torchlight.locate import CONTOUR_MODES as LOCATE_MODES
+
+    assert CONTOUR_MODES == LOCATE_MODES
+    sim = tmp_path / "sim"
+    assert main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--out", str(sim),
+                 "--quiet"]) == 0
+    for mode in ("ellipse", "ellipse-fit"):
+        out = tmp_path / mode
+        assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
+                     "--contour", mode, "--out", str(out), "--quiet"]) == 0
+        assert json.loads((out / "locate.json").read_text())["params"]["contour"] == mode
+        found = torch.tensor([d["position"] for d in json.loads((out / "lights.json").read_text())["lights"]])
+        assert len(found) == 2 and torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15
+    with pytest.raises(SystemExit):
+        main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--contour", "spline"])

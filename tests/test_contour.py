@@ -152,4 +152,4 @@ def test_cull_mode_counts_the_same_pairs():
 def test_bad_contour_mode():
     args, kw = random_case(0, votes=2, planes=1, size=4)
     with pytest.raises(ValueError, match="contour must be one of"):
-        ops.contour_candidates(*args, **kw, contour="ellipse")
+        ops.contour_candidates(*args, **kw, contour="spline")

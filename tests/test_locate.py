@@ -54,6 +54,18 @@ def test_round_trip(name):
     assert off_plane.abs().max() < 1e-4 and torch.allclose(lights.normal, planes.normal[lights.plane])
 
 
+@pytest.mark.parametrize("name", list(CASES))
+def test_round_trip_with_the_papers_ellipses(name):
+    # contour="ellipse": the paper's deformed ellipses from the vote table instead of exact iso-lines.
+    truth = CASES[name]
+    result, rmse = round_trip(truth, contour="ellipse")
+    recall, precision, errors = match(truth, result.lights)
+    print(f"\n{name}, ellipse: recall {recall:.0%}, precision {precision:.0%}, median {100 * np.median(errors):.2f} cm, "
+          f"RMSE {100 * rmse:.2f} %")
+    assert recall >= 0.9 and precision >= 0.9
+    assert rmse <= 0.05
+
+
 def test_midair_pendants():
     # Three pendants 0.7 m below the 3 m ceiling, 1.2 m apart, a mid-air plane at their height.
     truth = scenes.office_light_sets()["3 pendants"]

@@ -29,6 +29,9 @@ import torch
 
 from torchlight.errors import TorchlightError
 
+# = torchlight.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
+CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
+
 
 @contextlib.contextmanager
 def output_dir(path: str):
@@ -408,7 +411,9 @@ def build_parser() -> argparse.ArgumentParser:
                          help="most voting passes on the residual; 1 = the paper's single pass (12)")
         cmd.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
         cmd.add_argument("--light-size", type=float, default=0.2, help="light square edge in the forward model, m (0.2)")
-        cmd.add_argument("--contour", choices=["exact"], default="exact", help="contour rasterization (exact)")
+        cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact",
+                         help="contour rasterization: exact iso-lines, or the paper's deformed ellipse from the vote "
+                              "table (ellipse) or fitted per vote (ellipse-fit) (exact)")
         cmd.add_argument("--no-refine", action="store_true", help="skip the joint least-squares refinement")
         cmd.add_argument("--same-power", action="store_true",
                          help="all lights keep the standard power (default: each light's power is fitted)")

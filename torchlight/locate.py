@@ -30,6 +30,8 @@ from torchlight.powers import nonnegative_least_squares
 from torchlight.sampling import VotePoints, sample_surface
 from torchlight.voting import VoteStats, cast_votes
 
+CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")  # the vote op's drawing modes (ops.CONTOURS less "cull")
+
 
 @dataclass
 class LocateParams:
@@ -40,7 +42,8 @@ class LocateParams:
         density: vote points per m² (paper: 20).
         threshold: peak threshold; below 1 a fraction of the first pass's strongest peak, else votes.
         passes: most voting passes (1 = the paper's single pass).
-        contour: ``"exact"``.
+        contour: ``"exact"`` (iso-line sign change per texel), ``"ellipse"`` (the paper's deformed ellipse
+            from the vote table) or ``"ellipse-fit"`` (the ellipse fitted per vote, the paper's §3.3).
         seed: seed of the vote points.
         light_size: edge of the lights' squares in the forward model, m.
         merge_radius: peaks closer than this are one light, m.
@@ -100,8 +103,8 @@ class LocateParams:
             raise TorchlightError(f"threshold must be positive (a fraction < 1 or a vote count), got {self.threshold!r}")
         if not (isinstance(self.passes, int) and self.passes >= 1):
             raise TorchlightError(f"passes must be a positive integer, got {self.passes!r}")
-        if self.contour != "exact":
-            raise TorchlightError(f"contour {self.contour!r} is not available; choose 'exact'")
+        if self.contour not in CONTOUR_MODES:
+            raise TorchlightError(f"contour {self.contour!r} is not available; choose one of {', '.join(CONTOUR_MODES)}")
         if not (math.isfinite(self.light_size) and self.light_size >= 0):
             raise TorchlightError(f"light size must be >= 0 m, got {self.light_size!r}")
 

@@ -48,7 +48,7 @@ def texel_coverage(tri_xy: torch.Tensor, plane_tri_offsets: torch.Tensor, texel_
     )
 
 
-CONTOURS = ("exact", "cull")  # "cull": culling only (no candidates, just the pair count), for benchmarks
+CONTOURS = ("exact", "ellipse", "ellipse-fit", "cull")  # "cull": culling only (the pair count), for benchmarks
 
 
 @torch.library.register_fake("torchlight::contour_candidates")
@@ -103,3 +103,9 @@ def has_kernel(op: str, device: torch.device) -> bool:
     """Whether ``torchlight::op`` has a kernel for ``device``'s type in this build."""
     key = {"cpu": "CPU", "cuda": "CUDA"}.get(device.type)
     return key is not None and torch._C._dispatch_has_kernel_for_dispatch_key(f"torchlight::{op}", key)
+
+
+@torch.library.register_fake("torchlight::deformed_ellipses")
+def _deformed_ellipses_fake(alpha, ratio, method):
+    torch._check(alpha.dim() == 1 and ratio.dim() == 1)
+    return alpha.new_empty((alpha.shape[0], 4), dtype=torch.float64)

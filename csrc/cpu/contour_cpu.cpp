@@ -9,6 +9,8 @@
 #include <vector>
 
 #include "contour_math.h"
+#include "cpu/ellipse_table.h"
+#include "deformed_ellipse.h"
 
 namespace torchlight {
 
@@ -177,6 +179,43 @@ inline void emit_row(int64_t j, int64_t a0, int64_t b0, int64_t a1, int64_t b1, 
   }
 }
 
+// Texels of a plane grid (cols x rows, texel metres) that the deformed ellipse of one pair passes
+// through, drawn parametrically (eq. 3) with at most a quarter texel between consecutive points, as
+// flat in-grid indices j * cols + i, sorted and unique. Off the grid the parameter jumps ahead by the
+// distance to the grid over the curve's top speed, so a contour far larger than its plane costs little.
+inline void ellipse_texels(DeformedEllipse e, const PairFrame& pf, double tilt_x, double tilt_y, double texel,
+                           int64_t cols, int64_t rows, std::vector<int64_t>& out) {
+  out.clear();
+  const double across_x = tilt_y, across_y = -tilt_x;  // the paper's major axis, b1 = n1 x n2 up to sign
+  const double step = 0.25 * texel;
+  const int64_t n = ellipse_steps(e, pf.h, step);
+  // Upper bound of the distance between consecutive points (at most `step` unless n hit its cap).
+  const double reach = 2.0 * M_PI * pf.h * sqrt(e.a * e.a + e.b * e.b * (1.0 + 2.0 * fabs(e.d)) * (1.0 + 2.0 * fabs(e.d))) / n;
+  const double width = cols * texel, height = rows * texel;
+  int64_t last = -1;
+  for (int64_t k = 0; k < n;) {
+    double x, y;
+    ellipse_point(e, 2.0 * M_PI * (double)k / (double)n, &x, &y);
+    const double px = pf.foot_x + pf.h * (x * across_x + y * tilt_x);
+    const double py = pf.foot_y + pf.h * (x * across_y + y * tilt_y);
+    const double fi = std::floor(px / texel), fj = std::floor(py / texel);
+    if (fi < 0.0 || fj < 0.0 || fi >= (double)cols || fj >= (double)rows) {
+      // Consecutive points are at most `reach` apart, so the next floor(off / reach) - 1 are off the grid too.
+      const double ox = px < 0.0 ? -px : (px > width ? px - width : 0.0);
+      const double oy = py < 0.0 ? -py : (py > height ? py - height : 0.0);
+      const double skip = std::floor((ox > oy ? ox : oy) / reach);
+      k += skip > 1.0 ? (int64_t)std::min(skip, (double)n) : 1;
+      continue;
+    }
+    const int64_t flat = (int64_t)fj * cols + (int64_t)fi;
+    if (flat != last) out.push_back(flat);
+    last = flat;
+    ++k;
+  }
+  std::sort(out.begin(), out.end());
+  out.erase(std::unique(out.begin(), out.end()), out.end());
+}
+
 }  // namespace
 
 void check_contour_inputs(const at::Tensor& vote_pos, const at::Tensor& vote_normal, const at::Tensor& vote_irradiance,
@@ -198,8 +237,10 @@ void check_contour_inputs(const at::Tensor& vote_pos, const at::Tensor& vote_nor
   TORCH_CHECK(texel_mask.scalar_type() == at::kBool && texel_mask.dim() == 2,
               "contour_candidates: texel_mask must be bool [H, W]");
   TORCH_CHECK(texel > 0 && power > 0, "contour_candidates: texel and power must be positive");
-  TORCH_CHECK(contour == "exact" || contour == "cull", "contour_candidates: contour='", contour,
-              "' is not implemented; available: 'exact' (and 'cull': culling only, for benchmarks)");
+  TORCH_CHECK(contour == "exact" || contour == "ellipse" || contour == "ellipse-fit" || contour == "cull",
+              "contour_candidates: contour='", contour,
+              "' is not implemented; available: 'exact', 'ellipse', 'ellipse-fit' (and 'cull': culling only, for "
+              "benchmarks)");
   for (const at::Tensor* t : {&vote_pos, &vote_normal, &vote_irradiance, &vote_plane, &plane_frame, &plane_grid,
                               &plane_allowed, &texel_mask}) {
     TORCH_CHECK(t->device().type() == device, "contour_candidates: all inputs must be on ", device);
@@ -227,6 +268,8 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
   const bool* allowed = plane_allowed.data_ptr<bool>();
   const bool* mask = texel_mask.data_ptr<bool>();
   const bool cull_only = contour == "cull";
+  const bool ellipse = contour == "ellipse" || contour == "ellipse-fit";
+  const double* table = contour == "ellipse" ? cpu_ellipse_table() : nullptr;
 
   // Fixed blocks of votes, each with its own output, concatenated in block order: the result does not
   // depend on the number of threads.
@@ -237,6 +280,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
   at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
     std::vector<double> corner;           // corner values of one pair's bounding box (dense scan)
     std::vector<int64_t> row_a, row_b, cand;  // row intervals and candidate texels (row march)
+    std::vector<int64_t> drawn;               // texels of one pair's ellipse
     for (int64_t b = b0; b < b1; ++b) {
       for (int64_t sv = b * block; sv < std::min(S, (b + 1) * block); ++sv) {
         const Vec3 s = make_vec3(pos + 3 * sv), n_s = make_vec3(nrm + 3 * sv);
@@ -267,6 +311,17 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
             out_vote[b].push_back(sv);
             out_texel[b].push_back(flat);
           };
+          if (ellipse) {
+            // The paper's method: eq. 3 in the pair's normalised frame, from the table (or fitted).
+            const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
+            const double alpha = atan2(tilt, -dot(n_s, n_c)), ratio = pf.e_s / pf.e_max;
+            const DeformedEllipse el = table && table_covers(alpha, ratio) ? lookup_ellipse(table, alpha, ratio)
+                                                                            : fit_contour_ellipse(alpha, ratio);
+            const double tx = tilt > 1e-12 ? g.lit_x / tilt : 0.0, ty = tilt > 1e-12 ? g.lit_y / tilt : 1.0;
+            ellipse_texels(el, pf, tx, ty, texel, cols, rows, drawn);
+            for (int64_t flat : drawn) emit(flat % cols, flat / cols);
+            continue;
+          }
           const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
           if (ni * nj > kDenseCorners) {
             // Start the march on the corner row nearest the brightest point q (DESIGN.md §2.2).
