@@ -301,6 +301,33 @@ def cmd_locate(args) -> None:
     print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json")
 
 
+def cmd_diagnose(args) -> None:
+    from torchlight.diagnose import diagnose, render_diagnosis
+    from torchlight.scene import Scene
+    from torchlight.targets import load_target
+
+    device = _device(args.device)
+    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    add_midair(scene, args.midair)
+    target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
+    result = diagnose(scene, target, args.power, density=args.density, seed=args.seed, threshold=args.threshold,
+                      contour=args.contour, progress=not args.quiet)
+    with output_dir(args.out) as tmp:
+        render_diagnosis(scene, result, os.path.join(tmp, "diagnosis.png"))
+        with open(os.path.join(tmp, "diagnosis.json"), "w", encoding="utf-8") as f:
+            json.dump(result.as_dict(), f, indent=2)
+    print(f"scene: {scene}")
+    print(result.summary())
+    print(f"lit vote points without any ellipse: {100 * result.unreached:.1f} %")
+    shown = [c for c in result.clusters if c.verdict != "noise"]
+    print(f"{len(result.clusters)} clusters, {len(result.clusters) - len(shown)} of them noise (no fitted power); the others:")
+    for k, c in enumerate(shown):
+        p = c.position
+        print(f"  ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m, plane {c.plane}: {c.verdict}; fitted power x{c.scale:.2f}, "
+              f"{100 * c.unreached:.0f} % of its brightest points without an ellipse, contrast {c.contrast:.1f}")
+    print(f"wrote {os.path.join(args.out, 'diagnosis.png')}, diagnosis.json")
+
+
 def cmd_demo(args) -> None:
     from PIL import Image
 
@@ -436,6 +463,25 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--up", choices=["x", "y", "z"], default="z")
     locate_arguments(loc)
     loc.set_defaults(func=cmd_locate)
+
+    dia = sub.add_parser("diagnose", help="is a standard power too small, too large or fine? the paper's reading of "
+                                          "the vote pattern (Fig. 4): diagnosis.png, diagnosis.json")
+    dia.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
+    dia.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
+    dia.add_argument("--power", type=_positive(float), required=True, help="the standard light power to judge, W")
+    dia.add_argument("--out", required=True, help="output folder")
+    dia.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
+    dia.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
+                     help="non-occluding horizontal plane(s), as for locate; repeatable")
+    dia.add_argument("--albedo", default="0.7", help="reflectance or face:NAME, converts painted colours (0.7)")
+    dia.add_argument("--density", type=_positive(float), default=20.0, help="vote points per m² (20)")
+    dia.add_argument("--threshold", type=_positive(float), default=0.1, help="peak threshold, as for locate (0.1)")
+    dia.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
+    dia.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact", help="contour rasterization (exact)")
+    dia.add_argument("--up", choices=["x", "y", "z"], default="z")
+    dia.add_argument("--device", default="cpu", help="cpu or cuda")
+    dia.add_argument("--quiet", action="store_true", help="no progress bars")
+    dia.set_defaults(func=cmd_diagnose)
 
     demo = sub.add_parser("demo", help="built-in office: simulate known lights, locate them, compare")
     demo.add_argument("--out", default="demo", help="output folder (demo)")

@@ -1,6 +1,8 @@
 """Pictures: false-colour renders of a lit scene, with a colour bar (numpy + open3d raycasting + Pillow)."""
 from __future__ import annotations
 
+import textwrap
+
 import numpy as np
 import open3d as o3d
 import torch
@@ -151,12 +153,15 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     return canvas
 
 
-def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: str = "votes", zoom: int = 2) -> None:
+def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: str = "votes", zoom: int = 2,
+                 colours: list | None = None, legend: list | None = None) -> None:
     """The vote atlas as a heat map (like the paper's Fig. 4), every plane outlined and labelled with its
     index, found lights circled.
 
     Args:
         votes: ``[H, W]`` vote atlas; lights: optional lights with ``plane`` set.
+        colours: optional RGB circle colour per light (None in the list: not drawn); default white.
+        legend: optional ``(text, RGB)`` lines drawn under the title.
     """
     atlas = scene.atlas
     v = votes.detach().float().cpu().numpy()
@@ -167,7 +172,11 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
     rgb[atlas.texel_plane.cpu().numpy() < 0] = 0.0
     h, w = v.shape
     image = Image.fromarray((rgb * 255).astype(np.uint8)).resize((w * zoom, h * zoom), Image.NEAREST)
-    canvas = Image.new("RGB", (w * zoom + 130, max(h * zoom, 360) + 40), (31, 31, 31))
+    h, w = votes.shape
+    legend = [(line, colour) for text, colour in legend or []
+              for line in textwrap.wrap(text, max(40, (w * zoom + 110) // 7))]
+    canvas = Image.new("RGB", (w * zoom + 130, max(h * zoom, 360) + 40 + 16 * len(legend) + (8 if legend else 0)),
+                       (31, 31, 31))
     canvas.paste(image, (0, 40))
     draw = ImageDraw.Draw(canvas)
     font = _font(11)
@@ -180,11 +189,16 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
     if lights is not None and lights.plane is not None:
         planes = scene.planes
         for k in range(len(lights)):
+            colour = (255, 255, 255) if colours is None else colours[k]
+            if colour is None:
+                continue
             p = int(lights.plane[k])
             rel = lights.position[k].detach().cpu() - planes.origin[p].cpu()
             x = (atlas.offset[p, 1].item() + float(rel @ planes.u[p].cpu()) / atlas.texel) * zoom
             y = 40 + (atlas.offset[p, 0].item() + float(rel @ planes.v[p].cpu()) / atlas.texel) * zoom
-            draw.ellipse([x - 7, y - 7, x + 7, y + 7], outline=(255, 255, 255), width=2)
+            draw.ellipse([x - 7, y - 7, x + 7, y + 7], outline=colour, width=2)
     draw.text((12, 12), title, fill=(240, 240, 240), font=_font(16))
+    for k, (text, colour) in enumerate(legend):
+        draw.text((12, max(h * zoom, 360) + 44 + 16 * k), text, fill=colour, font=_font(13))
     colour_bar(canvas, vmax, "votes", w * zoom + 30, 70, max(h * zoom, 360) - 80)
     canvas.save(path)
