@@ -65,7 +65,9 @@ def contour_candidates(vote_pos: torch.Tensor, vote_normal: torch.Tensor, vote_i
     """Texels crossed by the iso-irradiance contour of every vote point on every other plane.
 
     Vote point s with target E_s votes for texel x of plane P when ``E(s, ·) − E_s`` (paper eq. 2, a
-    light of power ``power`` on P) changes sign over x's four corners (``contour="exact"``). The kernel
+    light of power ``power`` on P) changes sign over x's four corners (``contour="exact"``), or, with
+    ``contour="ellipse"`` / ``"ellipse-fit"``, for the texels that the paper's deformed ellipse (eq. 3,
+    from the vote table or fitted per pair; :mod:`torchlight.contour`) passes through. The kernel
     culls (vote, plane) pairs first: the vote's own plane, planes behind the vote's tangent plane, planes
     the vote is behind, and empty contours (closed-form maximum, DESIGN.md §2.2).
 

@@ -56,35 +56,40 @@ def point_irradiance_reference(s, n_s, c, n_c):
     return torch.where(lit, cos_s * cos_c / (torch.pi * r2.clamp_min(1e-24) ** 2), torch.zeros((), dtype=d.dtype))
 
 
+def _pairs(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, plane_allowed):
+    """Every (lit vote, allowed other plane) pair, in the kernels' order, in float64:
+    ``(vote, s, n_s, E_s, origin, u, v, n_c, (row0, col0, rows, cols))``."""
+    P = plane_frame.shape[0]
+    allowed = torch.ones(P, dtype=torch.bool) if plane_allowed is None else plane_allowed
+    for sv in range(vote_pos.shape[0]):
+        s, n_s, e_s = vote_pos[sv].double(), vote_normal[sv].double(), float(vote_irradiance[sv])
+        if e_s <= 0:
+            continue
+        for p in range(P):
+            if p != int(vote_plane[sv]) and bool(allowed[p]):
+                yield (sv, s, n_s, e_s, *plane_frame[p].double(), plane_grid[p].tolist())
+
+
 def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
                                  texel_mask, *, texel, power, plane_allowed=None, contour="exact"):
     """Same function as :func:`torchlight.ops.contour_candidates` (without the pair count): every corner
     of every plane evaluated in float64, no culling, no bounding boxes."""
     assert contour == "exact"
     W = texel_mask.shape[1]
-    P = plane_frame.shape[0]
-    allowed = torch.ones(P, dtype=torch.bool) if plane_allowed is None else plane_allowed
     votes, texels = [], []
-    for sv in range(vote_pos.shape[0]):
-        s, n_s, e_s = vote_pos[sv].double(), vote_normal[sv].double(), float(vote_irradiance[sv])
-        if e_s <= 0:
-            continue
-        for p in range(P):
-            if p == int(vote_plane[sv]) or not bool(allowed[p]):
-                continue
-            origin, u, v, n_c = plane_frame[p].double()
-            row0, col0, rows, cols = plane_grid[p].tolist()
-            jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64),
-                                    torch.arange(cols + 1, dtype=torch.float64), indexing="ij")
-            corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
-            f = power * point_irradiance_reference(s, n_s, corners, n_c) - e_s
-            inside = (f >= 0).to(torch.int64)
-            count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
-            rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
-            flat = (row0 + rr) * W + (col0 + cc)
-            flat = flat[texel_mask.reshape(-1)[flat]]
-            votes.append(torch.full_like(flat, sv))
-            texels.append(flat)
+    for sv, s, n_s, e_s, origin, u, v, n_c, (row0, col0, rows, cols) in _pairs(
+            vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, plane_allowed):
+        jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64),
+                                torch.arange(cols + 1, dtype=torch.float64), indexing="ij")
+        corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
+        f = power * point_irradiance_reference(s, n_s, corners, n_c) - e_s
+        inside = (f >= 0).to(torch.int64)
+        count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
+        rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
+        flat = (row0 + rr) * W + (col0 + cc)
+        flat = flat[texel_mask.reshape(-1)[flat]]
+        votes.append(torch.full_like(flat, sv))
+        texels.append(flat)
     if not votes:
         return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
     return torch.cat(votes), torch.cat(texels)
@@ -108,51 +113,42 @@ def ellipse_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
     from torchlight.contour import fit_contour_ellipses  # noqa: PLC0415  (contour imports ops)
 
     W = texel_mask.shape[1]
-    P = plane_frame.shape[0]
-    allowed = torch.ones(P, dtype=torch.bool) if plane_allowed is None else plane_allowed
     votes, texels = [], []
-    for sv in range(vote_pos.shape[0]):
-        s, n_s, e_t = vote_pos[sv].double(), vote_normal[sv].double(), float(vote_irradiance[sv])
-        if e_t <= 0:
+    for sv, s, n_s, e_t, origin, u, v, n_c, (row0, col0, rows, cols) in _pairs(
+            vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, plane_allowed):
+        rel = s - origin
+        h, foot_x, foot_y = float(rel @ n_c), float(rel @ u), float(rel @ v)
+        cos_a, tilt_x, tilt_y = float(-(n_s @ n_c)), float(n_s @ u), float(n_s @ v)
+        tilt = math.hypot(tilt_x, tilt_y)
+        alpha = math.atan2(tilt, cos_a)
+        e_max = float(max_normalised_irradiance(torch.tensor(cos_a, dtype=torch.float64),
+                                                torch.tensor(tilt, dtype=torch.float64)))
+        e_s = e_t * math.pi * h * h / power
+        if not (h > 0 and 0 < e_s < e_max):
             continue
-        for p in range(P):
-            if p == int(vote_plane[sv]) or not bool(allowed[p]):
-                continue
-            origin, u, v, n_c = plane_frame[p].double()
-            row0, col0, rows, cols = plane_grid[p].tolist()
-            rel = s - origin
-            h, foot_x, foot_y = float(rel @ n_c), float(rel @ u), float(rel @ v)
-            cos_a, tilt_x, tilt_y = float(-(n_s @ n_c)), float(n_s @ u), float(n_s @ v)
-            tilt = math.hypot(tilt_x, tilt_y)
-            alpha = math.atan2(tilt, cos_a)
-            e_max = float(max_normalised_irradiance(torch.tensor(cos_a, dtype=torch.float64),
-                                                    torch.tensor(tilt, dtype=torch.float64)))
-            e_s = e_t * math.pi * h * h / power
-            if not (h > 0 and 0 < e_s < e_max):
-                continue
-            corners = [origin + i * cols * texel * u + j * rows * texel * v for i in (0, 1) for j in (0, 1)]
-            if max(float(n_s @ (c - s)) for c in corners) <= 0:
-                continue  # the plane is behind the receiver
-            radius = h * math.sqrt(max(e_s ** (-2.0 / 3.0) - 1, 0.0))
-            i0, i1 = max(math.floor((foot_x - radius) / texel) - 1, 0), min(math.ceil((foot_x + radius) / texel) + 1, cols)
-            j0, j1 = max(math.floor((foot_y - radius) / texel) - 1, 0), min(math.ceil((foot_y + radius) / texel) + 1, rows)
-            if i1 <= i0 or j1 <= j0:
-                continue
-            a, b, d, y_m = fit_contour_ellipses(torch.tensor([alpha], dtype=torch.float64),
-                                                torch.tensor([e_s / e_max], dtype=torch.float64))[0].tolist()
-            speed = h * math.hypot(a, b * (1 + 2 * abs(d)))
-            n = int(min(max(math.ceil(2 * math.pi * speed / (0.25 * texel)), 16), 4e6))
-            t = torch.arange(n, dtype=torch.float64) * (2 * math.pi / n)
-            x, y = a * torch.sin(t), y_m + b * (torch.cos(t) + d * torch.cos(2 * t))
-            tx, ty = (tilt_x / tilt, tilt_y / tilt) if tilt > 1e-12 else (0.0, 1.0)
-            px, py = foot_x + h * (x * ty + y * tx), foot_y + h * (-x * tx + y * ty)
-            i, j = torch.floor(px / texel), torch.floor(py / texel)
-            keep = (i >= 0) & (j >= 0) & (i < cols) & (j < rows)
-            local = torch.unique(j[keep].long() * cols + i[keep].long())
-            flat = (row0 + local // cols) * W + (col0 + local % cols)
-            flat = flat[texel_mask.reshape(-1)[flat]]
-            votes.append(torch.full_like(flat, sv))
-            texels.append(flat)
+        corners = [origin + i * cols * texel * u + j * rows * texel * v for i in (0, 1) for j in (0, 1)]
+        if max(float(n_s @ (c - s)) for c in corners) <= 0:
+            continue  # the plane is behind the receiver
+        radius = h * math.sqrt(max(e_s ** (-2.0 / 3.0) - 1, 0.0))
+        i0, i1 = max(math.floor((foot_x - radius) / texel) - 1, 0), min(math.ceil((foot_x + radius) / texel) + 1, cols)
+        j0, j1 = max(math.floor((foot_y - radius) / texel) - 1, 0), min(math.ceil((foot_y + radius) / texel) + 1, rows)
+        if i1 <= i0 or j1 <= j0:
+            continue
+        a, b, d, y_m = fit_contour_ellipses(torch.tensor([alpha], dtype=torch.float64),
+                                            torch.tensor([e_s / e_max], dtype=torch.float64))[0].tolist()
+        speed = h * math.hypot(a, b * (1 + 2 * abs(d)))
+        n = int(min(max(math.ceil(2 * math.pi * speed / (0.25 * texel)), 16), 4e6))
+        t = torch.arange(n, dtype=torch.float64) * (2 * math.pi / n)
+        x, y = a * torch.sin(t), y_m + b * (torch.cos(t) + d * torch.cos(2 * t))
+        tx, ty = (tilt_x / tilt, tilt_y / tilt) if tilt > 1e-12 else (0.0, 1.0)
+        px, py = foot_x + h * (x * ty + y * tx), foot_y + h * (-x * tx + y * ty)
+        i, j = torch.floor(px / texel), torch.floor(py / texel)
+        keep = (i >= 0) & (j >= 0) & (i < cols) & (j < rows)
+        local = torch.unique(j[keep].long() * cols + i[keep].long())
+        flat = (row0 + local // cols) * W + (col0 + local % cols)
+        flat = flat[texel_mask.reshape(-1)[flat]]
+        votes.append(torch.full_like(flat, sv))
+        texels.append(flat)
     if not votes:
         return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
     return torch.cat(votes), torch.cat(texels)

@@ -1,5 +1,5 @@
 // Torch glue of the deformed-ellipse CUDA kernels: checks inputs, keeps one vote table per device.
-#include <ATen/cuda/CUDAContext.h>
+#include <c10/cuda/CUDAStream.h>
 #include <c10/cuda/CUDAException.h>
 #include <c10/cuda/CUDAGuard.h>
 #include <torch/library.h>
@@ -23,7 +23,7 @@ const double* cuda_ellipse_table(const c10::Device& device) {
   auto it = tables.find(device.index());
   if (it == tables.end()) {
     at::Tensor table = at::empty({kTableAlphas * kTableWs * 4}, at::TensorOptions().dtype(at::kDouble).device(device));
-    C10_CUDA_CHECK(launch_build_ellipse_table(table.data_ptr<double>(), at::cuda::getCurrentCUDAStream()));
+    C10_CUDA_CHECK(launch_build_ellipse_table(table.data_ptr<double>(), c10::cuda::getCurrentCUDAStream()));
     C10_CUDA_KERNEL_LAUNCH_CHECK();
     it = tables.emplace(device.index(), table).first;
   }
@@ -45,7 +45,7 @@ at::Tensor deformed_ellipses_cuda(const at::Tensor& alpha_in, const at::Tensor& 
   const double* table = method == "table" ? cuda_ellipse_table(alpha.device()) : nullptr;
   at::Tensor out = at::empty({alpha.size(0), 4}, alpha.options());
   C10_CUDA_CHECK(launch_deformed_ellipses(alpha.data_ptr<double>(), ratio.data_ptr<double>(), table, alpha.size(0),
-                                          out.data_ptr<double>(), at::cuda::getCurrentCUDAStream()));
+                                          out.data_ptr<double>(), c10::cuda::getCurrentCUDAStream()));
   C10_CUDA_KERNEL_LAUNCH_CHECK();
   return out;
 }

@@ -1,5 +1,5 @@
 // Torch glue of the texel-coverage CUDA kernel: checks inputs, fills the params, launches.
-#include <ATen/cuda/CUDAContext.h>
+#include <c10/cuda/CUDAStream.h>
 #include <c10/cuda/CUDAException.h>
 #include <c10/cuda/CUDAGuard.h>
 #include <torch/library.h>
@@ -29,7 +29,7 @@ at::Tensor texel_coverage_cuda(const at::Tensor& tri_xy_in, const at::Tensor& of
   params.num_planes = offsets.size(0) - 1;
   params.height = texel_plane.size(0);
   params.width = texel_plane.size(1);
-  C10_CUDA_CHECK(launch_texel_coverage(params, at::cuda::getCurrentCUDAStream()));
+  C10_CUDA_CHECK(launch_texel_coverage(params, c10::cuda::getCurrentCUDAStream()));
   C10_CUDA_KERNEL_LAUNCH_CHECK();
   return coverage;
 }
