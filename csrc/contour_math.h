@@ -120,4 +120,45 @@ C10_HOST_DEVICE inline bool sign_changes(double a, double b, double c, double d)
   return inside > 0 && inside < 4;
 }
 
+// Inputs of one (vote, plane) pair that survived culling: what the rasterizers need.
+struct PairGeometry {
+  Vec3 s, n_s, origin, u, v, n_c;
+  double e_target, power, texel;
+  double foot_x, foot_y, radius;  // radius bound around the foot point, metres
+  double lit0, lit_x, lit_y;      // cos_s > 0  <=>  lit0 + x·lit_x + y·lit_y > 0 (plane coordinates)
+};
+
+// One (vote, plane) pair after culling: its frame, its geometry, and its corner box [i0, i1] x [j0, j1].
+struct PairSetup {
+  PairFrame frame;
+  PairGeometry g;
+  int64_t i0, i1, j0, j1;
+};
+
+// Culls a pair and sets it up: false when the vote is behind the plane (lights emit to their front),
+// the plane behind the vote's tangent plane, the contour empty by the closed-form maximum, or its
+// radius bound misses the plane's grid (rows x cols texels). The CPU and CUDA kernels share this.
+C10_HOST_DEVICE inline bool setup_pair(Vec3 s, Vec3 n_s, double e_target, double power, double texel, Vec3 origin,
+                                       Vec3 u, Vec3 v, Vec3 n_c, int64_t rows, int64_t cols, PairSetup* out) {
+  const PairFrame pf = pair_frame(s, n_s, e_target, power, origin, u, v, n_c);
+  if (!contour_possible(pf)) return false;
+  if (!rectangle_in_front(s, n_s, origin, u, v, cols * texel, rows * texel)) return false;
+  const double radius = contour_radius_bound(pf);
+  corner_range(pf.foot_x, radius, texel, cols, &out->i0, &out->i1);
+  corner_range(pf.foot_y, radius, texel, rows, &out->j0, &out->j1);
+  if (out->i1 <= out->i0 || out->j1 <= out->j0) return false;
+  out->frame = pf;
+  out->g = PairGeometry{s, n_s, origin, u, v, n_c, e_target, power, texel, pf.foot_x, pf.foot_y, radius,
+                        dot(n_s, sub(origin, s)), dot(n_s, u), dot(n_s, v)};
+  return true;
+}
+
+// Contour value at corner (i, j) of the plane's grid; corners outside the radius bound or behind the
+// receiver are outside the contour for certain, so eq. 2 is not evaluated there.
+C10_HOST_DEVICE inline double corner_value(const PairGeometry& g, int64_t i, int64_t j) {
+  const double x = i * g.texel, y = j * g.texel, dx = x - g.foot_x, dy = y - g.foot_y;
+  if (dx * dx + dy * dy > g.radius * g.radius || g.lit0 + x * g.lit_x + y * g.lit_y <= 0.0) return -1.0;
+  return contour_value(g.s, g.n_s, g.e_target, g.power, g.origin, g.u, g.v, g.n_c, x, y);
+}
+
 }  // namespace torchlight

@@ -251,4 +251,49 @@ C10_HOST_DEVICE inline void ellipse_point(DeformedEllipse e, double t, double* x
   *y = e.y_m + e.b * (cos(t) + e.d * cos(2.0 * t));
 }
 
+// The deformed ellipse of one culled (vote, plane) pair, ready to draw in plane coordinates (metres).
+struct PairEllipse {
+  DeformedEllipse e;
+  double h, foot_x, foot_y;  // the vote's height over the plane and its foot point
+  double tilt_x, tilt_y;     // unit tilt direction in plane coordinates (y of the normalised frame)
+  int64_t steps;             // parameter steps, consecutive points at most `reach` metres apart
+  double reach;
+};
+
+// The pair's ellipse from the vote table (when `table` is not null and covers it) or fitted, with
+// steps for points at most `step` metres apart.
+C10_HOST_DEVICE inline PairEllipse pair_ellipse(const PairSetup& p, const double* table, double step) {
+  const PairGeometry& g = p.g;
+  const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
+  const double alpha = atan2(tilt, -dot(g.n_s, g.n_c)), ratio = p.frame.e_s / p.frame.e_max;
+  PairEllipse out;
+  out.e = table != nullptr && table_covers(alpha, ratio) ? lookup_ellipse(table, alpha, ratio)
+                                                         : fit_contour_ellipse(alpha, ratio);
+  out.h = p.frame.h;
+  out.foot_x = p.frame.foot_x;
+  out.foot_y = p.frame.foot_y;
+  out.tilt_x = tilt > 1e-12 ? g.lit_x / tilt : 0.0;
+  out.tilt_y = tilt > 1e-12 ? g.lit_y / tilt : 1.0;
+  out.steps = ellipse_steps(out.e, out.h, step);
+  const double b = out.e.b * (1.0 + 2.0 * fabs(out.e.d));
+  out.reach = 2.0 * M_PI * out.h * sqrt(out.e.a * out.e.a + b * b) / (double)out.steps;
+  return out;
+}
+
+// Point k of the pair's ellipse in plane coordinates (metres); x runs across the tilt (the paper's
+// major axis b1 = n1 x n2, up to sign).
+C10_HOST_DEVICE inline void pair_ellipse_point(const PairEllipse& p, int64_t k, double* px, double* py) {
+  double x, y;
+  ellipse_point(p.e, 2.0 * M_PI * (double)k / (double)p.steps, &x, &y);
+  *px = p.foot_x + p.h * (x * p.tilt_y + y * p.tilt_x);
+  *py = p.foot_y + p.h * (-x * p.tilt_x + y * p.tilt_y);
+}
+
+// The texel (j * cols + i) of a plane grid under a plane point, or -1 off the grid.
+C10_HOST_DEVICE inline int64_t grid_texel(double px, double py, double texel, int64_t cols, int64_t rows) {
+  const double fi = floor(px / texel), fj = floor(py / texel);
+  if (fi < 0.0 || fj < 0.0 || fi >= (double)cols || fj >= (double)rows) return -1;
+  return (int64_t)fj * cols + (int64_t)fi;
+}
+
 }  // namespace torchlight

@@ -1,7 +1,11 @@
+from __future__ import annotations
+
 import numpy as np
 import pytest
 import torch
-import trimesh
+
+# trimesh is imported where a mesh is built, so the op tests run where only torch is installed (a GPU
+# machine without the scene stack, see scripts/gpu_check.sh).
 
 
 def _devices():
@@ -13,15 +17,17 @@ def device(request):
     return torch.device(request.param)
 
 
-def box_room(size=(6.0, 4.0, 3.0)) -> trimesh.Trimesh:
+def box_room(size=(6.0, 4.0, 3.0)) -> "trimesh.Trimesh":  # noqa: F821
     """A closed box room with its corner at the origin and normals pointing in."""
+    import trimesh
+
     room = trimesh.creation.box(size)
     room.invert()
     room.apply_translation(np.asarray(size) / 2)
     return room
 
 
-def quad(corner, edge_u, edge_v, cells=1) -> trimesh.Trimesh:
+def quad(corner, edge_u, edge_v, cells=1) -> "trimesh.Trimesh":  # noqa: F821
     """A rectangle split into cells x cells squares; front side edge_u x edge_v."""
     from torchlight.scenes import MeshBuilder
 

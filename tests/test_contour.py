@@ -153,3 +153,30 @@ def test_bad_contour_mode():
     args, kw = random_case(0, votes=2, planes=1, size=4)
     with pytest.raises(ValueError, match="contour must be one of"):
         ops.contour_candidates(*args, **kw, contour="spline")
+
+
+needs_cuda = pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")
+
+
+@needs_cuda
+@pytest.mark.parametrize("seed", range(3))
+def test_cuda_exact_equals_cpu_on_large_contours(seed):
+    # The GPU scans every box texel; the CPU marches rows on big boxes: the same texels, in the same order.
+    args, kw = random_case(seed, votes=8, planes=3, size=90, texel=0.05, dim=True)
+    cpu = ops.contour_candidates(*args, **kw)
+    gpu = ops.contour_candidates(*(a.cuda() for a in args), **kw)
+    assert torch.equal(cpu[0], gpu[0].cpu()) and torch.equal(cpu[1], gpu[1].cpu()) and cpu[2] == gpu[2]
+    assert gpu[0].device.type == "cuda"
+
+
+@needs_cuda
+def test_cuda_cull_counts_and_opcheck():
+    args, kw = random_case(2)
+    cuda_args = [a.cuda() for a in args]
+    assert ops.contour_candidates(*cuda_args, **kw, contour="cull")[2] == ops.contour_candidates(*args, **kw)[2]
+    pos, nrm, irr, own, frame, grid, mask = cuda_args
+    allowed = torch.ones(frame.shape[0], dtype=torch.bool, device="cuda")
+    for mode in ("exact", "ellipse"):
+        torch.library.opcheck(torch.ops.torchlight.contour_candidates.default,
+                              (pos, nrm, irr, own, frame, grid, allowed, mask, kw["texel"], kw["power"], mode),
+                              test_utils=("test_schema", "test_faketensor"))

@@ -171,3 +171,19 @@ def test_cuda_equals_cpu():
         cpu = contour.deformed_ellipses(alpha, ratio, method)
         gpu = contour.deformed_ellipses(alpha.cuda(), ratio.cuda(), method).cpu()
         assert torch.allclose(gpu, cpu, rtol=1e-6, atol=1e-9)  # FMA contraction on the GPU
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")
+@pytest.mark.parametrize("mode", ["ellipse", "ellipse-fit"])
+def test_cuda_ellipse_raster_equals_cpu(mode):
+    # The GPU draws every step in parallel and sorts the texels; the CPU draws step by step. Device
+    # sin/cos may differ from the host's in the last bit, so a texel on a boundary may flip: at most 0.1 %.
+    for seed in range(3):
+        args, kw = random_case(seed, votes=8, planes=3, size=90, texel=0.05, dim=True)
+        cpu = ops.contour_candidates(*args, **kw, contour=mode)
+        gpu = ops.contour_candidates(*(a.cuda() for a in args), **kw, contour=mode)
+        a = set(zip(cpu[0].tolist(), cpu[1].tolist()))
+        b = set(zip(gpu[0].cpu().tolist(), gpu[1].cpu().tolist()))
+        assert len(a ^ b) <= 0.001 * len(a) and cpu[2] == gpu[2]
+        if a == b:  # and in the CPU's order: by vote, plane, row, column
+            assert torch.equal(cpu[0], gpu[0].cpu()) and torch.equal(cpu[1], gpu[1].cpu())

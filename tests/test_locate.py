@@ -66,6 +66,21 @@ def test_round_trip_with_the_papers_ellipses(name):
     assert rmse <= 0.05
 
 
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")
+def test_round_trip_on_the_gpu_finds_the_cpu_lights():
+    truth = CASES["8 lights"]
+    found = {}
+    for device in ("cpu", "cuda"):
+        scene = Scene.from_mesh(scenes.office().mesh, device=device)
+        result = locate(scene, SimulatedTarget(scene, truth.to(device)), 100.0, progress=False)
+        found[device] = result.lights.to("cpu")
+        assert result.lights.position.device.type == device
+    cpu, gpu = found["cpu"], found["cuda"]
+    assert len(cpu) == len(gpu) == len(truth)
+    d = torch.cdist(cpu.position, gpu.position).min(1).values
+    assert d.max() < 0.01 and torch.allclose(cpu.power.sort().values, gpu.power.sort().values, rtol=0.01)
+
+
 def test_midair_pendants():
     # Three pendants 0.7 m below the 3 m ceiling, 1.2 m apart, a mid-air plane at their height.
     truth = scenes.office_light_sets()["3 pendants"]

@@ -74,3 +74,20 @@ def test_cuda_equals_cpu():
     cpu = ops.texel_coverage(tri_xy, offsets, owner)
     gpu = ops.texel_coverage(tri_xy.cuda(), offsets.cuda(), owner.cuda()).cpu()
     assert torch.allclose(cpu, gpu, atol=1e-6)
+
+
+def test_op_library_loads_without_the_scene_stack():
+    # A GPU machine may have torch but not open3d (scripts/gpu_check.sh): the ops still load and run,
+    # and the scene API says what is missing.
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['open3d'] = None\n"
+            "import torch, torchlight\n"
+            "from torchlight import contour, ops\n"
+            "print(contour.deformed_ellipses(torch.tensor([0.5]), torch.tensor([0.5])).shape)\n"
+            "try:\n    torchlight.Scene\nexcept ImportError as e:\n    print('ImportError:', e)\n")
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 0, result.stderr
+    assert "torch.Size([1, 4])" in result.stdout
+    assert "ImportError: torchlight.Scene needs the scene stack: open3d is not installed" in result.stdout

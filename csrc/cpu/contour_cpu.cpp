@@ -32,22 +32,6 @@ void check_float(const at::Tensor& t, const char* name, std::initializer_list<in
 }
 
 
-// Inputs of one (vote, plane) pair that the row march needs.
-struct PairGeometry {
-  Vec3 s, n_s, origin, u, v, n_c;
-  double e_target, power, texel;
-  double foot_x, foot_y, radius;  // radius bound around the foot point, metres
-  double lit0, lit_x, lit_y;      // cos_s > 0  <=>  lit0 + x·lit_x + y·lit_y > 0 (plane coordinates)
-};
-
-// Contour value at corner (i, j) of the plane's grid; corners outside the radius bound or behind the
-// receiver are outside the contour for certain, so eq. 2 is not evaluated there.
-inline double corner_value(const PairGeometry& g, int64_t i, int64_t j) {
-  const double x = i * g.texel, y = j * g.texel, dx = x - g.foot_x, dy = y - g.foot_y;
-  if (dx * dx + dy * dy > g.radius * g.radius || g.lit0 + x * g.lit_x + y * g.lit_y <= 0.0) return -1.0;
-  return contour_value(g.s, g.n_s, g.e_target, g.power, g.origin, g.u, g.v, g.n_c, x, y);
-}
-
 // Largest contour value on corner row j between columns lo and hi (metres lo·t .. hi·t), by golden
 // section on the lit part of the row. E is quasi-concave there (every level set {E >= E_s} is convex),
 // so the search is sound. Returns the column (corner index, possibly fractional) of the maximum.
@@ -179,35 +163,26 @@ inline void emit_row(int64_t j, int64_t a0, int64_t b0, int64_t a1, int64_t b1, 
   }
 }
 
-// Texels of a plane grid (cols x rows, texel metres) that the deformed ellipse of one pair passes
-// through, drawn parametrically (eq. 3) with at most a quarter texel between consecutive points, as
-// flat in-grid indices j * cols + i, sorted and unique. Off the grid the parameter jumps ahead by the
-// distance to the grid over the curve's top speed, so a contour far larger than its plane costs little.
-inline void ellipse_texels(DeformedEllipse e, const PairFrame& pf, double tilt_x, double tilt_y, double texel,
-                           int64_t cols, int64_t rows, std::vector<int64_t>& out) {
+// Texels of a plane grid (cols x rows) that the pair's deformed ellipse passes through, drawn
+// parametrically (eq. 3), as flat in-grid indices j * cols + i, sorted and unique. Off the grid the
+// parameter jumps ahead by the distance to the grid over the most a step can move, so a contour far
+// larger than its plane costs little; every in-grid point is still visited (the CUDA kernel visits all).
+inline void ellipse_texels(const PairEllipse& pe, double texel, int64_t cols, int64_t rows, std::vector<int64_t>& out) {
   out.clear();
-  const double across_x = tilt_y, across_y = -tilt_x;  // the paper's major axis, b1 = n1 x n2 up to sign
-  const double step = 0.25 * texel;
-  const int64_t n = ellipse_steps(e, pf.h, step);
-  // Upper bound of the distance between consecutive points (at most `step` unless n hit its cap).
-  const double reach = 2.0 * M_PI * pf.h * sqrt(e.a * e.a + e.b * e.b * (1.0 + 2.0 * fabs(e.d)) * (1.0 + 2.0 * fabs(e.d))) / n;
   const double width = cols * texel, height = rows * texel;
   int64_t last = -1;
-  for (int64_t k = 0; k < n;) {
-    double x, y;
-    ellipse_point(e, 2.0 * M_PI * (double)k / (double)n, &x, &y);
-    const double px = pf.foot_x + pf.h * (x * across_x + y * tilt_x);
-    const double py = pf.foot_y + pf.h * (x * across_y + y * tilt_y);
-    const double fi = std::floor(px / texel), fj = std::floor(py / texel);
-    if (fi < 0.0 || fj < 0.0 || fi >= (double)cols || fj >= (double)rows) {
+  for (int64_t k = 0; k < pe.steps;) {
+    double px, py;
+    pair_ellipse_point(pe, k, &px, &py);
+    const int64_t flat = grid_texel(px, py, texel, cols, rows);
+    if (flat < 0) {
       // Consecutive points are at most `reach` apart, so the next floor(off / reach) - 1 are off the grid too.
       const double ox = px < 0.0 ? -px : (px > width ? px - width : 0.0);
       const double oy = py < 0.0 ? -py : (py > height ? py - height : 0.0);
-      const double skip = std::floor((ox > oy ? ox : oy) / reach);
-      k += skip > 1.0 ? (int64_t)std::min(skip, (double)n) : 1;
+      const double skip = std::floor((ox > oy ? ox : oy) / pe.reach);
+      k += skip > 1.0 ? (int64_t)std::min(skip, (double)pe.steps) : 1;
       continue;
     }
-    const int64_t flat = (int64_t)fj * cols + (int64_t)fi;
     if (flat != last) out.push_back(flat);
     last = flat;
     ++k;
@@ -291,34 +266,21 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
           const float* f = frame + 12 * p;
           const Vec3 origin = make_vec3(f), u = make_vec3(f + 3), v = make_vec3(f + 6), n_c = make_vec3(f + 9);
           const int64_t row0 = grid[4 * p], col0 = grid[4 * p + 1], rows = grid[4 * p + 2], cols = grid[4 * p + 3];
-          // Culling: the vote behind the plane (lights emit to their front), the plane behind the vote's
-          // tangent plane, or the contour empty by the closed-form maximum.
-          const PairFrame pf = pair_frame(s, n_s, e_t, power, origin, u, v, n_c);
-          if (!contour_possible(pf)) continue;
-          if (!rectangle_in_front(s, n_s, origin, u, v, cols * texel, rows * texel)) continue;
-          const double radius = contour_radius_bound(pf);
-          int64_t i0, i1, j0, j1;
-          corner_range(pf.foot_x, radius, texel, cols, &i0, &i1);
-          corner_range(pf.foot_y, radius, texel, rows, &j0, &j1);
-          if (i1 <= i0 || j1 <= j0) continue;
+          PairSetup setup;
+          if (!setup_pair(s, n_s, e_t, power, texel, origin, u, v, n_c, rows, cols, &setup)) continue;
           ++out_pairs[b];
           if (cull_only) continue;
-          PairGeometry g{s, n_s, origin, u, v, n_c, e_t, power, texel, pf.foot_x, pf.foot_y, radius,
-                         dot(n_s, sub(origin, s)), dot(n_s, u), dot(n_s, v)};
+          const PairFrame& pf = setup.frame;
+          const PairGeometry& g = setup.g;
+          const int64_t i0 = setup.i0, i1 = setup.i1, j0 = setup.j0, j1 = setup.j1;
           auto emit = [&](int64_t i, int64_t j) {
             const int64_t flat = (row0 + j) * W + (col0 + i);
             if (!mask[flat]) return;
             out_vote[b].push_back(sv);
             out_texel[b].push_back(flat);
           };
-          if (ellipse) {
-            // The paper's method: eq. 3 in the pair's normalised frame, from the table (or fitted).
-            const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
-            const double alpha = atan2(tilt, -dot(n_s, n_c)), ratio = pf.e_s / pf.e_max;
-            const DeformedEllipse el = table && table_covers(alpha, ratio) ? lookup_ellipse(table, alpha, ratio)
-                                                                            : fit_contour_ellipse(alpha, ratio);
-            const double tx = tilt > 1e-12 ? g.lit_x / tilt : 0.0, ty = tilt > 1e-12 ? g.lit_y / tilt : 1.0;
-            ellipse_texels(el, pf, tx, ty, texel, cols, rows, drawn);
+          if (ellipse) {  // the paper's method: eq. 3 from the vote table (or fitted)
+            ellipse_texels(pair_ellipse(setup, table, 0.25 * texel), texel, cols, rows, drawn);
             for (int64_t flat : drawn) emit(flat % cols, flat / cols);
             continue;
           }
