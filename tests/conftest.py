@@ -1,8 +1,13 @@
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import pytest
 import torch
+
+if TYPE_CHECKING:
+    import trimesh
 
 # trimesh is imported where a mesh is built, so the op tests run where only torch is installed (a GPU
 # machine without the scene stack, see scripts/gpu_check.sh).
@@ -17,7 +22,7 @@ def device(request):
     return torch.device(request.param)
 
 
-def box_room(size=(6.0, 4.0, 3.0)) -> "trimesh.Trimesh":  # noqa: F821
+def box_room(size=(6.0, 4.0, 3.0)) -> trimesh.Trimesh:
     """A closed box room with its corner at the origin and normals pointing in."""
     import trimesh
 
@@ -27,7 +32,7 @@ def box_room(size=(6.0, 4.0, 3.0)) -> "trimesh.Trimesh":  # noqa: F821
     return room
 
 
-def quad(corner, edge_u, edge_v, cells=1) -> "trimesh.Trimesh":  # noqa: F821
+def quad(corner, edge_u, edge_v, cells=1) -> trimesh.Trimesh:
     """A rectangle split into cells x cells squares; front side edge_u x edge_v."""
     from torchlight.scenes import MeshBuilder
 
