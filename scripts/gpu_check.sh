@@ -20,14 +20,18 @@ note "== machine: $(nvidia-smi --query-gpu=name,driver_version,memory.total --fo
 note "== $($PY -c 'import torch; print("torch", torch.__version__, "CUDA", torch.version.cuda, "GPU visible:", torch.cuda.is_available())')"
 
 # 1. Build the extension with its CUDA kernels (no dependency resolution: the machine may be offline).
-export FORCE_CUDA=1 TORCH_CUDA_ARCH_LIST="${TORCH_CUDA_ARCH_LIST:-9.0}" MAX_JOBS="${MAX_JOBS:-16}"
-start=$(date +%s)
-if ! $PY -m pip install --no-build-isolation --no-deps -e . > "$out/build.log" 2>&1; then
-  tail -40 "$out/build.log"
-  note "== build FAILED (log: $out/build.log)"
-  exit 1
+#    GPU_CHECK_SKIP_BUILD=1 keeps the installed build (to try the rest of the script anywhere).
+export TORCH_CUDA_ARCH_LIST="${TORCH_CUDA_ARCH_LIST:-9.0}" MAX_JOBS="${MAX_JOBS:-16}"
+if [ "${GPU_CHECK_SKIP_BUILD:-0}" != 1 ]; then
+  start=$(date +%s)
+  if ! FORCE_CUDA=1 $PY -m pip install --no-build-isolation --no-deps -e . > "$out/build.log" 2>&1; then
+    tail -40 "$out/build.log"
+    note "== build FAILED (log: $out/build.log)"
+    exit 1
+  fi
+  note "== build: $(( $(date +%s) - start )) s for TORCH_CUDA_ARCH_LIST=$TORCH_CUDA_ARCH_LIST"
 fi
-note "== build: $(( $(date +%s) - start )) s for TORCH_CUDA_ARCH_LIST=$TORCH_CUDA_ARCH_LIST"
+gpu=$($PY -c 'import torch; print(int(torch.cuda.is_available()))')
 note "== $($PY -c 'import torch, torchlight.ops as o; d = torch.device("cuda"); print("CUDA kernels:", ", ".join(f"{op} {o.has_kernel(op, d)}" for op in ("contour_candidates", "deformed_ellipses", "texel_coverage")))')"
 
 # 2. The CUDA tests (the op files run whole: their CPU tests are quick), and the GPU round trip where
@@ -55,7 +59,7 @@ for scene in teaser floor; do
 done
 
 # 4. locate end to end on the GPU, per stage (needs the scene stack).
-if [ "$stack" = 1 ]; then
+if [ "$stack" = 1 ] && [ "$gpu" = 1 ]; then
   for scene in teaser floor; do
     $PY scripts/bench_locate.py --scene "$scene" --device cuda --repeat 1 --json "$out/locate_${scene}_cuda.json" 2>&1 \
       | tee -a "$summary"
