@@ -74,6 +74,13 @@ def test_quarter_true_and_four_times_the_power(case):
     assert seen[0.25].reach == pytest.approx(4 * seen[1.0].reach, rel=1e-4)  # q is linear in 1 / power
 
 
+def test_no_cluster_is_unclear_not_fine():
+    built = scenes.room()
+    scene = Scene.from_mesh(built.mesh)
+    d = diagnose(scene, SimulatedTarget(scene, built.lights), 100.0, threshold=1e9, progress=False)
+    assert d.verdict == "unclear" and not d.clusters and "no cluster" in d.summary()
+
+
 def test_picture_and_command(tmp_path, capsys):
     built = scenes.room()
     scene = Scene.from_mesh(built.mesh)

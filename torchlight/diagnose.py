@@ -18,7 +18,7 @@ cluster emerges. Both readings have a number behind them, measured on one voting
   plane (no clear peak: near 1).
 
 Verdicts: ``too small`` when the reach exceeds ``SMALL_REACH``, ``too large`` when the power factor is
-under ``LARGE_FACTOR``, else ``fine``. Per cluster: ``noise`` when the least squares gives it under
+under ``LARGE_FACTOR``, ``unclear`` when the pass found no cluster at all, else ``fine``. Per cluster: ``noise`` when the least squares gives it under
 ``NOISE_SHARE`` of the clusters' fitted power, ``too small`` when most of its brightest points have no ellipse or its scale is over 2,
 ``too large`` when its scale is under ``LARGE_FACTOR``.
 """
@@ -59,7 +59,7 @@ class Diagnosis:
     """The reading of one voting pass at one standard power (see the module docstring)."""
 
     power: float
-    verdict: str
+    verdict: str         # "too small", "too large", "fine", or "unclear" (no cluster to read)
     reach: float         # 99.9th percentile of E_s / E_reach over the lit vote points
     unreached: float     # fraction of the lit vote points with no ellipse on any plane
     power_factor: float  # fitted-power-weighted median scale of the clusters over NOISE_SCALE (nan: no clusters)
@@ -77,7 +77,8 @@ class Diagnosis:
                             "light can give them from any plane (the ellipses do not reach; a hole ringed by fronts)",
                "too large": f"power factor {self.power_factor:.2f} < {LARGE_FACTOR:g}: every cluster's light "
                             "over-explains its points (ellipses too large, crossing everywhere)",
-               "fine": f"reach {self.reach:.2f}, power factor {self.power_factor:.2f}"}[self.verdict]
+               "fine": f"reach {self.reach:.2f}, power factor {self.power_factor:.2f}",
+               "unclear": f"the voting pass found no cluster (reach {self.reach:.2f}); try a lower --threshold"}[self.verdict]
         return f"standard power {self.power:.4g} W looks {self.verdict}: {why}"
 
 
@@ -178,7 +179,12 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
                                              votes=float(lights.votes[k]), scale=s, unreached=unreached,
                                              contrast=_contrast(scene, smoothed, lights.position[k], int(lights.plane[k])),
                                              verdict=verdict))
-    verdict = "too small" if reach > SMALL_REACH else "too large" if (factor == factor and factor < LARGE_FACTOR) else "fine"
+    if reach > SMALL_REACH:
+        verdict = "too small"
+    elif not clusters:
+        verdict = "unclear"  # no cluster to read: nothing lit enough, or a threshold too high
+    else:
+        verdict = "too large" if factor < LARGE_FACTOR else "fine"
     return Diagnosis(power=float(power), verdict=verdict, reach=reach, unreached=float((q > 1).float().mean()),
                      power_factor=factor, clusters=clusters, votes=result.votes, lights=lights)
 
