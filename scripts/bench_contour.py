@@ -9,8 +9,9 @@ every device this build has a kernel for, and a check that the devices agree.
 The inputs are the first voting pass of `locate` on the scene (its lit vote points at 20 per m², the
 direct-light target of its own lights, the standard power theirs). `--dump` writes them so that a
 machine with torch and a GPU but without open3d (which building a scene needs) can time the kernels:
-`--inputs` needs torch and torchlight's op library only. Prints a table (best of --repeat, seconds per
-call, candidates) and writes JSON.
+`--inputs` needs torch and torchlight's op library only. First times the vote table (its build on
+first use, 10,000 lookups, 10,000 direct fits), then prints a table of the op (best of --repeat,
+seconds per call, candidates) and writes JSON.
 """
 import argparse
 import os
@@ -22,7 +23,7 @@ import torch
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _report import write_json  # noqa: E402
 
-from torchlight import ops  # noqa: E402
+from torchlight import contour, ops  # noqa: E402
 
 MODES = ("cull", "exact", "ellipse", "ellipse-fit")
 NAMES = ("vote_pos", "vote_normal", "vote_irradiance", "vote_plane", "plane_frame", "plane_grid", "texel_mask")
@@ -33,13 +34,13 @@ def build_inputs(scene_name: str) -> dict:
     from torchlight.locate import sample_vote_points
     from torchlight.scene import Scene
     from torchlight.targets import SimulatedTarget
+    from torchlight.voting import plane_tables
 
     built = scenes.get(scene_name)
     scene = Scene.from_mesh(built.mesh)
     points = sample_vote_points(scene, SimulatedTarget(scene, built.lights), 20.0, 0)
     lit = points.irradiance > 1e-3 * points.irradiance.max()
-    frame = torch.stack([scene.planes.origin, scene.planes.u, scene.planes.v, scene.planes.normal], 1)
-    grid = torch.cat([scene.atlas.offset, scene.atlas.shape], 1)
+    frame, grid = plane_tables(scene)
     tensors = (points.position[lit], points.normal[lit], points.irradiance[lit], points.plane[lit], frame, grid,
                scene.atlas.mask)
     return {"scene": scene_name, "texel": scene.texel, "power": float(built.lights.power[0]),
@@ -52,6 +53,23 @@ def run(inputs: dict, device: str, mode: str):
     if device.startswith("cuda"):
         torch.cuda.synchronize()
     return out
+
+
+def time_ellipses(device: str, count: int = 10_000) -> list:
+    """The vote table's first use (it is built then) and ``count`` seeded lookups and direct fits."""
+    g = torch.Generator().manual_seed(0)
+    alpha = (torch.rand(count, generator=g, dtype=torch.float64) * 1.5).to(device)
+    ratio = (0.01 + 0.98 * torch.rand(count, generator=g, dtype=torch.float64)).to(device)
+    rows = []
+    for what, args in (("table, first call (builds it)", (alpha[:1], ratio[:1], "table")),
+                       (f"table, {count} lookups", (alpha, ratio, "table")), (f"fit, {count} fits", (alpha, ratio, "fit"))):
+        t = time.perf_counter()
+        contour.deformed_ellipses(*args)
+        if device.startswith("cuda"):
+            torch.cuda.synchronize()
+        rows.append(dict(op="deformed_ellipses", what=what, device=device, seconds=time.perf_counter() - t))
+        print(f"deformed_ellipses {what:<30}{device:<6}{rows[-1]['seconds']:>10.4f} s")
+    return rows
 
 
 def main():
@@ -73,8 +91,8 @@ def main():
     print(f"contour_candidates on '{inputs['scene']}': {len(inputs['vote_pos'])} lit vote points, "
           f"{len(inputs['plane_frame'])} planes, atlas {tuple(inputs['texel_mask'].shape)}, texel {inputs['texel']} m, "
           f"{torch.get_num_threads()} CPU threads" + (f", GPU {torch.cuda.get_device_name()}" if "cuda" in devices else ""))
+    rows, reference = [row for device in devices for row in time_ellipses(device)], {}
     print(f"{'mode':<13}{'device':<8}{'seconds':>10}{'pairs':>10}{'candidates':>12}  agreement with the CPU")
-    rows, reference = [], {}
     for mode in MODES:
         for device in devices:
             run(inputs, device, mode)  # warm-up (the vote table, the CUDA context)

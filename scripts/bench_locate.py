@@ -23,6 +23,7 @@ from torchlight import scenes
 from torchlight.locate import locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
+from torchlight.voting import plane_tables
 
 STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
@@ -62,8 +63,7 @@ def main():
 
     pts = result.vote_points
     lit = pts.irradiance > result.params.unlit_floor * pts.irradiance.max()
-    frame = torch.stack([scene.planes.origin, scene.planes.u, scene.planes.v, scene.planes.normal], 1)
-    grid = torch.cat([scene.atlas.offset, scene.atlas.shape], 1)
+    frame, grid = plane_tables(scene)
     timed = {}
     for mode in ("cull", args.contour):
         t = time.perf_counter()

@@ -14,26 +14,14 @@ import os
 import sys
 import time
 
-import numpy as np
 import torch
 
 from _report import write_json
+from compare_passes import match
 from torchlight import scenes
 from torchlight.locate import CONTOUR_MODES, locate
 from torchlight.scene import Scene
 from torchlight.targets import SimulatedTarget
-
-
-def match(truth, found, radius=0.15):
-    from scipy.optimize import linear_sum_assignment  # test dependency: pip install -e .[test]
-
-    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
-    if d.size == 0:
-        return 0.0, 0.0, float("nan")
-    rows, cols = linear_sum_assignment(d)
-    hit = d[rows, cols] <= radius
-    median = float(np.median(d[rows, cols][hit])) if hit.any() else float("nan")
-    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), median
 
 
 def cases():
@@ -62,7 +50,7 @@ def main():
             t = time.perf_counter()
             result = locate(scene, target, 100.0, contour=mode, progress=False)
             seconds = time.perf_counter() - t
-            recall, precision, median = match(truth, result.lights)
+            recall, precision, median, _ = match(truth, result.lights)
             raster = result.timings["culling + contour raster"]
             rows.append(dict(case=name, contour=mode, found=len(result.lights), recall=recall, precision=precision,
                              median_m=median, seconds=seconds, contour_seconds=raster))

@@ -23,6 +23,7 @@ import math
 import os
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 import torch
@@ -193,8 +194,7 @@ def figure_5(path: str) -> str:
         height = float(scene.planes.origin[plane, 2])
         footprint = pendant.position.clone()
         footprint[:, 2] = height  # the pendant's footprint on every slice
-        _mark(ImageDraw.Draw(image), scene, plane, type(pendant)(footprint, pendant.normal, pendant.power, pendant.size),
-              0, 0, zoom)
+        _mark(ImageDraw.Draw(image), scene, plane, replace(pendant, position=footprint), 0, 0, zoom)
         rel = footprint[0] - scene.planes.origin[plane]
         i = int(float(rel @ scene.planes.u[plane]) / scene.texel)
         j = int(float(rel @ scene.planes.v[plane]) / scene.texel)

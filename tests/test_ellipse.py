@@ -59,6 +59,9 @@ def test_fit_quality_against_the_true_contour():
     worst = int(error.argmax())
     print(f"mean over the domain {error.mean():.3f} %, worst {error.max():.3f} % at alpha "
           f"{math.degrees(alpha[worst]):.1f}, e/e_max {ratio[worst]:.2f}")
+    a, r = alpha[worst:worst + 1], ratio[worst:worst + 1]
+    dense = 100 * contour.fit_error(a, r, contour.fit_ellipses(*contour.contour_samples(a, r, 256)))
+    print(f"the worst cell fitted to 256 samples instead of 20: {float(dense):.3f} %")
     assert error.mean() < 0.2
     assert error.max() < 0.5  # the model's limit: dim targets at grazing angles
     assert table[0].max() < 1e-3  # alpha = 0 is a circle, which eq. 3 represents exactly

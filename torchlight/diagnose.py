@@ -29,11 +29,10 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 
-from torchlight.direct import irradiance
+from torchlight.direct import irradiance, transfer
 from torchlight.extract import smooth_votes
 from torchlight.lights import Lights
 from torchlight.powers import nonnegative_least_squares
-from torchlight.reference import point_irradiance_reference
 
 SMALL_REACH = 3.0   # reach above this: more light at some point than three standard lights can give it
 LARGE_FACTOR = 0.5  # power factor below this: the clusters' lights need under half the standard power
@@ -106,7 +105,7 @@ def reach_ratio(scene, position: torch.Tensor, normal: torch.Tensor, own_plane: 
         qu = (foot_u + step * tilt_u).clamp(torch.zeros_like(foot_u), extent[None, :, 0].expand_as(foot_u))
         qv = (foot_v + step * tilt_v).clamp(torch.zeros_like(foot_v), extent[None, :, 1].expand_as(foot_v))
         c = origin[None] + qu[..., None] * u[None] + qv[..., None] * v[None]
-        e = power * point_irradiance_reference(s[:, None], n_s[:, None], c, n_c[None])
+        e = power * transfer(c - s[:, None], n_s[:, None], n_c[None])
         e = torch.where(h > 1e-6, e, torch.zeros_like(e))
         e[torch.arange(s.shape[0]), own_plane[a:a + chunk]] = 0.0
         out.append(target[a:a + chunk].double() / e.max(1).values.clamp_min(1e-300))
@@ -129,7 +128,8 @@ def _contrast(scene, smoothed: torch.Tensor, position: torch.Tensor, plane: int)
     window = smoothed[r0:int(row) + reach + 1, c0:int(col) + reach + 1]
     own = (atlas.texel_plane[r0:int(row) + reach + 1, c0:int(col) + reach + 1] == plane)
     rr, cc = torch.meshgrid(torch.arange(window.shape[0]) + r0 - row, torch.arange(window.shape[1]) + c0 - col, indexing="ij")
-    ring = own & (torch.hypot(rr.float(), cc.float()) * atlas.texel >= 0.3) & (torch.hypot(rr.float(), cc.float()) * atlas.texel <= 1.0)
+    distance = torch.hypot(rr.float(), cc.float()) * atlas.texel
+    ring = own & (distance >= 0.3) & (distance <= 1.0)
     peak = float(window.max()) if own.any() else 0.0
     mean = float(window[ring].mean()) if ring.any() else 0.0
     return peak / mean if mean > 0 else float("inf")

@@ -70,6 +70,13 @@ def _pairs(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plan
                 yield (sv, s, n_s, e_s, *plane_frame[p].double(), plane_grid[p].tolist())
 
 
+def _candidates(votes: list, texels: list) -> tuple[torch.Tensor, torch.Tensor]:
+    """The per-pair lists of votes and flat texels joined into ``(vote_index [K], texel_index [K])``."""
+    if not votes:
+        return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
+    return torch.cat(votes), torch.cat(texels)
+
+
 def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
                                  texel_mask, *, texel, power, plane_allowed=None, contour="exact"):
     """Same function as :func:`torchlight.ops.contour_candidates` (without the pair count): every corner
@@ -90,9 +97,7 @@ def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
         flat = flat[texel_mask.reshape(-1)[flat]]
         votes.append(torch.full_like(flat, sv))
         texels.append(flat)
-    if not votes:
-        return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
-    return torch.cat(votes), torch.cat(texels)
+    return _candidates(votes, texels)
 
 
 def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
@@ -149,6 +154,4 @@ def ellipse_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
         flat = flat[texel_mask.reshape(-1)[flat]]
         votes.append(torch.full_like(flat, sv))
         texels.append(flat)
-    if not votes:
-        return torch.zeros(0, dtype=torch.int64), torch.zeros(0, dtype=torch.int64)
-    return torch.cat(votes), torch.cat(texels)
+    return _candidates(votes, texels)

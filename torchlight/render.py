@@ -172,7 +172,6 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
     rgb[atlas.texel_plane.cpu().numpy() < 0] = 0.0
     h, w = v.shape
     image = Image.fromarray((rgb * 255).astype(np.uint8)).resize((w * zoom, h * zoom), Image.NEAREST)
-    h, w = votes.shape
     legend = [(line, colour) for text, colour in legend or []
               for line in textwrap.wrap(text, max(40, (w * zoom + 110) // 7))]
     canvas = Image.new("RGB", (w * zoom + 130, max(h * zoom, 360) + 40 + 16 * len(legend) + (8 if legend else 0)),

@@ -38,6 +38,14 @@ class VoteStats:
             self.seconds[k] = self.seconds.get(k, 0.0) + v
 
 
+def plane_tables(scene) -> tuple[torch.Tensor, torch.Tensor]:
+    """The vote op's plane inputs: ``plane_frame [P, 4, 3]`` (origin, u, v, normal) and ``plane_grid
+    [P, 4]`` int64 (atlas row0, col0, rows, cols)."""
+    planes, atlas = scene.planes, scene.atlas
+    return (torch.stack([planes.origin, planes.u, planes.v, planes.normal], 1),
+            torch.cat([atlas.offset, atlas.shape], 1))
+
+
 def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
                allowed_planes: torch.Tensor | None = None, progress: bool | None = None) -> tuple[torch.Tensor, VoteStats]:
     """Accumulates the votes of ``S`` vote points into a vote atlas.
@@ -54,12 +62,12 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
     Returns:
         votes ``[H, W]`` float32 (visible contour texels per vote, summed) and the stage statistics.
     """
-    atlas, planes = scene.atlas, scene.planes
+    atlas = scene.atlas
     device = position.device
     H, W = atlas.size
     votes = torch.zeros(H * W, dtype=torch.float32, device=device)
-    frame = torch.stack([planes.origin, planes.u, planes.v, planes.normal], 1)
-    grid = torch.cat([atlas.offset, atlas.shape], 1).to(device)
+    frame, grid = plane_tables(scene)
+    grid = grid.to(device)
     centre = atlas.centre.reshape(-1, 3)
     texel_normal = atlas.normal.reshape(-1, 3)
     stats = VoteStats(vote_points=int(position.shape[0]))
