@@ -30,11 +30,11 @@ NAMES = ("vote_pos", "vote_normal", "vote_irradiance", "vote_plane", "plane_fram
 
 
 def build_inputs(scene_name: str) -> dict:
-    from torchlight import scenes  # noqa: PLC0415  (open3d, trimesh: only to build the inputs)
-    from torchlight.locate import sample_vote_points
+    from torchlight.scene import scenes  # noqa: PLC0415  (open3d, trimesh: only to build the inputs)
+    from torchlight.inverse.locate import sample_vote_points
     from torchlight.scene import Scene
-    from torchlight.targets import SimulatedTarget
-    from torchlight.voting import plane_tables
+    from torchlight.intent.targets import SimulatedTarget
+    from torchlight.inverse.voting import plane_tables
 
     built = scenes.get(scene_name)
     scene = Scene.from_mesh(built.mesh)

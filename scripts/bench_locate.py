@@ -19,11 +19,11 @@ import time
 import torch
 
 from _report import write_json
-from torchlight import scenes
-from torchlight.locate import locate
+from torchlight.scene import scenes
+from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget
-from torchlight.voting import plane_tables
+from torchlight.intent.targets import SimulatedTarget
+from torchlight.inverse.voting import plane_tables
 
 STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]

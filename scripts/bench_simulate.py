@@ -17,8 +17,8 @@ import time
 import torch
 
 from _report import write_json
-from torchlight import scenes
-from torchlight.radiosity import simulate
+from torchlight.scene import scenes
+from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
 
 

@@ -18,10 +18,10 @@ import torch
 
 from _report import write_json
 from compare_passes import match
-from torchlight import scenes
-from torchlight.locate import CONTOUR_MODES, locate
+from torchlight.scene import scenes
+from torchlight.inverse.locate import CONTOUR_MODES, locate
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget
+from torchlight.intent.targets import SimulatedTarget
 
 
 def cases():

@@ -13,10 +13,10 @@ import sys
 import time
 
 from _report import write_json
-from torchlight import scenes
-from torchlight.diagnose import diagnose
+from torchlight.scene import scenes
+from torchlight.inverse.diagnose import diagnose
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget
+from torchlight.intent.targets import SimulatedTarget
 
 EXPECTED = {0.25: "too small", 1.0: "fine", 4.0: "too large"}
 

@@ -29,13 +29,14 @@ import numpy as np
 import torch
 from PIL import Image, ImageDraw
 
-from torchlight import contour, scenes
-from torchlight.diagnose import diagnose
-from torchlight.extract import smooth_votes
-from torchlight.locate import locate
-from torchlight.render import _font, colour_bar, turbo
+from torchlight import contour
+from torchlight.scene import scenes
+from torchlight.inverse.diagnose import diagnose
+from torchlight.inverse.extract import smooth_votes
+from torchlight.inverse.locate import locate
+from torchlight.io.render import _font, colour_bar, turbo
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget
+from torchlight.intent.targets import SimulatedTarget
 
 BACKGROUND = (31, 31, 31)
 TEXT = (235, 235, 235)

@@ -12,11 +12,11 @@ import argparse
 import sys
 import time
 
-from torchlight import scenes
-from torchlight.lights import Lights
-from torchlight.radiance import compare_irradiance, print_comparison
-from torchlight.radiosity import simulate
-from torchlight.sampling import uniform_surface_points
+from torchlight.scene import scenes
+from torchlight.forward.lights import Lights
+from torchlight.io.radiance import compare_irradiance, print_comparison
+from torchlight.forward.radiosity import simulate
+from torchlight.inverse.sampling import uniform_surface_points
 from torchlight.scene import Scene
 
 

@@ -9,12 +9,12 @@ import pytest
 import torch
 import trimesh
 
-from torchlight import scenes
+from torchlight.scene import scenes
 from torchlight.cli import main
-from torchlight.direct import irradiance, vertex_irradiance
-from torchlight.mesh import write_ply
+from torchlight.forward.direct import irradiance, vertex_irradiance
+from torchlight.scene.mesh import write_ply
 from torchlight.scene import Scene
-from torchlight.targets import read_samples
+from torchlight.intent.targets import read_samples
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -284,7 +284,7 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
 
 def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
     from torchlight.cli import CONTOUR_MODES
-    from torchlight.locate import CONTOUR_MODES as LOCATE_MODES
+    from torchlight.inverse.locate import CONTOUR_MODES as LOCATE_MODES
 
     assert CONTOUR_MODES == LOCATE_MODES
     sim = tmp_path / "sim"

@@ -6,12 +6,12 @@ import math
 import pytest
 import torch
 
-from torchlight import scenes
+from torchlight.scene import scenes
 from torchlight.cli import main
-from torchlight.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio, render_diagnosis
-from torchlight.lights import Lights
+from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio, render_diagnosis
+from torchlight.forward.lights import Lights
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget
+from torchlight.intent.targets import SimulatedTarget
 from tests.conftest import box_room
 
 
@@ -42,7 +42,7 @@ def test_one_standard_light_never_exceeds_reach_one():
     scene = Scene.from_mesh(built.mesh)
     light = Lights.create([[2.5, 2.0, 2.999]], [0.0, 0.0, -1.0], 100.0, 0.01)
     target = SimulatedTarget(scene, light)
-    from torchlight.locate import sample_vote_points
+    from torchlight.inverse.locate import sample_vote_points
 
     pts = sample_vote_points(scene, target, 20.0, 0)
     lit = pts.irradiance > 0

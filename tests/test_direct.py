@@ -7,8 +7,8 @@ import torch
 import trimesh
 
 from tests.conftest import box_room, quad
-from torchlight.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
-from torchlight.lights import Lights
+from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
+from torchlight.forward.lights import Lights
 from torchlight.scene import Scene
 
 

@@ -4,7 +4,7 @@ import math
 import torch
 
 from tests.conftest import box_room
-from torchlight.extract import find_peaks, merge_peaks, smooth_votes
+from torchlight.inverse.extract import find_peaks, merge_peaks, smooth_votes
 from torchlight.scene import Scene
 
 

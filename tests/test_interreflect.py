@@ -3,9 +3,9 @@ import numpy as np
 import pytest
 
 from tests.test_locate import match
-from torchlight import scenes
-from torchlight.interreflect import locate_interreflected
-from torchlight.radiosity import simulate
+from torchlight.scene import scenes
+from torchlight.inverse.interreflect import locate_interreflected
+from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
 
 
@@ -35,7 +35,7 @@ def test_round_trip_with_interreflections(rho, case, power):
 def test_indirect_estimate_of_a_truncated_target():
     # A target of N bounces: the light-free estimate must hold N bounces too, not all of them (against the
     # solver's own indirect part, from the same lights).
-    from torchlight.radiosity import indirect_of_irradiance
+    from torchlight.forward.radiosity import indirect_of_irradiance
 
     truth = scenes.office_light_sets()["4 lights"]
     scene = Scene.from_mesh(scenes.office().mesh)
@@ -53,7 +53,7 @@ def test_indirect_estimate_of_a_truncated_target():
 
 def test_direct_only_voting_fails_on_interreflected_target():
     # Why the loop exists (DESIGN.md §2.7): the same target located as if it were direct light.
-    from torchlight.locate import locate
+    from torchlight.inverse.locate import locate
 
     truth = scenes.office_light_sets()["4 lights"]
     scene = Scene.from_mesh(scenes.office().mesh)

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
+from torchlight.forward.lights import Lights
 
 
 def test_round_trip_with_optional_fields(tmp_path):

@@ -4,13 +4,13 @@ import pytest
 import torch
 from scipy.optimize import linear_sum_assignment
 
-from torchlight import scenes
-from torchlight.direct import texel_irradiance
+from torchlight.scene import scenes
+from torchlight.forward.direct import texel_irradiance
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.locate import locate
+from torchlight.forward.lights import Lights
+from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
-from torchlight.targets import SimulatedTarget, Target
+from torchlight.intent.targets import SimulatedTarget, Target
 
 
 def match(truth: Lights, found: Lights, radius: float = 0.15):
@@ -108,7 +108,7 @@ def test_midair_stack_finds_pendants_and_their_heights():
 def test_midair_stack_on_sampled_target_reports_no_noise_lights():
     # The same room, the target given as samples at texel centres (what `simulate` writes), interpolated:
     # its few percent of interpolation error must not come back as extra dim lights.
-    from torchlight.targets import SampleTarget
+    from torchlight.intent.targets import SampleTarget
 
     built = scenes.dining()
     plain = Scene.from_mesh(built.mesh)
@@ -124,8 +124,8 @@ def test_midair_stack_on_sampled_target_reports_no_noise_lights():
 
 
 def test_significance_tells_lights_from_noise():
-    from torchlight.locate import significance
-    from torchlight.sampling import VotePoints, sample_surface
+    from torchlight.inverse.locate import significance
+    from torchlight.inverse.sampling import VotePoints, sample_surface
 
     built = scenes.dining()
     scene = Scene.from_mesh(built.mesh)
@@ -145,9 +145,9 @@ def test_significance_tells_lights_from_noise():
 def test_focus_of_one_pendant_is_at_its_height():
     # One pendant between two slices: the volume's strongest 3D peak, with the parabola across slices,
     # sits at its height; the end slices hold no peaks (focus there cannot be told).
-    from torchlight.extract import find_peaks, smooth_votes
-    from torchlight.sampling import sample_surface
-    from torchlight.voting import cast_votes
+    from torchlight.inverse.extract import find_peaks, smooth_votes
+    from torchlight.inverse.sampling import sample_surface
+    from torchlight.inverse.voting import cast_votes
 
     scene = Scene.from_mesh(scenes.dining().mesh)
     stack = scene.add_midair_stack(2.0, 3.0, 0.1)

@@ -5,14 +5,14 @@ import torch
 from scipy.optimize import lsq_linear, nnls
 
 from tests.test_locate import match
-from torchlight import scenes
+from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.locate import locate, merge_close_lights, refine_positions
-from torchlight.powers import nonnegative_least_squares
+from torchlight.forward.lights import Lights
+from torchlight.inverse.locate import locate, merge_close_lights, refine_positions
+from torchlight.inverse.powers import nonnegative_least_squares
 from torchlight.scene import Scene
-from torchlight.standard_power import choose_power
-from torchlight.targets import SimulatedTarget
+from torchlight.inverse.standard_power import choose_power
+from torchlight.intent.targets import SimulatedTarget
 
 
 @pytest.mark.parametrize("seed", range(6))

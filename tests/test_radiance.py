@@ -4,11 +4,11 @@ import numpy as np
 import pytest
 import torch
 
-from torchlight import scenes
-from torchlight.direct import irradiance
-from torchlight.lights import Lights
-from torchlight.radiance import rtrace_irradiance, scene_to_rad
-from torchlight.sampling import uniform_surface_points
+from torchlight.scene import scenes
+from torchlight.forward.direct import irradiance
+from torchlight.forward.lights import Lights
+from torchlight.io.radiance import rtrace_irradiance, scene_to_rad
+from torchlight.inverse.sampling import uniform_surface_points
 from torchlight.scene import Scene
 
 pytest.importorskip("pyradiance", reason="pyradiance is a test dependency: pip install -e .[test]")
@@ -58,8 +58,8 @@ RTRACE_AMBIENT = ["-ab", "2", "-ad", "256", "-as", "128", "-aa", "0.15", "-ar", 
 
 
 def test_room_with_interreflections_matches_radiance():
-    from torchlight.radiance import compare_irradiance, print_comparison
-    from torchlight.radiosity import simulate
+    from torchlight.io.radiance import compare_irradiance, print_comparison
+    from torchlight.forward.radiosity import simulate
 
     built = scenes.room_with_desk()  # 6 x 4 x 3 m, two 100 W ceiling lights, a desk under them
     scene = Scene.from_mesh(built.mesh)
@@ -80,8 +80,8 @@ def test_locate_on_radiance_target_with_interreflections():
     # The inverse loop on a target rendered by Radiance (-ab 2, rho = 0.5) at every other texel centre of
     # the office (desks and a partition occlude; a close pair and a wall light), standard power not given.
     from tests.test_locate import match
-    from torchlight.interreflect import locate_interreflected
-    from torchlight.targets import SampleTarget
+    from torchlight.inverse.interreflect import locate_interreflected
+    from torchlight.intent.targets import SampleTarget
 
     truth = scenes.office_light_sets()["4 lights"]  # 100 W each
     scene = Scene.from_mesh(scenes.office().mesh)
@@ -95,7 +95,7 @@ def test_locate_on_radiance_target_with_interreflections():
     recall, precision, errors = match(truth, found.lights)
     chosen = found.power_choice["power"]
     # What the two simulators and the interpolation leave: the true lights scored like the found ones.
-    from torchlight.radiosity import simulate
+    from torchlight.forward.radiosity import simulate
 
     true_sim = simulate(scene, truth, bounces=2, albedo=0.5, progress=False)
     pts = found.result.vote_points

@@ -8,8 +8,8 @@ import trimesh
 
 from tests.conftest import box_room, quad
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.radiosity import form_factors, simulate
+from torchlight.forward.lights import Lights
+from torchlight.forward.radiosity import form_factors, simulate
 from torchlight.scene import Scene
 
 

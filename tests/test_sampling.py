@@ -5,11 +5,11 @@ import pytest
 import torch
 
 from tests.conftest import box_room, quad
-from torchlight import scenes
+from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
-from torchlight.sampling import DISC_CONSTANT, vote_points
+from torchlight.inverse.sampling import DISC_CONSTANT, vote_points
 from torchlight.scene import Scene
-from torchlight.targets import Target
+from torchlight.intent.targets import Target
 
 
 class Flat(Target):

@@ -6,13 +6,13 @@ import torch
 import trimesh
 
 from tests.conftest import box_room, quad
-from torchlight import scenes
-from torchlight.direct import irradiance
+from torchlight.scene import scenes
+from torchlight.forward.direct import irradiance
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.mesh import load_mesh
+from torchlight.forward.lights import Lights
+from torchlight.scene.mesh import load_mesh
 from torchlight.scene import Scene
-from torchlight.visibility import segments_visible
+from torchlight.forward.visibility import segments_visible
 
 
 def test_box_has_six_planes_with_orthonormal_frames():

@@ -4,13 +4,13 @@ import pytest
 import torch
 
 from tests.conftest import box_room
-from torchlight import scenes
-from torchlight.direct import irradiance, texel_irradiance
+from torchlight.scene import scenes
+from torchlight.forward.direct import irradiance, texel_irradiance
 from torchlight.errors import TorchlightError
-from torchlight.mesh import write_ply
-from torchlight.sampling import uniform_surface_points
+from torchlight.scene.mesh import write_ply
+from torchlight.inverse.sampling import uniform_surface_points
 from torchlight.scene import Scene
-from torchlight.targets import SampleTarget, SimulatedTarget, VertexTarget, load_target, write_samples_csv
+from torchlight.intent.targets import SampleTarget, SimulatedTarget, VertexTarget, load_target, write_samples_csv
 
 
 def linear_field(p):

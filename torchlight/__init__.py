@@ -1,25 +1,36 @@
 """torchlight: where to put lights so a room gets the illumination a designer painted.
 
-The pieces, each in its own module:
+The subpackages follow the data flow (a scene and an intent go into ``inverse``, which calls
+``forward`` to judge lights; ``io`` sits at the edge):
 
-- :class:`Scene` (``scene``): mesh, planes, texel atlas, mid-air planes, open3d occluders;
-- :class:`Lights` (``lights``): standard lights and ``lights.json``;
-- ``direct``: forward direct illumination (differentiable in the lights);
-- ``radiosity``: forward radiosity with interreflections (:func:`simulate`);
-- ``targets``: target irradiance from vertex properties, colours, sample files or simulation;
-- ``scenes``: built-in scenes with known lights; ``render``: pictures; ``radiance``: Radiance export.
+- ``scene``: :class:`Scene` (mesh, planes, texel atlas, mid-air planes, open3d occluders), built-in
+  ``scenes`` with known lights;
+- ``intent``: what the designer wants on the surfaces (``targets``: vertex properties, colours, sample
+  files, forward simulations);
+- ``forward``: :class:`Lights`, direct illumination (differentiable in the lights), radiosity with
+  interreflections (:func:`simulate`), visibility;
+- ``inverse``: the voting pipeline (``locate``), light powers, interreflections in the loop, diagnosis;
+- ``io``: pictures (``render``), Radiance export (``radiance``);
+- ``ops`` / ``contour`` / ``reference``: the vote op, its ellipse model and pure-torch references.
+
+The flat module paths of 0.1 (``torchlight.locate``, ``torchlight.targets``, ...) still import
+(:mod:`torchlight._moved`).
 """
 __all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irradiance", "texel_irradiance", "vertex_irradiance",
            "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target"]
 __version__ = "0.1.0"
 
+from torchlight import _moved
+
+_moved.install()
+
 try:
-    from torchlight.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
+    from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
     from torchlight.errors import TorchlightError
-    from torchlight.lights import Lights
-    from torchlight.radiosity import Simulation, simulate
+    from torchlight.forward.lights import Lights
+    from torchlight.forward.radiosity import Simulation, simulate
     from torchlight.scene import Scene
-    from torchlight.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
+    from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
 except ModuleNotFoundError as _missing:  # the scene stack (open3d, trimesh, kornia) is not installed:
     # the op library (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a
     # GPU machine that lacks open3d (scripts/gpu_check.sh); the rest says what is missing when used.

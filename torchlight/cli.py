@@ -29,7 +29,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 
-# = torchlight.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
+# = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
 
 
@@ -72,7 +72,7 @@ def _device(name: str) -> torch.device:
 
 def mesh_source(mesh_arg: str):
     """``(mesh path or trimesh, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
-    from torchlight import scenes
+    from torchlight.scene import scenes
 
     if mesh_arg.startswith("builtin:"):
         builtin = scenes.get(mesh_arg[len("builtin:"):])
@@ -82,7 +82,7 @@ def mesh_source(mesh_arg: str):
 
 def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size):
     """``(Scene, Lights)`` from the CLI's MESH and --lights arguments."""
-    from torchlight.lights import DEFAULT_SIZE, Lights
+    from torchlight.forward.lights import DEFAULT_SIZE, Lights
     from torchlight.scene import Scene
 
     source, builtin_lights = mesh_source(mesh_arg)
@@ -97,7 +97,7 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
 
 def albedo_argument(text: str, scene):
     """``--albedo``: a reflectance in [0, 1), or ``face:NAME``, a per-face float property of the PLY."""
-    from torchlight.radiosity import check_albedo
+    from torchlight.forward.radiosity import check_albedo
 
     if text.startswith("face:"):
         name = text[len("face:"):]
@@ -131,10 +131,10 @@ def add_midair(scene, specs) -> None:
 
 
 def cmd_simulate(args) -> None:
-    from torchlight.mesh import write_ply
-    from torchlight.radiosity import simulate
-    from torchlight.render import render_scene
-    from torchlight.targets import read_points_csv, write_samples_csv
+    from torchlight.scene.mesh import write_ply
+    from torchlight.forward.radiosity import simulate
+    from torchlight.io.render import render_scene
+    from torchlight.intent.targets import read_points_csv, write_samples_csv
 
     times = {}
     t0 = time.perf_counter()
@@ -195,9 +195,9 @@ def cmd_simulate(args) -> None:
 
 
 def cmd_target(args) -> None:
-    from torchlight.render import render_scene
+    from torchlight.io.render import render_scene
     from torchlight.scene import Scene
-    from torchlight.targets import load_target, write_samples_csv
+    from torchlight.intent.targets import load_target, write_samples_csv
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
@@ -244,7 +244,7 @@ def _print_result(result) -> None:
 
 
 def _write_locate_outputs(folder: str, scene, result, outer=None) -> None:
-    from torchlight.render import render_votes
+    from torchlight.io.render import render_votes
 
     result.lights.to_json(os.path.join(folder, "lights.json"))
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
@@ -259,9 +259,9 @@ def _write_locate_outputs(folder: str, scene, result, outer=None) -> None:
 
 
 def cmd_locate(args) -> None:
-    from torchlight.locate import locate
+    from torchlight.inverse.locate import locate
     from torchlight.scene import Scene
-    from torchlight.targets import load_target
+    from torchlight.intent.targets import load_target
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
@@ -272,7 +272,7 @@ def cmd_locate(args) -> None:
     target = load_target(args.target, scene, albedo=albedo)
     outer = None
     if args.bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
-        from torchlight.interreflect import locate_interreflected
+        from torchlight.inverse.interreflect import locate_interreflected
 
         outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=args.bounces,
                                       progress=not args.quiet, **_locate_options(args))
@@ -302,9 +302,9 @@ def cmd_locate(args) -> None:
 
 
 def cmd_diagnose(args) -> None:
-    from torchlight.diagnose import diagnose, render_diagnosis
+    from torchlight.inverse.diagnose import diagnose, render_diagnosis
     from torchlight.scene import Scene
-    from torchlight.targets import load_target
+    from torchlight.intent.targets import load_target
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
@@ -331,12 +331,12 @@ def cmd_diagnose(args) -> None:
 def cmd_demo(args) -> None:
     from PIL import Image
 
-    from torchlight import scenes
-    from torchlight.direct import texel_irradiance
-    from torchlight.locate import locate
-    from torchlight.render import render_scene
+    from torchlight.scene import scenes
+    from torchlight.forward.direct import texel_irradiance
+    from torchlight.inverse.locate import locate
+    from torchlight.io.render import render_scene
     from torchlight.scene import Scene
-    from torchlight.targets import SimulatedTarget
+    from torchlight.intent.targets import SimulatedTarget
 
     built = scenes.get(args.scene)
     scene = Scene.from_mesh(built.mesh, device=_device(args.device))
@@ -374,7 +374,7 @@ def cmd_demo(args) -> None:
 
 
 def cmd_scene(args) -> None:
-    from torchlight import scenes
+    from torchlight.scene import scenes
 
     builtin = scenes.get(args.name)
     with output_dir(args.out) as tmp:
@@ -384,7 +384,7 @@ def cmd_scene(args) -> None:
 
 
 def cmd_scenes(args) -> None:
-    from torchlight import scenes
+    from torchlight.scene import scenes
 
     for name, make in scenes.BUILTINS.items():
         print(f"{name:8s} {(make.__doc__ or '').strip().splitlines()[0]}")

@@ -29,10 +29,10 @@ from dataclasses import asdict, dataclass, field
 
 import torch
 
-from torchlight.direct import irradiance, transfer
-from torchlight.extract import smooth_votes
-from torchlight.lights import Lights
-from torchlight.powers import nonnegative_least_squares
+from torchlight.forward.direct import irradiance, transfer
+from torchlight.inverse.extract import smooth_votes
+from torchlight.forward.lights import Lights
+from torchlight.inverse.powers import nonnegative_least_squares
 
 SMALL_REACH = 3.0   # reach above this: more light at some point than three standard lights can give it
 LARGE_FACTOR = 0.5  # power factor below this: the clusters' lights need under half the standard power
@@ -140,13 +140,13 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
     """One voting pass at ``power`` (the paper's single pass), read as in the module docstring.
 
     Args:
-        scene, target: as for :func:`torchlight.locate.locate`; power: the standard power to judge, W.
+        scene, target: as for :func:`torchlight.inverse.locate.locate`; power: the standard power to judge, W.
         density, seed, threshold, contour: of the voting pass.
 
     Returns:
         a :class:`Diagnosis` with the first-pass ``votes`` ``[H, W]`` and its clusters as ``lights``.
     """
-    from torchlight.locate import locate  # noqa: PLC0415  (locate is the heavier import)
+    from torchlight.inverse.locate import locate  # noqa: PLC0415  (locate is the heavier import)
 
     result = locate(scene, target, power, passes=1, refine=False, fit_power=False, density=density, seed=seed,
                     threshold=threshold, contour=contour, progress=progress)
@@ -195,7 +195,7 @@ VERDICT_COLOURS = {"fine": (90, 230, 90), "too small": (255, 90, 90), "too large
 def render_diagnosis(scene, diagnosis: Diagnosis, path: str, *, zoom: int = 2) -> None:
     """The voting pass's atlas (paper Fig. 4) with every cluster circled in its verdict's colour (green
     fine, red too small, blue too large; noise not drawn) and the reading written under it."""
-    from torchlight.render import render_votes  # noqa: PLC0415  (PIL only when drawing)
+    from torchlight.io.render import render_votes  # noqa: PLC0415  (PIL only when drawing)
 
     colours = [VERDICT_COLOURS[c.verdict] for c in diagnosis.clusters]
     counts = {v: sum(c.verdict == v for c in diagnosis.clusters) for v in VERDICT_COLOURS}

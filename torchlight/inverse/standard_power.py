@@ -7,7 +7,7 @@ no light at all the sweep divides it by 4). The sweep locates lights at P, P/2, 
 by its forward error: a power too large merges neighbouring lights and leaves light unexplained (large
 error); once the error stops falling, smaller powers only add passes (each light is then found as
 several dim ones, merged again). Lights fit their own powers
-(:mod:`torchlight.powers`), so every power near the right one gives the right lights; the chosen
+(:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights; the chosen
 standard power is the median fitted power of the best run, located once more if it differs.
 """
 from __future__ import annotations
@@ -17,8 +17,8 @@ import time
 from dataclasses import dataclass
 
 from torchlight.errors import TorchlightError
-from torchlight.locate import LocateParams, LocateResult, locate, sample_vote_points
-from torchlight.sampling import VotePoints
+from torchlight.inverse.locate import LocateParams, LocateResult, locate, sample_vote_points
+from torchlight.inverse.sampling import VotePoints
 
 
 @dataclass
@@ -47,7 +47,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     """Locates lights at decreasing standard powers and keeps the best (see the module docstring).
 
     Args:
-        scene, target, vote_points: as for :func:`torchlight.locate.locate`.
+        scene, target, vote_points: as for :func:`torchlight.inverse.locate.locate`.
         factor: each run's power is the last one's over this.
         improvement: a run improves when its forward error is below this times the best before it, less
             ``noise``.
@@ -57,7 +57,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             those the largest power wins (fewest lights, fastest), or the lights' median power.
         noise: forward error differences below this (relative RMSE) are noise: the forward model's own
             accuracy.
-        **options: fields of :class:`torchlight.locate.LocateParams` but ``power``.
+        **options: fields of :class:`torchlight.inverse.locate.LocateParams` but ``power``.
     """
     if "power" in options:
         raise TorchlightError("choose_power chooses the power: do not pass one")

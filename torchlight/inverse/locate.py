@@ -1,8 +1,8 @@
 """The inverse pipeline: where must standard lights go so the scene receives the target?
 
 1. Vote points (Poisson disc) carry the target E_s.
-2. Every vote point votes for the texels on its iso-irradiance contour (:mod:`torchlight.voting`).
-3. Peaks of the vote atlas are lights (:mod:`torchlight.extract`).
+2. Every vote point votes for the texels on its iso-irradiance contour (:mod:`torchlight.inverse.voting`).
+3. Peaks of the vote atlas are lights (:mod:`torchlight.inverse.extract`).
 4. Many lights (DESIGN.md §2.6): accept the strongest peak whose light is consistent with the residual
    target (it must not over-explain it), subtract its simulated light, re-fit earlier lights on local
    votes, vote again on the residual; stop when no peak is strong enough.
@@ -22,13 +22,13 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.direct import irradiance, light_sample_points, transfer, visibility
+from torchlight.forward.direct import irradiance, light_sample_points, transfer, visibility
 from torchlight.errors import TorchlightError
-from torchlight.extract import Peaks, find_peaks, merge_peaks, smooth_votes
-from torchlight.lights import DEFAULT_SIZE, Lights
-from torchlight.powers import nonnegative_least_squares
-from torchlight.sampling import VotePoints, sample_surface
-from torchlight.voting import VoteStats, cast_votes
+from torchlight.inverse.extract import Peaks, find_peaks, merge_peaks, smooth_votes
+from torchlight.forward.lights import DEFAULT_SIZE, Lights
+from torchlight.inverse.powers import nonnegative_least_squares
+from torchlight.inverse.sampling import VotePoints, sample_surface
+from torchlight.inverse.voting import VoteStats, cast_votes
 
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")  # the vote op's drawing modes (ops.CONTOURS less "cull")
 
@@ -125,7 +125,7 @@ class LocateResult:
         forward_error: relative RMSE of the found lights' simulation against the target at the vote points.
         vote_points: the vote points (with the target at each).
         power_choice: how the standard power was chosen when none was given (see
-            :func:`torchlight.standard_power.choose_power`), else None.
+            :func:`torchlight.inverse.standard_power.choose_power`), else None.
     """
 
     lights: Lights
@@ -394,7 +394,7 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
         scene: a :class:`torchlight.Scene` (add mid-air planes first for pendant lights).
         target: a :class:`torchlight.Target`.
         power: the standard light's power Φ (W); None chooses it
-            (:func:`torchlight.standard_power.choose_power`, reported in ``power_choice``).
+            (:func:`torchlight.inverse.standard_power.choose_power`, reported in ``power_choice``).
         progress: tqdm bars (default: on long work).
         vote_points: the vote points of an earlier run on the same scene and target (same density and
             seed), to skip sampling and the target lookup.
@@ -404,7 +404,7 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
         a :class:`LocateResult`.
     """
     if power is None:
-        from torchlight.standard_power import choose_power
+        from torchlight.inverse.standard_power import choose_power
 
         return choose_power(scene, target, progress=progress, **options).result
     params = LocateParams(power=power, **options)

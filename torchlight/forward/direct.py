@@ -6,7 +6,7 @@ A standard light of power Φ and normal n_c at c gives a receiver s with normal 
 
 The area form integrates this over the light's square (edge ``size``) with a Gauss–Legendre rule of
 ``samples_per_side²`` nodes, each node carrying its share of Φ; ``samples_per_side=1`` is the point form.
-Shadows come from :mod:`torchlight.visibility`; with a precomputed visibility mask the result is a plain
+Shadows come from :mod:`torchlight.forward.visibility`; with a precomputed visibility mask the result is a plain
 torch expression, so autograd gives gradients in light positions and powers (visibility held fixed).
 """
 from __future__ import annotations
@@ -18,9 +18,9 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
-from torchlight.lights import Lights
-from torchlight.planes import tangent_frame
-from torchlight.visibility import SURFACE_OFFSET, segments_visible
+from torchlight.forward.lights import Lights
+from torchlight.scene.planes import tangent_frame
+from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
 
 # Light squares are oriented by tangent_frame(normal, world z) whatever the scene's up axis, so the
 # sample points (and any visibility computed for them) depend on the lights alone.

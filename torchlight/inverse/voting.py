@@ -12,7 +12,7 @@ import torch
 from tqdm.auto import tqdm
 
 from torchlight.ops import contour_candidates
-from torchlight.visibility import SURFACE_OFFSET, segments_visible
+from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
 
 # Vote points per chunk: bounds the (vote, plane) pair and candidate lists in memory.
 CHUNK_VOTES = 4096

@@ -8,7 +8,7 @@ import numpy as np
 import torch
 
 from torchlight.ops import texel_coverage
-from torchlight.planes import Planes
+from torchlight.scene.planes import Planes
 
 
 @dataclass

@@ -152,7 +152,7 @@ class SampleTarget(Target):
         return cls(s["points"], s["normals"], s["irradiance"], **kwargs)
 
     def at(self, points, normals):
-        from torchlight.planes import tangent_frame
+        from torchlight.scene.planes import tangent_frame
 
         p, n = points.detach().float().cpu(), normals.detach().float().cpu()
         q = torch.cat([p, self.normal_weight * n], 1)
@@ -284,7 +284,7 @@ class SimulatedTarget(Target):
         self.scene, self.lights, self.samples_per_side = scene, lights, samples_per_side
 
     def at(self, points, normals):
-        from torchlight.direct import irradiance
+        from torchlight.forward.direct import irradiance
 
         return irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
                           samples_per_side=self.samples_per_side)

@@ -2,7 +2,7 @@
 
     B = ρ·(E_direct + E_indirect),   E_indirect(i) = ∫ B(hit) cos θ dω / π  over i's hemisphere
 
-Direct light is computed exactly at every atlas texel (:mod:`torchlight.direct`). The indirect part is
+Direct light is computed exactly at every atlas texel (:mod:`torchlight.forward.direct`). The indirect part is
 smooth, so it is gathered on **patches** of ``patch_texels × patch_texels`` texels (default 4 × 4,
 40 cm at 10 cm texels): every patch casts ``rays_per_patch`` cosine-weighted rays once, from
 stratified points on the patch into stratified directions (open3d raycasting), and keeps the patch
@@ -24,13 +24,13 @@ import open3d as o3d
 import torch
 from tqdm.auto import tqdm
 
-from torchlight.atlas import plane_bilinear
-from torchlight.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
+from torchlight.scene.atlas import plane_bilinear
+from torchlight.forward.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.planes import tangent_frame
-from torchlight.targets import Target
-from torchlight.visibility import SURFACE_OFFSET
+from torchlight.forward.lights import Lights
+from torchlight.scene.planes import tangent_frame
+from torchlight.intent.targets import Target
+from torchlight.forward.visibility import SURFACE_OFFSET
 
 
 @dataclass

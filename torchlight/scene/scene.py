@@ -5,10 +5,10 @@ import numpy as np
 import open3d as o3d
 import torch
 
-from torchlight.atlas import build_atlas
+from torchlight.scene.atlas import build_atlas
 from torchlight.errors import TorchlightError
-from torchlight.mesh import MeshData, load_mesh
-from torchlight.planes import Planes, group_faces, plane_frames, up_vector
+from torchlight.scene.mesh import MeshData, load_mesh
+from torchlight.scene.planes import Planes, group_faces, plane_frames, up_vector
 
 
 class Scene:

@@ -17,7 +17,7 @@ import numpy as np
 import trimesh
 
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
+from torchlight.forward.lights import Lights
 
 
 @dataclass

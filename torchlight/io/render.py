@@ -8,7 +8,7 @@ import open3d as o3d
 import torch
 from PIL import Image, ImageDraw, ImageFont
 
-from torchlight.atlas import plane_bilinear
+from torchlight.scene.atlas import plane_bilinear
 
 
 def turbo(x: np.ndarray) -> np.ndarray:
@@ -106,7 +106,7 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
 
     Args:
-        texel_values: ``[H, W]`` values on the atlas (as from :func:`torchlight.direct.texel_irradiance`),
+        texel_values: ``[H, W]`` values on the atlas (as from :func:`torchlight.forward.direct.texel_irradiance`),
             or None for plain grey geometry (no colour bar).
         path: where to write the PNG (None: only return the picture).
         lights: optional :class:`torchlight.Lights`, drawn as white dots.

@@ -2,7 +2,7 @@
 
 Radiance is the reference simulator of architectural lighting; torchlight's tests check its own forward
 model against it. A standard light becomes a ``light`` polygon of radiance L = Φ / (π·size²), the same
-square torchlight integrates (edges along :func:`torchlight.planes.tangent_frame` with world z),
+square torchlight integrates (edges along :func:`torchlight.scene.planes.tangent_frame` with world z),
 lifted 1 mm off its surface so the two polygons are not coplanar.
 """
 from __future__ import annotations
@@ -15,8 +15,8 @@ import numpy as np
 import torch
 
 from torchlight.errors import TorchlightError
-from torchlight.lights import Lights
-from torchlight.planes import tangent_frame
+from torchlight.forward.lights import Lights
+from torchlight.scene.planes import tangent_frame
 
 
 def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo: float = 0.5,

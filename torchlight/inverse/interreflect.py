@@ -9,7 +9,7 @@ lights stop moving.
 The first estimate needs no lights: the target holds the total irradiance E, so the surfaces'
 radiosity is B = ρ·E, and one gather of it gives the indirect light every surface receives (all
 bounces; a target of N bounces takes a short series more, see
-:func:`torchlight.radiosity.indirect_of_irradiance`).
+:func:`torchlight.forward.radiosity.indirect_of_irradiance`).
 """
 from __future__ import annotations
 
@@ -18,11 +18,11 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.locate import LocateParams, LocateResult, locate, sample_vote_points
-from torchlight.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
-from torchlight.standard_power import choose_power
-from torchlight.sampling import VotePoints
-from torchlight.targets import Target
+from torchlight.inverse.locate import LocateParams, LocateResult, locate, sample_vote_points
+from torchlight.forward.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
+from torchlight.inverse.standard_power import choose_power
+from torchlight.inverse.sampling import VotePoints
+from torchlight.intent.targets import Target
 
 
 class DirectPart(Target):
@@ -82,7 +82,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     """Locates lights for a target that includes interreflected light.
 
     Args:
-        scene, target, power: as for :func:`torchlight.locate.locate` (power None: chosen on the first
+        scene, target, power: as for :func:`torchlight.inverse.locate.locate` (power None: chosen on the first
             pass, then kept).
         albedo: surface reflectance in [0, 1), uniform or ``[F]`` per face.
         bounces: the interreflected bounces the target holds (and the forward simulations compute).
@@ -91,7 +91,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             that makes the forward error worse also stops it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
             (its noise goes straight into the direct target, so more than a forward solve uses).
-        **options: passed to :func:`torchlight.locate.locate`.
+        **options: passed to :func:`torchlight.inverse.locate.locate`.
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()

@@ -1,0 +1,1 @@
+"""The edges: pictures (``render``) and Radiance scene files (``radiance``)."""
