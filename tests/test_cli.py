@@ -117,7 +117,7 @@ def bad_inputs(tmp_path, room_files):
         ("wrong field", ["simulate", mesh, "--lights", wrong], "wrong.json: lights[0].normal = 'down'; expected a list"),
         ("bad --at", ["simulate", mesh, *L, "--at", bad_at], "at.csv: header lacks column(s) nz"),
         ("negative target", ["target", mesh, "--target", neg], "neg.csv: E is negative at index 0"),
-        ("NaN target", ["target", mesh, "--target", nan_csv], "nan.csv: E has a non-finite value at index 0"),
+        ("NaN target", ["target", mesh, "--target", nan_csv], "nan.csv: every sample is unpainted"),
         ("missing property", ["target", mesh, "--target", "vertex:lux"], "room.ply: no vertex property 'lux'"),
         ("bad albedo", ["simulate", mesh, *L, "--albedo", "1.5"], "expected a reflectance in [0, 1)"),
         ("unknown builtin", ["simulate", "builtin:castle"], "unknown built-in scene 'castle'"),
@@ -155,7 +155,7 @@ def test_locate_round_trip_through_files(room_files, tmp_path):
         out = tmp_path / f"loc-{len(os.listdir(tmp_path))}"
         result = run("locate", mesh, "--target", target, "--power", "100", "--out", out, "--quiet")
         assert result.returncode == 0, result.stderr
-        assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "votes.png"]
+        assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "report.json", "report.png", "votes.png"]
         data = json.loads((out / "lights.json").read_text())["lights"]
         assert len(data) == 2 and all({"votes", "plane", "midair"} <= set(d) for d in data)
         found = torch.tensor([d["position"] for d in data])

@@ -118,8 +118,10 @@ def test_unknown_power_round_trip(case):
     assert recall == 1 and precision == 1
     assert abs(choice.power / 100.0 - 1) <= 0.15
     assert choice.result.power_choice["power"] == choice.power
-    # The first run is one light carrying all the received flux; the sweep halves from there.
-    assert choice.sweep[0]["power"] == pytest.approx(choice.received)
+    # The first run is one light carrying all the received flux, clamped to what one light needs to reach
+    # 90 % of the lit points (to 1.25 times that); the sweep halves from there.
+    assert choice.sweep[0]["power"] == pytest.approx(choice.start)
+    assert choice.start == pytest.approx(min(max(choice.received, choice.reach), 1.25 * choice.reach))
 
 
 def test_choose_power_bad_input():

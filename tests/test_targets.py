@@ -137,7 +137,10 @@ def test_sample_lookup_respects_normals():
     ("x,y,z,nx,ny,E\n0,0,0,0,0,1\n", r"lacks column\(s\) nz"),
     ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,abc\n", r"line 2, column E = 'abc'; expected a number"),
     ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,-2\n", r"E is negative at index 0"),
-    ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,nan\n", r"E has a non-finite value at index 0"),
+    ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,nan\n", r"every sample is unpainted"),
+    ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,inf\n", r"E has a non-finite value at index 0"),
+    ("x,y,z,nx,ny,nz,E,E_min,E_max\n0,0,0,0,0,1,,300,200\n", r"the minimum 300 is above the maximum 200"),
+    ("x,y,z,nx,ny,nz,E,weight\n0,0,0,0,0,1,5,-1\n", r"weight at point 0 is -1"),
     ("x,y,z,nx,ny,nz,E\n0,0,0,0,0,0,1\n", r"sample 0 has a zero normal"),
     ("x,y,z,nx,ny,nz,E\n", r"no samples after the header"),
 ])

@@ -1,16 +1,18 @@
 """The ``torchlight`` command.
 
-    torchlight demo [--out DIR]              built-in office: simulate, locate, compare (the main job)
-    torchlight locate MESH --target TARGET --out DIR [--power W] [--texel M] [--density N] [--threshold T]
-                      [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S] [--device cpu|cuda] [--bounces N --albedo R|face:NAME]
-                      [--same-power]
+    torchlight demo [--out DIR]              the office painted (paint, locate, report), then a round trip
+    torchlight paint MESH --spec PAINT.json --out DIR   a paint spec on a mesh: samples.csv, painted.ply, target.png
+    torchlight locate MESH --target TARGET --out DIR [--power W] [--mount RULE ...] [--snap M] [--max-lights N]
+                      [--texel M] [--density N] [--threshold T] [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S]
+                      [--device cpu|cuda] [--bounces N --albedo R|face:NAME] [--same-power]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
     torchlight scenes                        list the built-in scenes
 
-``MESH`` may be ``builtin:NAME`` (``room``, ``office``, ``teaser``, ``floor``); its known lights are then
-used unless ``--lights`` is given. Bad input prints one line ``torchlight: error: ...`` and exits 2.
+``MESH`` may be ``builtin:NAME`` (``torchlight scenes`` lists them); its known lights are then used unless
+``--lights`` is given. ``TARGET`` and ``--spec`` take a paint spec ``.json`` or ``builtin:NAME`` (one of
+``torchlight.intent.examples.SPECS``). Bad input prints one line ``torchlight: error: ...`` and exits 2.
 """
 from __future__ import annotations
 
@@ -31,6 +33,8 @@ from torchlight.errors import TorchlightError
 
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
+TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property, NaN = unpainted), vertex:rgb "
+               "(colours, alpha 0 = unpainted), or samples .csv/.npz (E, optional E_min, E_max, weight; empty = unpainted)")
 
 
 @contextlib.contextmanager
@@ -194,40 +198,117 @@ def cmd_simulate(args) -> None:
     print(f"wrote {os.path.join(args.out, 'irradiance.ply')}, samples.csv, render.png")
 
 
+def write_intent_samples(path: str, scene, intent) -> None:
+    """The intent at the scene's covered texels as a samples file (unpainted: empty E)."""
+    from torchlight.intent.targets import write_samples_csv
+
+    _, centre, normal = scene.texel_points()
+    level = torch.where(intent.painted, intent.level, torch.full_like(intent.level, float("nan")))
+    exact = bool(torch.isnan(intent.lower).all() and torch.isnan(intent.upper).all() and (intent.weight <= 1).all()
+                 and ((intent.weight == 1) | ~intent.painted).all())
+    write_samples_csv(path, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy(),
+                      **({} if exact else {"lower": intent.lower.cpu().numpy(), "upper": intent.upper.cpu().numpy(),
+                                           "weight": intent.weight.cpu().numpy()}))
+
+
+def painted_atlas(scene, intent) -> torch.Tensor:
+    """``[H, W]`` the painted level of each covered texel (its bound where only bounds are painted), NaN
+    where unpainted and outside the covered texels."""
+    rc, _, _ = scene.texel_points()
+    out = torch.full(scene.atlas.size, float("nan"), device=rc.device)
+    out[rc[:, 0], rc[:, 1]] = torch.where(intent.painted, intent.reference, torch.full_like(intent.reference, float("nan"))).to(out)
+    return out
+
+
+def _print_painted(scene, intent, what: str) -> None:
+    area = scene.atlas.coverage[scene.atlas.mask] * scene.atlas.texel ** 2
+    painted = intent.painted.cpu()
+    levels = intent.level[painted & ~torch.isnan(intent.level)]
+    print(f"scene: {scene}")
+    print(f"{what}: {float(area[painted].sum()):.4g} m2 painted of {float(area.sum()):.4g} m2"
+          + (f"; levels {float(levels.min()):.4g} to {float(levels.max()):.4g}" if len(levels) else "")
+          + f"; {int((~torch.isnan(intent.lower[painted])).sum())} texels with a minimum, "
+            f"{int((~torch.isnan(intent.upper[painted])).sum())} with a maximum")
+
+
 def cmd_target(args) -> None:
     from torchlight.io.render import render_scene
+    from torchlight.intent.targets import load_target
     from torchlight.scene import Scene
-    from torchlight.intent.targets import load_target, write_samples_csv
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
-    values = target.at_texels(scene)
-    rc, centre, normal = scene.texel_points()
+    intent = target.intent_at_texels(scene)
     with output_dir(args.out) as tmp:
-        write_samples_csv(os.path.join(tmp, "samples.csv"), centre.cpu().numpy(), normal.cpu().numpy(),
-                          values[rc[:, 0], rc[:, 1]].cpu().numpy())
-        render_scene(scene, values, os.path.join(tmp, "target.png"), title=f"target {args.target}")
-    covered = values[scene.atlas.mask]
-    print(f"scene: {scene}")
-    print(f"target {args.target}: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} W/m2 "
-          f"over {int(scene.atlas.mask.sum())} texels")
+        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
+        render_scene(scene, painted_atlas(scene, intent), os.path.join(tmp, "target.png"),
+                     title=f"target {args.target} (grey: unpainted)")
+    _print_painted(scene, intent, f"target {args.target}")
     print(f"wrote {os.path.join(args.out, 'samples.csv')}, target.png")
 
 
+def cmd_paint(args) -> None:
+    from torchlight.forward.direct import vertex_samples
+    from torchlight.intent.targets import load_target
+    from torchlight.io.render import render_scene
+    from torchlight.scene import Scene
+    from torchlight.scene.mesh import write_ply
+
+    if not (args.spec.lower().endswith(".json") or args.spec.startswith("builtin:")):
+        raise TorchlightError(f"--spec {args.spec}: expected a paint spec .json or builtin:NAME")
+    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=_device(args.device))
+    spec = load_target(args.spec, scene)
+    intent = spec.intent_at_texels(scene)
+    # The PLY gets one vertex per (vertex, plane) so that each surface keeps its own paint at corners.
+    points, normals, plane, vertex, _ = vertex_samples(scene)
+    at_vertices = spec.intent_at(points, normals)
+    mesh = scene.mesh
+    # vertex_samples lists its (vertex, plane) pairs sorted by vertex · planes + plane: find each corner's.
+    codes = vertex * scene.num_mesh_planes + plane
+    corner = torch.from_numpy(mesh.faces) * scene.num_mesh_planes + scene.face_plane[:, None]
+    faces = torch.searchsorted(codes, corner.reshape(-1)).reshape(-1, 3).numpy()
+    nan_if_unpainted = lambda x: np.where(at_vertices.painted.numpy(), x.numpy(), np.nan)  # noqa: E731
+    with output_dir(args.out) as tmp:
+        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
+        write_ply(os.path.join(tmp, "painted.ply"), mesh.vertices[vertex.numpy()], faces,
+                  {"target": nan_if_unpainted(at_vertices.level), "target_min": nan_if_unpainted(at_vertices.lower),
+                   "target_max": nan_if_unpainted(at_vertices.upper),
+                   "painted": at_vertices.painted.float().numpy(), "weight": at_vertices.weight.numpy()})
+        render_scene(scene, painted_atlas(scene, intent), os.path.join(tmp, "target.png"),
+                     label=f"E ({'lx' if spec.units in ('lux', 'lx') else 'W/m2'})",
+                     title=f"paint spec {args.spec}: levels, or bounds where only bounds are painted (grey: unpainted)")
+    _print_painted(scene, intent, f"paint spec {args.spec}")
+    names = spec.region_names
+    regions = spec.regions_at_texels()
+    area = (scene.atlas.coverage[scene.atlas.mask] * scene.atlas.texel ** 2).cpu()
+    for k, rule in enumerate(spec.rules):
+        if not rule.unpainted:
+            print(f"  {names[k]}: {float(area[regions == k].sum()):.4g} m2")
+    print(f"wrote {os.path.join(args.out, 'samples.csv')}, painted.ply (vertex properties target, target_min, "
+          "target_max, painted, weight), target.png")
+
+
 def _locate_options(args) -> dict:
-    return dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
-                light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
-                fit_power=not args.same_power)
+    options = dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
+                   light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
+                   fit_power=not args.same_power, mounts=tuple(args.mount) if args.mount else None, snap=args.snap,
+                   min_gain=args.min_gain)
+    if args.max_lights is not None:
+        options["max_lights"] = args.max_lights
+    return options
 
 
-def _print_lights(lights, truth=None) -> None:
-    """One line per light; with ``truth``, each found light's nearest true light and the distance."""
+def _print_lights(lights, truth=None, unit: str = "W", gains=None) -> None:
+    """One line per light; with ``truth``, each found light's nearest true light and the distance; with
+    ``gains``, how much higher the painted error would be without it."""
     for k in range(len(lights)):
         p, n = lights.position[k].tolist(), lights.normal[k].tolist()
         line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
-                f"{n[2]:.2f}), {float(lights.power[k]):.4g} W, plane {int(lights.plane[k])}"
+                f"{n[2]:.2f}), {float(lights.power[k]):.4g} {unit}, plane {int(lights.plane[k])}"
                 f"{' (mid-air)' if bool(lights.midair[k]) else ''}, {float(lights.votes[k]):.0f} votes")
+        if gains is not None and gains[k] is not None:
+            line += f"; buys {100 * gains[k]:.1f} % of painted error"
         if truth is not None and len(truth):
             d = (truth.position - lights.position[k]).norm(dim=1)
             line += f"; nearest true light {int(d.argmin())} at {100 * float(d.min()):.1f} cm"
@@ -238,24 +319,72 @@ def _print_result(result) -> None:
     stats, t = result.stats, result.timings
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
-    stages = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "refinement"]
+    stages = ["sampling", "target lookup", "mount", "culling + contour raster", "visibility", "accumulation",
+              "extraction", "residual passes", "refinement", "completion", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
-    print(f"forward error at the vote points: {100 * result.forward_error:.2f} % relative RMSE")
+    print(f"painted-area error at the fit texels: {100 * result.forward_error:.2f} % relative RMSE")
 
 
-def _write_locate_outputs(folder: str, scene, result, outer=None) -> None:
-    from torchlight.io.render import render_votes
+def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None) -> None:
+    from torchlight.io.render import render_report, render_votes
 
     result.lights.to_json(os.path.join(folder, "lights.json"))
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
+    completion = result.completion
     summary = {"params": dataclasses.asdict(result.params), "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
+               "mount": list(result.mount.rules) if result.mount is not None else None,
+               "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
+                                                              if k != "stats"},
                "power_choice": outer.power_choice if outer is not None else result.power_choice}
     if outer is not None:
         summary["outer_passes"] = outer.passes
     with open(os.path.join(folder, "locate.json"), "w", encoding="utf-8") as f:
         json.dump(summary, f, indent=2)
+    if report is not None:
+        with open(os.path.join(folder, "report.json"), "w", encoding="utf-8") as f:
+            json.dump(report.as_dict(), f, indent=2)
+        render_report(scene, report, painted, achieved, os.path.join(folder, "report.png"), lights=result.lights)
+
+
+def locate_report(scene, target, result, simulation=None):
+    """The :class:`torchlight.intent.report.Report` of a locate result at every covered texel (the
+    lights' direct light, or ``simulation`` with interreflections), with the painted and achieved atlases."""
+    from torchlight.forward.direct import irradiance
+    from torchlight.intent.report import make_report
+
+    rc, centre, normal = scene.texel_points()
+    intent = target.intent_at_texels(scene)
+    surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
+    intent = intent.with_weight(torch.where(surface, intent.weight, torch.zeros_like(intent.weight)))
+    lights = result.lights
+    if simulation is not None:
+        model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]]
+    elif len(lights):
+        model = irradiance(centre, normal, lights, scene=scene, progress=False)
+    else:
+        model = torch.zeros(len(rc), device=centre.device)
+    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
+    gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
+    report = make_report(intent, model, area, lights, region=regions,
+                         names=getattr(target, "region_names", None), units=getattr(target, "units", "W/m2"), gains=gains)
+    achieved = torch.zeros(scene.atlas.size, device=centre.device)
+    achieved[rc[:, 0], rc[:, 1]] = model.to(achieved)
+    return report, painted_atlas(scene, intent), achieved
+
+
+def _print_completion(result) -> None:
+    c = result.completion
+    if c is None:
+        return
+    if c.added or c.pruned:
+        print(f"the voting passes left the painted error at {100 * c.error_before:.1f} %: added {len(c.added)} light(s) "
+              f"where light was missing, pruned {len(c.pruned)} that bought too little, now {100 * c.error_after:.1f} %")
+    else:
+        print(f"the voting passes left the painted error at {100 * c.error_before:.1f} %; no further light lowers it "
+              f"by {100 * result.params.min_gain:g} percentage points or more")
 
 
 def cmd_locate(args) -> None:
@@ -280,25 +409,32 @@ def cmd_locate(args) -> None:
     else:
         result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
         choice = result.power_choice
+    report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
     with output_dir(args.out) as tmp:
-        _write_locate_outputs(tmp, scene, result, outer)
+        _write_locate_outputs(tmp, scene, result, outer, report, painted, achieved)
+    unit = report.power_unit
     print(f"scene: {scene}")
+    print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
+          f"{int(result.mount.planes.sum())} planes)")
     if choice is not None:
-        print(f"standard power: {choice['power']:.4g} W, chosen (no --power): the target's surfaces receive "
-              f"{choice['received_flux']:.4g} W; forward error at each power tried:")
+        print(f"standard power: {choice['power']:.4g} {unit}, chosen (no --power): the painted surfaces ask for "
+              f"{choice['received_flux']:.4g} {unit}; forward error at each power tried (painted-area relative RMSE):")
         for run in choice["sweep"]:
-            print(f"  {run['power']:.4g} W: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
+            print(f"  {run['power']:.4g} {unit}: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
+    _print_completion(result)
     power = result.params.power
     how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
-    print(f"found {len(result.lights)} light(s), standard power {power:.4g} W, {how}:")
-    _print_lights(result.lights)
+    print(f"found {len(result.lights)} light(s), standard power {power:.4g} {unit}, {how}:")
+    _print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights])
     _print_result(result)
     if outer is not None:
         for p in outer.passes:
             before = "-" if p["error_before"] is None else f"{100 * p['error_before']:.2f} %"
             print(f"outer pass {p['pass']}: {p['lights']} lights, forward error with interreflections "
                   f"{before} before, {100 * p['error_after']:.2f} % after")
-    print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json")
+    for line in report.summary():
+        print(line)
+    print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json, report.json, report.png")
 
 
 def cmd_diagnose(args) -> None:
@@ -329,26 +465,55 @@ def cmd_diagnose(args) -> None:
 
 
 def cmd_demo(args) -> None:
+    """The painted use case first (a built-in paint spec on the office: paint, locate, report), then the
+    round trip (the office's known lights simulated, located again, compared)."""
     from PIL import Image
 
-    from torchlight.scene import scenes
     from torchlight.forward.direct import texel_irradiance
+    from torchlight.intent.examples import SPECS
+    from torchlight.intent.targets import SimulatedTarget, load_target
     from torchlight.inverse.locate import locate
     from torchlight.io.render import render_scene
-    from torchlight.scene import Scene
-    from torchlight.intent.targets import SimulatedTarget
+    from torchlight.scene import Scene, scenes
 
     built = scenes.get(args.scene)
-    scene = Scene.from_mesh(built.mesh, device=_device(args.device))
-    truth = built.lights
-    print(f"demo: {built.description}")
-    target = SimulatedTarget(scene, truth)
-    result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **_locate_options(args))
-    found = result.lights
-    print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} W each):")
-    _print_lights(found, truth)
-    _print_result(result)
+    options = _locate_options(args)
     with output_dir(args.out) as tmp:
+        # 1. What a designer brings: paint, no power, no tuning.
+        own = [name for name, spec in SPECS.items() if spec["scene"] == args.scene]
+        spec_name = args.spec or (own[0] if own else None)
+        if spec_name not in SPECS or SPECS[spec_name]["scene"] != args.scene:
+            raise TorchlightError(f"--spec {spec_name!r}: the built-in paint specs of scene {args.scene!r} are "
+                                  f"{', '.join(own) or 'none'}")
+        scene = Scene.from_mesh(built.mesh, device=_device(args.device))
+        add_midair(scene, [SPECS[spec_name]["midair"]] if "midair" in SPECS[spec_name] else [])
+        spec = load_target(f"builtin:{spec_name}", scene)
+        print(f"demo 1, a painted intent: builtin:{spec_name} on {built.description}: {SPECS[spec_name]['description']}")
+        painted_dir = os.path.join(tmp, "painted")
+        os.makedirs(painted_dir)
+        intent = spec.intent_at_texels(scene)
+        write_intent_samples(os.path.join(painted_dir, "samples.csv"), scene, intent)
+        render_scene(scene, painted_atlas(scene, intent), os.path.join(painted_dir, "target.png"), label="E (lx)",
+                     title=f"builtin:{spec_name}: the painted intent (grey: unpainted)")
+        result = locate(scene, spec, None, progress=not args.quiet, **options)
+        report, painted, achieved = locate_report(scene, spec, result)
+        _write_locate_outputs(painted_dir, scene, result, None, report, painted, achieved)
+        _print_completion(result)
+        print(f"found {len(result.lights)} light(s) in {result.timings['total']:.1f} s (mount: {result.mount.describe()}):")
+        _print_lights(result.lights, unit=report.power_unit, gains=[light["buys"] for light in report.lights])
+        for line in report.summary():
+            print(line)
+
+        # 2. The paper's ground-truth test: known lights, simulated, located again.
+        scene = Scene.from_mesh(built.mesh, device=_device(args.device))
+        truth = built.lights
+        print(f"\ndemo 2, a round trip: {built.description}, its known lights simulated and located again")
+        target = SimulatedTarget(scene, truth)
+        result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **options)
+        found = result.lights
+        print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} W each):")
+        _print_lights(found, truth)
+        _print_result(result)
         E_target = target.at_texels(scene)
         E_found = texel_irradiance(scene, found)
         vmax = float(E_target[scene.atlas.mask].quantile(0.995))
@@ -370,7 +535,8 @@ def cmd_demo(args) -> None:
         grid.resize((cell_w, cell_h), Image.LANCZOS).save(os.path.join(tmp, "demo.png"))
         _write_locate_outputs(tmp, scene, result)
     print(f"re-simulated found lights vs target at all texels: {100 * rel:.2f} % relative RMSE")
-    print(f"wrote {args.out}/demo.png (target, votes, found lights, their simulation), votes.png, lights.json")
+    print(f"wrote {args.out}/painted/ (target.png, report.png, report.json, lights.json, votes.png, samples.csv) and "
+          f"{args.out}/demo.png (the round trip: target, found lights, their simulation), votes.png, lights.json")
 
 
 def cmd_scene(args) -> None:
@@ -413,7 +579,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     tgt = sub.add_parser("target", help="look a target up on the atlas: samples.csv and target.png")
     tgt.add_argument("mesh", help="mesh file or builtin:NAME")
-    tgt.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
+    tgt.add_argument("--target", required=True, help=TARGET_HELP)
     tgt.add_argument("--out", required=True, help="output folder")
     tgt.add_argument("--albedo", default="0.7",
                      help="reflectance in (0, 1), or face:NAME, converting painted colours to irradiance (0.7)")
@@ -421,6 +587,15 @@ def build_parser() -> argparse.ArgumentParser:
     tgt.add_argument("--up", choices=["x", "y", "z"], default="z")
     tgt.add_argument("--device", default="cpu")
     tgt.set_defaults(func=cmd_target)
+
+    pnt = sub.add_parser("paint", help="apply a paint spec to a mesh: samples.csv, painted.ply, target.png")
+    pnt.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
+    pnt.add_argument("--spec", required=True, help="paint spec .json (see torchlight.intent.paint) or builtin:NAME")
+    pnt.add_argument("--out", required=True, help="output folder")
+    pnt.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
+    pnt.add_argument("--up", choices=["x", "y", "z"], default="z")
+    pnt.add_argument("--device", default="cpu")
+    pnt.set_defaults(func=cmd_paint)
 
     scn = sub.add_parser("scene", help="write a built-in scene as PLY + lights.json")
     scn.add_argument("name", help="room, office, dining, teaser or floor")
@@ -444,12 +619,21 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--no-refine", action="store_true", help="skip the joint least-squares refinement")
         cmd.add_argument("--same-power", action="store_true",
                          help="all lights keep the standard power (default: each light's power is fitted)")
+        cmd.add_argument("--mount", action="append", metavar="RULE",
+                         help="where lights may go (repeatable): ceiling, walls[:MIN_HEIGHT], plane:N, part:NAME, midair, "
+                              "any (default: ceiling, walls from 1.8 m and the mid-air planes)")
+        cmd.add_argument("--snap", type=_positive(float), default=None, metavar="M",
+                         help="put the lights in the middle of the cells of a ceiling module of M metres (e.g. 0.6)")
+        cmd.add_argument("--max-lights", type=_positive(int), default=None, metavar="N", help="at most N lights (64)")
+        cmd.add_argument("--min-gain", type=float, default=0.002,
+                         help="a light is added or kept only if it lowers the painted-area relative RMSE by at least "
+                              "this much (0.002: a fifth of a percentage point, the forward model's own accuracy)")
         cmd.add_argument("--device", default="cpu", help="cpu or cuda")
         cmd.add_argument("--quiet", action="store_true", help="no progress bars")
 
     loc = sub.add_parser("locate", help="find standard lights that produce a target: lights.json, votes.png")
     loc.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
-    loc.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
+    loc.add_argument("--target", required=True, help=TARGET_HELP)
     loc.add_argument("--out", required=True, help="output folder")
     loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     loc.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
@@ -467,7 +651,7 @@ def build_parser() -> argparse.ArgumentParser:
     dia = sub.add_parser("diagnose", help="is a standard power too small, too large or fine? the paper's reading of "
                                           "the vote pattern (Fig. 4): diagnosis.png, diagnosis.json")
     dia.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
-    dia.add_argument("--target", required=True, help="vertex:NAME (PLY property), vertex:rgb (colours), or samples .csv/.npz")
+    dia.add_argument("--target", required=True, help=TARGET_HELP)
     dia.add_argument("--power", type=_positive(float), required=True, help="the standard light power to judge, W")
     dia.add_argument("--out", required=True, help="output folder")
     dia.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
@@ -483,9 +667,11 @@ def build_parser() -> argparse.ArgumentParser:
     dia.add_argument("--quiet", action="store_true", help="no progress bars")
     dia.set_defaults(func=cmd_diagnose)
 
-    demo = sub.add_parser("demo", help="built-in office: simulate known lights, locate them, compare")
+    demo = sub.add_parser("demo", help="the built-in office painted (paint, locate, report), then a round trip of "
+                                       "its known lights")
     demo.add_argument("--out", default="demo", help="output folder (demo)")
     demo.add_argument("--scene", default="office", help="built-in scene (office)")
+    demo.add_argument("--spec", default=None, help="built-in paint spec for the painted part (the scene's own, or office)")
     locate_arguments(demo, with_power=False)
     demo.set_defaults(func=cmd_demo)
 

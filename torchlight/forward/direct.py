@@ -154,6 +154,35 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
     return e if per_light else e.sum(-1)
 
 
+def paired_visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *,
+                      samples_per_side: int = 16) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """For ``P`` receiver-light pairs (``points[p]``, normals ``[P, 3]``, light ``p`` of ``lights``): the
+    light's quadrature nodes ``[P, K, 3]``, their weights ``[K]`` and which nodes the receiver sees
+    ``[P, K]`` bool (False also where no light can arrive), on ``samples_per_side²`` nodes per light."""
+    samples, weights = light_sample_points(lights, samples_per_side)  # [P, K, 3]
+    samples, normal = samples.detach(), lights.normal.detach()
+    visible = torch.zeros(samples.shape[:2], dtype=torch.bool, device=points.device)
+    step = max(1, CHUNK_PAIRS // max(1, samples.shape[1]))
+    for a in range(0, len(points), step):
+        b = min(len(points), a + step)
+        p, n = points[a:b].detach(), normals[a:b].detach()
+        lit = torch.nonzero(transfer(samples[a:b] - p[:, None], n[:, None], normal[a:b, None]) > 0)
+        if len(lit):
+            start = p[lit[:, 0]] + SURFACE_OFFSET * n[lit[:, 0]]
+            end = samples[a:b][lit[:, 0], lit[:, 1]] + SURFACE_OFFSET * normal[a:b][lit[:, 0]]
+            visible[a + lit[:, 0], lit[:, 1]] = segments_visible(scene.raycaster, start, end)
+    return samples, weights, visible
+
+
+def paired_irradiance(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *,
+                      samples_per_side: int = 16) -> torch.Tensor:
+    """``[P]`` irradiance at ``points[p]`` (normals ``[P, 3]``) from light ``p`` of ``lights`` alone (``P``
+    of each: a list of receiver-light pairs), with shadows, on ``samples_per_side²`` nodes per light."""
+    samples, weights, visible = paired_visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
+    e = transfer(samples - points[:, None], normals[:, None], lights.normal[:, None]) * weights * visible
+    return e.sum(1) * lights.power
+
+
 def texel_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
     """Direct irradiance at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
     rc, centre, normal = scene.texel_points()

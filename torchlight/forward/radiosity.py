@@ -29,6 +29,7 @@ from torchlight.forward.direct import irradiance, per_vertex, texel_irradiance, 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.scene.planes import tangent_frame
+from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
 from torchlight.forward.visibility import SURFACE_OFFSET
 
@@ -250,6 +251,13 @@ class Simulation(Target):
         if scene is not self.scene:
             raise TorchlightError("Simulation.at_texels: give the scene that was simulated")
         return self.irradiance
+
+    def intent_at_texels(self, scene, index=None):
+        """The simulation as an exact intent at the covered texels (order of ``scene.texel_points()``)."""
+        rc, _, _ = scene.texel_points()
+        if index is not None:
+            rc = rc[index]
+        return Intent.exact(self.at_texels(scene)[rc[:, 0], rc[:, 1]])
 
     def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light

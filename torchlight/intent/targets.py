@@ -1,8 +1,15 @@
-"""Target irradiance: what the designer wants on the surfaces, looked up anywhere on them.
+"""Targets: what the designer wants on the surfaces, looked up anywhere on them as an :class:`Intent`.
 
-Sources: a per-vertex float property of a PLY (``vertex:NAME``), vertex colours (painted brightness,
-converted by the albedo: E = B / ρ), a samples file (CSV ``x,y,z,nx,ny,nz,E`` or NPZ with ``points``,
-``normals``, ``irradiance``), or a forward simulation of known lights.
+Sources: a per-vertex float property of a PLY (``vertex:NAME``, NaN = unpainted, with optional
+``NAME_min`` / ``NAME_max`` / ``NAME_weight`` / ``painted`` companions), vertex colours (painted
+brightness, converted by the albedo: E = B / ρ; alpha 0 = unpainted), a samples file (CSV
+``x,y,z,nx,ny,nz,E[,E_min,E_max,weight]`` with empty or NaN cells for "not given", or NPZ with
+``points``, ``normals``, ``irradiance`` [, ``irradiance_min``, ``irradiance_max``, ``weight``]), a
+paint spec (:mod:`torchlight.intent.paint`), or a forward simulation of known lights (painted
+everywhere, exactly).
+
+Lookups never carry a level into unpainted points: a point is painted only where the samples (or
+vertices) nearest to it are, and its values come from painted ones alone.
 """
 from __future__ import annotations
 
@@ -14,42 +21,81 @@ import open3d as o3d
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.intent.intent import Intent, check_intent
 
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
+BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
 
 
 class Target:
-    """Target irradiance E (W/m²) on the scene's surfaces."""
+    """What is wanted on the scene's surfaces. Subclasses give :meth:`intent_at` (or just :meth:`at`
+    for a target painted everywhere with exact levels)."""
+
+    def intent_at(self, points: torch.Tensor, normals: torch.Tensor) -> Intent:
+        """The intent at surface points ``[N, 3]`` with unit normals ``[N, 3]``."""
+        return Intent.exact(self.at(points, normals))
 
     def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
-        """Target at surface points ``[N, 3]`` with unit normals ``[N, 3]``: ``[N]``."""
-        raise NotImplementedError
+        """Irradiance asked at surface points ``[N, 3]`` with normals ``[N, 3]``: ``[N]`` W/m², each
+        point's vote level (:attr:`Intent.vote_level`: 0 where nothing or only darkness is asked)."""
+        return self.intent_at(points, normals).vote_level
+
+    def intent_at_texels(self, scene, index: torch.Tensor | None = None) -> Intent:
+        """The intent at the covered atlas texels, in the order of ``scene.texel_points()`` (those
+        selected by ``index [N]`` if given)."""
+        _, centre, normal = scene.texel_points()
+        if index is not None:
+            centre, normal = centre[index], normal[index]
+        return self.intent_at(centre, normal).to(centre.device)
 
     def at_texels(self, scene) -> torch.Tensor:
-        """Target at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
-        rc, centre, normal = scene.texel_points()
+        """:meth:`at` at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
+        rc, centre, _ = scene.texel_points()
         out = torch.zeros(scene.atlas.size, device=centre.device)
-        out[rc[:, 0], rc[:, 1]] = self.at(centre, normal).to(out)
+        out[rc[:, 0], rc[:, 1]] = self.intent_at_texels(scene).vote_level.to(out)
         return out
 
 
-def _check_values(values: np.ndarray, where: str, field: str) -> np.ndarray:
-    bad = ~np.isfinite(values)
+def _check_values(values: np.ndarray, where: str, field: str, *, unpainted: bool = False) -> np.ndarray:
+    """Irradiance values read from ``where``: finite and >= 0; with ``unpainted`` NaN is allowed
+    (the point is not painted)."""
+    bad = np.isinf(values) if unpainted else ~np.isfinite(values)
     if bad.any():
+        expected = "finite irradiance >= 0, or NaN for unpainted" if unpainted else "finite irradiance >= 0"
         raise TorchlightError(f"{where}: {field} has a non-finite value at index {int(np.argmax(bad))} "
-                              f"({int(bad.sum())} in all); expected finite irradiance >= 0")
-    if (values < 0).any():
-        k = int(np.argmax(values < 0))
+                              f"({int(bad.sum())} in all); expected {expected}")
+    negative = values < 0  # NaN compares False
+    if negative.any():
+        k = int(np.argmax(negative))
         raise TorchlightError(f"{where}: {field} is negative at index {k} ({values[k]:g}); expected irradiance >= 0")
     return values
 
 
+def _intent_arrays(level, lower, upper, weight, where: str, names=("E", "E_min", "E_max")) -> dict[str, np.ndarray]:
+    """Validated ``level, lower, upper, weight`` arrays (NaN = not given; weight NaN = 1); ``names`` name
+    the first three in messages."""
+    n = len(level)
+    lower = np.full(n, np.nan) if lower is None else np.asarray(lower, dtype=np.float64)
+    upper = np.full(n, np.nan) if upper is None else np.asarray(upper, dtype=np.float64)
+    weight = np.ones(n) if weight is None else np.where(np.isnan(weight), 1.0, np.asarray(weight, dtype=np.float64))
+    for name, values in zip(names, (level, lower, upper)):
+        _check_values(values, where, name, unpainted=True)
+    intent = check_intent(Intent(*(torch.from_numpy(np.asarray(a, dtype=np.float64)) for a in (level, lower, upper, weight))),
+                          where)
+    return {"level": intent.level.numpy(), "lower": intent.lower.numpy(), "upper": intent.upper.numpy(),
+            "weight": intent.weight.numpy()}
+
+
 # -- samples files ----------------------------------------------------------------------------------------
 def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, np.ndarray]:
-    """Reads a CSV with header ``x,y,z,nx,ny,nz[,E]`` (any column order, extra columns ignored).
+    """Reads a CSV with header ``x,y,z,nx,ny,nz`` and, for a target, ``E`` and/or ``E_min``, ``E_max``
+    (optionally ``weight``), in any column order; extra columns are ignored. An empty or ``nan`` cell in
+    ``E``, ``E_min``, ``E_max`` means "not given" (a sample with none of them is unpainted), in
+    ``weight`` it means 1.
 
     Returns:
-        ``points [N, 3]``, ``normals [N, 3]`` (normalised) and, when present, ``irradiance [N]``.
+        ``points [N, 3]``, ``normals [N, 3]`` (normalised) and, with a target, ``irradiance [N]``
+        (NaN where not given), ``irradiance_min``, ``irradiance_max``, ``weight`` ``[N]``.
     """
     if not os.path.isfile(path):
         raise TorchlightError(f"{path}: samples file not found")
@@ -61,30 +107,40 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
     if not rows:
         raise TorchlightError(f"{path}: empty file; expected a header {','.join(SAMPLE_COLUMNS)}")
     header = [h.strip() for h in rows[0]]
-    need = SAMPLE_COLUMNS if require_irradiance else SAMPLE_COLUMNS[:6]
-    missing = [c for c in need if c not in header]
+    missing = [c for c in SAMPLE_COLUMNS[:6] if c not in header]
+    if require_irradiance and not any(c in header for c in ("E", "E_min", "E_max")):
+        missing.append("E")
     if missing:
+        need = SAMPLE_COLUMNS if require_irradiance else SAMPLE_COLUMNS[:6]
         raise TorchlightError(f"{path}: header lacks column(s) {', '.join(missing)}; expected "
                               f"{','.join(need)} (got {','.join(header)})")
-    columns = [c for c in SAMPLE_COLUMNS if c in header]
+    columns = [c for c in SAMPLE_COLUMNS + BOUND_COLUMNS if c in header]
+    optional = set(SAMPLE_COLUMNS[6:] + BOUND_COLUMNS)  # may be empty: not given
     index = [header.index(c) for c in columns]
     data = np.empty((len(rows) - 1, len(columns)))
     for line, row in enumerate(rows[1:], start=2):
         for k, (name, col) in enumerate(zip(columns, index)):
+            text = row[col].strip() if col < len(row) else None
+            if text == "" and name in optional:
+                data[line - 2, k] = np.nan
+                continue
             try:
-                data[line - 2, k] = float(row[col])
-            except (IndexError, ValueError):
-                value = row[col] if col < len(row) else "<missing>"
+                data[line - 2, k] = float(text)
+            except (TypeError, ValueError):
+                value = text if text is not None else "<missing>"
                 raise TorchlightError(f"{path}: line {line}, column {name} = {value!r}; expected a number") from None
     if len(data) == 0:
         raise TorchlightError(f"{path}: no samples after the header")
+    column = {name: data[:, k] for k, name in enumerate(columns)}
     out = {"points": data[:, 0:3], "normals": data[:, 3:6]}
-    if "E" in columns:
-        out["irradiance"] = data[:, 6]
-    return _validate_samples(out, path, "E")
+    if require_irradiance:
+        nan = np.full(len(data), np.nan)
+        out.update(irradiance=column.get("E", nan), irradiance_min=column.get("E_min", nan),
+                   irradiance_max=column.get("E_max", nan), weight=column.get("weight", np.ones(len(data))))
+    return _validate_samples(out, path)
 
 
-def _validate_samples(samples: dict[str, np.ndarray], where: str, irradiance_field: str) -> dict[str, np.ndarray]:
+def _validate_samples(samples: dict[str, np.ndarray], where: str) -> dict[str, np.ndarray]:
     points, normals = samples["points"], samples["normals"]
     if not np.isfinite(points).all():
         raise TorchlightError(f"{where}: sample {int(np.argmax(~np.isfinite(points).all(1)))} has a non-finite position")
@@ -95,12 +151,21 @@ def _validate_samples(samples: dict[str, np.ndarray], where: str, irradiance_fie
         raise TorchlightError(f"{where}: sample {int(np.argmax(length < 1e-9))} has a zero normal; expected a direction")
     samples["normals"] = normals / length[:, None]
     if "irradiance" in samples:
-        _check_values(samples["irradiance"], where, irradiance_field)
+        checked = _intent_arrays(samples["irradiance"], samples.get("irradiance_min"), samples.get("irradiance_max"),
+                                 samples.get("weight"), where)
+        samples.update(irradiance=checked["level"], irradiance_min=checked["lower"], irradiance_max=checked["upper"],
+                       weight=checked["weight"])
     return samples
 
 
+NPZ_ARRAYS = {"points": "[N, 3]", "normals": "[N, 3]", "irradiance": "[N]"}
+NPZ_OPTIONAL = ("irradiance_min", "irradiance_max", "weight")  # [N] each, NaN = not given
+
+
 def read_samples(path: str) -> dict[str, np.ndarray]:
-    """Reads a samples file: CSV (``x,y,z,nx,ny,nz,E``) or NPZ (``points``, ``normals``, ``irradiance``)."""
+    """Reads a samples file: CSV (``x,y,z,nx,ny,nz,E[,E_min,E_max,weight]``) or NPZ (``points``,
+    ``normals``, ``irradiance`` [, ``irradiance_min``, ``irradiance_max``, ``weight``]); NaN or empty =
+    not given."""
     if path.lower().endswith(".npz"):
         if not os.path.isfile(path):
             raise TorchlightError(f"{path}: samples file not found")
@@ -109,25 +174,40 @@ def read_samples(path: str) -> dict[str, np.ndarray]:
                 arrays = {k: np.asarray(npz[k], dtype=np.float64) for k in npz.files}
         except Exception as error:  # numpy raises several kinds for a bad archive
             raise TorchlightError(f"{path}: could not be read as NPZ ({error})") from None
-        for key, shape in (("points", "[N, 3]"), ("normals", "[N, 3]"), ("irradiance", "[N]")):
+        for key, shape in NPZ_ARRAYS.items():
             if key not in arrays:
                 raise TorchlightError(f"{path}: missing array '{key}' {shape}; has {sorted(arrays)}")
         n = len(arrays["points"])
         if arrays["points"].shape != (n, 3) or arrays["normals"].shape != (n, 3) or arrays["irradiance"].shape != (n,):
             raise TorchlightError(f"{path}: expected points [N, 3], normals [N, 3], irradiance [N]; got "
                                   f"{arrays['points'].shape}, {arrays['normals'].shape}, {arrays['irradiance'].shape}")
+        for key in NPZ_OPTIONAL:
+            if key in arrays and arrays[key].shape != (n,):
+                raise TorchlightError(f"{path}: expected {key} [N] with N = {n}; got {arrays[key].shape}")
         if n == 0:
             raise TorchlightError(f"{path}: no samples")
-        return _validate_samples({k: arrays[k] for k in ("points", "normals", "irradiance")}, path, "irradiance")
+        return _validate_samples({k: arrays[k] for k in (*NPZ_ARRAYS, *NPZ_OPTIONAL) if k in arrays}, path)
     if path.lower().endswith(".csv"):
         return read_points_csv(path)
     raise TorchlightError(f"{path}: unknown samples format; expected .csv or .npz")
 
 
-def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradiance: np.ndarray) -> None:
-    """Writes ``x,y,z,nx,ny,nz,E`` rows (the samples format :func:`read_samples` reads)."""
-    table = np.concatenate([points, normals, irradiance[:, None]], axis=1)
-    np.savetxt(path, table, delimiter=",", header=",".join(SAMPLE_COLUMNS), comments="", fmt="%.7g")
+def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradiance: np.ndarray, *,
+                      lower: np.ndarray | None = None, upper: np.ndarray | None = None,
+                      weight: np.ndarray | None = None) -> None:
+    """Writes ``x,y,z,nx,ny,nz,E`` rows (the samples format :func:`read_samples` reads), with ``E_min``,
+    ``E_max``, ``weight`` columns where given; NaN is written as an empty cell (not given)."""
+    names = list(SAMPLE_COLUMNS)
+    columns = [points, normals, np.asarray(irradiance, dtype=np.float64)[:, None]]
+    for name, values in (("E_min", lower), ("E_max", upper), ("weight", weight)):
+        if values is not None:
+            names.append(name)
+            columns.append(np.asarray(values, dtype=np.float64)[:, None])
+    table = np.concatenate(columns, axis=1)
+    with open(path, "w", encoding="utf-8", newline="") as f:
+        f.write(",".join(names) + "\n")
+        for row in table:
+            f.write(",".join("" if np.isnan(x) else f"{x:.7g}" for x in row) + "\n")
 
 
 class SampleTarget(Target):
@@ -135,23 +215,45 @@ class SampleTarget(Target):
     search on position and ``normal_weight``·normal): a weighted least-squares plane in the query's
     tangent plane (moving least squares of degree 1, exact for linear fields, so a coarse grid of samples
     does not turn into flat spots), kept within the neighbours' range; inverse distance weighting where
-    the neighbours do not span the plane."""
+    the neighbours do not span the plane.
 
-    def __init__(self, points, normals, irradiance, *, neighbours: int = 4, normal_weight: float = 1.0):
-        self.points = torch.as_tensor(points, dtype=torch.float32)
-        self.normals = torch.as_tensor(normals, dtype=torch.float32)
-        self.irradiance = torch.as_tensor(irradiance, dtype=torch.float32)
+    A query is painted where most of its neighbours (by inverse distance) are; its level and bounds then
+    come from the painted neighbours that have them, never from unpainted ones.
+
+    Args:
+        points, normals: ``[M, 3]`` samples; irradiance: ``[M]`` level (NaN = none);
+        lower, upper, weight: ``[M]`` minimum, maximum (NaN = none), weight (default 1).
+    """
+
+    def __init__(self, points, normals, irradiance, *, lower=None, upper=None, weight=None, neighbours: int = 4,
+                 normal_weight: float = 1.0):
+        self.points = torch.as_tensor(np.asarray(points), dtype=torch.float32)
+        self.normals = torch.as_tensor(np.asarray(normals), dtype=torch.float32)
+        nan = torch.full((len(self.points),), float("nan"))
+        as_field = lambda x, default: default.clone() if x is None else torch.as_tensor(np.asarray(x), dtype=torch.float32)  # noqa: E731
+        self.intent = Intent(as_field(irradiance, nan), as_field(lower, nan), as_field(upper, nan),
+                             as_field(weight, torch.ones_like(nan)))
         self.neighbours, self.normal_weight = min(neighbours, len(self.points)), normal_weight
         features = torch.cat([self.points, normal_weight * self.normals], 1).numpy()
         self._index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.ascontiguousarray(features)))
         self._index.knn_index()
 
+    @property
+    def irradiance(self) -> torch.Tensor:
+        """``[M]`` the samples' levels (NaN where none)."""
+        return self.intent.level
+
     @classmethod
     def from_file(cls, path: str, **kwargs) -> "SampleTarget":
         s = read_samples(path)
-        return cls(s["points"], s["normals"], s["irradiance"], **kwargs)
+        target = cls(s["points"], s["normals"], s["irradiance"], lower=s.get("irradiance_min"),
+                     upper=s.get("irradiance_max"), weight=s.get("weight"), **kwargs)
+        if not bool(target.intent.painted.any()):
+            raise TorchlightError(f"{path}: every sample is unpainted (E, E_min and E_max empty or NaN, or weight 0): "
+                                  "nothing to light")
+        return target
 
-    def at(self, points, normals):
+    def intent_at(self, points, normals):
         from torchlight.scene.planes import tangent_frame
 
         p, n = points.detach().float().cpu(), normals.detach().float().cpu()
@@ -159,63 +261,116 @@ class SampleTarget(Target):
         idx, d2 = self._index.knn_search(o3d.core.Tensor(np.ascontiguousarray(q.numpy())), self.neighbours)
         idx, d2 = torch.from_numpy(idx.numpy().astype(np.int64)), torch.from_numpy(d2.numpy())
         agree = (self.normals[idx] * n[:, None]).sum(-1) > 0.5
-        values = self.irradiance[idx]  # [N, K]
+        agree[~agree.any(1), 0] = True  # no neighbour faces the same way: the nearest one speaks
         weight = agree / (d2 + 1e-6)
-        nearest_only = weight.sum(1) == 0
-        weight[nearest_only, 0] = 1.0
-        idw = (weight * values).sum(1) / weight.sum(1)
-        # Degree-1 moving least squares: value ≈ a + b·x + c·y in the query's tangent plane, a at the query.
+        painted_near = self.intent.painted[idx]  # [N, K]
+        painted = (weight * painted_near).sum(1) > 0.5 * weight.sum(1)
         u, v = tangent_frame(n, torch.tensor([0.0, 0.0, 1.0]))
         offset = (self.points[idx] - p[:, None]).double()
         basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),
                              (offset * v[:, None].double()).sum(-1)], -1)  # [N, K, 3]
-        # Weights for the fit stay finite at a sample (1/d² would make its neighbours count for nothing).
-        typical = ((d2 * agree).sum(1) / agree.sum(1).clamp_min(1)).double()
-        w = agree / (d2.double() + typical[:, None] + 1e-12)
-        normal_matrix = torch.einsum("nk,nki,nkj->nij", w, basis, basis)
-        rhs = torch.einsum("nk,nki,nk->ni", w, basis, values.double())
-        scale = normal_matrix[:, 0, 0].clamp_min(1e-30)
-        # Spanning the plane: the neighbours' weighted spread in both directions is not degenerate.
-        spread = torch.linalg.det(normal_matrix[:, 1:, 1:] * scale[:, None, None] - normal_matrix[:, 1:, :1]
-                                  * normal_matrix[:, :1, 1:]) / scale.pow(4)
-        reach = (d2.double() * agree).amax(1).clamp_min(1e-12)
-        ok = (agree.sum(1) >= 3) & (spread > 1e-3 * reach.pow(2))
-        safe = normal_matrix + 1e-9 * torch.eye(3, dtype=torch.float64) * scale[:, None, None]
-        fitted, info = torch.linalg.solve_ex(safe, rhs[..., None])
-        fitted = fitted[:, 0, 0]
-        ok = ok & (info == 0) & torch.isfinite(fitted)
-        low = torch.where(agree, values, torch.full_like(values, float("inf"))).amin(1).double()
-        high = torch.where(agree, values, torch.full_like(values, -float("inf"))).amax(1).double()
-        fitted = torch.minimum(torch.maximum(fitted.nan_to_num(0.0), low), high)
-        value = torch.where(ok, fitted.float(), idw)
-        return value.to(points.device)
+
+        def interpolate(field: torch.Tensor) -> torch.Tensor:
+            values = field[idx]  # [N, K]
+            usable = agree & painted_near & ~torch.isnan(values)
+            return _moving_least_squares(values, usable, weight, d2, basis)
+
+        nan = torch.full((len(p),), float("nan"))
+        level, lower, upper = (torch.where(painted, interpolate(f), nan) for f in
+                               (self.intent.level, self.intent.lower, self.intent.upper))
+        w_painted = weight * painted_near
+        sample_weight = (w_painted * self.intent.weight[idx]).sum(1) / w_painted.sum(1).clamp_min(1e-30)
+        intent = Intent(level, lower, upper, torch.where(painted, sample_weight, torch.zeros_like(sample_weight)))
+        return intent.to(points.device)
+
+
+def _moving_least_squares(values, usable, idw_weight, d2, basis) -> torch.Tensor:
+    """Degree-1 moving least squares of ``values [N, K]`` over the ``usable [N, K]`` neighbours (offsets
+    ``basis [N, K, 3]`` = 1, x, y in the query's tangent plane), clamped to their range; inverse distance
+    (``idw_weight``) where they do not span the plane; NaN where none is usable."""
+    values = torch.where(usable, values, torch.zeros_like(values))
+    w_idw = idw_weight * usable
+    idw = (w_idw * values).sum(1) / w_idw.sum(1).clamp_min(1e-30)
+    # Weights for the fit stay finite at a sample (1/d² would make its neighbours count for nothing).
+    typical = ((d2 * usable).sum(1) / usable.sum(1).clamp_min(1)).double()
+    w = usable / (d2.double() + typical[:, None] + 1e-12)
+    normal_matrix = torch.einsum("nk,nki,nkj->nij", w, basis, basis)
+    rhs = torch.einsum("nk,nki,nk->ni", w, basis, values.double())
+    scale = normal_matrix[:, 0, 0].clamp_min(1e-30)
+    # Spanning the plane: the neighbours' weighted spread in both directions is not degenerate.
+    spread = torch.linalg.det(normal_matrix[:, 1:, 1:] * scale[:, None, None] - normal_matrix[:, 1:, :1]
+                              * normal_matrix[:, :1, 1:]) / scale.pow(4)
+    reach = (d2.double() * usable).amax(1).clamp_min(1e-12)
+    ok = (usable.sum(1) >= 3) & (spread > 1e-3 * reach.pow(2))
+    safe = normal_matrix + 1e-9 * torch.eye(3, dtype=torch.float64) * scale[:, None, None]
+    fitted, info = torch.linalg.solve_ex(safe, rhs[..., None])
+    fitted = fitted[:, 0, 0]
+    ok = ok & (info == 0) & torch.isfinite(fitted)
+    low = torch.where(usable, values, torch.full_like(values, float("inf"))).amin(1).double()
+    high = torch.where(usable, values, torch.full_like(values, -float("inf"))).amax(1).double()
+    fitted = torch.minimum(torch.maximum(fitted.nan_to_num(0.0), low), high)
+    value = torch.where(ok, fitted.float(), idw)
+    return torch.where(usable.any(1), value, torch.full_like(value, float("nan")))
 
 
 # -- vertex values ----------------------------------------------------------------------------------------
 class VertexTarget(Target):
-    """Target given per mesh vertex, interpolated barycentrically at the closest point of the mesh."""
+    """Target given per mesh vertex, interpolated barycentrically at the closest point of the mesh.
 
-    def __init__(self, scene, values):
-        values = np.asarray(values, dtype=np.float64)
-        if values.shape != (len(scene.mesh.vertices),):
-            raise TorchlightError(f"vertex target: expected {len(scene.mesh.vertices)} values (one per vertex), "
-                                  f"got shape {values.shape}")
+    A point is painted where the corner of its face nearest to it (largest barycentric weight) is; its
+    values interpolate the face's corners that have them (NaN corners left out).
+
+    Args:
+        scene: the :class:`Scene` whose mesh the values belong to.
+        values: ``[V]`` level per vertex (NaN = unpainted); lower, upper, weight: ``[V]`` or None.
+    """
+
+    def __init__(self, scene, values, *, lower=None, upper=None, weight=None, where: str | None = None,
+                 names=("vertex values", "vertex minimums", "vertex maximums")):
+        count = len(scene.mesh.vertices)
+        where = where or scene.mesh.source
+        fields = {}
+        for name, array in (("values", values), ("lower", lower), ("upper", upper), ("weight", weight)):
+            if array is None:
+                continue
+            array = np.asarray(array, dtype=np.float64)
+            if array.shape != (count,):
+                raise TorchlightError(f"vertex target: expected {count} {name} (one per vertex), got shape {array.shape}")
+            fields[name] = array
+        checked = _intent_arrays(fields["values"], fields.get("lower"), fields.get("upper"), fields.get("weight"), where,
+                                 names)
         self.scene = scene
-        self.values = torch.from_numpy(_check_values(values, scene.mesh.source, "vertex values")).float()
+        self.intent = Intent(*(torch.from_numpy(checked[k]).float() for k in ("level", "lower", "upper", "weight")))
         self._faces = torch.from_numpy(scene.mesh.faces)
+
+    @property
+    def values(self) -> torch.Tensor:
+        """``[V]`` the vertices' levels (NaN where none)."""
+        return self.intent.level
 
     @classmethod
     def from_property(cls, scene, name: str) -> "VertexTarget":
-        """Per-vertex float property ``name`` of the scene's PLY."""
-        props = scene.mesh.vertex_properties
+        """Per-vertex float property ``name`` of the scene's PLY (NaN = unpainted), with the companions
+        ``name_min``, ``name_max``, ``name_weight`` (or ``weight``) and ``painted`` (0 = unpainted) where
+        the file has them."""
+        props, source = scene.mesh.vertex_properties, scene.mesh.source
         if name not in props:
-            have = ", ".join(sorted(k for k in props if k != "rgb")) or "none"
-            raise TorchlightError(f"{scene.mesh.source}: no vertex property {name!r} (vertex properties: {have})")
-        return cls(scene, _check_values(props[name], scene.mesh.source, f"vertex property {name!r}"))
+            have = ", ".join(sorted(k for k in props if k not in ("rgb", "alpha"))) or "none"
+            raise TorchlightError(f"{source}: no vertex property {name!r} (vertex properties: {have})")
+        weight = props.get(f"{name}_weight", props.get("weight"))
+        if "painted" in props:
+            weight = np.where(props["painted"] > 0, 1.0 if weight is None else weight, 0.0)
+        target = cls(scene, props[name], lower=props.get(f"{name}_min"), upper=props.get(f"{name}_max"), weight=weight,
+                     where=source, names=tuple(f"vertex property {n!r}" for n in (name, f"{name}_min", f"{name}_max")))
+        if not bool(target.intent.painted.any()):
+            raise TorchlightError(f"{source}: vertex property {name!r} paints no vertex (all NaN or unpainted): "
+                                  "nothing to light")
+        return target
 
     @classmethod
     def from_colors(cls, scene, *, albedo=0.7, scale: float = 1.0, srgb: bool = True) -> "VertexTarget":
-        """Painted brightness from vertex colours: luminance (Rec. 709) × ``scale`` / ``albedo``.
+        """Painted brightness from vertex colours: luminance (Rec. 709) × ``scale`` / ``albedo``; a vertex
+        whose colour has alpha 0 is unpainted.
 
         Args:
             albedo: surface reflectance ρ in (0, 1), or ``[F]`` per kept face (a vertex takes the
@@ -238,7 +393,13 @@ class VertexTarget(Target):
         if srgb:
             rgb = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
         luminance = rgb @ np.array([0.2126, 0.7152, 0.0722])
-        return cls(scene, scale * luminance / vertex_albedo)
+        level = scale * luminance / vertex_albedo
+        alpha = mesh.vertex_properties.get("alpha")
+        if alpha is not None:
+            level = np.where(alpha > 0, level, np.nan)
+            if np.isnan(level).all():
+                raise TorchlightError(f"{mesh.source}: every vertex colour has alpha 0 (unpainted): nothing to light")
+        return cls(scene, level, where=mesh.source, names=("vertex colours", "", ""))
 
     def _closest(self, points, raycaster=None, face_ids=None):
         """Closest mesh point: face index ``[N]`` and barycentric (u, v) ``[N, 2]``."""
@@ -249,31 +410,64 @@ class VertexTarget(Target):
             face = face_ids[face]
         return face, torch.from_numpy(hit["primitive_uvs"].numpy())
 
-    def _interpolate(self, face, uv):
-        corner = self.values[self._faces[face]]  # [N, 3]
-        return (1 - uv[:, 0] - uv[:, 1]) * corner[:, 0] + uv[:, 0] * corner[:, 1] + uv[:, 1] * corner[:, 2]
+    def _interpolate(self, face, uv) -> Intent:
+        corners = self._faces[face]  # [N, 3]
+        bary = torch.stack([1 - uv[:, 0] - uv[:, 1], uv[:, 0], uv[:, 1]], 1)  # [N, 3]
+        nearest = corners.gather(1, bary.argmax(1, keepdim=True))[:, 0]
+        painted = self.intent.painted[nearest]
 
-    def at(self, points, normals):
+        def interpolate(field):
+            values = field[corners]
+            usable = ~torch.isnan(values) & self.intent.painted[corners]
+            w = bary * usable
+            value = (w * values.nan_to_num(0.0)).sum(1) / w.sum(1).clamp_min(1e-30)
+            return torch.where(painted & usable.any(1), value, torch.full_like(value, float("nan")))
+
+        weight = torch.where(painted, interpolate(self.intent.weight), torch.zeros(len(face)))
+        return Intent(interpolate(self.intent.level), interpolate(self.intent.lower), interpolate(self.intent.upper),
+                      weight.nan_to_num(0.0))
+
+    def intent_at(self, points, normals):
         face, uv = self._closest(points)
         return self._interpolate(face, uv).to(points.device)
 
-    def at_texels(self, scene):
-        rc, centre, _ = scene.texel_points()
-        centre = centre.cpu()
-        face, uv = self._closest(centre)
-        plane = scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu()
-        # A texel centre on an edge where another plane meets this one (a wall standing on the floor)
-        # may snap to the other plane: look those up among the faces of their own plane only.
-        for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
-            redo = (plane == p) & (scene.face_plane[face] != plane)
-            ids = torch.nonzero(scene.face_plane == p)[:, 0]
-            own = o3d.t.geometry.RaycastingScene()
-            own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
-                              o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
-            face[redo], uv[redo] = self._closest(centre[redo], own, ids)
-        out = torch.zeros(scene.atlas.size)
-        out[rc[:, 0].cpu(), rc[:, 1].cpu()] = self._interpolate(face, uv)
-        return out.to(scene.device)
+    def intent_at_texels(self, scene, index=None):
+        face, uv = texel_faces(scene)
+        if index is not None:
+            face, uv = face[index.cpu()], uv[index.cpu()]
+        return self._interpolate(face, uv).to(scene.device)
+
+
+def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
+    """The mesh face under each covered texel centre (order of ``scene.texel_points()``) and the
+    barycentric (u, v) of the centre on it: ``[N]`` int64, ``[N, 2]``. A centre on an edge where
+    another plane meets this one (a wall standing on the floor) is looked up among its own plane's
+    faces only. Cached on the scene."""
+    cached = getattr(scene, "_texel_faces", None)
+    if cached is not None:
+        return cached
+    rc, centre, _ = scene.texel_points()
+    centre = centre.cpu()
+
+    def closest(points, raycaster, ids=None):
+        q = o3d.core.Tensor(np.ascontiguousarray(points.float().numpy()))
+        hit = raycaster.compute_closest_points(q)
+        face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
+        return (face if ids is None else ids[face]), torch.from_numpy(hit["primitive_uvs"].numpy())
+
+    face, uv = closest(centre, scene.raycaster)
+    plane = scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu()
+    for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
+        redo = (plane == p) & (scene.face_plane[face] != plane)
+        ids = torch.nonzero(scene.face_plane == p)[:, 0]
+        if len(ids) == 0:  # a mid-air plane: no face of its own (its texels are no surface)
+            continue
+        own = o3d.t.geometry.RaycastingScene()
+        own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
+                          o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
+        face[redo], uv[redo] = closest(centre[redo], own, ids)
+    scene._texel_faces = (face, uv)
+    return face, uv
 
 
 # -- simulated --------------------------------------------------------------------------------------------
@@ -292,7 +486,17 @@ class SimulatedTarget(Target):
 
 def load_target(spec: str, scene, *, albedo=0.7) -> Target:
     """Target from a command-line spec: ``vertex:NAME`` (PLY property; ``vertex:rgb`` for vertex colours,
-    converted by ``albedo``, uniform or ``[F]`` per kept face) or a samples file path (``.csv`` / ``.npz``)."""
+    converted by ``albedo``, uniform or ``[F]`` per kept face), a paint spec (``.json``, or
+    ``builtin:NAME`` for one of :data:`torchlight.intent.examples.SPECS`) or a samples file path
+    (``.csv`` / ``.npz``)."""
+    if spec.lower().endswith(".json") or spec.startswith("builtin:"):
+        from torchlight.intent.paint import PaintSpec  # noqa: PLC0415  (paint builds on this module)
+
+        if spec.startswith("builtin:"):
+            from torchlight.intent.examples import builtin_spec  # noqa: PLC0415
+
+            return PaintSpec(scene, builtin_spec(spec[len("builtin:"):]), where=spec)
+        return PaintSpec.from_file(scene, spec)
     if spec.startswith("vertex:"):
         name = spec[len("vertex:"):]
         if not name:

@@ -82,11 +82,12 @@ class Diagnosis:
 
 
 def reach_ratio(scene, position: torch.Tensor, normal: torch.Tensor, own_plane: torch.Tensor, target: torch.Tensor,
-                power: float, chunk: int = 2048) -> torch.Tensor:
+                power: float, chunk: int = 2048, allowed: torch.Tensor | None = None) -> torch.Tensor:
     """``q = E_s / E_reach(s)``: ``[S]``, the target over the most a standard light on any other plane
     (in front of the point, within the plane's rectangle, visibility ignored) can give the point.
 
-    Args: ``position, normal [S, 3]``, ``own_plane [S]``, ``target [S]`` W/m², ``power`` W.
+    Args: ``position, normal [S, 3]``, ``own_plane [S]``, ``target [S]`` W/m², ``power`` W;
+    ``allowed [P]`` bool: only these planes hold lights (a mount).
     """
     planes = scene.planes
     origin, u, v, n_c = (t.double() for t in (planes.origin, planes.u, planes.v, planes.normal))
@@ -107,6 +108,8 @@ def reach_ratio(scene, position: torch.Tensor, normal: torch.Tensor, own_plane: 
         c = origin[None] + qu[..., None] * u[None] + qv[..., None] * v[None]
         e = power * transfer(c - s[:, None], n_s[:, None], n_c[None])
         e = torch.where(h > 1e-6, e, torch.zeros_like(e))
+        if allowed is not None:
+            e = e * allowed.to(e)
         e[torch.arange(s.shape[0]), own_plane[a:a + chunk]] = 0.0
         out.append(target[a:a + chunk].double() / e.max(1).values.clamp_min(1e-300))
     return torch.cat(out).float() if out else target.new_zeros(0)
@@ -148,7 +151,7 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
     """
     from torchlight.inverse.locate import locate  # noqa: PLC0415  (locate is the heavier import)
 
-    result = locate(scene, target, power, passes=1, refine=False, fit_power=False, density=density, seed=seed,
+    result = locate(scene, target, power, passes=1, refine=False, fit_power=False, density=density, seed=seed, mounts=("any",),
                     threshold=threshold, contour=contour, progress=progress)
     points = result.vote_points
     lit = points.irradiance > result.params.unlit_floor * points.irradiance.max()

@@ -18,11 +18,12 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.inverse.locate import LocateParams, LocateResult, locate, sample_vote_points
 from torchlight.forward.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
-from torchlight.inverse.standard_power import choose_power
-from torchlight.inverse.sampling import VotePoints
+from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
+from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, prepare
+from torchlight.inverse.sampling import VotePoints
+from torchlight.inverse.standard_power import choose_power
 
 
 class DirectPart(Target):
@@ -31,18 +32,25 @@ class DirectPart(Target):
     def __init__(self, target: Target, simulation: Simulation | None):
         self.target, self.simulation = target, simulation
 
-    def at(self, points, normals):
-        return self.of_total(self.target.at(points, normals), points)
+    def intent_at(self, points, normals):
+        return self.of_total(self.target.intent_at(points, normals), points)
 
-    def of_total(self, values: torch.Tensor, points: torch.Tensor) -> torch.Tensor:
-        """The direct part ``[N]`` of the target ``values`` already looked up at ``points [N, 3]``."""
+    def of_total(self, intent: Intent, points: torch.Tensor) -> Intent:
+        """The direct part of ``intent`` already looked up at ``points [N, 3]``: its levels and bounds less
+        the indirect light there (at least 0)."""
         if self.simulation is None:
-            return values
-        return (values - self.simulation.indirect_at_surface(points).to(values)).clamp_min(0)
+            return intent
+        indirect = self.simulation.indirect_at_surface(points).to(intent.level)
+        less = lambda x: (x - indirect).clamp_min(0)  # noqa: E731  (NaN stays NaN: not given)
+        return replace(intent, level=less(intent.level), lower=less(intent.lower), upper=less(intent.upper))
 
-    def vote_points(self, points: VotePoints) -> VotePoints:
+    def points(self, points: VotePoints) -> VotePoints:
         """``points`` (carrying the full target) carrying the direct part instead."""
-        return replace(points, irradiance=self.of_total(points.irradiance, points.position))
+        return points.with_intent(self.of_total(points.intent, points.position))
+
+    def problem(self, problem: Problem) -> Problem:
+        """``problem`` (its points carrying the full target) with the direct part instead."""
+        return replace(problem, votes=self.points(problem.votes), fit=self.points(problem.fit))
 
 
 @dataclass
@@ -69,11 +77,11 @@ class InterreflectedResult:
         return self.result.lights
 
 
-def forward_error(simulation: Simulation, result: LocateResult) -> float:
-    """Relative RMSE of ``simulation`` (with interreflections) against the target at the vote points."""
-    pts = result.vote_points
-    model = simulation.at(pts.position, pts.normal)
-    return float((model - pts.irradiance).norm() / pts.irradiance.norm().clamp_min(1e-30))
+def forward_error(simulation: Simulation, points: VotePoints) -> float:
+    """The intent's relative error of ``simulation`` (with interreflections) at ``points`` (carrying the
+    full target)."""
+    model = simulation.at(points.position, points.normal)
+    return points.intent.relative_error(model, points.area)
 
 
 def locate_interreflected(scene, target: Target, power: float | None = None, *, albedo=0.7, bounces: int = 8, outer_passes: int = 4,
@@ -100,20 +108,20 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
                                         rays_per_patch=estimate_rays)
     # Every pass votes from the same points (same density and seed): look the full target up once.
     defaults = LocateParams(power=1.0, **options)
-    points = sample_vote_points(scene, target, defaults.density, defaults.seed)
+    full = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
+                   fit_points=defaults.fit_points)
     previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
-        direct = DirectPart(target, simulation)
+        direct = DirectPart(target, simulation).problem(full)
         if power is None:
-            choice = choose_power(scene, direct, progress=progress, vote_points=direct.vote_points(points), **options)
+            choice = choose_power(scene, target, progress=progress, problem=direct, **options)
             power, inner, power_choice = choice.power, choice.result, choice.as_dict()
         else:
-            inner = locate(scene, direct, power, progress=progress, vote_points=direct.vote_points(points), **options)
+            inner = locate(scene, target, power, progress=progress, problem=direct, **options)
         # Score against the full target, not its direct part.
-        inner.vote_points.irradiance = points.irradiance
-        before = forward_error(simulation, inner) if len(simulation.lights) else None
+        before = forward_error(simulation, full.fit) if len(simulation.lights) else None
         simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False)
-        after = forward_error(simulation, inner)
+        after = forward_error(simulation, full.fit)
         moved = None
         if previous is not None and len(previous) == len(inner.lights) and len(previous):
             moved = float(torch.cdist(inner.lights.position, previous).min(1).values.max())

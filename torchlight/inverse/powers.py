@@ -10,9 +10,11 @@ import numpy as np
 import torch
 
 
-def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper: float | None = None) -> torch.Tensor:
-    """``α [L] >= 0`` minimising ``||columns @ α - target||`` (``columns [S, L]``, ``target [S]``), and with
-    ``upper`` at most that: those the fit puts above it are held there and the rest fitted again.
+def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper: float | None = None,
+                              cost: float = 0.0) -> torch.Tensor:
+    """``α [L] >= 0`` minimising ``||columns @ α - target||² + cost · Σ α`` (``columns [S, L]``, ``target
+    [S]``), and with ``upper`` at most that: those the fit puts above it are held there and the rest
+    fitted again.
 
     Lawson–Hanson active set on the normal equations (L is small: the lights), float64.
     """
@@ -22,7 +24,7 @@ def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper
     held = np.zeros(C.shape[1], dtype=bool)
     while True:
         free = ~held
-        x[free] = _lawson_hanson(C[:, free], t - C[:, held] @ x[held])
+        x[free] = _lawson_hanson(C[:, free], t - C[:, held] @ x[held], cost)
         over = free & (x > upper) if upper is not None else np.zeros_like(held)
         if not over.any():
             break
@@ -31,8 +33,8 @@ def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper
     return torch.as_tensor(x, dtype=columns.dtype, device=columns.device)
 
 
-def _lawson_hanson(C: np.ndarray, t: np.ndarray) -> np.ndarray:
-    gram, rhs = C.T @ C, C.T @ t
+def _lawson_hanson(C: np.ndarray, t: np.ndarray, cost: float = 0.0) -> np.ndarray:
+    gram, rhs = C.T @ C, C.T @ t - 0.5 * cost  # the cost's gradient is constant: it shifts the right side
     count = len(rhs)
     x = np.zeros(count)
     passive = np.zeros(count, dtype=bool)
@@ -55,3 +57,42 @@ def _lawson_hanson(C: np.ndarray, t: np.ndarray) -> np.ndarray:
             x = x + step * (z - x)
             passive &= x > tolerance
     return x
+
+
+def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: float | None = None,
+                  cost: float = 0.0, rounds: int = 8) -> torch.Tensor:
+    """``α [L] >= 0`` minimising the area-weighted penalty of ``intent`` (levels squared, bounds as
+    squared hinges) at the model ``columns @ α`` (``columns [S, L]`` each light at the standard power,
+    ``area [S]`` m² per point), plus ``cost · Σ α`` (energy, see :func:`power_cost`), each at most
+    ``upper``.
+
+    The penalty is a weighted square near any model (:meth:`Intent.linearised`), so this alternates
+    that square's non-negative least squares with re-linearising, until no bound changes side. For an
+    intent painted exactly everywhere it is one weighted NNLS.
+    """
+    area = torch.as_tensor(area, dtype=torch.float64, device=columns.device).expand(columns.shape[0])
+    model = torch.zeros(columns.shape[0], dtype=columns.dtype, device=columns.device)
+    alpha = torch.zeros(columns.shape[1], dtype=columns.dtype, device=columns.device)
+    active = None
+    for _ in range(rounds):
+        goal, omega = intent.linearised(model)
+        if active is not None and torch.equal(omega > 0, active):
+            break  # the same bounds bind as in the last round: its solution is the answer
+        active = omega > 0
+        w = (omega.double() * area).sqrt()
+        alpha = nonnegative_least_squares(columns.double() * w[:, None], goal.double() * w, upper, cost).to(columns.dtype)
+        model = columns @ alpha
+    return alpha
+
+
+def power_cost(intent, area: torch.Tensor, weight: float, model: torch.Tensor) -> float:
+    """The price of a watt in the area-weighted penalty (W²/m⁴·m² per W): emitting as much as the painted
+    surfaces ask for (their flux, Σ area·weight·reference) costs ``weight`` times the penalty left at
+    ``model [N]`` (at most what no light at all leaves). Among setups that meet the intent alike, the one that wastes less light wins (a
+    ceiling light for a floor rather than a wall light grazing it); where the intent is met (a target
+    made by known lights) light costs next to nothing and powers come out unbiased."""
+    area = torch.as_tensor(area, dtype=torch.float64, device=intent.level.device).expand(len(intent))
+    left = float((area * intent.penalty(model)).sum())
+    left = min(left, float((area * intent.weight * intent.reference.pow(2)).sum()))
+    flux = float((area * intent.weight * intent.reference).sum())
+    return weight * left / max(flux, 1e-30)

@@ -1,7 +1,9 @@
-"""Vote points: Poisson-disc samples over the scene's surfaces, independent of the tessellation."""
+"""Points that carry the intent: Poisson-disc vote points over the scene's surfaces, independent of the
+tessellation, and the painted texels the fit is judged on."""
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -9,6 +11,7 @@ import open3d as o3d
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.intent.intent import Intent
 
 # Disc radius r = DISC_CONSTANT / sqrt(density): with OVERSAMPLE candidates per wanted point, dart
 # elimination then keeps about `density` points per m² (measured in tests/test_sampling.py).
@@ -18,26 +21,50 @@ OVERSAMPLE = 4
 
 @dataclass
 class VotePoints:
-    """``S`` vote points on mesh planes.
+    """``S`` surface points on mesh planes with the intent at each: vote points, or the texels a fit
+    is judged on.
 
     Attributes:
         position, normal: ``[S, 3]`` metres, unit normals (their face's).
         plane: ``[S]`` int64 plane of each point.
-        irradiance: ``[S]`` target E_s at each point (W/m²).
-        area: m² of surface each point stands for (total area / S).
+        intent: the :class:`Intent` at the points (a ``[S]`` tensor of irradiance is taken as an intent
+            painted exactly, as in 0.1).
+        area: ``[S]`` m² of surface each point stands for (or one number for all).
     """
 
     position: torch.Tensor
     normal: torch.Tensor
     plane: torch.Tensor
-    irradiance: torch.Tensor
-    area: float
+    intent: Intent
+    area: torch.Tensor
+
+    def __post_init__(self):
+        if torch.is_tensor(self.intent):
+            self.intent = Intent.exact(self.intent)
+        if not torch.is_tensor(self.area) or self.area.dim() == 0:
+            self.area = torch.full((len(self.position),), float(self.area), device=self.position.device)
 
     def __len__(self) -> int:
         return self.position.shape[0]
 
+    @property
+    def irradiance(self) -> torch.Tensor:
+        """``[S]`` E_s each point votes for (W/m²): :attr:`Intent.vote_level`."""
+        return self.intent.vote_level
+
     def subset(self, keep: torch.Tensor) -> "VotePoints":
-        return VotePoints(self.position[keep], self.normal[keep], self.plane[keep], self.irradiance[keep], self.area)
+        return VotePoints(self.position[keep], self.normal[keep], self.plane[keep], self.intent.subset(keep),
+                          self.area[keep])
+
+    def with_intent(self, intent: Intent) -> "VotePoints":
+        return VotePoints(self.position, self.normal, self.plane, intent, self.area)
+
+    def with_area(self, area: torch.Tensor) -> "VotePoints":
+        return VotePoints(self.position, self.normal, self.plane, self.intent, area)
+
+    def painted(self) -> "VotePoints":
+        """The points that count (painted: unpainted ones neither vote nor are judged)."""
+        return self.subset(self.intent.painted)
 
 
 def _area_uniform(scene, count: int, generator: torch.Generator):
@@ -110,19 +137,82 @@ def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
     return points.to(device), normals.to(device), plane.to(device), total_area / len(points)
 
 
-def vote_points(scene, target, *, density: float = 20.0, seed: int = 0) -> VotePoints:
-    """Poisson-disc vote points over all mesh planes, with the target looked up at each (unlit points
-    included: they vote for nothing but still tell the pipeline where no light may shine).
+def vote_points(scene, target, *, density: float = 20.0, seed: int = 0, timings: dict | None = None) -> VotePoints:
+    """Poisson-disc vote points over all mesh planes, with the intent looked up at each (unlit points
+    included: they vote for nothing but still tell the pipeline where no light may shine; unpainted
+    ones too, with weight 0: :meth:`VotePoints.painted` drops them).
 
     Args:
         scene: the :class:`torchlight.Scene` (mid-air planes carry no target and get no points).
         target: a :class:`torchlight.Target`.
         density: vote points per m² (the paper's default is 20).
         seed: makes the points deterministic.
+        timings: stage seconds (``sampling``, ``target lookup``) go in here.
     """
+    timings = {} if timings is None else timings
+    t = time.perf_counter()
     points, normals, plane, area = sample_surface(scene, density=density, seed=seed)
-    irradiance = target.at(points, normals).float().to(points.device)
-    return VotePoints(points, normals, plane, irradiance, area)
+    timings["sampling"] = time.perf_counter() - t
+    t = time.perf_counter()
+    intent = target.intent_at(points, normals).to(points.device)
+    timings["target lookup"] = time.perf_counter() - t
+    return VotePoints(points, normals, plane, intent, torch.full((len(points),), area, device=points.device))
+
+
+def _lattice(ij: torch.Tensor, plane: torch.Tensor, candidates: torch.Tensor, stride: int) -> torch.Tensor:
+    """``[N]`` bool: the ``candidates`` on every ``stride``-th row and column of their plane's texel
+    lattice ``ij [N, 2]`` (from half a stride in); a plane with candidates none of which is on it keeps
+    the one nearest its middle."""
+    if stride == 1:
+        return candidates.clone()
+    on = candidates & ((ij % stride) == stride // 2).all(1)
+    missing = torch.zeros(int(plane.max()) + 1 if len(plane) else 0, dtype=torch.bool, device=ij.device)
+    missing[plane[candidates]] = True
+    missing[plane[on]] = False
+    for p in torch.nonzero(missing)[:, 0].tolist():
+        own = torch.nonzero(candidates & (plane == p))[:, 0]
+        middle = ij[own].double().mean(0)
+        on[own[int((ij[own].double() - middle).norm(dim=1).argmin())]] = True
+    return on
+
+
+def texel_points(scene, target, *, max_points: int = 16384, max_lookups: int = 65536, painted_only: bool = False) -> VotePoints:
+    """The covered atlas texels as points carrying the intent, each standing for its covered area
+    (coverage · texel²): the regular quadrature a fit is judged on (mid-air planes hold none).
+
+    The intent is looked up at every texel, or at every s-th row and column of each plane where there
+    are more than ``max_lookups``; with ``painted_only`` the unpainted are dropped, and where more than
+    ``max_points`` remain, a coarser lattice of them is kept. A kept texel stands for the texels of its
+    lattice cell (a plane too small for the lattice keeps its middle texel, standing for all of it)."""
+    atlas = scene.atlas
+    rc, centre, normal = scene.texel_points()
+    plane = atlas.texel_plane[rc[:, 0], rc[:, 1]]
+    area = atlas.coverage[rc[:, 0], rc[:, 1]] * atlas.texel ** 2
+    ij = atlas.texel_ij[rc[:, 0], rc[:, 1]]
+    surface = ~scene.planes.midair[plane]  # mid-air planes hold lights, not surfaces
+    plane_area = torch.zeros(scene.num_planes, dtype=area.dtype, device=area.device).index_add_(0, plane, area)
+
+    def thin(candidates: torch.Tensor, count: int, limit: int, lattice: torch.Tensor, step: int):
+        stride = max(1, math.ceil(math.sqrt(count / limit)))
+        if stride == 1:
+            return candidates, step
+        return _lattice(lattice, plane, candidates, stride), step * stride
+
+    kept, step = thin(surface, int(surface.sum()), max_lookups, ij, 1)
+    index = torch.nonzero(kept)[:, 0]
+    intent = target.intent_at_texels(scene, index).to(centre.device)
+    if painted_only:
+        painted = torch.zeros_like(kept)
+        painted[index[intent.painted]] = True
+        lattice = torch.div(ij - step // 2, step, rounding_mode="floor")  # the first lattice's own indices
+        chosen, step = thin(painted, int(painted.sum()), max_points, lattice, step)
+        keep_in = chosen[index]
+        index, intent = index[keep_in], intent.subset(keep_in)
+    weight = area[index] * step ** 2
+    # A plane kept by its middle texel alone stands for all of it.
+    alone = torch.bincount(plane[index], minlength=scene.num_planes)[plane[index]] == 1
+    weight = torch.where(alone & (step > 1), torch.minimum(weight, plane_area[plane[index]]), weight)
+    return VotePoints(centre[index], normal[index], plane[index], intent, weight)
 
 
 def uniform_surface_points(scene, count: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:

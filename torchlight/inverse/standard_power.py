@@ -9,16 +9,34 @@ error); once the error stops falling, smaller powers only add passes (each light
 several dim ones, merged again). Lights fit their own powers
 (:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights; the chosen
 standard power is the median fitted power of the best run, located once more if it differs.
+
+On a painted intent the error is the intent's (painted area only, bounds as hinges) and the anchor the
+flux the painted area asks for. The anchor is clamped to what lighting the points asks of one light:
+at least the power that reaches 90 % of the lit points from their best mount spot (a painted level may
+ask one light for more than the painted area receives in all, most of its light landing on unpainted
+surfaces), at most 1.25 times that (stronger lights only over-explain the points they reach; in a
+building of many rooms the anchor is many lights' worth). The sweep's runs are refined on the vote
+points; the chosen one is refined on the painted texels and completed
+(:func:`torchlight.inverse.locate.finish`).
 """
 from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+
+import torch
+from dataclasses import dataclass, replace
 
 from torchlight.errors import TorchlightError
-from torchlight.inverse.locate import LocateParams, LocateResult, locate, sample_vote_points
+from torchlight.forward.direct import transfer
+from torchlight.inverse.locate import LocateParams, LocateResult, Problem, finish, locate, prepare
 from torchlight.inverse.sampling import VotePoints
+
+
+MIN_CAP = 8  # the fewest lights a sweep's run may place
+EXPLAINED = 0.15  # forward error below which the best run's lights say what the standard power is
+REACH_QUANTILE = 0.9  # the first power reaches this share of the lit points from their best mount spot
+REACH_MARGIN = 1.25  # ... and is at most this many times the power that takes
 
 
 @dataclass
@@ -27,7 +45,9 @@ class PowerChoice:
 
     Attributes:
         power: the chosen standard power, W.
-        received: flux the target's surfaces receive, W (the sweep's first power).
+        received: flux the target's surfaces receive, W (the flux anchor).
+        reach: the power one light on the mount needs to give 90 % of the lit points their level, W.
+        start: the sweep's first power: the anchor clamped to reach .. 1.25 reach, W.
         sweep: per run: ``power`` (W), ``lights``, ``forward_error`` (relative RMSE), ``seconds``.
         result: the :class:`LocateResult` at the chosen power.
     """
@@ -36,18 +56,23 @@ class PowerChoice:
     received: float
     sweep: list
     result: LocateResult
+    reach: float = float("nan")
+    start: float = float("nan")
 
     def as_dict(self) -> dict:
-        return {"power": self.power, "received_flux": self.received, "sweep": self.sweep}
+        return {"power": self.power, "received_flux": self.received, "reach": self.reach, "start": self.start,
+                "sweep": self.sweep}
 
 
 def choose_power(scene, target, *, progress: bool | None = None, vote_points: VotePoints | None = None,
-                 factor: float = 2.0, improvement: float = 0.8, settle: float = 0.2, tie: float = 1.25,
-                 noise: float = 0.002, **options) -> PowerChoice:
-    """Locates lights at decreasing standard powers and keeps the best (see the module docstring).
+                 problem: Problem | None = None, factor: float = 2.0, improvement: float = 0.8, settle: float = 0.2,
+                 tie: float = 1.25, noise: float = 0.002, **options) -> PowerChoice:
+    """Locates lights at decreasing standard powers and keeps the best (see the module docstring). The
+    runs of the sweep stop after the refinement; the completion of a painted intent and the snap to
+    modules (:func:`torchlight.inverse.locate.finish`) run once, on the best.
 
     Args:
-        scene, target, vote_points: as for :func:`torchlight.inverse.locate.locate`.
+        scene, target, vote_points, problem: as for :func:`torchlight.inverse.locate.locate`.
         factor: each run's power is the last one's over this.
         improvement: a run improves when its forward error is below this times the best before it, less
             ``noise``.
@@ -63,17 +88,37 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         raise TorchlightError("choose_power chooses the power: do not pass one")
     defaults = LocateParams(power=1.0, **options)
     defaults.validate()
-    points = vote_points if vote_points is not None else sample_vote_points(scene, target, defaults.density,
-                                                                            defaults.seed)
-    received = float(points.irradiance.clamp_min(0).sum()) * points.area
+    if problem is None:
+        problem = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
+                          fit_points=defaults.fit_points, vote_points_=vote_points)
+    points = problem.votes
+    # The flux the painted surfaces ask for: in a closed room, the lights' total (DESIGN.md §7).
+    received = float((points.irradiance.clamp_min(0) * points.area).sum())
     if not received > 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
+    # The power one light on the mount needs to give a point its level from its best spot: most lit points
+    # must be within reach (a painted level can ask one light for more than the painted area receives in
+    # all, most of its flux landing elsewhere), and a power far above that only over-explains them.
+    lit = points.irradiance > 0
+    reach = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount), REACH_QUANTILE))
+    start = min(max(received, reach), REACH_MARGIN * reach)
     runs = []
+    # A target made by known lights scores near the noise only once refined; a painted intent that no
+    # setup meets is refined once, at the chosen power (finish): its runs need not be.
+    sweep_options = dict(options, finish=False, refine_on="votes")
+    if not problem.exact:
+        sweep_options["refine"] = False
 
     def run(power: float) -> LocateResult | None:
         t = time.perf_counter()
+        found = [r["lights"] for r in runs if r["result"] is not None]
+        # A run that needs more than twice the lights of the best so far is past the right power: it
+        # stops there (and the sweep with it, below) instead of placing them all.
+        best_lights = min(runs, key=lambda r: r["forward_error"])["lights"] if found else defaults.max_lights
+        cap = min(defaults.max_lights, max(MIN_CAP, 2 * best_lights))
         try:
-            result = locate(scene, target, power, progress=progress, vote_points=points, **options)
+            result = locate(scene, target, power, progress=progress, problem=problem,
+                            **dict(sweep_options, max_lights=cap))
         except TorchlightError:  # no vote cluster at all: this power cannot light the target
             result = None
         runs.append({"power": power, "lights": len(result.lights) if result else 0,
@@ -81,44 +126,67 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
                      "result": result})
         return result
 
-    power = received
+    power = start
     smallest = received / defaults.max_lights
     stalled = 0
     while power >= smallest * (1 - 1e-9):
-        before = min((r["forward_error"] for r in runs), default=math.inf)
+        best_so_far = min(runs, key=lambda r: r["forward_error"]) if runs else None
+        before = best_so_far["forward_error"] if best_so_far else math.inf
         run(power)
         if runs[-1]["lights"] == 0:  # not even one light this bright: far too large, descend faster
             power /= factor ** 2
             continue
         stalled = stalled + 1 if runs[-1]["forward_error"] > improvement * before - noise else 0
         # A run that does not improve on the best ends the sweep once the error has fallen well below the
-        # first run's (or to the noise); before that (too large a power can stall on the same few merged
-        # lights) only a second such run in a row does.
+        # first run's (or to the noise), or when it needed more lights than the best for it (past the
+        # right power: a painted intent's plateau); otherwise (too large a power can stall on the same
+        # few merged lights) only a second such run in a row does.
         settled = before < max(settle * runs[0]["forward_error"], 2 * noise)
-        if stalled == 2 or (stalled and settled):
+        more = best_so_far is not None and runs[-1]["lights"] > best_so_far["lights"]
+        if stalled == 2 or (stalled and (settled or more)):
             break
         power /= factor
     best = _best(runs, tie, noise)
     result = best["result"]
-    if result is not None and len(result.lights):
+    # Lights that explain the target (up to a simulator's or an interpolation's noise) say what the
+    # standard power is; on a painted intent that no setup meets, their powers spread and say little.
+    if result is not None and len(result.lights) and best["forward_error"] <= EXPLAINED:
         median = float(result.lights.power.median())
-        if abs(median / best["power"] - 1) > 0.05:  # the lights say what the standard power is: try it
+        if abs(median / best["power"] - 1) > 0.05:  # try it
             run(median)
             best = _best(runs, tie, noise, prefer=median)
     if best["result"] is None or best["lights"] == 0:
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
                               "that gives the target (is it lit by anything this scene can hold?)")
     sweep = [{k: v for k, v in r.items() if k != "result"} for r in runs]
-    choice = PowerChoice(power=best["power"], received=received, sweep=sweep, result=best["result"])
-    choice.result.power_choice = choice.as_dict()
+    result = finish(scene, problem, best["result"], replace(best["result"].params, finish=True, refine_on="fit",
+                                                            refine=defaults.refine), progress=progress)
+    choice = PowerChoice(power=best["power"], received=received, sweep=sweep, result=result, reach=reach, start=start)
+    result.power_choice = choice.as_dict()
     return choice
+
+
+def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk: int = 256) -> torch.Tensor:
+    """``[S]`` W: the power a standard light needs to give each point its vote level from the best place
+    on the mount (visibility ignored; the mount's texel centres, every k-th where there are more than
+    ``max_texels``)."""
+    centres, normals = scene.atlas.centre[mount.texels], scene.atlas.normal[mount.texels]
+    step = max(1, math.ceil(len(centres) / max_texels))
+    centres, normals = centres[::step], normals[::step]
+    best = []
+    for a in range(0, len(points), chunk):
+        d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
+        best.append(transfer(d, points.normal[a:a + chunk, None], normals[None]).amax(1))
+    return points.irradiance / torch.cat(best).clamp_min(1e-30) if best else points.irradiance
 
 
 def _best(runs: list, tie: float, noise: float, prefer: float | None = None) -> dict:
     """The run with the lowest forward error, up to ``tie`` and ``noise``: then ``prefer``'s power, else
-    the largest."""
+    the largest. The tie is relative near the noise (round trips, where every power near the right one
+    finds the same lights) and absolute above 5 % error (a painted intent, where a few per cent is a
+    real difference)."""
     lowest = min(r["forward_error"] for r in runs)
-    good = [r for r in runs if r["forward_error"] <= tie * lowest + noise]
+    good = [r for r in runs if r["forward_error"] <= lowest + noise + (tie - 1) * min(lowest, 0.05)]
     if prefer is not None:
         for r in good:
             if math.isclose(r["power"], prefer):

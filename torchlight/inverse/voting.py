@@ -47,7 +47,8 @@ def plane_tables(scene) -> tuple[torch.Tensor, torch.Tensor]:
 
 
 def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
-               allowed_planes: torch.Tensor | None = None, progress: bool | None = None) -> tuple[torch.Tensor, VoteStats]:
+               allowed_planes: torch.Tensor | None = None, texel_mask: torch.Tensor | None = None,
+               progress: bool | None = None) -> tuple[torch.Tensor, VoteStats]:
     """Accumulates the votes of ``S`` vote points into a vote atlas.
 
     Args:
@@ -58,6 +59,7 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
         contour: ``"exact"`` (iso-line sign change over texel corners), ``"ellipse"`` or ``"ellipse-fit"``
             (the paper's deformed ellipse from the vote table, or fitted per vote).
         allowed_planes: ``[P]`` bool, vote only for these planes (default all).
+        texel_mask: ``[H, W]`` bool, vote only for these texels (default the covered ones; a mount).
 
     Returns:
         votes ``[H, W]`` float32 (visible contour texels per vote, summed) and the stage statistics.
@@ -78,7 +80,8 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
         b = min(count, a + CHUNK_VOTES)
         t = time.perf_counter()
         vote, texel, pairs = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b], frame, grid,
-                                                atlas.mask, texel=atlas.texel, power=power,
+                                                atlas.mask if texel_mask is None else texel_mask,
+                                                texel=atlas.texel, power=power,
                                                 plane_allowed=allowed_planes, contour=contour)
         vote = vote + a
         stats.pairs += pairs

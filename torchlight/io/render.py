@@ -1,6 +1,7 @@
 """Pictures: false-colour renders of a lit scene, with a colour bar (numpy + open3d raycasting + Pillow)."""
 from __future__ import annotations
 
+import math
 import textwrap
 
 import numpy as np
@@ -84,15 +85,18 @@ def _font(size: int):
         return ImageFont.load_default()
 
 
-def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, height: int) -> None:
-    """Draws a vertical turbo colour bar for ``0 .. vmax`` with ticks and ``label`` on ``image``."""
+def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, height: int, *, colours=turbo,
+               symmetric: bool = False) -> None:
+    """Draws a vertical colour bar for ``0 .. vmax`` (``-vmax .. vmax`` if ``symmetric``) with ticks and
+    ``label`` on ``image``."""
     draw = ImageDraw.Draw(image)
-    bar = (turbo(np.linspace(1, 0, height))[:, None, :].repeat(18, 1) * 255).astype(np.uint8)
+    low = -1.0 if symmetric else 0.0
+    bar = (colours(np.linspace(1, low, height))[:, None, :].repeat(18, 1) * 255).astype(np.uint8)
     image.paste(Image.fromarray(bar), (x0, y0))
     draw.rectangle([x0 - 1, y0 - 1, x0 + 18, y0 + height], outline=(230, 230, 230))
     font = _font(14)
     for k in range(6):
-        value = vmax * k / 5
+        value = vmax * (low + (1 - low) * k / 5)
         y = y0 + height - round(height * k / 5)
         draw.line([x0 + 18, y, x0 + 24, y], fill=(230, 230, 230))
         draw.text((x0 + 28, y - 8), f"{value:.3g}", fill=(230, 230, 230), font=font)
@@ -102,7 +106,7 @@ def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, he
 def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, lights=None, title: str = "",
                  label: str = "E (W/m2)", vmax: float | None = None, width: int = 960, height: int = 640,
                  camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0,
-                 markers: list | None = None) -> Image.Image:
+                 markers: list | None = None, colours=turbo, symmetric: bool = False) -> Image.Image:
     """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
 
     Args:
@@ -113,6 +117,10 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
         vmax: top of the colour scale (default: 99.5th percentile of the visible values).
         camera: ``(eye, target)``; default :func:`default_camera`.
         markers: more ``(Lights, (r, g, b))`` to draw as dots of that colour.
+        colours: the colour map, ``[...]`` in [0, 1] (or [-1, 1] with ``symmetric``) -> ``[..., 3]``.
+        symmetric: values run from ``-vmax`` to ``vmax`` (a difference).
+
+    NaN texels (unpainted) are drawn grey.
 
     Returns:
         the picture.
@@ -127,11 +135,16 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     if texel_values is not None:
         values = np.zeros(len(dirs))
         plane = scene.face_plane.numpy()[prim[hit]]
-        values[hit] = plane_bilinear(scene, texel_values, plane, point[hit])
+        known = ~torch.isnan(texel_values)
+        weight = plane_bilinear(scene, known.float(), plane, point[hit])  # how much of the lookup is painted
+        values[hit] = plane_bilinear(scene, texel_values.nan_to_num(0.0), plane, point[hit]) / np.maximum(weight, 1e-9)
+        shown = np.zeros(len(dirs), dtype=bool)
+        shown[hit] = weight > 0.5
         if vmax is None:
-            vmax = float(np.percentile(values[hit], 99.5)) if hit.any() else 1.0
+            vmax = float(np.percentile(np.abs(values[shown]), 99.5)) if shown.any() else 1.0
         vmax = vmax if vmax > 0 else 1.0
-        rgb[hit] = turbo(values[hit] / vmax) * shade[:, None]
+        rgb[hit] = 0.45 * shade[:, None]
+        rgb[shown] = colours(values[shown] / vmax) * shade[shown[hit]][:, None]
     else:
         rgb[hit] = 0.75 * shade[:, None]
     canvas = Image.new("RGB", (width + (130 if texel_values is not None else 0), height), (31, 31, 31))
@@ -147,7 +160,7 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     if title:
         draw.text((12, 10), title, fill=(240, 240, 240), font=_font(16))
     if texel_values is not None:
-        colour_bar(canvas, vmax, label, width + 30, 60, height - 120)
+        colour_bar(canvas, vmax, label, width + 30, 60, height - 120, colours=colours, symmetric=symmetric)
     if path is not None:
         canvas.save(path)
     return canvas
@@ -201,3 +214,84 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
         draw.text((12, max(h * zoom, 360) + 44 + 16 * k), text, fill=colour, font=_font(13))
     colour_bar(canvas, vmax, "votes", w * zoom + 30, 70, max(h * zoom, 360) - 80)
     canvas.save(path)
+
+
+def diverging(x: np.ndarray) -> np.ndarray:
+    """Blue (-1) through near-white (0) to red (+1): ``[...]`` -> ``[..., 3]`` in [0, 1]."""
+    x = np.clip(x, -1.0, 1.0)[..., None]
+    blue, white, red = np.array([0.23, 0.35, 0.85]), np.array([0.93, 0.93, 0.93]), np.array([0.85, 0.2, 0.15])
+    return np.where(x < 0, white + (blue - white) * -x, white + (red - white) * x)
+
+
+def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, path: str, *, lights=None,
+                  title: str = "") -> None:
+    """``report.png`` of a :class:`torchlight.intent.report.Report`: the painted target and the achieved irradiance in one false-colour scale (unpainted
+    grey), their difference (achieved − painted; blue too dark, red too bright), and per region a bar of
+    what it got against what was painted.
+
+    Args:
+        painted: ``[H, W]`` atlas of the painted level (the bound where only bounds are painted; NaN
+            unpainted); achieved: ``[H, W]`` the lights' irradiance.
+    """
+    unit = "lx" if report.power_unit == "lm" else "W/m2"
+    mask = scene.atlas.mask & ~torch.isnan(painted)
+    top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995)) if bool(mask.any()) else 1.0
+    width, height = 720, 480
+    a = render_scene(scene, painted, None, title="(a) painted (grey: unpainted)", label=f"E ({unit})", vmax=top,
+                     width=width, height=height)
+    b = render_scene(scene, torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved), None,
+                     markers=[(lights, (255, 255, 255))] if lights is not None else None,
+                     title=f"(b) achieved on the painted area, {len(report.lights)} lights", label=f"E ({unit})",
+                     vmax=top, width=width, height=height)
+    difference = torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved - painted)
+    c = render_scene(scene, difference, None, title="(c) achieved - painted (blue: too dark, red: too bright)",
+                     label=f"± {unit}", vmax=top / 2, width=width, height=height, colours=diverging, symmetric=True)
+    d = _bars(report, a.width, a.height, unit)
+    canvas = Image.new("RGB", (2 * a.width, 2 * a.height + 36), (31, 31, 31))
+    for k, panel in enumerate((a, b, c, d)):
+        canvas.paste(panel, ((k % 2) * a.width, 36 + (k // 2) * a.height))
+    draw = ImageDraw.Draw(canvas)
+    draw.text((12, 8), title or f"painted-area error {100 * report.error:.1f} %, {100 * report.within:.0f} % within ±20 %, "
+              f"{report.total_power:.4g} {report.power_unit} in all", fill=(240, 240, 240), font=_font(18))
+    canvas.save(path)
+
+
+def _bars(report, width: int, height: int, unit: str):
+    """Fulfilment bars: per region the achieved mean (bar), min to max (whisker), the painted level with
+    its ±20 % band or the bounds (green), and the share met."""
+    image = Image.new("RGB", (width, height), (31, 31, 31))
+    draw = ImageDraw.Draw(image)
+    draw.text((12, 10), "(d) per region: achieved mean (bar), min-max, painted (green), share within ±20 %",
+              fill=(240, 240, 240), font=_font(14))
+    regions = report.regions[:12]
+    if not regions:
+        return image
+    top = max(max(r.max, r.level if not math.isnan(r.level) else 0, r.upper if not math.isnan(r.upper) else 0,
+                  r.lower if not math.isnan(r.lower) else 0) for r in regions) * 1.1 or 1.0
+    x0, x1, y = 190, width - 70, 50
+    row = min(34, (height - 70) // len(regions))
+    scale = lambda v: x0 + (x1 - x0) * min(max(v / top, 0.0), 1.0)  # noqa: E731
+    font = _font(12)
+    for r in regions:
+        draw.text((12, y + 4), r.name[:26], fill=(230, 230, 230), font=font)
+        mid = y + row // 2 - 2
+        green = (90, 210, 110)
+        if not math.isnan(r.level):
+            draw.rectangle([scale(0.8 * r.level), y, scale(1.2 * r.level), y + row - 6], fill=(40, 80, 50))
+            draw.line([scale(r.level), y - 2, scale(r.level), y + row - 4], fill=green, width=3)
+        for bound in (r.lower, r.upper):
+            if not math.isnan(bound):
+                draw.line([scale(bound), y - 2, scale(bound), y + row - 4], fill=green, width=2)
+        colour = (90, 150, 240) if r.within >= 0.8 else (240, 180, 60) if r.within >= 0.5 else (240, 90, 80)
+        draw.rectangle([x0, mid - 5, scale(r.mean), mid + 5], fill=colour)
+        draw.line([scale(r.min), mid, scale(r.max), mid], fill=(230, 230, 230), width=1)
+        for v in (r.min, r.max):
+            draw.line([scale(v), mid - 4, scale(v), mid + 4], fill=(230, 230, 230), width=1)
+        draw.text((x1 + 8, y + 4), f"{100 * r.within:.0f} %", fill=(230, 230, 230), font=font)
+        y += row
+    for k in range(5):
+        v = top * k / 4
+        draw.line([scale(v), y + 2, scale(v), y + 8], fill=(180, 180, 180))
+        draw.text((scale(v) - 12, y + 10), f"{v:.3g}", fill=(180, 180, 180), font=font)
+    draw.text((x1 - 20, y + 24), unit, fill=(180, 180, 180), font=font)
+    return image

@@ -1,7 +1,9 @@
-"""Reading meshes (OBJ, PLY, STL, OFF, glTF/GLB) with their vertex order kept, and writing PLY results."""
+"""Reading meshes (OBJ, PLY, STL, OFF, glTF/GLB) with their vertex order kept and their named parts
+(OBJ objects and groups, glTF nodes and meshes), and writing PLY results."""
 from __future__ import annotations
 
 import os
+import re
 import warnings
 from dataclasses import dataclass, field
 
@@ -24,6 +26,8 @@ class MeshData:
         input_faces: ``[F_in, 3]`` int64 every face as read, degenerate ones included (for writing results).
         vertex_properties: per-vertex arrays read from the file (PLY properties, ``rgb`` colours in [0, 1]).
         face_properties: per-face float arrays of a PLY, indexed like ``input_faces``.
+        parts: named parts, name -> ``[F]`` bool over the kept faces: OBJ objects (``o``) and groups
+            (``g``), glTF nodes and meshes (a face may be in several).
         source: the file it came from, or ``"<trimesh>"``.
     """
 
@@ -33,6 +37,7 @@ class MeshData:
     input_faces: np.ndarray
     vertex_properties: dict[str, np.ndarray] = field(default_factory=dict)
     face_properties: dict[str, np.ndarray] = field(default_factory=dict)
+    parts: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = "<trimesh>"
 
     @property
@@ -92,8 +97,12 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
     Raises:
         TorchlightError: missing or unreadable file, no triangles, non-finite coordinates, bad indices.
     """
+    input_parts: dict[str, np.ndarray] = {}
     if isinstance(source, trimesh.Trimesh):
         mesh, name = source, "<trimesh>"
+        # Named parts of a mesh built in code (torchlight.scene.scenes.MeshBuilder): name -> [F] bool.
+        input_parts = {k: np.asarray(v, dtype=bool) for k, v in (mesh.metadata or {}).get("parts", {}).items()
+                       if len(v) == len(mesh.faces)}
     else:
         name = os.fspath(source)
         if not os.path.isfile(name):
@@ -103,7 +112,14 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
             raise TorchlightError(f"{name}: unsupported mesh format {suffix!r}; expected one of "
                                   + ", ".join(SUPPORTED_SUFFIXES))
         try:
-            mesh = trimesh.load(name, process=False, maintain_order=True, force="mesh")
+            if suffix == ".obj":
+                mesh, input_parts = read_obj(name)
+            elif suffix in (".gltf", ".glb"):
+                mesh, input_parts = _read_gltf(name)
+            else:
+                mesh = trimesh.load(name, process=False, maintain_order=True, force="mesh")
+        except TorchlightError:
+            raise
         except Exception as error:  # trimesh raises many kinds; all mean "not a readable mesh"
             raise TorchlightError(f"{name}: could not be read as a {suffix[1:].upper()} mesh ({error})") from None
         if not isinstance(mesh, trimesh.Trimesh):
@@ -130,10 +146,78 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
     props = _ply_vertex_properties(mesh, len(vertices))
     colors = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
     if getattr(mesh.visual, "kind", None) == "vertex" and colors is not None and len(colors) == len(vertices):
-        props["rgb"] = np.asarray(colors, dtype=np.float64)[:, :3] / 255.0
+        colors = np.asarray(colors, dtype=np.float64)
+        props["rgb"] = colors[:, :3] / 255.0
+        if colors.shape[1] == 4:  # alpha 0 marks an unpainted vertex (VertexTarget.from_colors)
+            props["alpha"] = colors[:, 3] / 255.0
     return MeshData(vertices=vertices, faces=faces[keep], face_index=np.nonzero(keep)[0].astype(np.int64),
                     input_faces=faces, vertex_properties=props, face_properties=_ply_face_properties(mesh, len(faces)),
-                    source=name)
+                    parts={k: v[keep] for k, v in input_parts.items()}, source=name)
+
+
+def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
+    """A Wavefront OBJ in file order (vertices as listed, polygons split into fans in order) and its
+    parts: every object (``o``) and group (``g``) name -> ``[F]`` bool over the triangles. Vertex colours
+    (``v x y z r g b``, in [0, 1]) are kept."""
+    vertices, colours, faces, face_names, names = [], [], [], [], ("", "")
+    with open(path, encoding="utf-8", errors="replace") as f:
+        text = f.read().replace("\\\n", " ")
+    for number, line in enumerate(text.splitlines(), start=1):
+        tokens = line.split("#", 1)[0].split()
+        if not tokens:
+            continue
+        key, args = tokens[0], tokens[1:]
+        try:
+            if key == "v":
+                vertices.append([float(x) for x in args[:3]])
+                if len(args) >= 6:
+                    colours.append([float(x) for x in args[3:6]])
+            elif key == "f":
+                index = [int(a.split("/")[0]) for a in args]
+                index = [i - 1 if i > 0 else len(vertices) + i for i in index]
+                for k in range(1, len(index) - 1):
+                    faces.append([index[0], index[k], index[k + 1]])
+                    face_names.append(names)
+            elif key == "o":
+                names = (" ".join(args), "")
+            elif key == "g":
+                names = (names[0], " ".join(args))
+        except (ValueError, IndexError):
+            raise TorchlightError(f"{path}: line {number} is not a valid OBJ {key!r} line: {line.strip()[:60]!r}") from None
+    if len(vertices) == 0 or len(faces) == 0:
+        raise TorchlightError(f"{path}: the mesh is empty (no triangles)")
+    vertices, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise TorchlightError(f"{path}: a face refers to a vertex outside 1..{len(vertices)}")
+    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    if colours and len(colours) == len(vertices):
+        rgba = np.concatenate([np.clip(np.asarray(colours), 0, 1) * 255, np.full((len(vertices), 1), 255)], 1)
+        mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=rgba.round().astype(np.uint8))
+    parts: dict[str, np.ndarray] = {}
+    for k, (obj, group) in enumerate(face_names):
+        for part in (obj, group):
+            for name in part.split():  # "g a b" puts the faces in groups a and b
+                parts.setdefault(name, np.zeros(len(faces), dtype=bool))[k] = True
+    return mesh, parts
+
+
+def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
+    """A glTF/GLB scene's meshes placed by their nodes and joined, and its parts: each node name and
+    each mesh name (with trimesh's de-duplicating ``_N`` suffix also without it) -> ``[F]`` bool."""
+    scene = trimesh.load(path, force="scene")
+    pieces = [m for m in scene.dump() if isinstance(m, trimesh.Trimesh)]
+    if not pieces:
+        raise TorchlightError(f"{path}: contains no triangle mesh")
+    total = sum(len(m.faces) for m in pieces)
+    parts: dict[str, np.ndarray] = {}
+    start = 0
+    for m in pieces:
+        names = {str(m.metadata.get("node", "")), str(m.metadata.get("name", ""))}
+        names |= {re.sub(r"_\d+$", "", n) for n in names}
+        for name in names - {""}:
+            parts.setdefault(name, np.zeros(total, dtype=bool))[start:start + len(m.faces)] = True
+        start += len(m.faces)
+    return trimesh.util.concatenate(pieces), parts
 
 
 def write_ply(path: str, vertices: np.ndarray, faces: np.ndarray, properties: dict[str, np.ndarray],

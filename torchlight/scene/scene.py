@@ -154,6 +154,32 @@ class Scene:
         self.planes, self.atlas = self.planes.to(self.device), self.atlas.to(self.device)
         return self
 
+    # -- named parts and heights ------------------------------------------------------------------------
+    @property
+    def floor_height(self) -> float:
+        """The floor's height along the up axis: the scene's lowest point, m."""
+        return float(self.bounds[0] @ self.up)
+
+    def part_faces(self, name: str) -> np.ndarray:
+        """``[F]`` bool: the kept faces of part ``name`` (an OBJ object or group, a glTF node or mesh), or
+        ``PROPERTY=VALUE``: the faces whose PLY face property equals the number."""
+        mesh = self.mesh
+        if name in mesh.parts:
+            return mesh.parts[name]
+        if "=" in name:
+            prop, _, value = name.partition("=")
+            if prop in mesh.face_properties:
+                try:
+                    wanted = float(value)
+                except ValueError:
+                    raise TorchlightError(f"part {name!r}: {value!r} is not a number (face property {prop!r} holds "
+                                          "numbers)") from None
+                return mesh.face_properties[prop][mesh.face_index] == wanted
+        parts = ", ".join(sorted(mesh.parts)[:20]) or "none"
+        props = ", ".join(sorted(mesh.face_properties)) or "none"
+        raise TorchlightError(f"{mesh.source}: no part named {name!r} (parts: {parts}; face properties for "
+                              f"PROPERTY=VALUE: {props})")
+
     # -- surface samples --------------------------------------------------------------------------------
     def texel_points(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Covered texels as surface samples: ``(rows_cols [N, 2], centres [N, 3], normals [N, 3])``."""

@@ -2,6 +2,8 @@
 
 - ``room``: a plain 6 × 4 × 3 m room, two ceiling lights.
 - ``office``: an 8 × 6 × 3 m office with four desks and a partition wall (occlusion), five lights.
+- ``dining``, ``gallery``, ``corridor``: a dining room with pendants, a gallery with display panels, a
+  corridor with door frames.
 - ``teaser`` and ``floor``: generated at the paper's scale (§5.2): about 14,600 triangles on about 517
   planes, and about 46,000 triangles on about 649 planes (a building floor with 20 lights, its Fig. 8).
 
@@ -31,16 +33,17 @@ class BuiltinScene:
 
 
 class MeshBuilder:
-    """Accumulates grid-tessellated quads and boxes into one indexed mesh."""
+    """Accumulates grid-tessellated quads and boxes into one indexed mesh, each face in a named part."""
 
     def __init__(self):
         self.vertices: list[np.ndarray] = []
         self.faces: list[np.ndarray] = []
+        self.face_parts: list[tuple[str, ...]] = []
         self.count = 0
 
-    def quad(self, corner, edge_u, edge_v, cell: float | None = None) -> None:
+    def quad(self, corner, edge_u, edge_v, cell: float | None = None, part: str | tuple[str, ...] = ()) -> None:
         """Rectangle ``corner + s·edge_u + t·edge_v``, front side ``edge_u x edge_v``, split into cells of
-        at most ``cell`` metres (one cell if None)."""
+        at most ``cell`` metres (one cell if None), its faces in ``part`` (a name or several)."""
         corner, edge_u, edge_v = (np.asarray(x, dtype=np.float64) for x in (corner, edge_u, edge_v))
         nu = max(1, math.ceil(np.linalg.norm(edge_u) / cell - 1e-9)) if cell else 1
         nv = max(1, math.ceil(np.linalg.norm(edge_v) / cell - 1e-9)) if cell else 1
@@ -49,26 +52,41 @@ class MeshBuilder:
         idx = np.arange((nu + 1) * (nv + 1)).reshape(nu + 1, nv + 1) + self.count
         a, b, c, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
         self.faces.append(np.stack([np.stack([a, b, c], -1), np.stack([a, c, d], -1)], -2).reshape(-1, 3))
+        self.face_parts += [(part,) if isinstance(part, str) else tuple(part)] * len(self.faces[-1])
         self.count += (nu + 1) * (nv + 1)
 
-    def box(self, lo, hi, cell: float | None = None, inward: bool = False, skip: tuple[str, ...] = ()) -> None:
+    def box(self, lo, hi, cell: float | None = None, inward: bool = False, skip: tuple[str, ...] = (),
+            part: str = "", sides: dict | None = None) -> None:
         """Axis-aligned box; faces point out (or in, for a room shell). ``skip`` names faces to leave out
-        (``"-x" "+x" "-y" "+y" "-z" "+z"``)."""
+        (``"-x" "+x" "-y" "+y" "-z" "+z"``); its faces are in ``part`` and a side named in ``sides`` in
+        that part too (a room's floor and ceiling, a desk's top)."""
         lo, hi = np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64)
         size = hi - lo
         ex, ey, ez = np.diag(size)
-        sides = {  # outward-facing (corner, edge_u, edge_v) with edge_u x edge_v pointing out
+        sides_of = {  # outward-facing (corner, edge_u, edge_v) with edge_u x edge_v pointing out
             "-x": (lo, ez, ey), "+x": (lo + ex, ey, ez),
             "-y": (lo, ex, ez), "+y": (lo + ey, ez, ex),
             "-z": (lo, ey, ex), "+z": (lo + ez, ex, ey),
         }
-        for name, (corner, eu, ev) in sides.items():
+        named = sides or {}
+        for name, (corner, eu, ev) in sides_of.items():
             if name in skip:
                 continue
-            self.quad(corner, ev, eu, cell) if inward else self.quad(corner, eu, ev, cell)
+            side_part = tuple(n for n in (part, named.get(name, "")) if n)
+            self.quad(corner, ev, eu, cell, side_part) if inward else self.quad(corner, eu, ev, cell, side_part)
 
     def build(self) -> trimesh.Trimesh:
-        return trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
+        """The mesh; ``metadata["parts"]`` holds every named part as ``[F]`` bool (read by
+        :func:`torchlight.scene.mesh.load_mesh`)."""
+        mesh = trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
+        names = dict.fromkeys(n for parts in self.face_parts for n in parts)
+        mesh.metadata["parts"] = {name: np.array([name in parts for parts in self.face_parts]) for name in names}
+        return mesh
+
+
+# A room shell's parts: "room" (all of it), "floor", "ceiling" and "walls".
+ROOM_SHELL = {"part": "room", "sides": {"-z": "floor", "+z": "ceiling", "-x": "walls", "+x": "walls", "-y": "walls",
+                                        "+y": "walls"}}
 
 
 def _ceiling_lights(xy, height: float, power=100.0, size: float = 0.2) -> Lights:
@@ -86,7 +104,7 @@ def _cat(*lights: Lights) -> Lights:
 def room(width: float = 6.0, depth: float = 4.0, height: float = 3.0, cell: float = 0.5) -> BuiltinScene:
     """A plain box room (floor at z = 0) with two 100 W ceiling lights."""
     b = MeshBuilder()
-    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True)
+    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True, **ROOM_SHELL)
     lights = _ceiling_lights([[width / 3, depth / 2], [2 * width / 3, depth / 2]], height)
     return BuiltinScene("room", b.build(), lights, f"plain {width:g} x {depth:g} x {height:g} m room, 2 ceiling lights")
 
@@ -105,10 +123,10 @@ def office(cell: float = 0.5) -> BuiltinScene:
     lights: four on the ceiling (two of them 1.2 m apart) and one on a wall."""
     w, d, h = 8.0, 6.0, 3.0
     b = MeshBuilder()
-    b.box([0, 0, 0], [w, d, h], cell=cell, inward=True)
+    b.box([0, 0, 0], [w, d, h], cell=cell, inward=True, **ROOM_SHELL)
     for x0, y0 in ((1.0, 1.0), (1.0, 4.2), (5.6, 1.0), (5.6, 4.2)):
-        b.box([x0, y0, 0], [x0 + 1.6, y0 + 0.8, 0.75], cell=cell, skip=("-z",))
-    b.box([4.45, 0.0, 0.0], [4.55, 3.6, 2.0], cell=cell, skip=("-z", "-y"))  # partition wall
+        b.box([x0, y0, 0], [x0 + 1.6, y0 + 0.8, 0.75], cell=cell, skip=("-z",), part="desk", sides={"+z": "desk top"})
+    b.box([4.45, 0.0, 0.0], [4.55, 3.6, 2.0], cell=cell, skip=("-z", "-y"), part="partition")
     lights = _cat(_ceiling_lights([[2.0, 2.0], [2.4, 4.6], [6.2, 1.8], [6.2, 3.0]], h),
                   Lights.create([[0.0, 3.0, 2.2]], [1.0, 0.0, 0.0], 100.0, 0.2))
     return BuiltinScene("office", b.build(), lights, "8 x 6 x 3 m office, 4 desks, partition wall, 5 lights")
@@ -148,7 +166,7 @@ def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3
     width = rooms_x * rw
     depth = rooms_y * rd + (rooms_y - 1) * corridor
     b = MeshBuilder()
-    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True)
+    b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True, **ROOM_SHELL)
     lights_xy = []
     for j in range(rooms_y):
         y0 = j * (rd + corridor)
@@ -157,27 +175,28 @@ def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3
             for i in range(rooms_x):
                 x0 = i * rw
                 door = x0 + 0.5 * rw
-                b.box([x0 + t / 2, y0 + rd - t, 0], [door - 0.5, y0 + rd, height], cell=cell, skip=("-z", "+z"))
-                b.box([door + 0.5, y0 + rd - t, 0], [x0 + rw - t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"))
+                b.box([x0 + t / 2, y0 + rd - t, 0], [door - 0.5, y0 + rd, height], cell=cell, skip=("-z", "+z"), part="inner walls")
+                b.box([door + 0.5, y0 + rd - t, 0], [x0 + rw - t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"), part="inner walls")
         if j > 0:
             for i in range(rooms_x):
                 x0 = i * rw
                 door = x0 + 0.5 * rw
-                b.box([x0 + t / 2, y0, 0], [door - 0.5, y0 + t, height], cell=cell, skip=("-z", "+z"))
-                b.box([door + 0.5, y0, 0], [x0 + rw - t / 2, y0 + t, height], cell=cell, skip=("-z", "+z"))
+                b.box([x0 + t / 2, y0, 0], [door - 0.5, y0 + t, height], cell=cell, skip=("-z", "+z"), part="inner walls")
+                b.box([door + 0.5, y0, 0], [x0 + rw - t / 2, y0 + t, height], cell=cell, skip=("-z", "+z"), part="inner walls")
         for i in range(rooms_x):
             x0 = i * rw
             room_index = j * rooms_x + i
             in_room = furniture // (rooms_x * rooms_y) + (room_index < furniture % (rooms_x * rooms_y))
             if i > 0:  # partition between neighbouring rooms
-                b.box([x0 - t / 2, y0, 0], [x0 + t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"))
+                b.box([x0 - t / 2, y0, 0], [x0 + t / 2, y0 + rd, height], cell=cell, skip=("-z", "+z"), part="inner walls")
             placed = 0
             while placed < in_room:  # desks, cabinets, shelves away from the walls
                 sx, sy = rng.uniform(0.5, 1.6), rng.uniform(0.4, 0.9)
                 sz = rng.choice([0.45, 0.75, 0.75, 1.1, 1.8])
                 px = rng.uniform(x0 + 0.3, x0 + rw - 0.3 - sx)
                 py = rng.uniform(y0 + 0.4, y0 + rd - 0.4 - sy)
-                b.box([px, py, 0], [px + sx, py + sy, sz], cell=cell, skip=("-z",))
+                b.box([px, py, 0], [px + sx, py + sy, sz], cell=cell, skip=("-z",), part="furniture",
+                      sides={"+z": "furniture top"})
                 placed += 1
             for k in range(lights_per_room):
                 fx = (k + 0.5) / lights_per_room
@@ -190,10 +209,34 @@ def dining() -> BuiltinScene:
     """A 6 × 5 × 3.2 m dining room: a 2.4 × 1.2 m table, three 100 W pendants 0.7 m below the ceiling
     (2.5 m), 1.2 m apart over it (the paper's Fig. 5 setting; locate them with a mid-air stack)."""
     b = MeshBuilder()
-    b.box([0, 0, 0], [6.0, 5.0, 3.2], cell=0.5, inward=True)
-    b.box([1.8, 1.9, 0], [4.2, 3.1, 0.75], cell=0.5, skip=("-z",))
+    b.box([0, 0, 0], [6.0, 5.0, 3.2], cell=0.5, inward=True, **ROOM_SHELL)
+    b.box([1.8, 1.9, 0], [4.2, 3.1, 0.75], cell=0.5, skip=("-z",), part="table", sides={"+z": "table top"})
     lights = _ceiling_lights([[1.8, 2.5], [3.0, 2.5], [4.2, 2.5]], 2.5)
     return BuiltinScene("dining", b.build(), lights, "6 x 5 x 3.2 m dining room, a table, 3 pendants at 2.5 m")
+
+
+def gallery() -> BuiltinScene:
+    """A 12 × 6 × 3.5 m gallery: bare walls to hang art on, two free-standing 2.2 m display panels, six
+    100 W ceiling lights in two rows."""
+    b = MeshBuilder()
+    b.box([0, 0, 0], [12.0, 6.0, 3.5], cell=0.5, inward=True, **ROOM_SHELL)
+    for x0 in (3.9, 7.9):
+        b.box([x0, 2.4, 0.0], [x0 + 0.2, 3.6, 2.2], cell=0.5, skip=("-z",), part="panel")
+    lights = _ceiling_lights([[x, y] for y in (1.5, 4.5) for x in (2.0, 6.0, 10.0)], 3.5)
+    return BuiltinScene("gallery", b.build(), lights, "12 x 6 x 3.5 m gallery, two display panels, 6 lights")
+
+
+def corridor() -> BuiltinScene:
+    """A 16 × 2.2 × 2.6 m corridor with door recesses every 4 m on both sides, four 100 W ceiling lights."""
+    b = MeshBuilder()
+    w, d, h = 16.0, 2.2, 2.6
+    b.box([0, 0, 0], [w, d, h], cell=0.5, inward=True, **ROOM_SHELL)
+    for x0 in (2.0, 6.0, 10.0, 14.0):  # door frames: 0.1 m deep jambs standing out of the walls
+        for y0, y1 in ((0.0, 0.1), (d - 0.1, d)):
+            for xj in (x0 - 0.55, x0 + 0.45):
+                b.box([xj, y0, 0.0], [xj + 0.1, y1, 2.1], cell=0.5, skip=("-z",), part="door frames")
+    lights = _ceiling_lights([[x, d / 2] for x in (2.0, 6.0, 10.0, 14.0)], h)
+    return BuiltinScene("corridor", b.build(), lights, "16 x 2.2 x 2.6 m corridor, door frames, 4 lights")
 
 
 def teaser() -> BuiltinScene:
@@ -210,11 +253,13 @@ def floor() -> BuiltinScene:
     return s
 
 
-BUILTINS = {"room": room, "office": office, "dining": dining, "teaser": teaser, "floor": floor}
+BUILTINS = {"room": room, "office": office, "dining": dining, "gallery": gallery, "corridor": corridor,
+            "teaser": teaser, "floor": floor}
 
 
 def get(name: str) -> BuiltinScene:
-    """A built-in scene by name (``room``, ``office``, ``dining``, ``teaser``, ``floor``)."""
+    """A built-in scene by name (``room``, ``office``, ``dining``, ``gallery``, ``corridor``, ``teaser``,
+    ``floor``)."""
     if name not in BUILTINS:
         raise TorchlightError(f"unknown built-in scene {name!r}; choose one of {', '.join(BUILTINS)}")
     return BUILTINS[name]()

@@ -1,0 +1,79 @@
+"""`locate` on painted intents, with no power given: the office of the issue (ceiling lights only,
+painted error <= 36 %) for several seeds, a painted intent against the dense-grid + NNLS optimum and the
+greedy knee computed in the same run, a light budget, ceiling modules, and the report of what each
+light buys. Errors are measured here, by the forward model at every painted texel."""
+import pytest
+import torch
+
+from torchlight.forward.direct import irradiance
+from torchlight.intent.examples import SPECS
+from torchlight.intent.paint import PaintSpec
+from torchlight.inverse.baseline import candidate_columns, dense, greedy, grid_candidates
+from torchlight.inverse.locate import locate
+from torchlight.inverse.mounts import make_mount
+from torchlight.inverse.sampling import texel_points
+from torchlight.inverse.snap import module_centres
+from torchlight.scene import Scene, scenes
+
+
+def painted(name):
+    spec = SPECS[name]
+    scene = Scene.from_mesh(scenes.get(spec["scene"]).mesh)
+    target = PaintSpec(scene, {k: v for k, v in spec.items() if k not in ("scene", "midair")}, where=name)
+    return scene, target, texel_points(scene, target, painted_only=True)
+
+
+@pytest.fixture(scope="module")
+def office():
+    return painted("office")
+
+
+def error_of(scene, fit, lights) -> float:
+    model = irradiance(fit.position, fit.normal, lights, scene=scene, progress=False)
+    return fit.intent.relative_error(model, fit.area)
+
+
+@pytest.mark.parametrize("seed", [0, 3, 7])
+def test_office_painted_gets_ceiling_lights_within_36_percent(office, seed):
+    scene, target, fit = office
+    result = locate(scene, target, progress=False, seed=seed)
+    assert len(result.lights) >= 4
+    assert torch.all(result.lights.normal[:, 2] < -0.99), result.lights.position  # facing down: on the ceiling
+    assert torch.all((result.lights.position[:, 2] - 3.0).abs() < 1e-4)
+    assert error_of(scene, fit, result.lights) <= 0.36
+    # What each light buys is measured, and every one buys something.
+    gains = result.completion.gains
+    assert len(gains) == len(result.lights) and min(gains) > 0
+
+
+def test_painted_intent_against_the_dense_optimum_and_greedy_knee():
+    scene, target, fit = painted("contradictory")
+    mount = make_mount(scene)
+    candidates = grid_candidates(scene, mount)
+    columns = candidate_columns(scene, fit, candidates)
+    best = dense(fit, candidates, columns)
+    knee = greedy(fit, candidates, columns, stop_error=1.05 * best.error)
+    for seed in (0, 1):
+        result = locate(scene, target, progress=False, seed=seed)
+        assert error_of(scene, fit, result.lights) <= 1.1 * best.error
+        assert len(result.lights) <= 2 * len(knee.lights)
+
+
+def test_light_budget(office):
+    scene, target, fit = office
+    result = locate(scene, target, progress=False, max_lights=4)
+    assert 1 <= len(result.lights) <= 4
+    mount = make_mount(scene)
+    candidates = grid_candidates(scene, mount)
+    columns = candidate_columns(scene, fit, candidates)
+    four = greedy(fit, candidates, columns, stop_error=0.0, max_lights=4)
+    assert error_of(scene, fit, result.lights) <= 1.1 * four.error
+
+
+def test_snap_puts_lights_on_module_centres(office):
+    scene, target, fit = office
+    result = locate(scene, target, progress=False, snap=0.6)
+    lights = result.lights
+    assert len(lights) >= 4
+    assert torch.allclose(module_centres(scene, lights, 0.6), lights.position, atol=1e-4)
+    assert error_of(scene, fit, lights) <= 0.40  # modules cost a little of the free optimum

@@ -1,0 +1,174 @@
+"""How well lights meet an intent, region by region: the numbers a lighting designer checks (EN 12464-1:
+mean, minimum, uniformity U0 = Emin/Emean) and pictures of painted against achieved.
+
+The picture (``report.png``) is drawn by :func:`torchlight.io.render.render_report`.
+
+Regions are a paint spec's rules (where each rule won), or, for other targets, the painted texels
+grouped by what is painted there (one level, one bound, one range), or all of them when the levels vary
+from texel to texel (a target made by known lights).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import torch
+
+from torchlight.intent.intent import Intent
+
+TOLERANCE = 0.2  # within ±20 % of the level (and at most 20 % past a bound) counts as met
+MAX_GROUPS = 24  # more distinct painted values than this: the levels vary, one region
+
+
+@dataclass
+class RegionReport:
+    """One region's fulfilment (irradiance in the intent's units: lux with lumens, W/m² with watts).
+
+    Attributes:
+        name: the rule's name (or what is painted there); painted: the level, bound or range as text.
+        area: m²; mean, min, max: achieved, area-weighted mean; u0: min / mean.
+        within: share of the area within ±20 % of its level and inside its bounds (20 % slack).
+        below, above: share of the area under its minimum, over its maximum (no slack); worst: the
+        largest violation of a bound (0 if none).
+    """
+
+    name: str
+    painted: str
+    area: float
+    mean: float
+    min: float
+    max: float
+    u0: float
+    within: float
+    below: float
+    above: float
+    worst: float
+    level: float = float("nan")
+    lower: float = float("nan")
+    upper: float = float("nan")
+
+
+@dataclass
+class Report:
+    """The lights' fulfilment of an intent.
+
+    Attributes:
+        regions: per region, a :class:`RegionReport`.
+        lights: per light: position (m), normal, power, plane, and ``buys`` (how much higher the painted
+            error would be without it, powers refitted; None where not measured).
+        total_power: W (or lm); error: painted-area relative RMSE (bounds as hinges); within: share of the
+            painted area met; units: "lux" or "W/m2".
+    """
+
+    regions: list
+    lights: list
+    total_power: float
+    error: float
+    within: float
+    units: str = "lux"
+    notes: list = field(default_factory=list)
+
+    def as_dict(self) -> dict:
+        return {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
+                "total_power": self.total_power, "lights": self.lights,
+                "regions": [asdict(r) for r in self.regions], "notes": self.notes}
+
+    @property
+    def power_unit(self) -> str:
+        return "lm" if self.units in ("lux", "lx") else "W"
+
+    def summary(self) -> list[str]:
+        """Lines for the console: the totals, then one per region."""
+        e = "lx" if self.power_unit == "lm" else "W/m2"
+        lines = [f"{len(self.lights)} light(s), {self.total_power:.4g} {self.power_unit} in all; painted-area error "
+                 f"{100 * self.error:.1f} % (relative RMSE), {100 * self.within:.0f} % of the painted area within ±20 %"]
+        for r in self.regions:
+            violations = []
+            if r.below > 0:
+                violations.append(f"{100 * r.below:.0f} % below its minimum")
+            if r.above > 0:
+                violations.append(f"{100 * r.above:.0f} % above its maximum")
+            lines.append(f"  {r.name}: painted {r.painted}; achieved mean {r.mean:.4g} {e} (min {r.min:.4g}, max {r.max:.4g}, "
+                         f"U0 {r.u0:.2f}), {100 * r.within:.0f} % within ±20 %"
+                         + (f"; {', '.join(violations)} (worst by {r.worst:.3g} {e})" if violations else ""))
+        return lines
+
+
+def painted_text(level: float, lower: float, upper: float, unit: str) -> str:
+    """``500 lx``, ``at least 75 lx``, ``at most 30 lx``, ``50-200 lx`` (with a level: ``500 lx (>= 300)``)."""
+    f = lambda x: f"{x:.4g}"  # noqa: E731
+    if not math.isnan(level):
+        bounds = [f">= {f(lower)}"] * (not math.isnan(lower)) + [f"<= {f(upper)}"] * (not math.isnan(upper))
+        return f"{f(level)} {unit}" + (f" ({', '.join(bounds)})" if bounds else "")
+    if not math.isnan(lower) and not math.isnan(upper):
+        return f"{f(lower)}-{f(upper)} {unit}"
+    if not math.isnan(lower):
+        return f"at least {f(lower)} {unit}"
+    return f"at most {f(upper)} {unit}"
+
+
+def regions_of(intent: Intent, names: list[str] | None = None, region: torch.Tensor | None = None, unit: str = "lx"):
+    """``(region [N] int64 (-1 unpainted), names)``: the spec's rules if given, else the painted points
+    grouped by what is painted there, named by it (one group when that varies point to point)."""
+    painted = intent.painted
+    if region is not None and names is not None:
+        return torch.where(painted, region, torch.full_like(region, -1)), list(names)
+    # What is painted, to 4 digits (interpolated files carry float noise).
+    key = torch.stack([intent.level, intent.lower, intent.upper], 1).double()[painted]
+    digits = torch.where(key > 0, 10 ** (torch.floor(torch.log10(key.clamp_min(1e-30))) - 3), torch.ones_like(key))
+    key = (torch.round(key / digits) * digits).nan_to_num(-1.0)
+    unique, inverse = torch.unique(key, dim=0, return_inverse=True)
+    out = torch.full((len(intent),), -1, dtype=torch.int64)
+    if len(unique) > MAX_GROUPS:
+        out[painted] = 0
+        return out, ["painted area"]
+    out[painted] = inverse
+    nan = float("nan")
+    names = [painted_text(*(nan if float(x) < 0 else float(x) for x in row), unit) for row in unique]
+    return out, names
+
+
+def make_report(intent: Intent, model: torch.Tensor, area: torch.Tensor, lights, *, region=None, names=None,
+                units: str = "lux", gains: list | None = None) -> Report:
+    """The :class:`Report` of ``model [N]`` (achieved irradiance) against ``intent`` at ``N`` points of
+    ``area [N]`` m², for ``lights`` (with ``gains`` per light, what each buys, if known); ``region [N]``
+    and ``names``: a spec's rule per point (:meth:`PaintSpec.regions_at_texels`)."""
+    unit = "lx" if units in ("lux", "lx") else "W/m2"
+    region, names = regions_of(intent, names, region, unit)
+    model, area = model.detach().double().cpu(), area.detach().double().cpu()
+    intent = intent.to("cpu")
+    regions = []
+    for k, name in enumerate(names):
+        own = region == k
+        if not bool(own.any()):
+            continue
+        a, e = area[own], model[own]
+        sub = intent.subset(own)
+        mean = float((a * e).sum() / a.sum())
+        lo, hi = sub.lower.double(), sub.upper.double()
+        below = ~torch.isnan(lo) & (e < lo)
+        above = ~torch.isnan(hi) & (e > hi)
+        worst = max(float((lo - e)[below].max()) if below.any() else 0.0, float((e - hi)[above].max()) if above.any() else 0.0)
+        first = int(torch.nonzero(own)[0])
+        level, lower, upper = (float(getattr(intent, f)[first]) for f in ("level", "lower", "upper"))
+        varies = not all(bool(torch.isclose(getattr(sub, f), getattr(sub, f)[0], equal_nan=True).all())
+                         for f in ("level", "lower", "upper"))
+        painted = "varies" if varies else painted_text(level, lower, upper, unit)
+        regions.append(RegionReport(
+            name=name, painted=painted, area=float(a.sum()), mean=mean, min=float(e.min()), max=float(e.max()),
+            u0=float(e.min()) / mean if mean > 0 else 0.0,
+            within=float((a * sub.meets(e, TOLERANCE)).sum() / a.sum()),
+            below=float((a * below).sum() / a.sum()), above=float((a * above).sum() / a.sum()), worst=worst,
+            level=level if not varies else float("nan"), lower=lower if not varies else float("nan"),
+            upper=upper if not varies else float("nan")))
+    painted_area = area * intent.painted
+    per_light = []
+    for k in range(len(lights)):
+        per_light.append({"position": [round(float(x), 4) for x in lights.position[k]],
+                          "normal": [round(float(x), 4) for x in lights.normal[k]], "power": float(lights.power[k]),
+                          "plane": int(lights.plane[k]) if lights.plane is not None else None,
+                          "buys": None if gains is None else float(gains[k])})
+    return Report(regions=regions, lights=per_light, total_power=float(lights.power.sum()) if len(lights) else 0.0,
+                  error=intent.relative_error(model, area),
+                  within=float((area * intent.meets(model, TOLERANCE)).sum() / painted_area.sum().clamp_min(1e-30)),
+                  units=units)

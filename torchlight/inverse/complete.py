@@ -1,0 +1,310 @@
+"""Completing a light set on a painted intent, and keeping only lights that earn their place.
+
+Residual voting finds the lights a physically made target holds. A painted intent is another matter:
+uniform patches with sharp edges, floors under desks, a dark wall beside a bright floor; no set of
+lights meets it, and the voting passes stop once no peak is consistent, often far from the best any
+setup of mounted luminaires can do. So the run goes on, from the lights the passes found:
+
+1. **Propose where light is still missing.** The vote points whose painted level is not yet met vote
+   with their shortfall (goal − model) as E_s at the standard power: the strongest peaks on the mount
+   are where one light would give many points the light they lack. A light that must reach them from
+   afar (a wall lit from across the room) casts no such contour at the standard power, so the places
+   of a coarse grid on the mount (0.4 m) whose light correlates best with the shortfall are proposed
+   too (their light at the vote points in the point form, traced once).
+2. **Keep the proposal that lowers the intent's error most**, with all powers refitted (the intent's
+   least squares: levels squared, bounds as squared hinges, area-weighted, with a small price on the
+   light emitted), if it lowers the error itself clearly: by ``min_gain`` (0.2 percentage points of
+   relative RMSE by default, the forward model's own accuracy). Decisions are taken on a regular share
+   of the painted texels, where every proposal's light is at hand.
+3. **Exchange**: each light, the least useful first, moves to the proposal that serves best what the
+   others leave missing, if the set then scores clearly better (a light the passes put where another
+   would do more).
+4. **Refine all jointly** through the forward model on the painted texels, then **prune**: a light
+   whose removal (powers refitted) raises the error by less than ``min_gain`` goes, the least useful
+   first; what each remaining light buys is reported.
+"""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import torch
+
+from torchlight.forward.direct import irradiance
+from torchlight.forward.lights import Lights
+from torchlight.inverse.baseline import grid_candidates
+from torchlight.inverse.extract import find_peaks, merge_peaks, smooth_votes
+from torchlight.inverse.lightset import standard_lights
+from torchlight.inverse.powers import intent_powers, power_cost
+from torchlight.inverse.refine import refine
+from torchlight.inverse.voting import VoteStats, cast_votes
+
+NOISE = 0.002  # relative RMSE: differences below this are the forward model's own accuracy
+VOTED_PROPOSALS = 4  # the strongest peaks of the shortfall's votes
+SHORTLIST = 24  # proposals whose powers are refitted exactly, of those ranked best by a least-squares estimate
+GRID = 0.4  # m, the coarse grid of places on the mount
+DECISION_POINTS = 2048  # about as many fit texels as additions, exchanges and the polish are judged on
+
+
+@dataclass
+class Completion:
+    """What :func:`complete` did.
+
+    Attributes:
+        added: lights added (positions, m, and the error after each, at the vote points).
+        exchanged: lights moved elsewhere (from, to).
+        pruned: lights removed for buying too little.
+        gains: per final light, the intent's error without it (powers refitted) minus with it.
+        error_before, error_after: the intent's relative error before and after, at the fit points.
+        seconds: time spent.
+    """
+
+    added: list = field(default_factory=list)
+    exchanged: list = field(default_factory=list)
+    pruned: list = field(default_factory=list)
+    gains: list = field(default_factory=list)
+    error_before: float = 0.0
+    error_after: float = 0.0
+    seconds: float = 0.0
+    stats: VoteStats = field(default_factory=VoteStats)
+
+
+class _Set:
+    """Lights with their light per watt at some points (``[N, L]`` columns) and their powers there.
+
+    Decisions go by the *score*: sqrt(error² + cost · watts / S), S = Σ area·weight·reference²: the
+    relative RMSE with the price of the light in it (:func:`torchlight.inverse.powers.power_cost`)."""
+
+    def __init__(self, points, lights: Lights, columns: torch.Tensor, params, aux: torch.Tensor | None = None):
+        self.points, self.p = points, params
+        self.scale = float((points.area * points.intent.weight * points.intent.reference.pow(2)).sum())
+        # Priced once, by the misfit of the lights as they come.
+        model = columns @ lights.power.to(columns) if len(lights) else columns.new_zeros(len(points))
+        self.cost = power_cost(points.intent, points.area, params.power_cost, model)
+        self.set(lights, columns, self.powers(columns), aux)
+
+    def powers(self, columns: torch.Tensor) -> torch.Tensor:
+        """``[L]`` watts meeting the intent at the points best (each >= 0), the light's price counted."""
+        if columns.shape[1] == 0:
+            return columns.new_zeros(0)
+        return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost)
+
+    def error_of(self, columns: torch.Tensor, watts: torch.Tensor) -> float:
+        """The intent's relative error."""
+        model = columns @ watts if len(watts) else columns.new_zeros(columns.shape[0])
+        return self.points.intent.relative_error(model, self.points.area)
+
+    def score_of(self, columns: torch.Tensor, watts: torch.Tensor) -> float:
+        price = self.cost * float(watts.sum()) / max(self.scale, 1e-30)
+        return (self.error_of(columns, watts) ** 2 + price) ** 0.5
+
+    def set(self, lights: Lights, columns: torch.Tensor, watts: torch.Tensor, aux: torch.Tensor | None = None) -> None:
+        """The lights, their columns here and (``aux``) at other points, and their powers; lights whose
+        power fits to 0 are dropped."""
+        keep = watts > 0
+        self.lights = replace(lights, power=watts.to(lights.power)).subset(keep)
+        self.columns, self.watts = columns[:, keep], watts[keep]
+        self.aux = None if aux is None else aux[:, keep]
+        self.score = self.score_of(self.columns, self.watts)
+        self.error = self.error_of(self.columns, self.watts)
+
+    def aux_model(self) -> torch.Tensor:
+        """The lights' irradiance at the other points (``aux`` columns)."""
+        return self.aux @ self.watts if len(self.watts) else self.aux.new_zeros(self.aux.shape[0])
+
+    def model(self, without: int | None = None) -> torch.Tensor:
+        """``[N]`` the lights' irradiance at the points (all, or all but light ``without``)."""
+        watts = self.watts.clone()
+        if without is not None:
+            watts[without] = 0.0
+        return self.columns @ watts if len(watts) else self.columns.new_zeros(len(self.points))
+
+    def clear(self) -> float:
+        """The least improvement of the score that counts."""
+        return max(self.p.min_gain, NOISE)
+
+    def best_with(self, columns: torch.Tensor, base: torch.Tensor):
+        """Of the candidates ``columns [N, K]`` (light per watt at the points), the one that, added to the
+        lights of ``base`` (``[L]`` bool), scores best with all powers refitted: ``(index, score, watts)``."""
+        kept = self.columns[:, base]
+        best = None
+        for k in range(columns.shape[1]):
+            trial = torch.cat([kept, columns[:, k:k + 1]], 1)
+            watts = self.powers(trial)
+            score = self.score_of(trial, watts)
+            if best is None or score < best[1]:
+                best = (k, score, watts)
+        return best
+
+    def gains(self, measure) -> list[float]:
+        """Per light: ``measure`` (``error_of`` or ``score_of``) without it, the others' powers refitted,
+        minus with all."""
+        value = measure(self.columns, self.watts)
+        out = []
+        for k in range(self.columns.shape[1]):
+            others = self.columns[:, torch.arange(self.columns.shape[1]) != k]
+            out.append(measure(others, self.powers(others)) - value)
+        return out
+
+
+def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=None, progress=None) -> tuple[Lights, Completion]:
+    """Adds lights where the intent is still not met, moves lights to better places, refines, and
+    prunes those that buy too little (module doc).
+
+    Args:
+        scene: the :class:`Scene`; votes: its painted vote points; fit: the painted points the fit is
+            judged on (:func:`torchlight.inverse.sampling.texel_points`); lights: the lights so far.
+        params: :class:`LocateParams` (``power``, ``min_gain``, ``max_lights``, ...); mount: the
+            :class:`Mount`.
+
+    Returns:
+        the lights (powers fitted) and a :class:`Completion`.
+    """
+    t0 = time.perf_counter()
+    report = Completion()
+    texel_mask = scene.atlas.mask & mount.texels if texel_mask is None else texel_mask
+
+    def columns(points, lights: Lights, samples_per_side: int = params.samples_per_side) -> torch.Tensor:
+        if len(lights) == 0:
+            return torch.zeros(len(points), 0, device=points.position.device)
+        unit = replace(lights, power=torch.ones_like(lights.power))
+        return irradiance(points.position, points.normal, unit, scene=scene, samples_per_side=samples_per_side,
+                          per_light=True, progress=False)
+
+    report.error_before = _Set(fit, lights, columns(fit, lights), params).error
+    # Decisions are taken on a share of the fit texels (a regular quadrature, cheaper than all of them);
+    # the votes on the shortfall need the lights' light at the vote points too.
+    step = max(1, len(fit) // DECISION_POINTS)
+    decide = fit.subset(torch.arange(0, len(fit), step))
+    decide = decide.with_area(decide.area * (float(fit.area.sum()) / float(decide.area.sum())))
+    grid = grid_candidates(scene, mount, GRID, params.light_size)
+    grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
+    if params.complete == "scratch":  # the voting passes' lights as proposals among the grid's, not as the start
+        grid, grid_columns = _cat(lights, grid), torch.cat([columns(decide, lights), grid_columns], 1)
+        lights = lights.subset(torch.zeros(len(lights), dtype=torch.bool))
+    state = _Set(decide, lights, columns(decide, lights), params, aux=columns(votes, lights))
+
+    while len(state.lights) < params.max_lights:  # 1, 2: add where light is missing
+        voted = _voted(scene, votes, state.aux_model(), state.lights, params, mount, texel_mask, report.stats, progress)
+        proposals, candidates = _proposals(state, torch.ones(len(state.lights), dtype=torch.bool), voted,
+                                           columns(decide, voted), grid, grid_columns)
+        best = state.best_with(candidates, torch.ones(len(state.lights), dtype=torch.bool)) if len(proposals) else None
+        if best is None or best[1] >= state.score:
+            break
+        k, _, watts = best
+        # Chosen by the score (the light's price in it), kept only if it lowers the error itself clearly.
+        if state.error - state.error_of(torch.cat([state.columns, candidates[:, k:k + 1]], 1), watts) < state.clear():
+            break
+        added = proposals.subset(torch.tensor([k]))
+        state.set(_cat(state.lights, added), torch.cat([state.columns, columns(decide, added)], 1), watts,
+                  torch.cat([state.aux, columns(votes, added)], 1))
+        report.added.append({"position": [round(float(x), 4) for x in added.position[0]], "plane": int(added.plane[0]),
+                             "error": state.error})
+    _exchange(state, grid, grid_columns, columns, votes, report)  # 3
+
+    # 4: a polish (the places are chosen: millimetres buy nothing here).
+    lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=3, tolerance=1e-3)
+    at_fit = _Set(fit, lights, columns(fit, lights), params)
+    _prune(at_fit, report)
+    report.gains = at_fit.gains(at_fit.error_of)
+    report.error_after = at_fit.error
+    report.seconds = time.perf_counter() - t0
+    return at_fit.lights, report
+
+
+def _exchange(state: _Set, grid: Lights, grid_columns, columns, votes, report, passes: int = 2) -> None:
+    """Moves lights, the least useful first, to the grid place that serves best what the others leave
+    missing, where the set then scores clearly better."""
+    for _ in range(passes):
+        changed = False
+        for k in torch.tensor(state.gains(state.score_of)).argsort().tolist():
+            if k >= len(state.lights):  # a light dropped since (its power fitted to 0)
+                continue
+            others = torch.arange(len(state.lights)) != k
+            proposals, candidates = _proposals(state, others, None, None, grid, grid_columns)
+            best = state.best_with(candidates, others) if len(proposals) else None
+            if best is None or state.score - best[1] < state.clear():
+                continue
+            j, _, watts = best
+            placed = proposals.subset(torch.tensor([j]))
+            report.exchanged.append({"from": [round(float(x), 4) for x in state.lights.position[k]],
+                                     "to": [round(float(x), 4) for x in placed.position[0]]})
+            state.set(_cat(state.lights.subset(others), placed),
+                      torch.cat([state.columns[:, others], columns(state.points, placed)], 1), watts,
+                      torch.cat([state.aux[:, others], columns(votes, placed)], 1))
+            changed = True
+        if not changed:
+            break
+
+
+def _prune(state: _Set, report) -> None:
+    """Drops, least useful first, lights whose removal raises the error by less than ``min_gain``."""
+    while len(state.lights) > 1:
+        gains = state.gains(state.error_of)
+        worst = int(torch.tensor(gains).argmin())
+        if gains[worst] >= state.clear():
+            break
+        keep = torch.arange(len(state.lights)) != worst
+        report.pruned.append({"position": [round(float(x), 4) for x in state.lights.position[worst]], "gain": gains[worst]})
+        state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep]))
+
+
+def _far_from(position: torch.Tensor, lights: Lights, radius: float) -> torch.Tensor:
+    """``[K]`` bool: at least ``radius`` m from every light."""
+    if len(lights) == 0 or len(position) == 0:
+        return torch.ones(len(position), dtype=torch.bool, device=position.device)
+    return torch.cdist(position, lights.position).min(1).values >= radius
+
+
+def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, stats, progress) -> Lights:
+    """Standard lights (1 W) at the strongest peaks of votes cast with the shortfall as E_s, at the
+    standard power, on the mount, away from the lights there already."""
+    shortfall = votes.intent.residual(vote_model).clamp_min(0)
+    active = shortfall > 0.02 * float(votes.irradiance.max())
+    if not bool(active.any()):
+        return standard_lights(scene, votes.position[:0], votes.plane[:0], 1.0, params.light_size)
+    cast, s = cast_votes(scene, votes.position[active], votes.normal[active], votes.plane[active], shortfall[active],
+                         power=params.power, contour=params.contour, allowed_planes=mount.planes, texel_mask=texel_mask,
+                         progress=progress)
+    stats.add(s)
+    peaks = merge_peaks(find_peaks(scene, smooth_votes(cast, texel_mask), threshold=1e-6), params.merge_radius)
+    peaks = peaks.subset(_far_from(peaks.position, lights, params.merge_radius))
+    take = torch.arange(min(VOTED_PROPOSALS, len(peaks)))
+    return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take])
+
+
+def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns):
+    """The voted proposals and the grid places (columns ``[D, K]`` per watt at the state's points) that
+    would lower the score most if added to the lights of ``base`` (``[L]`` bool), away from them, ranked
+    by what each buys with the others' powers refitted (least squares on the intent linearised at the
+    lights' model, projected off their columns), the light's price counted: the ``SHORTLIST`` best, as
+    ``(Lights, columns)``."""
+    points = state.points
+    model = state.columns[:, base] @ state.watts[base] if bool(base.any()) else state.columns.new_zeros(len(points))
+    goal, omega = points.intent.linearised(model)
+    w = (omega * points.area).sqrt()
+    pool = grid if voted is None else _cat(voted, grid)
+    pool_columns = grid_columns if voted is None else torch.cat([voted_columns, grid_columns], 1)
+    if len(pool) == 0:
+        return pool, pool_columns
+    a = pool_columns.double() * w.double()[:, None]  # [D, K] weighted
+    r = (w * (goal - model)).double()
+    numerator = (a.T @ r - 0.5 * state.cost).clamp_min(0)
+    denominator = a.pow(2).sum(0)
+    if bool(base.any()):  # what of a candidate's light the others can already give does not count
+        b = state.columns[:, base].double() * w.double()[:, None]  # [D, L]
+        gram = b.T @ b
+        gram = gram + 1e-9 * gram.diagonal().mean() * torch.eye(len(gram), dtype=gram.dtype)
+        cross = b.T @ a  # [L, K]
+        denominator = denominator - (cross * torch.linalg.solve(gram, cross)).sum(0)
+    gain = numerator.pow(2) / denominator.clamp_min(1e-30)
+    lights = state.lights.subset(base)
+    gain = torch.where(_far_from(pool.position, lights, state.p.merge_radius), gain, torch.zeros_like(gain))
+    take = torch.argsort(gain, descending=True)[:SHORTLIST]
+    take = take[gain[take] > 0]
+    return pool.subset(take), pool_columns[:, take]
+
+
+def _cat(a: Lights, b: Lights) -> Lights:
+    return Lights(*(torch.cat([getattr(a, f), getattr(b, f)]) for f in ("position", "normal", "power", "size", "votes",
+                                                                          "plane", "midair")))

@@ -1,0 +1,204 @@
+"""Where luminaires may go: mount rules turned into a texel mask of the atlas (DESIGN.md §7).
+
+Every real project has mounting surfaces: ceilings, walls above head height, pendants on a mid-air
+plane. A light on the floor, on a desk or low on a wall is never a reasonable answer, so votes outside
+the mount are masked before extraction and the refinement keeps lights on it.
+
+Rules (``--mount RULE``, repeatable; their union is the mount):
+
+- ``ceiling``: surfaces facing down (within 60° of straight down) at least ``CEILING_MIN_HEIGHT``
+  above the floor (the scene's lowest point), so the underside of a table never counts;
+- ``walls`` or ``walls:MIN_HEIGHT``: vertical surfaces (within 10°) from that height above the floor
+  (default 1.8 m), on planes whose top meets a ceiling (room walls, not the sides of furniture);
+- ``plane:N``: plane N (as numbered in ``votes.png``); ``part:NAME``: a named part of the mesh (OBJ
+  object or group, glTF node or mesh, or ``PROPERTY=VALUE`` of a PLY face property);
+- ``midair``: the mid-air planes and stacks added to the scene;
+- ``any``: every plane (the paper's behaviour).
+
+The default is ``ceiling``, ``walls`` and ``midair``.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from torchlight.errors import TorchlightError
+
+DEFAULT_MOUNTS = ("ceiling", "walls", "midair")
+WALL_MIN_HEIGHT = 1.8  # m above the floor: head height, as lighting designers mount wall luminaires
+CEILING_MIN_HEIGHT = 1.8  # m: a downward face lower than this is furniture (a table's underside)
+CEILING_COS = math.cos(math.radians(60))  # facing down within 60°: flat and sloped ceilings
+WALL_SIN = math.sin(math.radians(10))  # vertical within 10°
+WALL_TOP_GAP = 0.3  # m: a wall's top is this close to a ceiling
+
+
+@dataclass
+class Mount:
+    """The texels that may hold a light.
+
+    Attributes:
+        rules: the rules it was made from.
+        texels: ``[H, W]`` bool over the atlas (covered texels only).
+        planes: ``[P]`` bool, planes with at least one mount texel.
+    """
+
+    rules: tuple[str, ...]
+    texels: torch.Tensor
+    planes: torch.Tensor
+
+    def describe(self) -> str:
+        return ", ".join(self.rules)
+
+    def keep_on(self, scene, position: torch.Tensor, plane: torch.Tensor, margin: float = 0.0) -> torch.Tensor:
+        """``position [L, 3]`` of lights on ``plane [L]`` moved, where they left the mount, back onto it:
+        ``[L, 3]`` (see :class:`Region`; ``margin``: half the lights' size)."""
+        return Region(scene, self.texels, margin).project(position, plane)
+
+
+class Region:
+    """Texels that lights must stay on (a mount, or every covered texel), at least ``margin`` metres
+    from their plane's edge (half a luminaire: its square stays on the plane, not in the wall beside
+    it). :meth:`project` moves a light that is not on one of its plane's region texels to the nearest,
+    within the plane (a light in a mid-air stack keeps its height: the slices share one footprint)."""
+
+    def __init__(self, scene, texels: torch.Tensor, margin: float = 0.0):
+        self.scene, atlas = scene, scene.atlas
+        self.texel = atlas.texel
+        steps = math.ceil(margin / atlas.texel - 1e-6)
+        if steps > 0:  # planes sit apart in the atlas (gutters), so eroding the covered texels works per plane
+            uncovered = (~atlas.mask).float()[None, None]
+            near_edge = torch.nn.functional.max_pool2d(uncovered, 2 * steps + 1, stride=1, padding=steps)[0, 0] > 0
+            inner = texels & ~near_edge
+            # A plane too small to keep any texel keeps its texels as they are.
+            lost = torch.unique(atlas.texel_plane[texels]).tolist()
+            kept = set(torch.unique(atlas.texel_plane[inner]).tolist())
+            for p in (p for p in lost if p not in kept):
+                inner |= texels & (atlas.texel_plane == p)
+            texels = inner
+        self.centres: dict[int, torch.Tensor] = {}
+        plane_of, centre = atlas.texel_plane[texels], atlas.centre[texels]
+        order = torch.argsort(plane_of, stable=True)
+        plane_of, centre = plane_of[order], centre[order]
+        planes, counts = torch.unique_consecutive(plane_of, return_counts=True)
+        for p, c in zip(planes.tolist(), torch.split(centre, counts.tolist())):
+            self.centres[p] = c
+
+    def project(self, position: torch.Tensor, plane: torch.Tensor) -> torch.Tensor:
+        """``position [L, 3]`` on ``plane [L]``, each on its plane's region: ``[L, 3]``."""
+        planes = self.scene.planes
+        out = position.clone()
+        for k in range(len(position)):
+            p = int(plane[k])
+            centres = self.centres.get(p)
+            if centres is None:
+                continue
+            offset = centres - position[k]
+            du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
+            if bool(((du <= 0.5 * self.texel + 1e-6) & (dv <= 0.5 * self.texel + 1e-6)).any()):
+                continue  # on a region texel
+            nearest = offset[int((du.pow(2) + dv.pow(2)).argmin())]
+            n = planes.normal[p]
+            out[k] = position[k] + nearest - (nearest @ n) * n
+        return out
+
+
+def texel_heights(scene) -> torch.Tensor:
+    """``[H, W]`` every texel centre's height above the floor, m."""
+    up = torch.as_tensor(scene.up, dtype=scene.atlas.centre.dtype, device=scene.atlas.centre.device)
+    return scene.atlas.centre @ up - scene.floor_height
+
+
+def _ceiling(scene) -> torch.Tensor:
+    atlas = scene.atlas
+    up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
+    mesh_texel = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)]
+    return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= CEILING_MIN_HEIGHT)
+
+
+def _walls(scene, min_height: float) -> torch.Tensor:
+    """Vertical texels from ``min_height`` up, on planes whose top meets a ceiling texel."""
+    atlas = scene.atlas
+    up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
+    height = texel_heights(scene)
+    vertical = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)] & ((atlas.normal @ up).abs() < WALL_SIN)
+    ceiling = atlas.centre[_ceiling(scene)]
+    walls = torch.zeros_like(vertical)
+    if len(ceiling) == 0:
+        return walls
+    for p in torch.unique(atlas.texel_plane[vertical]).tolist():
+        own = vertical & (atlas.texel_plane == p)
+        top = float(height[own].max())
+        rim = atlas.centre[own & (height >= top - atlas.texel)]  # its top row of texels
+        # The ceiling it meets is within the gap above its rim (and a texel or so aside).
+        nearest = torch.cdist(rim, ceiling).min(1).values.min() if len(rim) else math.inf
+        if float(nearest) <= WALL_TOP_GAP + atlas.texel:
+            walls |= own & (height >= min_height)
+    return walls
+
+
+def part_texels(scene, name: str) -> torch.Tensor:
+    """``[H, W]`` bool: covered texels whose centre lies on a face of part ``name``."""
+    from torchlight.intent.targets import texel_faces
+
+    faces = torch.from_numpy(scene.part_faces(name))
+    rc, _, _ = scene.texel_points()
+    face, _ = texel_faces(scene)
+    out = torch.zeros(scene.atlas.size, dtype=torch.bool)
+    out[rc[:, 0].cpu(), rc[:, 1].cpu()] = faces[face]
+    return out.to(scene.device)
+
+
+def _rule_texels(scene, rule: str) -> torch.Tensor:
+    atlas = scene.atlas
+    kind, _, arg = rule.partition(":")
+    if kind == "ceiling" and not arg:
+        return _ceiling(scene)
+    if kind == "walls":
+        try:
+            height = float(arg) if arg else WALL_MIN_HEIGHT
+        except ValueError:
+            raise TorchlightError(f"--mount {rule!r}: expected walls or walls:MIN_HEIGHT in metres") from None
+        if not math.isfinite(height):
+            raise TorchlightError(f"--mount {rule!r}: expected a finite height in metres")
+        return _walls(scene, height)
+    if kind == "plane":
+        try:
+            plane = int(arg)
+        except ValueError:
+            raise TorchlightError(f"--mount {rule!r}: expected plane:N with N a plane index") from None
+        if not 0 <= plane < scene.num_planes:
+            raise TorchlightError(f"--mount {rule!r}: the scene has planes 0..{scene.num_planes - 1}")
+        return atlas.mask & (atlas.texel_plane == plane)
+    if kind == "part" and arg:
+        return part_texels(scene, arg)
+    if kind == "midair" and not arg:
+        return atlas.mask & scene.planes.midair[atlas.texel_plane.clamp_min(0)] & (atlas.texel_plane >= 0)
+    if kind == "any" and not arg:
+        return atlas.mask.clone()
+    raise TorchlightError(f"--mount {rule!r}: unknown rule; expected ceiling, walls[:MIN_HEIGHT], plane:N, part:NAME, "
+                          "midair or any")
+
+
+def make_mount(scene, rules=None) -> Mount:
+    """The :class:`Mount` of ``rules`` (default :data:`DEFAULT_MOUNTS`) in ``scene``.
+
+    Raises:
+        TorchlightError: an unknown rule, or a rule given explicitly that holds no texel (``midair`` in
+            the defaults may hold none when the scene has no mid-air plane); no mount texel at all.
+    """
+    explicit = rules is not None and len(rules) > 0
+    rules = tuple(rules) if explicit else DEFAULT_MOUNTS
+    texels = torch.zeros(scene.atlas.size, dtype=torch.bool, device=scene.device)
+    for rule in rules:
+        own = _rule_texels(scene, rule)
+        if explicit and not bool(own.any()):
+            raise TorchlightError(f"--mount {rule!r} holds no plane in this scene: nothing there can carry a light")
+        texels |= own
+    if not bool(texels.any()):
+        raise TorchlightError(f"no surface can carry a light: the mount ({', '.join(rules)}) holds no plane in this "
+                              "scene; name one with --mount (e.g. --mount any)")
+    planes = torch.zeros(scene.num_planes, dtype=torch.bool, device=scene.device)
+    planes[torch.unique(scene.atlas.texel_plane[texels])] = True
+    return Mount(rules=rules, texels=texels, planes=planes)
