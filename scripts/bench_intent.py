@@ -134,7 +134,7 @@ def main():
     torch.set_num_threads(os.cpu_count() or 1)
 
     rows = []
-    header = (f"{'intent':14s} {'method':11s} {'RMSE':>7s} {'±20%':>6s} {'lights':>6s} {'power W':>9s} {'time s':>7s}  bounds")
+    header = (f"{'intent':14s} {'method':11s} {'RMSE':>7s} {'±20%':>6s} {'lights':>6s} {'flux lm':>9s} {'time s':>7s}  bounds")
     print(header)
     print("-" * len(header))
     for name in names:

@@ -227,3 +227,18 @@ def test_mount_refuses_what_holds_nothing(office):
         make_mount(office, ["walls:5"])
     with pytest.raises(TorchlightError, match="the scene has planes 0"):
         make_mount(office, ["plane:999"])
+
+
+def test_locate_takes_a_spec_and_reports_per_rule(tmp_path, capsys):
+    out = tmp_path / "accent"
+    assert main(["locate", "builtin:room", "--target", "builtin:accent", "--out", str(out), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    report = json.loads((out / "report.json").read_text())
+    assert [r["name"] for r in report["regions"]] == ["floor", "back wall", "accent"]
+    assert report["units"] == "lux" and report["power_unit"] == "lm"
+    lights = json.loads((out / "lights.json").read_text())["lights"]
+    assert len(lights) == len(report["lights"]) >= 1
+    for light in lights:  # the default mount: the ceiling, or walls from 1.8 m
+        assert light["normal"][2] < -0.99 or (abs(light["normal"][2]) < 0.01 and light["position"][2] >= 1.8 - 1e-6)
+    assert all(light["buys"] is not None and light["buys"] > 0 for light in report["lights"])
+    assert "painted-area error" in printed and "accent: painted 300 lx" in printed

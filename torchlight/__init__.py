@@ -5,11 +5,13 @@ The subpackages follow the data flow (a scene and an intent go into ``inverse``,
 
 - ``scene``: :class:`Scene` (mesh, planes, texel atlas, mid-air planes, open3d occluders), built-in
   ``scenes`` with known lights;
-- ``intent``: what the designer wants on the surfaces (``targets``: vertex properties, colours, sample
-  files, forward simulations);
+- ``intent``: what the designer wants on the surfaces: :class:`Intent` (levels, bounds, weights,
+  unpainted), paint specs (:class:`PaintSpec`), ``targets`` (vertex properties, colours, sample files,
+  forward simulations), the ``report`` of how lights meet it;
 - ``forward``: :class:`Lights`, direct illumination (differentiable in the lights), radiosity with
   interreflections (:func:`simulate`), visibility;
-- ``inverse``: the voting pipeline (``locate``), light powers, interreflections in the loop, diagnosis;
+- ``inverse``: the voting pipeline (``locate``: residual voting, refinement, completion, mounts, snap),
+  light powers, the dense and greedy baselines, interreflections in the loop, diagnosis;
 - ``io``: pictures (``render``), Radiance export (``radiance``);
 - ``ops`` / ``contour`` / ``reference``: the vote op, its ellipse model and pure-torch references.
 
@@ -17,7 +19,7 @@ The flat module paths of 0.1 (``torchlight.locate``, ``torchlight.targets``, ...
 (:mod:`torchlight._moved`).
 """
 __all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irradiance", "texel_irradiance", "vertex_irradiance",
-           "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target"]
+           "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target", "Intent", "PaintSpec"]
 __version__ = "0.1.0"
 
 from torchlight import _moved
@@ -31,6 +33,8 @@ try:
     from torchlight.forward.radiosity import Simulation, simulate
     from torchlight.scene import Scene
     from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
+    from torchlight.intent.intent import Intent
+    from torchlight.intent.paint import PaintSpec
 except ModuleNotFoundError as _missing:  # the scene stack (open3d, trimesh, kornia) is not installed:
     # the op library (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a
     # GPU machine that lacks open3d (scripts/gpu_check.sh); the rest says what is missing when used.

@@ -20,6 +20,7 @@ import argparse
 import contextlib
 import dataclasses
 import json
+import math
 import os
 import shutil
 import sys
@@ -385,6 +386,9 @@ def _print_completion(result) -> None:
     else:
         print(f"the voting passes left the painted error at {100 * c.error_before:.1f} %; no further light lowers it "
               f"by {100 * result.params.min_gain:g} percentage points or more")
+    if not math.isnan(c.reachable):
+        print(f"for comparison, every place of a 0.4 m grid on the mount lit at once would reach {100 * c.reachable:.1f} % "
+              "(about the best any number of these lights can do)")
 
 
 def cmd_locate(args) -> None:
@@ -495,11 +499,13 @@ def cmd_demo(args) -> None:
         write_intent_samples(os.path.join(painted_dir, "samples.csv"), scene, intent)
         render_scene(scene, painted_atlas(scene, intent), os.path.join(painted_dir, "target.png"), label="E (lx)",
                      title=f"builtin:{spec_name}: the painted intent (grey: unpainted)")
+        started = time.perf_counter()
         result = locate(scene, spec, None, progress=not args.quiet, **options)
+        seconds = time.perf_counter() - started
         report, painted, achieved = locate_report(scene, spec, result)
         _write_locate_outputs(painted_dir, scene, result, None, report, painted, achieved)
         _print_completion(result)
-        print(f"found {len(result.lights)} light(s) in {result.timings['total']:.1f} s (mount: {result.mount.describe()}):")
+        print(f"found {len(result.lights)} light(s) in {seconds:.1f} s (mount: {result.mount.describe()}):")
         _print_lights(result.lights, unit=report.power_unit, gains=[light["buys"] for light in report.lights])
         for line in report.summary():
             print(line)

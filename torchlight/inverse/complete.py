@@ -14,8 +14,10 @@ setup of mounted luminaires can do. So the run goes on, from the lights the pass
 2. **Keep the proposal that lowers the intent's error most**, with all powers refitted (the intent's
    least squares: levels squared, bounds as squared hinges, area-weighted, with a small price on the
    light emitted), if it lowers the error itself clearly: by ``min_gain`` (0.2 percentage points of
-   relative RMSE by default, the forward model's own accuracy). Decisions are taken on a regular share
-   of the painted texels, where every proposal's light is at hand.
+   relative RMSE by default, the forward model's own accuracy), or by ``FINE_GAIN`` while the error
+   is still above ``AIM`` times what every place of the grid lit at once reaches (the dense baseline:
+   many small gains add up). Decisions are taken on a regular share of the painted texels, where every
+   proposal's light is at hand (in the point form to rank, in the area form to keep).
 3. **Exchange**: each light, the least useful first, moves to the proposal that serves best what the
    others leave missing, if the set then scores clearly better (a light the passes put where another
    would do more).
@@ -25,6 +27,7 @@ setup of mounted luminaires can do. So the run goes on, from the lights the pass
 """
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field, replace
 
@@ -41,9 +44,12 @@ from torchlight.inverse.voting import VoteStats, cast_votes
 
 NOISE = 0.002  # relative RMSE: differences below this are the forward model's own accuracy
 VOTED_PROPOSALS = 4  # the strongest peaks of the shortfall's votes
-SHORTLIST = 24  # proposals whose powers are refitted exactly, of those ranked best by a least-squares estimate
+SHORTLIST = 8  # proposals whose powers are refitted exactly, of those ranked best by a least-squares estimate
+EXCHANGE_SHORTLIST = 8  # the same, for each light's exchange (every light is tried: fewer each)
 GRID = 0.4  # m, the coarse grid of places on the mount
 DECISION_POINTS = 2048  # about as many fit texels as additions, exchanges and the polish are judged on
+AIM = 1.08  # while the error is above this times what the whole grid reaches, smaller gains count ...
+FINE_GAIN = 0.0005  # ... down to this (relative RMSE)
 
 
 @dataclass
@@ -56,6 +62,8 @@ class Completion:
         pruned: lights removed for buying too little.
         gains: per final light, the intent's error without it (powers refitted) minus with it.
         error_before, error_after: the intent's relative error before and after, at the fit points.
+        reachable: the error of every place of the grid lit at once (powers fitted): about the best any
+            number of lights on the mount can do (at the decision points).
         seconds: time spent.
     """
 
@@ -65,6 +73,7 @@ class Completion:
     gains: list = field(default_factory=list)
     error_before: float = 0.0
     error_after: float = 0.0
+    reachable: float = float("nan")
     seconds: float = 0.0
     stats: VoteStats = field(default_factory=VoteStats)
 
@@ -179,9 +188,13 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     decide = decide.with_area(decide.area * (float(fit.area.sum()) / float(decide.area.sum())))
     grid = grid_candidates(scene, mount, GRID, params.light_size)
     grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
-    if params.complete == "scratch":  # the voting passes' lights as proposals among the grid's, not as the start
-        grid, grid_columns = _cat(lights, grid), torch.cat([columns(decide, lights), grid_columns], 1)
-        lights = lights.subset(torch.zeros(len(lights), dtype=torch.bool))
+
+    def reachable() -> float:
+        """What the whole grid lit at once does (the dense baseline, at the decision points), once."""
+        if math.isnan(report.reachable) and len(grid):
+            everything = intent_powers(grid_columns, decide.intent, decide.area)
+            report.reachable = decide.intent.relative_error(grid_columns @ everything, decide.area)
+        return report.reachable
     state = _Set(decide, lights, columns(decide, lights), params, aux=columns(votes, lights))
 
     while len(state.lights) < params.max_lights:  # 1, 2: add where light is missing
@@ -191,13 +204,16 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
         best = state.best_with(candidates, torch.ones(len(state.lights), dtype=torch.bool)) if len(proposals) else None
         if best is None or best[1] >= state.score:
             break
-        k, _, watts = best
-        # Chosen by the score (the light's price in it), kept only if it lowers the error itself clearly.
-        if state.error - state.error_of(torch.cat([state.columns, candidates[:, k:k + 1]], 1), watts) < state.clear():
+        # Chosen by the score (the light's price in it) on the point form; kept only if, in the area form
+        # with the powers refitted, it lowers the error itself clearly, or still buys something while the
+        # set is far from what the mount allows (each step lowers the error: the loop ends).
+        added = proposals.subset(torch.tensor([best[0]]))
+        trial = torch.cat([state.columns, columns(decide, added)], 1)
+        watts = state.powers(trial)
+        gain = state.error - state.error_of(trial, watts)
+        if gain < state.clear() and (gain < FINE_GAIN or state.error <= AIM * reachable()):
             break
-        added = proposals.subset(torch.tensor([k]))
-        state.set(_cat(state.lights, added), torch.cat([state.columns, columns(decide, added)], 1), watts,
-                  torch.cat([state.aux, columns(votes, added)], 1))
+        state.set(_cat(state.lights, added), trial, watts, torch.cat([state.aux, columns(votes, added)], 1))
         report.added.append({"position": [round(float(x), 4) for x in added.position[0]], "plane": int(added.plane[0]),
                              "error": state.error})
     _exchange(state, grid, grid_columns, columns, votes, report)  # 3
@@ -205,7 +221,9 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     # 4: a polish (the places are chosen: millimetres buy nothing here).
     lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=3, tolerance=1e-3)
     at_fit = _Set(fit, lights, columns(fit, lights), params)
-    _prune(at_fit, report)
+    # The same rule as for adding: far from what the mount allows, small gains still count.
+    far = not math.isnan(report.reachable) and at_fit.error > AIM * report.reachable
+    _prune(at_fit, report, FINE_GAIN if far else at_fit.clear())
     report.gains = at_fit.gains(at_fit.error_of)
     report.error_after = at_fit.error
     report.seconds = time.perf_counter() - t0
@@ -221,28 +239,30 @@ def _exchange(state: _Set, grid: Lights, grid_columns, columns, votes, report, p
             if k >= len(state.lights):  # a light dropped since (its power fitted to 0)
                 continue
             others = torch.arange(len(state.lights)) != k
-            proposals, candidates = _proposals(state, others, None, None, grid, grid_columns)
+            proposals, candidates = _proposals(state, others, None, None, grid, grid_columns, EXCHANGE_SHORTLIST)
             best = state.best_with(candidates, others) if len(proposals) else None
             if best is None or state.score - best[1] < state.clear():
                 continue
-            j, _, watts = best
-            placed = proposals.subset(torch.tensor([j]))
+            placed = proposals.subset(torch.tensor([best[0]]))
+            trial = torch.cat([state.columns[:, others], columns(state.points, placed)], 1)  # the area form
+            watts = state.powers(trial)
+            if state.score - state.score_of(trial, watts) < state.clear():
+                continue
             report.exchanged.append({"from": [round(float(x), 4) for x in state.lights.position[k]],
                                      "to": [round(float(x), 4) for x in placed.position[0]]})
-            state.set(_cat(state.lights.subset(others), placed),
-                      torch.cat([state.columns[:, others], columns(state.points, placed)], 1), watts,
+            state.set(_cat(state.lights.subset(others), placed), trial, watts,
                       torch.cat([state.aux[:, others], columns(votes, placed)], 1))
             changed = True
         if not changed:
             break
 
 
-def _prune(state: _Set, report) -> None:
-    """Drops, least useful first, lights whose removal raises the error by less than ``min_gain``."""
+def _prune(state: _Set, report, least: float) -> None:
+    """Drops, least useful first, lights whose removal raises the error by less than ``least``."""
     while len(state.lights) > 1:
         gains = state.gains(state.error_of)
         worst = int(torch.tensor(gains).argmin())
-        if gains[worst] >= state.clear():
+        if gains[worst] >= least:
             break
         keep = torch.arange(len(state.lights)) != worst
         report.pruned.append({"position": [round(float(x), 4) for x in state.lights.position[worst]], "gain": gains[worst]})
@@ -273,11 +293,12 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
     return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take])
 
 
-def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns):
+def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns,
+               shortlist: int = SHORTLIST):
     """The voted proposals and the grid places (columns ``[D, K]`` per watt at the state's points) that
     would lower the score most if added to the lights of ``base`` (``[L]`` bool), away from them, ranked
     by what each buys with the others' powers refitted (least squares on the intent linearised at the
-    lights' model, projected off their columns), the light's price counted: the ``SHORTLIST`` best, as
+    lights' model, projected off their columns), the light's price counted: the ``shortlist`` best, as
     ``(Lights, columns)``."""
     points = state.points
     model = state.columns[:, base] @ state.watts[base] if bool(base.any()) else state.columns.new_zeros(len(points))
@@ -300,7 +321,7 @@ def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_colu
     gain = numerator.pow(2) / denominator.clamp_min(1e-30)
     lights = state.lights.subset(base)
     gain = torch.where(_far_from(pool.position, lights, state.p.merge_radius), gain, torch.zeros_like(gain))
-    take = torch.argsort(gain, descending=True)[:SHORTLIST]
+    take = torch.argsort(gain, descending=True)[:shortlist]
     take = take[gain[take] > 0]
     return pool.subset(take), pool_columns[:, take]
 

@@ -126,7 +126,7 @@ class LocateParams:
     min_gain: float = 0.002
     fit_points: int = 8192
     snap: float | None = None
-    power_cost: float = 0.01
+    power_cost: float = 0.03
     refine_on: str = "fit"
     finish: bool = True
 
@@ -276,7 +276,7 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
     points = problem.votes
     if float(points.irradiance.max()) <= 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
-    run = ResidualVoting(scene, points, params, problem.mount, progress)
+    run = ResidualVoting(scene, points, params, problem.mount, progress, exact=problem.exact)
     everyone = torch.ones(len(points), dtype=torch.bool, device=scene.device)
 
     t = time.perf_counter()
@@ -309,7 +309,8 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
     lights = run.set.lights(scene, params.power, params.light_size)
     t = time.perf_counter()
     if params.refine and len(lights):
-        lights = _refine_and_drop_noise(scene, problem.on(params.refine_on), lights, params, problem.mount)
+        lights = _refine_and_drop_noise(scene, problem.on(params.refine_on), lights, params, problem.mount,
+                                        exact=problem.exact)
     timings["refinement"] = time.perf_counter() - t
     for name, seconds in run.stats.seconds.items():
         timings[name] = seconds
@@ -346,7 +347,7 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     completes = params.complete and params.passes > 1 and params.refine and params.fit_power
     if unrefined and params.refine and len(lights) and (problem.exact or not completes):
         t = time.perf_counter()
-        lights = _refine_and_drop_noise(scene, fit, lights, params, problem.mount)
+        lights = _refine_and_drop_noise(scene, fit, lights, params, problem.mount, exact=problem.exact)
         timings["refinement"] = timings.get("refinement", 0.0) + time.perf_counter() - t
     t = time.perf_counter()
     error = _error(scene, fit, lights, params)
@@ -379,9 +380,11 @@ def _error(scene, fit, lights: Lights, params) -> float:
     return fit.intent.relative_error(model, fit.area)
 
 
-def _refine_and_drop_noise(scene, points: VotePoints, lights: Lights, params: LocateParams, mount: Mount) -> Lights:
+def _refine_and_drop_noise(scene, points: VotePoints, lights: Lights, params: LocateParams, mount: Mount,
+                           exact: bool = False) -> Lights:
     """The joint refinement on ``points``, then lights that only fit noise dropped, least significant
-    first (:func:`torchlight.inverse.refine.significance`)."""
+    first (:func:`torchlight.inverse.refine.significance`); for a target made by known lights (``exact``)
+    also weak lights that only share a true light's light (:func:`_drop_redundant`)."""
     lights = refine(scene, points, lights, params, mount)
     while len(lights) > 1:  # does every light stand above the target's noise?
         ratio, share = significance(scene, points, lights, params.samples_per_side)
@@ -391,7 +394,7 @@ def _refine_and_drop_noise(scene, points: VotePoints, lights: Lights, params: Lo
             break
         worst = int(torch.where(weak, ratio, torch.full_like(ratio, float("inf"))).argmin())
         lights = refine(scene, points, lights.subset(torch.arange(len(lights)) != worst), params, mount)
-    if points.intent.is_exact:
+    if exact:
         lights = _drop_redundant(scene, points, lights, params, mount)
     return lights
 

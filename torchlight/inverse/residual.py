@@ -35,11 +35,13 @@ class ResidualVoting:
 
     Args:
         scene: the :class:`Scene`; points: its painted vote points; params: :class:`LocateParams`;
-        mount: the :class:`Mount` votes may fall on; progress: tqdm bars.
+        mount: the :class:`Mount` votes may fall on; progress: tqdm bars; exact: the target was made by
+        known lights (every point painted with a level), not painted by a designer.
     """
 
-    def __init__(self, scene, points, params, mount, progress):
+    def __init__(self, scene, points, params, mount, progress, exact: bool = True):
         self.scene, self.points, self.p, self.mount, self.progress = scene, points, params, mount, progress
+        self.exact = exact  # a target made by known lights (painted everywhere), not a painted intent
         intent = points.intent
         self.target = points.irradiance  # [S] the vote level: what each point votes for
         # The most light a point may take before a candidate over-explains it: its level, else its maximum.
@@ -304,7 +306,9 @@ class ResidualVoting:
                 self.last_votes = self.vote(self.residual, self.residual > params.residual_floor * self.target)
                 peaks = self.peaks(self.last_votes, threshold=threshold)
             accepted_now = self.judge(peaks, threshold)
-            if not accepted_now:  # before giving up, split lights that explain too little around them
+            # Before giving up, split lights that explain too little around them: two true lights seen as
+            # one. Only where lights made the target; a painted intent's shortfall is the completion's.
+            if not accepted_now and self.exact:
                 split = [k for k in range(len(self.set)) if len(self.set) < params.max_lights
                          and self.under_explained(k) > params.split_above and self.try_split(k)]
                 accepted_now.extend(split)
