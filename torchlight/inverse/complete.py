@@ -22,8 +22,9 @@ setup of mounted luminaires can do. So the run goes on, from the lights the pass
    others leave missing, if the set then scores clearly better (a light the passes put where another
    would do more).
 4. **Refine all jointly** through the forward model on the painted texels, then **prune**: a light
-   whose removal (powers refitted) raises the error by less than ``min_gain`` goes, the least useful
-   first; what each remaining light buys is reported.
+   whose removal (powers refitted) raises the error by less than ``min_gain`` (``FINE_GAIN`` while
+   far from the grid's reach, as in 2.) goes, the least useful first; what each remaining light buys
+   is reported.
 """
 from __future__ import annotations
 
@@ -195,6 +196,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
             everything = intent_powers(grid_columns, decide.intent, decide.area)
             report.reachable = decide.intent.relative_error(grid_columns @ everything, decide.area)
         return report.reachable
+
     state = _Set(decide, lights, columns(decide, lights), params, aux=columns(votes, lights))
 
     while len(state.lights) < params.max_lights:  # 1, 2: add where light is missing

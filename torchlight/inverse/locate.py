@@ -41,6 +41,7 @@ COMPLETE_ABOVE = 0.004  # relative error: below twice the forward model's accura
 # A target made by known lights (levels everywhere) that its lights miss by less than this is met up to its
 # own noise (a renderer's, an interpolation's): lights added to fit noise would be false positives.
 EXACT_COMPLETE_ABOVE = 0.15
+EXACT_POWER_COST = 0.01  # the price of light on a target made by known lights (see locate)
 REDUNDANT_TRIALS = 3  # weak lights of an exact target tried without (each costs one refinement)
 
 
@@ -91,7 +92,7 @@ class LocateParams:
         snap: put the lights on a ceiling module of this many metres (centres of its cells), or None.
         power_cost: the price of light: emitting the flux the painted surfaces ask for costs this much of
             the squared relative error (:func:`torchlight.inverse.powers.power_cost`), so of setups that
-            meet the intent alike the one wasting least light wins.
+            meet the intent alike the one wasting least light wins (at most 0.01 on a target made by known lights).
         refine_on: ``"fit"`` (the painted texels) or ``"vote"``: the points the refinement and the
             error go by (a power sweep's runs refine on the vote points, the chosen one again on the fit
             texels).
@@ -271,6 +272,10 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
     if prepared_here:
         problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
                           fit_points=params.fit_points, vote_points_=vote_points)
+    if problem.exact and params.power_cost:
+        # A target made by known lights is met by them: light priced at most 1 % (a painted intent's 3 % biases
+        # the powers down while the passes still miss lights, and the standard power sweep with them).
+        params = replace(params, power_cost=min(params.power_cost, EXACT_POWER_COST))
     # Sampling and the target lookup count where they were done (not again in a sweep's later runs).
     timings = dict(problem.timings) if prepared_here else {k: 0.0 for k in problem.timings}
     points = problem.votes
