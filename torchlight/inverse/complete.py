@@ -135,15 +135,14 @@ class _Set:
 
     def best_with(self, columns: torch.Tensor, base: torch.Tensor):
         """Of the candidates ``columns [N, K]`` (light per watt at the points), the one that, added to the
-        lights of ``base`` (``[L]`` bool), scores best with all powers refitted: ``(index, score, watts)``."""
+        lights of ``base`` (``[L]`` bool), scores best with all powers refitted: ``(index, score)``."""
         kept = self.columns[:, base]
         best = None
         for k in range(columns.shape[1]):
             trial = torch.cat([kept, columns[:, k:k + 1]], 1)
-            watts = self.powers(trial)
-            score = self.score_of(trial, watts)
+            score = self.score_of(trial, self.powers(trial))
             if best is None or score < best[1]:
-                best = (k, score, watts)
+                best = (k, score)
         return best
 
     def gains(self, measure) -> list[float]:
