@@ -46,13 +46,25 @@ def painted_share(fit, model) -> float:
 
 
 def on_mount(scene, mount, lights) -> bool:
-    """Every light within a texel of a mount texel centre of its own plane."""
+    """Every light within a texel of a mount texel centre of its own plane; in a mid-air stack (a voting
+    volume: refinement moves a pendant's height freely between its slices) within a texel of one across,
+    at a height inside the stack."""
     atlas = scene.atlas
     for k in range(len(lights)):
-        own = mount.texels & (atlas.texel_plane == int(lights.plane[k]))
+        plane = int(lights.plane[k])
+        stack = scene.stack_of(plane)
+        planes = stack or [plane]
+        own = mount.texels & torch.isin(atlas.texel_plane, torch.tensor(planes, device=atlas.texel_plane.device))
         if not bool(own.any()):
             return False
-        if float((atlas.centre[own] - lights.position[k]).norm(dim=1).min()) > atlas.texel:
+        centres, position = atlas.centre[own], lights.position[k]
+        if stack is not None:
+            up = torch.as_tensor(scene.up, dtype=centres.dtype, device=centres.device)
+            heights, height = scene.planes.origin[stack] @ up, float(position @ up)
+            if not float(heights.min()) - 1e-4 <= height <= float(heights.max()) + 1e-4:
+                return False
+            centres, position = centres - (centres @ up)[:, None] * up, position - height * up  # across only
+        if float((centres - position).norm(dim=1).min()) > atlas.texel:
             return False
     return True
 

@@ -30,6 +30,23 @@ def test_nnls_matches_scipy(seed):
         np.linalg.norm(columns.numpy() @ theirs - target.numpy()), rel=1e-9, abs=1e-9)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_nnls_from_a_guess_reaches_the_same_optimum(seed):
+    # A guess (the powers before a light was added or removed: some zero, some off) changes where the active
+    # set starts, not where it ends: scipy's optimum, with and without an upper bound.
+    g = torch.Generator().manual_seed(200 + seed)
+    columns = torch.rand(150, 9, generator=g, dtype=torch.float64)
+    target = columns @ torch.tensor([1.0, 0.0, 2.0, 0.5, 0.0, 3.0, 0.2, 0.0, 1.2], dtype=torch.float64)
+    target += 0.3 * torch.randn(150, generator=g, dtype=torch.float64)
+    guess = 2 * torch.rand(9, generator=g, dtype=torch.float64) * (torch.rand(9, generator=g) > 0.4)
+    theirs, _ = nnls(columns.numpy(), target.numpy())
+    ours = nonnegative_least_squares(columns, target, start=guess).numpy()
+    assert (ours >= 0).all()
+    np.testing.assert_allclose(ours, theirs, atol=1e-8)
+    bounded = nonnegative_least_squares(columns, target, upper=1.0, start=guess).numpy()
+    np.testing.assert_allclose(bounded, lsq_linear(columns.numpy(), target.numpy(), bounds=(0, 1)).x, atol=1e-6)
+
+
 @pytest.mark.parametrize("seed", range(4))
 def test_bounded_fit_matches_scipy(seed):
     g = torch.Generator().manual_seed(100 + seed)
@@ -118,10 +135,10 @@ def test_unknown_power_round_trip(case):
     assert recall == 1 and precision == 1
     assert abs(choice.power / 100.0 - 1) <= 0.15
     assert choice.result.power_choice["power"] == choice.power
-    # The first run is one light carrying all the received flux, clamped to what one light needs to reach
-    # 90 % of the lit points (to 1.25 times that); the sweep halves from there.
+    # The first run is one light carrying all the received flux (the lights' total: a target made by known
+    # lights), at least what one light needs to reach 90 % of the lit points; the sweep halves from there.
     assert choice.sweep[0]["power"] == pytest.approx(choice.start)
-    assert choice.start == pytest.approx(min(max(choice.received, choice.reach), 1.25 * choice.reach))
+    assert choice.start == pytest.approx(max(choice.received, choice.reach))
 
 
 def test_choose_power_bad_input():

@@ -53,8 +53,10 @@ def test_office_direct_matches_radiance():
 
 # Interreflections: two ambient bounces, with settings that scripts/radiance_ambient_check.py shows
 # converged for this room (finer settings change the mean difference by a few tenths of a percent).
+# -u- (correlated sampling) seeds rtrace's random numbers the same way on every run; with -u+ it seeds them
+# from the clock and the same target differs by ~0.6 % from run to run (measured: two runs, one process).
 RTRACE_AMBIENT = ["-ab", "2", "-ad", "256", "-as", "128", "-aa", "0.15", "-ar", "64", "-lw", "1e-6",
-                  "-ds", "0.01", "-dj", "0", "-dt", "0", "-dc", "1", "-dr", "0", "-st", "0", "-n", "2"]
+                  "-ds", "0.01", "-dj", "0", "-dt", "0", "-dc", "1", "-dr", "0", "-st", "0", "-u-", "-n", "2"]
 
 
 def test_room_with_interreflections_matches_radiance():
@@ -76,44 +78,48 @@ def test_room_with_interreflections_matches_radiance():
     assert comparison["relative"][bright].mean() <= 0.03
 
 
-# A known regression of the painted-intent issue (12), left visible: with the default mount (ceiling, walls
-# from 1.8 m) the run at the true 100 W explains the close pair as one 196 W light, so the sweep prefers
-# 78 W. Not strict: the run passes on some runs and fails on others (rtrace with one process still differs
-# run to run), so this marks a flaky regression to fix, not a fixed outcome.
-@pytest.mark.xfail(strict=False, reason="issue 12 regression: close pair under a Radiance -ab 2 target read as "
-                   "one brighter light; the standard power sweep then picks 78 W (see the issue note)")
-def test_locate_on_radiance_target_with_interreflections():
-    # The inverse loop on a target rendered by Radiance (-ab 2, rho = 0.5) at every other texel centre of
-    # the office (desks and a partition occlude; a close pair and a wall light), standard power not given.
-    from tests.test_locate import match
-    from torchlight.inverse.interreflect import locate_interreflected
-    from torchlight.intent.targets import SampleTarget
-
-    truth = scenes.office_light_sets()["4 lights"]  # 100 W each
+@pytest.fixture(scope="module")
+def office_radiance_target():
+    """The office's "4 lights" (100 W each) rendered by Radiance (-ab 2, rho = 0.5) at every other texel
+    centre: ``(scene, truth, centre [N, 3], normal [N, 3], values [N])``."""
+    truth = scenes.office_light_sets()["4 lights"]
     scene = Scene.from_mesh(scenes.office().mesh)
     rc, centre, normal = scene.texel_points()
     keep = (rc[:, 0] % 2 == 0) & (rc[:, 1] % 2 == 0)  # a 0.2 m grid
     centre, normal = centre[keep].double().numpy(), normal[keep].double().numpy()
     rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, truth, albedo=0.5)  # lights 1 mm off the ceiling
     # One rtrace process: with -n 2 the processes share the ambient cache in whatever order they run, and
-    # the target differs from run to run by ~0.5 % (with one it still differs: see the marker above).
+    # the target differs from run to run by ~0.5 %.
     values = rtrace_irradiance(rad, centre + 1e-3 * normal, normal, params=[*RTRACE_AMBIENT[:-2], "-n", "1"])
+    return scene, truth, centre, normal, values
+
+
+# Two seeds of the vote points (of ten measured in the issue-12 note: every one finds the four lights).
+@pytest.mark.parametrize("seed", [0, 7])
+def test_locate_on_radiance_target_with_interreflections(office_radiance_target, seed):
+    # The inverse loop on a target rendered by Radiance (-ab 2, rho = 0.5) at every other texel centre of
+    # the office (desks and a partition occlude; a close pair and a wall light), standard power not given.
+    from tests.test_locate import match
+    from torchlight.forward.radiosity import simulate
+    from torchlight.inverse.interreflect import locate_interreflected
+    from torchlight.intent.targets import SampleTarget
+
+    scene, truth, centre, normal, values = office_radiance_target
     target = SampleTarget(centre, normal, values)
-    found = locate_interreflected(scene, target, None, albedo=0.5, bounces=2, progress=False)
+    found = locate_interreflected(scene, target, None, albedo=0.5, bounces=2, progress=False, seed=seed)
     recall, precision, errors = match(truth, found.lights)
     chosen = found.power_choice["power"]
     # What the two simulators and the interpolation leave: the true lights scored like the found ones.
-    from torchlight.forward.radiosity import simulate
-
     true_sim = simulate(scene, truth, bounces=2, albedo=0.5, progress=False)
     pts = found.result.vote_points
-    truth_error = float((true_sim.at(pts.position, pts.normal) - pts.irradiance).norm() / pts.irradiance.norm())
+    full = target.intent_at(pts.position, pts.normal).level  # the vote points carry the direct part
+    truth_error = float((true_sim.at(pts.position, pts.normal) - full).norm() / full.norm())
     ours = true_sim.at(torch.from_numpy(centre).float(), torch.from_numpy(normal).float()).double().numpy()
     at_samples = np.linalg.norm(ours - values) / np.linalg.norm(values)
     print(f"\nforward error at the vote points: found lights {100 * min(p['error_after'] for p in found.passes):.2f} % "
           f"(best pass kept), true lights {100 * truth_error:.2f} %; true lights vs Radiance at the samples "
           f"{100 * at_samples:.2f} % RMSE")
-    print(f"\nRadiance -ab 2 target, {len(values)} samples: recall {recall:.0%}, precision {precision:.0%}, "
+    print(f"\nRadiance -ab 2 target, {len(values)} samples, seed {seed}: recall {recall:.0%}, precision {precision:.0%}, "
           f"median {100 * np.median(errors):.2f} cm, largest {100 * errors.max():.2f} cm, standard power chosen "
           f"{chosen:.1f} W, powers {found.lights.power.round().tolist()}, outer passes {found.passes}")
     assert recall == 1 and precision == 1

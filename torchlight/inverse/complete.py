@@ -93,11 +93,16 @@ class _Set:
         self.cost = power_cost(points.intent, points.area, params.power_cost, model)
         self.set(lights, columns, self.powers(columns), aux)
 
-    def powers(self, columns: torch.Tensor) -> torch.Tensor:
-        """``[L]`` watts meeting the intent at the points best (each >= 0), the light's price counted."""
+    def powers(self, columns: torch.Tensor, start: torch.Tensor | None = None) -> torch.Tensor:
+        """``[L]`` watts meeting the intent at the points best (each >= 0), the light's price counted;
+        ``start``: a guess (the set's watts with a light added or removed: the same answer, sooner)."""
         if columns.shape[1] == 0:
             return columns.new_zeros(0)
-        return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost)
+        return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost, start=start)
+
+    def watts_with(self, base: torch.Tensor, added: int) -> torch.Tensor:
+        """The guess for the lights of ``base`` (``[L]`` bool) and ``added`` more: their watts, then 0."""
+        return torch.cat([self.watts[base], self.watts.new_zeros(added)])
 
     def error_of(self, columns: torch.Tensor, watts: torch.Tensor) -> float:
         """The intent's relative error."""
@@ -140,7 +145,7 @@ class _Set:
         best = None
         for k in range(columns.shape[1]):
             trial = torch.cat([kept, columns[:, k:k + 1]], 1)
-            score = self.score_of(trial, self.powers(trial))
+            score = self.score_of(trial, self.powers(trial, self.watts_with(base, 1)))
             if best is None or score < best[1]:
                 best = (k, score)
         return best
@@ -151,8 +156,9 @@ class _Set:
         value = measure(self.columns, self.watts)
         out = []
         for k in range(self.columns.shape[1]):
-            others = self.columns[:, torch.arange(self.columns.shape[1]) != k]
-            out.append(measure(others, self.powers(others)) - value)
+            keep = torch.arange(self.columns.shape[1]) != k
+            others = self.columns[:, keep]
+            out.append(measure(others, self.powers(others, self.watts_with(keep, 0))) - value)
         return out
 
 
@@ -210,7 +216,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
         # set is far from what the mount allows (each step lowers the error: the loop ends).
         added = proposals.subset(torch.tensor([best[0]]))
         trial = torch.cat([state.columns, columns(decide, added)], 1)
-        watts = state.powers(trial)
+        watts = state.powers(trial, state.watts_with(torch.ones(len(state.watts), dtype=torch.bool), 1))
         gain = state.error - state.error_of(trial, watts)
         if gain < state.clear() and (gain < FINE_GAIN or state.error <= AIM * reachable()):
             break
@@ -246,7 +252,7 @@ def _exchange(state: _Set, grid: Lights, grid_columns, columns, votes, report, p
                 continue
             placed = proposals.subset(torch.tensor([best[0]]))
             trial = torch.cat([state.columns[:, others], columns(state.points, placed)], 1)  # the area form
-            watts = state.powers(trial)
+            watts = state.powers(trial, state.watts_with(others, 1))
             if state.score - state.score_of(trial, watts) < state.clear():
                 continue
             report.exchanged.append({"from": [round(float(x), 4) for x in state.lights.position[k]],
@@ -267,7 +273,7 @@ def _prune(state: _Set, report, least: float) -> None:
             break
         keep = torch.arange(len(state.lights)) != worst
         report.pruned.append({"position": [round(float(x), 4) for x in state.lights.position[worst]], "gain": gains[worst]})
-        state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep]))
+        state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep], state.watts_with(keep, 0)))
 
 
 def _far_from(position: torch.Tensor, lights: Lights, radius: float) -> torch.Tensor:

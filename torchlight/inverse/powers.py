@@ -11,20 +11,22 @@ import torch
 
 
 def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper: float | None = None,
-                              cost: float = 0.0) -> torch.Tensor:
+                              cost: float = 0.0, start: torch.Tensor | None = None) -> torch.Tensor:
     """``α [L] >= 0`` minimising ``||columns @ α - target||² + cost · Σ α`` (``columns [S, L]``, ``target
     [S]``), and with ``upper`` at most that: those the fit puts above it are held there and the rest
-    fitted again.
+    fitted again. ``start [L]``: a guess (a set's powers before one light was added or removed), from
+    which the active set starts: the same optimum, in fewer steps.
 
     Lawson–Hanson active set on the normal equations (L is small: the lights), float64.
     """
     C = columns.double().cpu().numpy()
     t = target.double().cpu().numpy()
+    guess = None if start is None else np.clip(start.double().cpu().numpy(), 0.0, upper if upper is not None else np.inf)
     x = np.zeros(C.shape[1])
     held = np.zeros(C.shape[1], dtype=bool)
     while True:
         free = ~held
-        x[free] = _lawson_hanson(C[:, free], t - C[:, held] @ x[held], cost)
+        x[free] = _lawson_hanson(C[:, free], t - C[:, held] @ x[held], cost, None if guess is None else guess[free])
         over = free & (x > upper) if upper is not None else np.zeros_like(held)
         if not over.any():
             break
@@ -33,38 +35,60 @@ def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper
     return torch.as_tensor(x, dtype=columns.dtype, device=columns.device)
 
 
-def _lawson_hanson(C: np.ndarray, t: np.ndarray, cost: float = 0.0) -> np.ndarray:
+def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+    """``gram⁻¹ rhs`` for a symmetric positive semi-definite ``gram``: LU, or least squares where it is
+    singular (two lights in one place)."""
+    try:
+        z = np.linalg.solve(gram, rhs)
+        if np.isfinite(z).all():
+            return z
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(gram, rhs, rcond=None)[0]
+
+
+def _lawson_hanson(C: np.ndarray, t: np.ndarray, cost: float = 0.0, start: np.ndarray | None = None) -> np.ndarray:
     gram, rhs = C.T @ C, C.T @ t - 0.5 * cost  # the cost's gradient is constant: it shifts the right side
     count = len(rhs)
-    x = np.zeros(count)
-    passive = np.zeros(count, dtype=bool)
+    x = np.zeros(count) if start is None else start.astype(np.float64).copy()
+    passive = x > 0
     tolerance = 1e-12 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
+
+    def solve_passive(x):
+        """The least squares on the passive set, stepping back to the boundary (and freeing what reaches
+        it) while a component would go <= 0: from a feasible ``x``."""
+        nonlocal passive
+        while passive.any():
+            z = np.zeros(count)
+            idx = np.flatnonzero(passive)
+            z[idx] = _solve(gram[np.ix_(idx, idx)], rhs[idx])
+            if (z[idx] > 0).all():
+                return z
+            bad = idx[z[idx] <= 0]
+            step = np.min(x[bad] / np.maximum(x[bad] - z[bad], 1e-300))
+            x = x + step * (z - x)
+            passive &= x > tolerance
+            x[~passive] = 0.0
+        return x
+
+    if passive.any():  # a guess: first the optimum on its support
+        x = solve_passive(x)
     for _ in range(3 * count + 1):
         gradient = rhs - gram @ x  # -(d/dα) of half the squared error
         free = ~passive & (gradient > tolerance)
         if not free.any():
             break
         passive[np.argmax(np.where(free, gradient, -np.inf))] = True
-        while True:  # solve on the passive set; step back to the boundary while a component goes <= 0
-            z = np.zeros(count)
-            idx = np.flatnonzero(passive)
-            z[idx] = np.linalg.lstsq(gram[np.ix_(idx, idx)], rhs[idx], rcond=None)[0]
-            if (z[idx] > 0).all():
-                x = z
-                break
-            bad = idx[z[idx] <= 0]
-            step = np.min(x[bad] / np.maximum(x[bad] - z[bad], 1e-300))
-            x = x + step * (z - x)
-            passive &= x > tolerance
+        x = solve_passive(x)
     return x
 
 
 def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: float | None = None,
-                  cost: float = 0.0, rounds: int = 8) -> torch.Tensor:
+                  cost: float = 0.0, rounds: int = 8, start: torch.Tensor | None = None) -> torch.Tensor:
     """``α [L] >= 0`` minimising the area-weighted penalty of ``intent`` (levels squared, bounds as
     squared hinges) at the model ``columns @ α`` (``columns [S, L]`` each light at the standard power,
     ``area [S]`` m² per point), plus ``cost · Σ α`` (energy, see :func:`power_cost`), each at most
-    ``upper``.
+    ``upper``; ``start [L]``: a guess of them (see :func:`nonnegative_least_squares`).
 
     The penalty is a weighted square near any model (:meth:`Intent.linearised`), so this alternates
     that square's non-negative least squares with re-linearising, until no bound changes side. For an
@@ -73,15 +97,19 @@ def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: floa
     area = torch.as_tensor(area, dtype=torch.float64, device=columns.device).expand(columns.shape[0])
     model = torch.zeros(columns.shape[0], dtype=columns.dtype, device=columns.device)
     alpha = torch.zeros(columns.shape[1], dtype=columns.dtype, device=columns.device)
+    guess = start
+    if start is not None and bool((start > 0).any()):  # linearised where the guess puts the model
+        model = columns @ start.to(columns).clamp_min(0)
     active = None
+    wide = columns.double()
     for _ in range(rounds):
         goal, omega = intent.linearised(model)
         if active is not None and torch.equal(omega > 0, active):
             break  # the same bounds bind as in the last round: its solution is the answer
         active = omega > 0
         w = (omega.double() * area).sqrt()
-        alpha = nonnegative_least_squares(columns.double() * w[:, None], goal.double() * w, upper, cost).to(columns.dtype)
-        model = columns @ alpha
+        alpha = nonnegative_least_squares(wide * w[:, None], goal.double() * w, upper, cost, guess).to(columns.dtype)
+        model, guess = columns @ alpha, alpha
     return alpha
 
 

@@ -210,15 +210,19 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
 
 
 def nearest_slices(scene, lights: Lights) -> Lights:
-    """Lights in a mid-air stack, moved in height by the refinement, name the slice nearest to them."""
-    plane = lights.plane.clone()
+    """Lights in a mid-air stack, moved in height by the refinement, kept within the stack's heights (its
+    bottom and top slices: the range the user gave) and naming the slice nearest to them."""
+    plane, position = lights.plane.clone(), lights.position.clone()
     for k in range(len(lights)):
         stack = scene.stack_of(int(plane[k]))
         if stack is not None:
-            origins = scene.planes.origin[stack]
-            height = ((lights.position[k] - origins) * scene.planes.normal[stack]).sum(1).abs()
-            plane[k] = stack[int(torch.argmin(height))]
-    return replace(lights, plane=plane)
+            up = torch.as_tensor(scene.up, dtype=position.dtype, device=position.device)
+            heights = scene.planes.origin[stack].to(position) @ up  # [Z] bottom to top
+            height = float(position[k] @ up)
+            clamped = min(max(height, float(heights.min())), float(heights.max()))
+            position[k] = position[k] + (clamped - height) * up
+            plane[k] = stack[int(torch.argmin((heights - clamped).abs()))]
+    return replace(lights, plane=plane, position=position)
 
 
 def significance(scene, points, lights: Lights, samples_per_side: int = 3) -> tuple[torch.Tensor, torch.Tensor]:

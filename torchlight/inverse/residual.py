@@ -195,9 +195,8 @@ class ResidualVoting:
         there, by least squares through the forward model; keep it if it explains the neighbourhood far
         better than one light does. With ``fit_power`` the pair's powers are fitted too, and one light
         brighter than the standard is the other explanation: if it is the better one, light k gets that
-        power. Returns whether anything changed."""
-        from torchlight.inverse.refine import refine_positions  # noqa: PLC0415  (refine imports this module's users)
-
+        power, unless two lights of the standard power explain it clearly better. Returns whether anything
+        changed."""
         scene, pts, atlas, lights = self.scene, self.points, self.scene.atlas, self.set
         plane = lights.plane[k]
         near = self.near(k)
@@ -232,24 +231,48 @@ class ResidualVoting:
         i, j = divmod(best, pair.shape[1])
         current = float((own - lights.light_of(k)[near]).pow(2).sum())
         one_best = own_sq + float(one.min())
-        if own_sq + float(pair[i, j]) > 0.25 * min(current, one_best):
-            if not self.p.fit_power:
-                return False
-            # No pair: is light k itself brighter than the standard? Its own power by least squares.
-            e = lights.contribution[near, k].double()
-            fitted = float((e * own.double()).sum() / e.pow(2).sum().clamp_min(1e-30))
-            if fitted <= float(lights.scale[k]) * 1.05 or own_sq - fitted ** 2 * float(e.pow(2).sum()) > 0.5 * current:
-                return False
-            self.residual = self.residual + (float(lights.scale[k]) - fitted) * lights.contribution[:, k]
-            lights.scale[k] = fitted
+        if own_sq + float(pair[i, j]) <= 0.25 * min(current, one_best):  # far better than one light
+            return self._split(k, near, own, sites[[i, j]], plane, spacing,
+                               (sa[i, j], sb[i, j]) if self.p.fit_power else None)
+        if not self.p.fit_power:
+            return False
+        # Is light k itself brighter than the standard? Its own power by least squares.
+        e = lights.contribution[near, k].double()
+        fitted = float((e * own.double()).sum() / e.pow(2).sum().clamp_min(1e-30))
+        if fitted <= float(lights.scale[k]) * 1.05 or own_sq - fitted ** 2 * float(e.pow(2).sum()) > 0.5 * current:
+            return False
+        # Or two standard lights, which the target was more likely made with than one of about twice the
+        # power: the best pair, refined off the 0.25 m grid, if its powers are standard (within 35 %) and it
+        # leaves at most half of one light's misfit (on a Radiance target the true pair leaves about a third:
+        # the simulators' and the interpolation's noise, where the quarter above asks too much).
+        if fitted >= 1.5 and self._split(k, near, own, sites[[i, j]], plane, spacing, (sa[i, j], sb[i, j]),
+                                         accept=lambda two, misfit: bool(((two - 1).abs() <= 0.35).all())
+                                         and misfit <= 0.5 * one_best):
             return True
-        start = self.light(sites[[i, j]], plane.repeat(2))
-        if self.p.fit_power:
-            start.power = start.power * torch.tensor([float(sa[i, j]), float(sb[i, j])]).to(start.power)
-        two = refine_positions(scene, pts.position[near], pts.normal[near], own, start, fit_power=self.p.fit_power,
-                               samples_per_side=self.p.samples_per_side, iterations=20, max_shift=spacing)
-        scale = (two.power / self.p.power).tolist()
+        self.residual = self.residual + (float(lights.scale[k]) - fitted) * lights.contribution[:, k]
+        lights.scale[k] = fitted
+        return True
+
+    def _split(self, k: int, near, own, sites, plane, max_shift: float, powers=None, accept=None) -> bool:
+        """Replaces light k by two lights started at ``sites [2, 3]`` (with ``powers``: their fitted scales)
+        and refined (each moving at most ``max_shift`` m) on the points ``near`` it against ``own`` (its share
+        of the target there). ``accept``: given the two refined scales ``[2]`` and their misfit there, whether
+        to keep them (default: always)."""
+        from torchlight.inverse.refine import refine_positions  # noqa: PLC0415  (refine imports this module's users)
+
+        lights, pts = self.set, self.points
+        start = self.light(sites, plane.repeat(2))
+        if powers is not None:
+            start.power = start.power * torch.tensor([float(p) for p in powers]).to(start.power)
+        two = refine_positions(self.scene, pts.position[near], pts.normal[near], own, start, fit_power=self.p.fit_power,
+                               samples_per_side=self.p.samples_per_side, iterations=20, max_shift=max_shift)
+        scale = two.power / self.p.power
         ea, eb = (self.simulate(two.position[m], plane) for m in range(2))
+        if accept is not None:
+            misfit = float((own - scale[0] * ea[near] - scale[1] * eb[near]).pow(2).sum())
+            if not accept(scale, misfit):
+                return False
+        scale = scale.tolist()
         self.residual = self.residual + lights.light_of(k) - scale[0] * ea
         lights.position[k], lights.contribution[:, k], lights.scale[k] = two.position[0], ea, scale[0]
         self.accept(two.position[1], plane, lights.strength[k], eb, scale[1])

@@ -7,15 +7,18 @@ no light at all the sweep divides it by 4). The sweep locates lights at P, P/2, 
 by its forward error: a power too large merges neighbouring lights and leaves light unexplained (large
 error); once the error stops falling, smaller powers only add passes (each light is then found as
 several dim ones, merged again). Lights fit their own powers
-(:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights; the chosen
-standard power is the median fitted power of the best run, located once more if it differs.
+(:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights; between
+the best run and the next larger one the sweep tries one power more (a light of the right power can be
+found as two dim ones a factor below it), and the chosen standard power is the median fitted power of
+the best run, located once more if it differs.
 
 On a painted intent the error is the intent's (painted area only, bounds as hinges) and the anchor the
 flux the painted area asks for. The anchor is clamped to what lighting the points asks of one light:
-at least the power that reaches 90 % of the lit points from their best mount spot (a painted level may
+at least (on any target) the power that reaches 90 % of the lit points from their best mount spot (a painted level may
 ask one light for more than the painted area receives in all, most of its light landing on unpainted
 surfaces), at most 1.25 times that (stronger lights only over-explain the points they reach; in a
-building of many rooms the anchor is many lights' worth). The sweep's runs are refined on the vote
+building of many rooms the anchor is many lights' worth; a target made by known lights keeps the
+anchor, their total). The sweep's runs are refined on the vote
 points; the chosen one is refined on the painted texels and completed
 (:func:`torchlight.inverse.locate.finish`).
 """
@@ -47,8 +50,9 @@ class PowerChoice:
         power: the chosen standard power, W.
         received: flux the target's surfaces receive, W (the flux anchor).
         reach: the power one light on the mount needs to give 90 % of the lit points their level, W.
-        start: the sweep's first power: the anchor clamped to reach .. 1.25 reach, W.
-        sweep: per run: ``power`` (W), ``lights``, ``forward_error`` (relative RMSE), ``seconds``.
+        start: the sweep's first power: the anchor, at least the reach (a painted intent: at most 1.25 reach), W.
+        sweep: per run: ``power`` (W), ``lights``, ``forward_error`` (relative RMSE), ``seconds``, and
+            ``powers``: its lights' fitted powers (W).
         result: the :class:`LocateResult` at the chosen power.
     """
 
@@ -101,7 +105,9 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     # all, most of its flux landing elsewhere), and a power far above that only over-explains them.
     lit = points.irradiance > 0
     reach = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount), REACH_QUANTILE))
-    start = min(max(received, reach), REACH_MARGIN * reach)
+    # A target made by known lights in a closed room received their total power, a painted intent's flux
+    # says little: only there is the start capped by the reach.
+    start = max(received, reach) if problem.exact else min(max(received, reach), REACH_MARGIN * reach)
     runs = []
     # A target made by known lights scores near the noise only once refined; a painted intent that no
     # setup meets is refined once, at the chosen power (finish): its runs need not be.
@@ -123,7 +129,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             result = None
         runs.append({"power": power, "lights": len(result.lights) if result else 0,
                      "forward_error": result.forward_error if result else 1.0, "seconds": time.perf_counter() - t,
-                     "result": result})
+                     "result": result,
+                     "powers": [round(float(w), 1) for w in result.lights.power] if result else []})
         return result
 
     power = start
@@ -147,6 +154,14 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             break
         power /= factor
     best = _best(runs, tie, noise)
+    # The sweep's powers are a factor apart: between the best and the next larger run (worse: lights merged)
+    # a power can find the same lights as fewer, brighter ones (a light of the right power found as two dim
+    # ones a factor below it). Where the lights explain the target, that power is tried too.
+    if best["result"] is not None and best["forward_error"] <= EXPLAINED:
+        between = best["power"] * math.sqrt(factor)
+        if not any(abs(r["power"] / between - 1) < 0.1 for r in runs) and between <= runs[0]["power"] * (1 + 1e-9):
+            run(between)
+            best = _best(runs, tie, noise)
     result = best["result"]
     # Lights that explain the target (up to a simulator's or an interpolation's noise) say what the
     # standard power is; on a painted intent that no setup meets, their powers spread and say little.
