@@ -80,7 +80,7 @@ def main():
     unknown = [n for n in names if n not in CASES]
     if unknown:
         sys.exit(f"unknown case(s) {', '.join(unknown)}; choose from {', '.join(CASES)}")
-    torch.set_num_threads(os.cpu_count() or 1)
+    torch.set_num_threads(int(os.environ.get("OMP_NUM_THREADS", 0)) or os.cpu_count() or 1)
 
     header = f"{'case':24s} {'power':>6s} {'hold':>6s} {'median cm':>10s} {'largest cm':>11s} {'power err':>10s}  misses"
     print(header)

@@ -112,6 +112,19 @@ def test_mixed_powers_round_trip(case, power):
     assert power_error.max() <= 0.10
 
 
+# Vote-point seeds where earlier rules missed (scripts/round_trip_seeds.py): the 50 W wall light never
+# found and the set left at 12.6 % error, not completed; the sweep stopped at 199 W on four merged lights.
+@pytest.mark.parametrize("case,power,seed", [("6 mixed powers", 100.0, 1), ("6 mixed powers", None, 3),
+                                             ("8 lights", None, 2)])
+def test_round_trip_at_seeds_that_once_missed(case, power, seed):
+    truth = scenes.office_light_sets()[case]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    result = locate(scene, SimulatedTarget(scene, truth), power, progress=False, seed=seed)
+    recall, precision, errors = match(truth, result.lights)
+    assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
+    assert powers_match(truth, result.lights).max() <= 0.10
+
+
 def test_same_power_keeps_the_standard_power():
     truth = scenes.office_light_sets()["mixed powers"]
     scene = Scene.from_mesh(scenes.office().mesh)

@@ -138,6 +138,11 @@ class _Set:
         """The least improvement of the score that counts."""
         return max(self.p.min_gain, NOISE)
 
+    def counts(self, gain: float, reachable) -> bool:
+        """Whether lowering the error by ``gain`` is worth a light: clearly (:meth:`clear`), or by
+        ``FINE_GAIN`` while the error is above ``AIM`` times ``reachable()`` (what the mount allows)."""
+        return gain >= self.clear() or (gain >= FINE_GAIN and self.error > AIM * reachable())
+
     def best_with(self, columns: torch.Tensor, base: torch.Tensor):
         """Of the candidates ``columns [N, K]`` (light per watt at the points), the one that, added to the
         lights of ``base`` (``[L]`` bool), scores best with all powers refitted: ``(index, score)``."""
@@ -194,6 +199,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     decide = decide.with_area(decide.area * (float(fit.area.sum()) / float(decide.area.sum())))
     grid = grid_candidates(scene, mount, GRID, params.light_size)
     grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
+    grid_columns64 = grid_columns.double()  # every proposal ranks them in float64: converted once
 
     def reachable() -> float:
         """What the whole grid lit at once does (the dense baseline, at the decision points), once."""
@@ -207,29 +213,41 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     while len(state.lights) < params.max_lights:  # 1, 2: add where light is missing
         voted = _voted(scene, votes, state.aux_model(), state.lights, params, mount, texel_mask, report.stats, progress)
         proposals, candidates = _proposals(state, torch.ones(len(state.lights), dtype=torch.bool), voted,
-                                           columns(decide, voted), grid, grid_columns)
+                                           columns(decide, voted), grid, grid_columns64)
         best = state.best_with(candidates, torch.ones(len(state.lights), dtype=torch.bool)) if len(proposals) else None
         if best is None or best[1] >= state.score:
             break
         # Chosen by the score (the light's price in it) on the point form; kept only if, in the area form
         # with the powers refitted, it lowers the error itself clearly, or still buys something while the
         # set is far from what the mount allows (each step lowers the error: the loop ends).
+        everyone = torch.ones(len(state.watts), dtype=torch.bool)
         added = proposals.subset(torch.tensor([best[0]]))
         trial = torch.cat([state.columns, columns(decide, added)], 1)
-        watts = state.powers(trial, state.watts_with(torch.ones(len(state.watts), dtype=torch.bool), 1))
+        watts = state.powers(trial, state.watts_with(everyone, 1))
         gain = state.error - state.error_of(trial, watts)
-        if gain < state.clear() and (gain < FINE_GAIN or state.error <= AIM * reachable()):
-            break
+        if not state.counts(gain, reachable):
+            # The best by the point form's score may buy little light in the area form (a place near
+            # the painted surface, a cheaper set rather than a better one): the shortlist's others, in
+            # the area form, before giving up.
+            pool = columns(decide, proposals)
+            for k in range(len(proposals)):
+                other = torch.cat([state.columns, pool[:, k:k + 1]], 1)
+                other_watts = state.powers(other, state.watts_with(everyone, 1))
+                other_gain = state.error - state.error_of(other, other_watts)
+                if other_gain > gain:
+                    added, trial, watts, gain = proposals.subset(torch.tensor([k])), other, other_watts, other_gain
+            if not state.counts(gain, reachable):
+                break
         state.set(_cat(state.lights, added), trial, watts, torch.cat([state.aux, columns(votes, added)], 1))
         report.added.append({"position": [round(float(x), 4) for x in added.position[0]], "plane": int(added.plane[0]),
                              "error": state.error})
-    _exchange(state, grid, grid_columns, columns, votes, report)  # 3
+    _exchange(state, grid, grid_columns64, columns, votes, report)  # 3
 
     # 4: a polish (the places are chosen: millimetres buy nothing here).
     lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=3, tolerance=1e-3)
     at_fit = _Set(fit, lights, columns(fit, lights), params)
     # The same rule as for adding: far from what the mount allows, small gains still count.
-    far = not math.isnan(report.reachable) and at_fit.error > AIM * report.reachable
+    far = len(grid) > 0 and at_fit.error > AIM * reachable()
     _prune(at_fit, report, FINE_GAIN if far else at_fit.clear())
     report.gains = at_fit.gains(at_fit.error_of)
     report.error_after = at_fit.error
@@ -302,35 +320,45 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
 
 def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns,
                shortlist: int = SHORTLIST):
-    """The voted proposals and the grid places (columns ``[D, K]`` per watt at the state's points) that
-    would lower the score most if added to the lights of ``base`` (``[L]`` bool), away from them, ranked
-    by what each buys with the others' powers refitted (least squares on the intent linearised at the
-    lights' model, projected off their columns), the light's price counted: the ``shortlist`` best, as
-    ``(Lights, columns)``."""
+    """The voted proposals and the grid places (columns ``[D, K]`` per watt at the state's points; the
+    grid's may come in float64, converted once by the caller) that would lower the score most if added
+    to the lights of ``base`` (``[L]`` bool), away from them, ranked by what each buys with the others'
+    powers refitted (least squares on the intent linearised at the lights' model, projected off their
+    columns), the light's price counted: the ``shortlist`` best, as ``(Lights, columns)``."""
     points = state.points
     model = state.columns[:, base] @ state.watts[base] if bool(base.any()) else state.columns.new_zeros(len(points))
     goal, omega = points.intent.linearised(model)
-    w = (omega * points.area).sqrt()
+    w = (omega * points.area).sqrt().double()
     pool = grid if voted is None else _cat(voted, grid)
-    pool_columns = grid_columns if voted is None else torch.cat([voted_columns, grid_columns], 1)
     if len(pool) == 0:
-        return pool, pool_columns
-    a = pool_columns.double() * w.double()[:, None]  # [D, K] weighted
-    r = (w * (goal - model)).double()
-    numerator = (a.T @ r - 0.5 * state.cost).clamp_min(0)
-    denominator = a.pow(2).sum(0)
+        return pool, grid_columns[:, :0].float()
+    r = w * (goal - model).double()
     if bool(base.any()):  # what of a candidate's light the others can already give does not count
-        b = state.columns[:, base].double() * w.double()[:, None]  # [D, L]
+        b = state.columns[:, base].double() * w[:, None]  # [D, L]
         gram = b.T @ b
         gram = gram + 1e-9 * gram.diagonal().mean() * torch.eye(len(gram), dtype=gram.dtype)
-        cross = b.T @ a  # [L, K]
-        denominator = denominator - (cross * torch.linalg.solve(gram, cross)).sum(0)
-    gain = numerator.pow(2) / denominator.clamp_min(1e-30)
+
+    def gains_of(block: torch.Tensor) -> torch.Tensor:  # [D, K] columns -> [K] what each would buy
+        a = block.double() * w[:, None]  # weighted
+        numerator = (a.T @ r - 0.5 * state.cost).clamp_min(0)
+        denominator = a.pow(2).sum(0)
+        if bool(base.any()):
+            cross = b.T @ a  # [L, K]
+            denominator = denominator - (cross * torch.linalg.solve(gram, cross)).sum(0)
+        return numerator.pow(2) / denominator.clamp_min(1e-30)
+
+    gain = gains_of(grid_columns) if voted is None else torch.cat([gains_of(voted_columns), gains_of(grid_columns)])
     lights = state.lights.subset(base)
     gain = torch.where(_far_from(pool.position, lights, state.p.merge_radius), gain, torch.zeros_like(gain))
     take = torch.argsort(gain, descending=True)[:shortlist]
     take = take[gain[take] > 0]
-    return pool.subset(take), pool_columns[:, take]
+    if voted is None:
+        return pool.subset(take), grid_columns[:, take].float()
+    columns = torch.empty(len(points), len(take), dtype=torch.float32, device=grid_columns.device)
+    from_voted = take < len(voted)
+    columns[:, from_voted] = voted_columns[:, take[from_voted]].float()
+    columns[:, ~from_voted] = grid_columns[:, take[~from_voted] - len(voted)].float()
+    return pool.subset(take), columns
 
 
 def _cat(a: Lights, b: Lights) -> Lights:

@@ -25,6 +25,8 @@ from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locat
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 
+INDIRECT_NOISE = 0.15  # relative RMSE: a direct part's own noise (see locate_interreflected)
+
 
 class DirectPart(Target):
     """The target with a simulation's indirect light taken out: what direct light alone must give."""
@@ -110,6 +112,9 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     defaults = LocateParams(power=1.0, **options)
     full = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
                    fit_points=defaults.fit_points)
+    # The direct part is the target less an estimate of its indirect light, whose noise is several per
+    # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
+    options.setdefault("complete_exact_above", INDIRECT_NOISE)
     previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
         direct = DirectPart(target, simulation).problem(full)

@@ -39,8 +39,10 @@ from torchlight.inverse.snap import snap_to_modules
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")  # the vote op's drawing modes (ops.CONTOURS less "cull")
 COMPLETE_ABOVE = 0.004  # relative error: below twice the forward model's accuracy there is nothing to complete
 # A target made by known lights (levels everywhere) that its lights miss by less than this is met up to its
-# own noise (a renderer's, an interpolation's): lights added to fit noise would be false positives.
-EXACT_COMPLETE_ABOVE = 0.15
+# own noise (a renderer's, an interpolation's): lights added to fit noise would be false positives. A light
+# the passes missed leaves 10-15 % (a 50 W wall light beside 200 W ones); the default of
+# LocateParams.complete_exact_above.
+EXACT_COMPLETE_ABOVE = 0.10
 EXACT_POWER_COST = 0.01  # the price of light on a target made by known lights (see locate)
 REDUNDANT_TRIALS = 3  # weak lights of an exact target tried without (each costs one refinement)
 
@@ -89,6 +91,8 @@ class LocateParams:
             this much, absolute: 0.0025 is a quarter of a percentage point, just above the forward model's
             own accuracy (0.2 %).
         fit_points: most painted texels the fit is judged on (a coarser lattice of them beyond).
+        complete_exact_above: a target made by known lights is completed only while its lights miss it
+            by more than this (relative RMSE): below, what is left is the target's own noise.
         snap: put the lights on a ceiling module of this many metres (centres of its cells), or None.
         power_cost: the price of light: emitting the flux the painted surfaces ask for costs this much of
             the squared relative error (:func:`torchlight.inverse.powers.power_cost`), so of setups that
@@ -126,6 +130,7 @@ class LocateParams:
     complete: bool = True
     min_gain: float = 0.002
     fit_points: int = 8192
+    complete_exact_above: float = EXACT_COMPLETE_ABOVE
     snap: float | None = None
     power_cost: float = 0.03
     refine_on: str = "fit"
@@ -359,7 +364,7 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     timings["evaluation"] = timings.get("evaluation", 0.0) + time.perf_counter() - t
     # A painted intent whose error stays above what the forward model explains goes on; so does a target
     # made by known lights whose lights explain it poorly (not one met up to its own noise).
-    if completes and error > (EXACT_COMPLETE_ABOVE if problem.exact else COMPLETE_ABOVE):
+    if completes and error > (params.complete_exact_above if problem.exact else COMPLETE_ABOVE):
         t = time.perf_counter()
         lights, result.completion = complete(scene, problem.votes, problem.fit, lights, params, problem.mount,
                                              progress=progress)

@@ -117,7 +117,7 @@ def _ceiling(scene) -> torch.Tensor:
     return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= CEILING_MIN_HEIGHT)
 
 
-def _walls(scene, min_height: float) -> torch.Tensor:
+def _walls(scene, min_height: float, chunk: int = 2048) -> torch.Tensor:
     """Vertical texels from ``min_height`` up, on planes whose top meets a ceiling texel."""
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
@@ -125,17 +125,18 @@ def _walls(scene, min_height: float) -> torch.Tensor:
     vertical = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)] & ((atlas.normal @ up).abs() < WALL_SIN)
     ceiling = atlas.centre[_ceiling(scene)]
     walls = torch.zeros_like(vertical)
-    if len(ceiling) == 0:
+    if len(ceiling) == 0 or not bool(vertical.any()):
         return walls
-    for p in torch.unique(atlas.texel_plane[vertical]).tolist():
-        own = vertical & (atlas.texel_plane == p)
-        top = float(height[own].max())
-        rim = atlas.centre[own & (height >= top - atlas.texel)]  # its top row of texels
-        # The ceiling it meets is within the gap above its rim (and a texel or so aside).
-        nearest = torch.cdist(rim, ceiling).min(1).values.min() if len(rim) else math.inf
-        if float(nearest) <= WALL_TOP_GAP + atlas.texel:
-            walls |= own & (height >= min_height)
-    return walls
+    # Per plane at once (a building has hundreds of wall planes): its top, its top row of texels (the
+    # rim), and the ceiling it meets within the gap above the rim (and a texel or so aside).
+    plane, h = atlas.texel_plane[vertical], height[vertical]
+    top = torch.full((scene.num_planes,), -math.inf, dtype=h.dtype, device=h.device).scatter_reduce(0, plane, h, "amax")
+    on_rim = h >= top[plane] - atlas.texel
+    rim, rim_plane = atlas.centre[vertical][on_rim], plane[on_rim]
+    gap = torch.cat([torch.cdist(rim[a:a + chunk], ceiling).min(1).values for a in range(0, len(rim), chunk)])
+    nearest = torch.full_like(top, math.inf).scatter_reduce(0, rim_plane, gap, "amin")
+    meets = nearest <= WALL_TOP_GAP + atlas.texel
+    return vertical & meets[atlas.texel_plane.clamp_min(0)] & (height >= min_height)
 
 
 def part_texels(scene, name: str) -> torch.Tensor:

@@ -20,6 +20,7 @@ from torchlight.intent.intent import Intent
 from torchlight.inverse.mounts import Region
 from torchlight.inverse.powers import power_cost
 
+CONVERGING = 0.25  # a refinement round that cuts the error by this share earns another (see refine)
 PENUMBRA_SAMPLES = 16  # nodes per light edge where a receiver sees part of a light (as direct.irradiance)
 
 
@@ -173,8 +174,11 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
     # A round's end is judged with visibility held from its start; the next round's start, with the
     # visibility of where the lights went, is the truth. A round that made it worse (shadows the held
     # visibility did not see: a room full of furniture) is undone and tried again with half the reach.
-    best = None
-    for _ in range(rounds):
+    # Rounds go on past ``rounds`` (up to twice as many) while each still cuts the fit's error by a quarter:
+    # lights a round's held visibility and penumbrae move only part of the way (a pendant stack's height).
+    best, done, limit = None, 0, rounds
+    while done < limit:
+        done += 1
         before = lights
         lights, errors = round_of(lights, max_shift=reach)
         if "start" in errors and best is not None and errors["start"] > best[0]:
@@ -182,6 +186,8 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
             if reach < 0.05:
                 break
             continue
+        if "start" in errors and best is not None and errors["start"] < (1 - CONVERGING) * best[0] and done == limit:
+            limit = min(limit + 1, 2 * rounds)
         if "start" in errors:
             best = (errors["start"], before)
         lights = nearest_slices(scene, lights)

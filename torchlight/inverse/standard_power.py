@@ -149,7 +149,10 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         # right power: a painted intent's plateau); otherwise (too large a power can stall on the same
         # few merged lights) only a second such run in a row does.
         settled = before < max(settle * runs[0]["forward_error"], 2 * noise)
-        more = best_so_far is not None and runs[-1]["lights"] > best_so_far["lights"]
+        # (A target made by known lights that no run explains yet is not on a plateau: its lights are
+        # still being found as merged ones.)
+        more = best_so_far is not None and runs[-1]["lights"] > best_so_far["lights"] \
+            and (not problem.exact or before <= EXPLAINED)
         if stalled == 2 or (stalled and (settled or more)):
             break
         power /= factor
@@ -174,8 +177,10 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
                               "that gives the target (is it lit by anything this scene can hold?)")
     sweep = [{k: v for k, v in r.items() if k != "result"} for r in runs]
+    # The chosen run goes on under the caller's settings (not the sweep's cap on its lights).
     result = finish(scene, problem, best["result"], replace(best["result"].params, finish=True, refine_on="fit",
-                                                            refine=defaults.refine), progress=progress)
+                                                            refine=defaults.refine, max_lights=defaults.max_lights),
+                    progress=progress)
     choice = PowerChoice(power=best["power"], received=received, sweep=sweep, result=result, reach=reach, start=start)
     result.power_choice = choice.as_dict()
     return choice
