@@ -229,9 +229,10 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
             # The best by the point form's score may buy little light in the area form (a place near
             # the painted surface, a cheaper set rather than a better one): the shortlist's others, in
             # the area form, before giving up.
-            pool = columns(decide, proposals)
-            for k in range(len(proposals)):
-                other = torch.cat([state.columns, pool[:, k:k + 1]], 1)
+            rest = torch.tensor([k for k in range(len(proposals)) if k != best[0]], dtype=torch.long)
+            pool = columns(decide, proposals.subset(rest))
+            for j, k in enumerate(rest.tolist()):
+                other = torch.cat([state.columns, pool[:, j:j + 1]], 1)
                 other_watts = state.powers(other, state.watts_with(everyone, 1))
                 other_gain = state.error - state.error_of(other, other_watts)
                 if other_gain > gain:
