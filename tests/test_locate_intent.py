@@ -77,3 +77,36 @@ def test_snap_puts_lights_on_module_centres(office):
     assert len(lights) >= 4
     assert torch.allclose(module_centres(scene, lights, 0.6), lights.position, atol=1e-4)
     assert error_of(scene, fit, lights) <= 0.40  # modules cost a little of the free optimum
+
+
+@pytest.mark.parametrize("name", ["contradictory", "corridor", "teaser"])
+def test_decisions_are_judged_on_a_share_that_stands_for_every_plane(name):
+    """The completion decides on a share of the painted texels: every plane keeps its area (a one-texel
+    strip of wall included), and a set of lights' error there, powers fitted, is its error at every
+    texel within 3 %. A stride over all texels fails it on contradictory (a one-texel strip of wall
+    skipped) and the corridor, a regular sub-lattice on the corridor (-17 %: it aliases with regular walls)."""
+    from torchlight.inverse.complete import DECISION_POINTS, _decision_points
+    from torchlight.inverse.lightset import standard_lights
+    from torchlight.inverse.powers import intent_powers
+
+    scene, target, fit = painted(name)
+    decide = _decision_points(scene, fit, DECISION_POINTS)
+    assert len(decide) <= 1.1 * DECISION_POINTS < len(fit)
+    planes = torch.unique(fit.plane)
+    assert torch.equal(torch.unique(decide.plane), planes)
+    for p in planes.tolist():
+        whole, share = float(fit.area[fit.plane == p].sum()), float(decide.area[decide.plane == p].sum())
+        assert abs(share - whole) <= 1e-5 * whole
+    # Lights on a 1.5 m grid under the ceiling, powers fitted at every texel.
+    (x0, y0, _), (x1, y1, z1) = scene.mesh.vertices.min(0), scene.mesh.vertices.max(0)
+    xs, ys = torch.arange(float(x0) + 0.75, float(x1), 1.5), torch.arange(float(y0) + 0.75, float(y1), 1.5)
+    position = torch.stack(torch.meshgrid(xs, ys, indexing="ij"), -1).reshape(-1, 2)
+    position = torch.cat([position, torch.full((len(position), 1), float(z1) - 1e-3)], 1).float()
+    ceiling = int(torch.argmin(scene.planes.normal[:, 2]))  # facing down
+    lights = standard_lights(scene, position, torch.full((len(position),), ceiling), 1.0, 0.2)
+    columns = irradiance(fit.position, fit.normal, lights, scene=scene, per_light=True, progress=False)
+    model = columns @ intent_powers(columns, fit.intent, fit.area)
+    kept = torch.cdist(decide.position, fit.position).argmin(1)  # the decision points among the texels
+    assert torch.equal(fit.position[kept], decide.position)
+    errors = fit.intent.relative_error(model, fit.area), decide.intent.relative_error(model[kept], decide.area)
+    assert abs(errors[1] - errors[0]) <= 0.03 * errors[0], errors

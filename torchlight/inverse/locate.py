@@ -375,10 +375,12 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         t = time.perf_counter()
         lights = snap_to_modules(scene, problem.fit, lights, params.snap, problem.mount, params.samples_per_side)
         timings["snap"] = time.perf_counter() - t
-    if result.completion is not None or params.snap is not None:
+    if params.snap is not None:
         t = time.perf_counter()
         error = _error(scene, fit, lights, params)
         timings["evaluation"] += time.perf_counter() - t
+    elif result.completion is not None:  # judged by the completion at the fit points, as _error would
+        error = result.completion.error_after
     result.lights, result.forward_error = lights, error
     return result
 

@@ -21,18 +21,27 @@ def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper
     """
     C = columns.double().cpu().numpy()
     t = target.double().cpu().numpy()
+    x = _bounded_normal(C.T @ C, C.T @ t, upper, cost, start)
+    return torch.as_tensor(x, dtype=columns.dtype, device=columns.device)
+
+
+def _bounded_normal(gram: np.ndarray, rhs: np.ndarray, upper: float | None, cost: float,
+                    start: torch.Tensor | None) -> np.ndarray:
+    """:func:`nonnegative_least_squares` on its normal equations (``gram = CᵀC [L, L]``, ``rhs = Cᵀt
+    [L]``, float64): what both it and :func:`intent_powers` solve."""
     guess = None if start is None else np.clip(start.double().cpu().numpy(), 0.0, upper if upper is not None else np.inf)
-    x = np.zeros(C.shape[1])
-    held = np.zeros(C.shape[1], dtype=bool)
+    x = np.zeros(len(rhs))
+    held = np.zeros(len(rhs), dtype=bool)
     while True:
         free = ~held
-        x[free] = _lawson_hanson(C[:, free], t - C[:, held] @ x[held], cost, None if guess is None else guess[free])
+        x[free] = _lawson_hanson(gram[np.ix_(free, free)], rhs[free] - gram[np.ix_(free, held)] @ x[held], cost,
+                                 None if guess is None else guess[free])
         over = free & (x > upper) if upper is not None else np.zeros_like(held)
         if not over.any():
             break
         held |= over
         x[held] = upper
-    return torch.as_tensor(x, dtype=columns.dtype, device=columns.device)
+    return x
 
 
 def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -47,8 +56,9 @@ def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(gram, rhs, rcond=None)[0]
 
 
-def _lawson_hanson(C: np.ndarray, t: np.ndarray, cost: float = 0.0, start: np.ndarray | None = None) -> np.ndarray:
-    gram, rhs = C.T @ C, C.T @ t - 0.5 * cost  # the cost's gradient is constant: it shifts the right side
+def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: np.ndarray | None = None) -> np.ndarray:
+    """Lawson–Hanson active set on the normal equations ``gram x = rhs``, x >= 0 (from ``start``)."""
+    rhs = rhs - 0.5 * cost  # the cost's gradient is constant: it shifts the right side
     count = len(rhs)
     x = np.zeros(count) if start is None else start.astype(np.float64).copy()
     passive = x > 0
@@ -107,8 +117,9 @@ def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: floa
         if active is not None and torch.equal(omega > 0, active):
             break  # the same bounds bind as in the last round: its solution is the answer
         active = omega > 0
-        w = (omega.double() * area).sqrt()
-        alpha = nonnegative_least_squares(wide * w[:, None], goal.double() * w, upper, cost, guess).to(columns.dtype)
+        weighted = wide * (omega.double() * area)[:, None]  # the square's normal equations, formed once
+        gram, rhs = (weighted.T @ wide).cpu().numpy(), (weighted.T @ goal.double()).cpu().numpy()
+        alpha = torch.as_tensor(_bounded_normal(gram, rhs, upper, cost, guess), dtype=columns.dtype, device=columns.device)
         model, guess = columns @ alpha, alpha
     return alpha
 
