@@ -70,8 +70,10 @@ setup(
     packages=find_packages(include=["torchlight", "torchlight.*"]),
     python_requires=">=3.9",
     # torch is not listed: it must already be installed (see above), so pip never resolves a torch itself.
-    install_requires=["kornia>=0.7", "numpy>=1.23", "trimesh>=4.0", "open3d>=0.18", "tqdm>=4.60", "pillow>=9.0"],
-    extras_require={"test": ["pytest>=7", "scipy>=1.10", "pyradiance>=1.0"]},
+    # fastapi + uvicorn: the studio's small ASGI server (torchlight studio); httpx: FastAPI's test client.
+    install_requires=["kornia>=0.7", "numpy>=1.23", "trimesh>=4.0", "open3d>=0.18", "tqdm>=4.60", "pillow>=9.0",
+                      "fastapi>=0.110", "uvicorn>=0.27"],
+    extras_require={"test": ["pytest>=7", "scipy>=1.10", "pyradiance>=1.0", "httpx>=0.27"]},
     ext_modules=[_extension()],
     cmdclass={"build_ext": BuildExtension},
     entry_points={"console_scripts": ["torchlight=torchlight.cli:main"]},

@@ -545,6 +545,17 @@ def cmd_demo(args) -> None:
           f"{args.out}/demo.png (the round trip: target, found lights, their simulation), votes.png, lights.json")
 
 
+def cmd_studio(args) -> None:
+    import uvicorn
+
+    from torchlight.studio.server import create_app
+
+    source, _ = mesh_source(args.mesh)
+    app = create_app(source, args.mesh)
+    print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}); Ctrl+C stops it")
+    uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+
+
 def cmd_scene(args) -> None:
     from torchlight.scene import scenes
 
@@ -680,6 +691,13 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--spec", default=None, help="built-in paint spec for the painted part (the scene's own, or office)")
     locate_arguments(demo, with_power=False)
     demo.set_defaults(func=cmd_demo)
+
+    std = sub.add_parser("studio", help="the studio's server: a scene in memory, locate for what a page paints "
+                                        "(its API: torchlight.studio.server)")
+    std.add_argument("mesh", nargs="?", default="builtin:office", help="mesh file or builtin:NAME (builtin:office)")
+    std.add_argument("--host", default="127.0.0.1", help="address to serve on (127.0.0.1: this machine only)")
+    std.add_argument("--port", type=int, default=8000, help="port (8000)")
+    std.set_defaults(func=cmd_studio)
 
     lst = sub.add_parser("scenes", help="list the built-in scenes")
     lst.set_defaults(func=cmd_scenes)

@@ -86,6 +86,23 @@ def _intent_arrays(level, lower, upper, weight, where: str, names=("E", "E_min",
             "weight": intent.weight.numpy()}
 
 
+def _element_intent(count: int, each: str, what: str, where: str, names, values, lower, upper, weight) -> Intent:
+    """The intent of ``count`` mesh elements (``each``: vertex, face) from ``[count]`` arrays (lower,
+    upper, weight may be None), checked: ``what`` names the source in a wrong shape's message, ``where``
+    and ``names`` in the values' (:func:`_intent_arrays`)."""
+    fields = {}
+    for name, array in (("values", values), ("lower", lower), ("upper", upper), ("weight", weight)):
+        if array is None:
+            continue
+        array = np.asarray(array, dtype=np.float64)
+        if array.shape != (count,):
+            raise TorchlightError(f"{what}: expected {count} {name} (one per {each}), got shape {array.shape}")
+        fields[name] = array
+    checked = _intent_arrays(fields["values"], fields.get("lower"), fields.get("upper"), fields.get("weight"), where,
+                             names)
+    return Intent(*(torch.from_numpy(checked[k]).float() for k in ("level", "lower", "upper", "weight")))
+
+
 # -- samples files ----------------------------------------------------------------------------------------
 def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, np.ndarray]:
     """Reads a CSV with header ``x,y,z,nx,ny,nz`` and, for a target, ``E`` and/or ``E_min``, ``E_max``
@@ -327,20 +344,9 @@ class VertexTarget(Target):
 
     def __init__(self, scene, values, *, lower=None, upper=None, weight=None, where: str | None = None,
                  names=("vertex values", "vertex minimums", "vertex maximums")):
-        count = len(scene.mesh.vertices)
-        where = where or scene.mesh.source
-        fields = {}
-        for name, array in (("values", values), ("lower", lower), ("upper", upper), ("weight", weight)):
-            if array is None:
-                continue
-            array = np.asarray(array, dtype=np.float64)
-            if array.shape != (count,):
-                raise TorchlightError(f"vertex target: expected {count} {name} (one per vertex), got shape {array.shape}")
-            fields[name] = array
-        checked = _intent_arrays(fields["values"], fields.get("lower"), fields.get("upper"), fields.get("weight"), where,
-                                 names)
         self.scene = scene
-        self.intent = Intent(*(torch.from_numpy(checked[k]).float() for k in ("level", "lower", "upper", "weight")))
+        self.intent = _element_intent(len(scene.mesh.vertices), "vertex", "vertex target", where or scene.mesh.source,
+                                      names, values, lower, upper, weight)
         self._faces = torch.from_numpy(scene.mesh.faces)
 
     @property
@@ -436,6 +442,32 @@ class VertexTarget(Target):
         if index is not None:
             face, uv = face[index.cpu()], uv[index.cpu()]
         return self._interpolate(face, uv).to(scene.device)
+
+
+class FaceTarget(Target):
+    """Target given per mesh face (what the studio paints): each point takes the intent of the face it
+    lies on (closest face), a texel that of the face under its centre.
+
+    Args:
+        scene: the :class:`Scene` whose mesh faces (``scene.mesh.faces``, ``F`` of them) the values belong to.
+        values: ``[F]`` level per face (NaN = unpainted); lower, upper, weight: ``[F]`` or None.
+    """
+
+    def __init__(self, scene, values, *, lower=None, upper=None, weight=None, where: str = "face target"):
+        self.scene = scene
+        self.intent = _element_intent(len(scene.mesh.faces), "face", where, where,
+                                      ("face levels", "face minimums", "face maximums"), values, lower, upper, weight)
+
+    def intent_at(self, points, normals):
+        q = o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy()))
+        face = torch.from_numpy(self.scene.raycaster.compute_closest_points(q)["primitive_ids"].numpy().astype(np.int64))
+        return self.intent.subset(face).to(points.device)
+
+    def intent_at_texels(self, scene, index=None):
+        face, _ = texel_faces(scene)
+        if index is not None:
+            face = face[index.cpu()]
+        return self.intent.subset(face).to(scene.device)
 
 
 def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
