@@ -85,12 +85,13 @@ def test_decisions_are_judged_on_a_share_that_stands_for_every_plane(name):
     strip of wall included), and a set of lights' error there, powers fitted, is its error at every
     texel within 3 %. A stride over all texels fails it on contradictory (a one-texel strip of wall
     skipped) and the corridor, a regular sub-lattice on the corridor (-17 %: it aliases with regular walls)."""
-    from torchlight.inverse.complete import DECISION_POINTS, _decision_points
+    from torchlight.inverse.complete import DECISION_POINTS
+    from torchlight.inverse.sampling import decision_points
     from torchlight.inverse.lightset import standard_lights
     from torchlight.inverse.powers import intent_powers
 
     scene, target, fit = painted(name)
-    decide = _decision_points(scene, fit, DECISION_POINTS)
+    decide = decision_points(scene, fit, DECISION_POINTS)
     assert len(decide) <= 1.1 * DECISION_POINTS < len(fit)
     planes = torch.unique(fit.plane)
     assert torch.equal(torch.unique(decide.plane), planes)

@@ -407,15 +407,6 @@ class VertexTarget(Target):
                 raise TorchlightError(f"{mesh.source}: every vertex colour has alpha 0 (unpainted): nothing to light")
         return cls(scene, level, where=mesh.source, names=("vertex colours", "", ""))
 
-    def _closest(self, points, raycaster=None, face_ids=None):
-        """Closest mesh point: face index ``[N]`` and barycentric (u, v) ``[N, 2]``."""
-        q = o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy()))
-        hit = (raycaster or self.scene.raycaster).compute_closest_points(q)
-        face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
-        if face_ids is not None:
-            face = face_ids[face]
-        return face, torch.from_numpy(hit["primitive_uvs"].numpy())
-
     def _interpolate(self, face, uv) -> Intent:
         corners = self._faces[face]  # [N, 3]
         bary = torch.stack([1 - uv[:, 0] - uv[:, 1], uv[:, 0], uv[:, 1]], 1)  # [N, 3]
@@ -434,7 +425,7 @@ class VertexTarget(Target):
                       weight.nan_to_num(0.0))
 
     def intent_at(self, points, normals):
-        face, uv = self._closest(points)
+        face, uv = closest_faces(points, self.scene.raycaster)
         return self._interpolate(face, uv).to(points.device)
 
     def intent_at_texels(self, scene, index=None):
@@ -459,8 +450,7 @@ class FaceTarget(Target):
                                       ("face levels", "face minimums", "face maximums"), values, lower, upper, weight)
 
     def intent_at(self, points, normals):
-        q = o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy()))
-        face = torch.from_numpy(self.scene.raycaster.compute_closest_points(q)["primitive_ids"].numpy().astype(np.int64))
+        face, _ = closest_faces(points, self.scene.raycaster)
         return self.intent.subset(face).to(points.device)
 
     def intent_at_texels(self, scene, index=None):
@@ -468,6 +458,15 @@ class FaceTarget(Target):
         if index is not None:
             face = face[index.cpu()]
         return self.intent.subset(face).to(scene.device)
+
+
+def closest_faces(points: torch.Tensor, raycaster, face_ids: torch.Tensor | None = None):
+    """The mesh face closest to each of ``points [N, 3]`` (among ``raycaster``'s triangles; ``face_ids``
+    maps their indices to the mesh's) and the barycentric (u, v) there: ``[N]`` int64, ``[N, 2]``."""
+    q = o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy()))
+    hit = raycaster.compute_closest_points(q)
+    face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
+    return (face if face_ids is None else face_ids[face]), torch.from_numpy(hit["primitive_uvs"].numpy())
 
 
 def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
@@ -481,13 +480,7 @@ def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
     rc, centre, _ = scene.texel_points()
     centre = centre.cpu()
 
-    def closest(points, raycaster, ids=None):
-        q = o3d.core.Tensor(np.ascontiguousarray(points.float().numpy()))
-        hit = raycaster.compute_closest_points(q)
-        face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
-        return (face if ids is None else ids[face]), torch.from_numpy(hit["primitive_uvs"].numpy())
-
-    face, uv = closest(centre, scene.raycaster)
+    face, uv = closest_faces(centre, scene.raycaster)
     plane = scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu()
     for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
         redo = (plane == p) & (scene.face_plane[face] != plane)
@@ -497,7 +490,7 @@ def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
         own = o3d.t.geometry.RaycastingScene()
         own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
                           o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
-        face[redo], uv[redo] = closest(centre[redo], own, ids)
+        face[redo], uv[redo] = closest_faces(centre[redo], own, ids)
     scene._texel_faces = (face, uv)
     return face, uv
 

@@ -17,7 +17,7 @@ setup of mounted luminaires can do. So the run goes on, from the lights the pass
    relative RMSE by default, the forward model's own accuracy), or by ``FINE_GAIN`` while the error
    is still above ``AIM`` times what every place of the grid lit at once reaches (the dense baseline:
    many small gains add up). Decisions are taken on a share of the painted texels that stands for every
-   plane and has no period to alias with regular walls (:func:`_decision_points`), where every
+   plane and has no period to alias with regular walls (:func:`torchlight.inverse.sampling.decision_points`), where every
    proposal's light is at hand (in the point form to rank, in the area form to keep).
 3. **Exchange**: each light, the least useful first, moves to the proposal that serves best what the
    others leave missing, if the set then scores clearly better (a light the passes put where another
@@ -42,6 +42,7 @@ from torchlight.inverse.extract import find_peaks, merge_peaks, smooth_votes
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.refine import refine
+from torchlight.inverse.sampling import decision_points
 from torchlight.inverse.voting import VoteStats, cast_votes
 
 NOISE = 0.002  # relative RMSE: differences below this are the forward model's own accuracy
@@ -52,7 +53,6 @@ GRID = 0.4  # m, the coarse grid of places on the mount
 DECISION_POINTS = 2048  # at most about as many fit texels as additions, exchanges and the polish are judged on
 AIM = 1.08  # while the error is above this times what the whole grid reaches, smaller gains count ...
 FINE_GAIN = 0.0005  # ... down to this (relative RMSE)
-R2_STEPS = (0.7548776662466927, 0.5698402909980532)  # 1/ρ, 1/ρ² (ρ: the plastic number): see _decision_points
 
 
 @dataclass
@@ -140,10 +140,14 @@ class _Set:
         """The least improvement of the score that counts."""
         return max(self.p.min_gain, NOISE)
 
+    def least(self, reachable) -> float:
+        """The least lowering of the error a light must buy: :meth:`clear`, or ``FINE_GAIN`` while the
+        error is above ``AIM`` times ``reachable()`` (what the mount allows; NaN without a grid)."""
+        return FINE_GAIN if self.error > AIM * reachable() else self.clear()
+
     def counts(self, gain: float, reachable) -> bool:
-        """Whether lowering the error by ``gain`` is worth a light: clearly (:meth:`clear`), or by
-        ``FINE_GAIN`` while the error is above ``AIM`` times ``reachable()`` (what the mount allows)."""
-        return gain >= self.clear() or (gain >= FINE_GAIN and self.error > AIM * reachable())
+        """Whether lowering the error by ``gain`` is worth a light (:meth:`least`)."""
+        return gain >= self.least(reachable)
 
     def best_with(self, columns: torch.Tensor, base: torch.Tensor):
         """Of the candidates ``columns [N, K]`` (light per watt at the points), the one that, added to the
@@ -194,9 +198,9 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
                           per_light=True, progress=False)
 
     report.error_before = _Set(fit, lights, columns(fit, lights), params).error
-    # Decisions are taken on a share of the fit texels (a quadrature of them all, cheaper: _decision_points);
+    # Decisions are taken on a share of the fit texels (a quadrature of them all, cheaper: decision_points);
     # the votes on the shortfall need the lights' light at the vote points too.
-    decide = _decision_points(scene, fit, DECISION_POINTS)
+    decide = decision_points(scene, fit, DECISION_POINTS)
     grid = grid_candidates(scene, mount, GRID, params.light_size)
     grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
     grid_columns64 = grid_columns.double()  # every proposal ranks them in float64: converted once
@@ -246,12 +250,10 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
 
     # 4: lights the others now make redundant go first (fewer to polish), by the rule of the end; then a
     # polish (the places are chosen: millimetres buy nothing here).
-    _prune(state, report, FINE_GAIN if len(grid) > 0 and state.error > AIM * reachable() else state.clear())
+    _prune(state, report, state.least(reachable))
     lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=2, tolerance=1e-3)
     at_fit = _Set(fit, lights, columns(fit, lights), params)
-    # The same rule as for adding: far from what the mount allows, small gains still count.
-    far = len(grid) > 0 and at_fit.error > AIM * reachable()
-    _prune(at_fit, report, FINE_GAIN if far else at_fit.clear())
+    _prune(at_fit, report, at_fit.least(reachable))  # the rule for adding: far from the mount's reach, small gains count
     report.gains = at_fit.gains(at_fit.error_of)
     report.error_after = at_fit.error
     report.seconds = time.perf_counter() - t0
@@ -295,51 +297,6 @@ def _prune(state: _Set, report, least: float) -> None:
         keep = torch.arange(len(state.lights)) != worst
         report.pruned.append({"position": [round(float(x), 4) for x in state.lights.position[worst]], "gain": gains[worst]})
         state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep], state.watts_with(keep, 0)))
-
-
-def _decision_points(scene, fit, count: int):
-    """At most about ``count`` of the ``fit`` points, each standing for its share of its plane's area:
-    a point on line i along a plane's u axis and line j along its v axis is kept where
-    frac(i·a + j·b) < 1/n (n = len(fit) / count rounded up; a, b: the R2 low-discrepancy sequence's
-    irrational steps; a plane none of whose points is kept keeps its point nearest its middle).
-
-    Every row and column of every plane keeps about 1/n of its points, and the choice has no period:
-    a stride over all the points skips narrow strips (the edge of a wall a box paints), and a regular
-    sub-lattice aliases with a building's regular walls (the teaser's error over the four phases of a
-    2-by-2 lattice: 57.2 to 62.8 %, at all its texels 60.2 %)."""
-    n = math.ceil(len(fit) / count)
-    if n <= 1:
-        return fit
-    plane, count_planes = fit.plane, scene.num_planes
-    phase = torch.zeros(len(fit), dtype=torch.float64, device=plane.device)
-    for axis, step in ((scene.planes.u, R2_STEPS[0]), (scene.planes.v, R2_STEPS[1])):
-        line = _line_ranks(plane, (fit.position * axis.to(fit.position)[plane]).sum(1) / scene.atlas.texel, count_planes)
-        phase += line.double() * step
-    keep = torch.frac(phase) < 1.0 / n
-    missed = torch.zeros(count_planes, dtype=torch.bool, device=plane.device)
-    missed[plane] = True
-    missed[plane[keep]] = False
-    for p in torch.nonzero(missed)[:, 0].tolist():
-        own = torch.nonzero(plane == p)[:, 0]
-        middle = fit.position[own].mean(0)
-        keep[own[int((fit.position[own] - middle).norm(dim=1).argmin())]] = True
-    area = fit.area.double()
-    plane_area = torch.zeros(count_planes, dtype=area.dtype, device=area.device).index_add_(0, plane, area)
-    kept_area = torch.zeros_like(plane_area).index_add_(0, plane[keep], area[keep])
-    decide = fit.subset(keep)
-    return decide.with_area((area[keep] * (plane_area / kept_area.clamp_min(1e-30))[decide.plane]).to(fit.area.dtype))
-
-
-def _line_ranks(plane: torch.Tensor, coordinate: torch.Tensor, count_planes: int) -> torch.Tensor:
-    """``[N]`` which line of its plane's points each point is on, 0, 1, ... in the order of
-    ``coordinate`` (texels along one of the plane's axes; the points lie on the texel lattice)."""
-    low = torch.full((count_planes,), math.inf, dtype=coordinate.dtype, device=coordinate.device)
-    low = low.scatter_reduce_(0, plane, coordinate, "amin")
-    offset = torch.round(coordinate - low[plane]).long()  # whole texels from the plane's first line
-    key = plane.long() * (int(offset.max()) + 1) + offset
-    _, line = torch.unique(key, return_inverse=True)  # ascending: a plane's lines are consecutive
-    first = torch.full((count_planes,), len(key), dtype=line.dtype, device=line.device).scatter_reduce_(0, plane, line, "amin")
-    return line - first[plane]
 
 
 def _far_from(position: torch.Tensor, lights: Lights, radius: float) -> torch.Tensor:

@@ -78,8 +78,9 @@ class Studio:
         self.scene = Scene.from_mesh(source)
         self.name = name
         self.busy = threading.Lock()
+        self.summary = self._summary()  # once: the default mount's wall rule is the costly part
 
-    def summary(self) -> dict:
+    def _summary(self) -> dict:
         from torchlight.inverse.mounts import make_mount
 
         mesh, mount = self.scene.mesh, make_mount(self.scene)
@@ -119,7 +120,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
 
     @app.get("/api/scene")
     def scene_summary():
-        return app.state.studio.summary()
+        return app.state.studio.summary
 
     @app.get("/api/scene/mesh")
     def scene_mesh():
@@ -150,7 +151,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
             except Exception as error:  # a parser's own error on bytes that are no mesh of that kind
                 raise bad(f"upload {name!r}: not a readable {suffix[1:].upper()} mesh ({type(error).__name__}: {error})")
         app.state.studio = studio
-        return studio.summary()
+        return studio.summary
 
     @app.post("/api/locate")
     async def locate_paint(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0):
