@@ -68,12 +68,18 @@ setup(
     long_description=open("README.md", encoding="utf-8").read() if os.path.exists("README.md") else "",
     long_description_content_type="text/markdown",
     packages=find_packages(include=["torchlight", "torchlight.*"]),
+    # The studio's page: its HTML and scripts, and three.js + three-mesh-bvh vendored from npm
+    # (scripts/vendor_js.sh, pinned by torchlight/studio/package-lock.json).
+    package_data={"torchlight.studio": ["static/*.html", "static/*.js", "static/*.css", "static/vendor/*",
+                                        "static/vendor/*/*", "static/vendor/*/*/*/*", "package.json",
+                                        "package-lock.json"]},
     python_requires=">=3.9",
     # torch is not listed: it must already be installed (see above), so pip never resolves a torch itself.
-    # fastapi + uvicorn: the studio's small ASGI server (torchlight studio); httpx: FastAPI's test client.
+    # fastapi + uvicorn: the studio's small ASGI server (torchlight studio), websockets for its progress channel;
+    # httpx: FastAPI's test client; playwright: the browser test (driving Debian's chromium).
     install_requires=["kornia>=0.7", "numpy>=1.23", "trimesh>=4.0", "open3d>=0.18", "tqdm>=4.60", "pillow>=9.0",
-                      "fastapi>=0.110", "uvicorn>=0.27"],
-    extras_require={"test": ["pytest>=7", "scipy>=1.10", "pyradiance>=1.0", "httpx>=0.27"]},
+                      "fastapi>=0.110", "uvicorn>=0.27", "websockets>=12"],
+    extras_require={"test": ["pytest>=7", "scipy>=1.10", "pyradiance>=1.0", "httpx>=0.27", "playwright>=1.40"]},
     ext_modules=[_extension()],
     cmdclass={"build_ext": BuildExtension},
     entry_points={"console_scripts": ["torchlight=torchlight.cli:main"]},

@@ -9,10 +9,11 @@ cd "$(dirname "$0")/.."
 
 sudo=""
 [ "$(id -u)" = 0 ] || sudo="sudo"
-# open3d's wheel needs libusb-1.0 and libgomp at import time.
-if ! ldconfig -p | grep -q "libusb-1.0.so.0" || ! ldconfig -p | grep -q "libgomp.so.1"; then
+# open3d's wheel needs libusb-1.0 and libgomp at import time; the studio's browser test drives Debian's
+# chromium (Playwright cannot download its own browser here).
+if ! ldconfig -p | grep -q "libusb-1.0.so.0" || ! ldconfig -p | grep -q "libgomp.so.1" || ! [ -x /usr/bin/chromium ]; then
   $sudo apt-get update -qq
-  $sudo apt-get install -y -qq libusb-1.0-0 libgomp1
+  $sudo apt-get install -y -qq libusb-1.0-0 libgomp1 chromium
 fi
 
 if ! python -c "import torch" 2>/dev/null; then

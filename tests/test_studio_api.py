@@ -43,13 +43,13 @@ def test_scene_arrives_as_binary_arrays(client):
     assert (v, f) == (summary["vertices"], summary["faces"])
     vertices = np.frombuffer(body, "<f4", 3 * v, 16).reshape(v, 3)
     faces = np.frombuffer(body, "<u4", 3 * f, 16 + 12 * v).reshape(f, 3)
-    mesh = client.app.state.studio.scene.mesh
+    mesh = client.app.state.studio.workspace.scene.mesh
     assert np.allclose(vertices, mesh.vertices, atol=1e-6) and np.array_equal(faces, mesh.faces)
     assert len(summary["face_plane"]) == f and summary["mount_planes"]
 
 
 def test_locate_on_painted_faces(client):
-    studio = client.app.state.studio
+    studio = client.app.state.studio.workspace
     scene = studio.scene
     level = desks_and_floor(scene.mesh)
     response = client.post("/api/locate", content=paint_message(level))
@@ -105,9 +105,168 @@ def test_uploads():
         assert response.status_code == status, response.text
         assert name in response.json()["detail"]
         assert client.get("/api/scene").json() == before
+    # The page's files are served, nothing around them.
+    assert client.get("/").status_code == 200 and client.get("/static/studio.js").status_code == 200
+    for path in ("/static/../server.py", "/static/%2e%2e/server.py", "/static/..%2fserver.py"):
+        assert client.get(path).status_code == 404
     # A real mesh becomes the scene.
     data = io.BytesIO()
     scenes.get("room").mesh.export(data, file_type="ply")
     response = client.post("/api/scene?name=room.ply", content=data.getvalue())
     assert response.status_code == 200, response.text
     assert response.json()["faces"] == before["faces"] and response.json()["source"] == "room.ply"
+
+
+def wait(client, job_id, until, timeout=120.0):
+    """Polls the job until ``until(state)``; the last state."""
+    import time
+
+    end = time.monotonic() + timeout
+    while True:
+        state = client.get(f"/api/jobs/{job_id}").json()
+        if until(state) or time.monotonic() > end:
+            return state
+        time.sleep(0.02)
+
+
+def test_a_locate_cancelled_midway_stops_cleanly_and_the_server_goes_on(client):
+    body = paint_message(desks_and_floor(client.app.state.studio.workspace.scene.mesh))
+    started = client.post("/api/jobs", content=body)
+    assert started.status_code == 202, started.text
+    job = started.json()["id"]
+    assert client.post("/api/jobs", content=body).status_code == 409  # one locate at a time
+    midway = wait(client, job, lambda s: s["status"] != "running" or s["fraction"] > 0.05)
+    assert midway["status"] == "running" and midway["stage"] == "power sweep"  # past sampling, not done
+    assert client.delete(f"/api/jobs/{job}").status_code == 200
+    ended = wait(client, job, lambda s: s["status"] != "running")
+    assert ended["status"] == "cancelled" and "result" not in ended
+    # The server goes on: the next locate runs to its end.
+    again = client.post("/api/jobs", content=body).json()["id"]
+    done = wait(client, again, lambda s: s["status"] != "running")
+    assert done["status"] == "done" and done["fraction"] == 1.0 and len(done["result"]["lights"]) >= 4
+    assert client.get("/api/jobs/nonsense").status_code == 404
+
+
+def test_progress_and_cancel_over_the_websocket(client):
+    body = paint_message(desks_and_floor(client.app.state.studio.workspace.scene.mesh))
+    job = client.post("/api/jobs", content=body).json()["id"]
+    with client.websocket_connect(f"/api/jobs/{job}/watch") as socket:
+        states = [socket.receive_json()]
+        socket.send_text("what?")  # answered, ignored
+        socket.send_bytes(b"\x00\xff")
+        warnings = 0
+        while warnings < 2:
+            message = socket.receive_json()
+            if "warning" in message:
+                warnings += 1
+            else:
+                states.append(message)
+        while states[-1]["fraction"] <= 0.05:
+            states.append(socket.receive_json())
+        socket.send_text("cancel")
+        while states[-1]["status"] == "running":
+            message = socket.receive_json()
+            if "warning" not in message:
+                states.append(message)
+    fractions = [s["fraction"] for s in states]
+    assert fractions == sorted(fractions) and states[-1]["status"] == "cancelled"
+    with client.websocket_connect("/api/jobs/none/watch") as socket:
+        assert socket.receive_json()["status"] == "failed"
+
+
+def test_a_job_outside_the_server_is_cancelled_at_its_first_checkpoint():
+    from torchlight.inverse.locate import locate
+    from torchlight.progress import Cancelled, Job
+
+    scene = scenes.get("office")
+    from torchlight.scene import Scene
+
+    scene = Scene.from_mesh(scene.mesh)
+    job = Job()
+    job.cancel()
+    with job.running(), pytest.raises(Cancelled):
+        locate(scene, FaceTarget(scene, desks_and_floor(scene.mesh)), progress=False)
+
+
+def test_edits_are_seen_as_a_fresh_scene_computes_them(client):
+    from torchlight.studio.server import lights_json
+    from torchlight.studio.workspace import Workspace
+
+    scene = client.app.state.studio.workspace.scene
+    level = desks_and_floor(scene.mesh)
+    assert client.put("/api/paint", content=paint_message(level)).json()["painted_faces"] == int((~np.isnan(level)).sum())
+    lights = [dict(light, power=3000.0) for light in lights_json(scenes.get("office").lights)]  # lm: near the paint
+    first = client.post("/api/achieved", json={"lights": lights}).json()
+    moved = [dict(light) for light in lights]
+    moved[0] = dict(moved[0], position=[moved[0]["position"][0] + 0.4, *moved[0]["position"][1:]], power=2500.0)
+    edited = client.post("/api/achieved", json={"lights": moved}).json()  # the others' light from the cache
+    fresh = Workspace(scenes.get("office").mesh, "fresh")
+    from torchlight.forward.lights import Lights
+
+    expected = fresh.per_face(fresh.model(Lights.from_dict({"lights": moved}, "moved")))
+    assert np.allclose(edited["achieved"], expected.numpy(), rtol=1e-4, atol=1e-3)
+    assert not np.allclose(edited["achieved"], first["achieved"], rtol=1e-2)
+    # The report's painted error: that at every covered texel, recomputed here by the forward model (the
+    # studio judges four texels per face, standing for the face: a quadrature of it).
+    rc, centre, normal = scene.texel_points()
+    model = irradiance(centre, normal, Lights.from_dict({"lights": moved}, "moved"), scene=scene, progress=False)
+    intent = FaceTarget(scene, level).intent_at_texels(scene)
+    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    assert 0.2 < edited["report"]["error"] == pytest.approx(intent.relative_error(model, area), rel=0.03)
+    # Interreflections on request: more light everywhere, the direct part kept.
+    bounced = client.post("/api/achieved?bounces=2", json={"lights": moved}).json()
+    assert np.all(np.array(bounced["achieved"]) >= np.array(edited["achieved"]) - 1e-3)
+    assert np.mean(bounced["achieved"]) > 1.1 * np.mean(edited["achieved"])
+
+
+@pytest.mark.parametrize("body, says", [
+    ({"lights": [{"position": [1, 1, 3], "normal": [0, 0, -1], "power": -4}]}, "lights[0].power"),
+    ({"lights": [{"position": [1, 1], "normal": [0, 0, -1], "power": 4}]}, "lights[0].position"),
+    ({"lamps": []}, "expected an object"),
+])
+def test_malformed_lights_are_one_clear_error(client, body, says):
+    response = client.post("/api/achieved", json=body)
+    assert response.status_code == 400 and says in response.json()["detail"], response.text
+    assert client.post("/api/achieved", content=b"{not json").status_code == 400
+    assert client.post("/api/achieved?bounces=99", json={"lights": []}).status_code == 400
+    assert client.get("/api/scene").status_code == 200
+
+
+def test_a_saved_spec_paints_what_the_page_painted(client):
+    from torchlight.intent.paint import PaintSpec
+
+    scene = client.app.state.studio.workspace.scene
+    level = desks_and_floor(scene.mesh)
+    lower, upper = np.full_like(level, np.nan), np.full_like(level, np.nan)
+    walls = np.abs(scene.mesh.face_normals[:, 2]) < 0.1
+    lower[walls], upper[walls & (scene.mesh.vertices[scene.mesh.faces][:, :, 1].mean(1) < 1.0)] = 75.0, 150.0
+    body = paint_message(level, lower, upper)
+    spec = client.post("/api/spec/save", content=body).json()
+    painted = PaintSpec(scene, spec)
+    faces = painted.intent_at_faces()
+    for got, want in ((faces.level, level), (faces.lower, lower), (faces.upper, upper)):
+        assert np.array_equal(np.isnan(got.numpy()), np.isnan(want)) and np.allclose(got.numpy()[~np.isnan(want)], want[~np.isnan(want)])
+    # What the CLI's locate gets from the file is what the page's paint gives it.
+    texels, page = painted.intent_at_texels(scene), FaceTarget(scene, level, lower=lower, upper=upper).intent_at_texels(scene)
+    for name in ("level", "lower", "upper"):
+        assert torch.equal(torch.isnan(getattr(texels, name)), torch.isnan(getattr(page, name)))
+    loaded = client.post("/api/spec/load", json=spec)
+    assert loaded.status_code == 200 and loaded.content == body
+    bad = client.post("/api/spec/load", json={"rules": [{"select": {"faces": [10 ** 7]}, "level": 5}]})
+    assert bad.status_code == 400 and "faces" in bad.json()["detail"]
+
+
+def test_midair_planes_and_the_radiance_export():
+    client = TestClient(create_app(scenes.get("room").mesh, "builtin:room"))
+    before = client.get("/api/scene").json()
+    after = client.post("/api/midair", json={"heights": [2.2]}).json()
+    assert after["planes"] == before["planes"] + 1 and before["planes"] in after["mount_planes"]
+    assert after["plane_heights"][-1] == pytest.approx(2.2)
+    for body in ({"heights": [9.0]}, {"heights": "high"}, {"stacks": [[1, 2]]}):
+        assert client.post("/api/midair", json=body).status_code == 400
+        assert client.get("/api/scene").json()["planes"] == after["planes"]
+    from torchlight.studio.server import lights_json
+
+    lights = lights_json(scenes.get("room").lights)
+    text = client.post("/api/export/radiance", json={"lights": lights}).text
+    assert text.count(" polygon light") == len(lights) and text.count(" polygon face") == before["faces"]

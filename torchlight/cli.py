@@ -69,6 +69,12 @@ def _positive(kind):
     return parse
 
 
+def _port(text: str) -> int:
+    if not text.isdigit() or not 0 < int(text) < 65536:
+        raise argparse.ArgumentTypeError(f"expected a port number 1-65535, got {text!r}")
+    return int(text)
+
+
 def _device(name: str) -> torch.device:
     if name.startswith("cuda") and not torch.cuda.is_available():
         raise TorchlightError(f"--device {name}: this torch has no CUDA device available")
@@ -551,8 +557,8 @@ def cmd_studio(args) -> None:
     from torchlight.studio.server import create_app
 
     source, _ = mesh_source(args.mesh)
-    app = create_app(source, args.mesh)
-    print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}); Ctrl+C stops it")
+    app = create_app(source, args.mesh, max_upload=int(args.max_upload * (1 << 20)))
+    print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}); open it in a browser, Ctrl+C stops it")
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
 
 
@@ -692,11 +698,13 @@ def build_parser() -> argparse.ArgumentParser:
     locate_arguments(demo, with_power=False)
     demo.set_defaults(func=cmd_demo)
 
-    std = sub.add_parser("studio", help="the studio's server: a scene in memory, locate for what a page paints "
-                                        "(its API: torchlight.studio.server)")
+    std = sub.add_parser("studio", help="paint the light you want in a browser, see where the luminaires go "
+                                        "(a local web app; its API: torchlight.studio.server)")
     std.add_argument("mesh", nargs="?", default="builtin:office", help="mesh file or builtin:NAME (builtin:office)")
     std.add_argument("--host", default="127.0.0.1", help="address to serve on (127.0.0.1: this machine only)")
-    std.add_argument("--port", type=int, default=8000, help="port (8000)")
+    std.add_argument("--port", type=_port, default=8000, help="port (8000)")
+    std.add_argument("--max-upload", type=_positive(float), default=64.0, metavar="MB",
+                     help="largest mesh the page may drop, MB (64)")
     std.set_defaults(func=cmd_studio)
 
     lst = sub.add_parser("scenes", help="list the built-in scenes")

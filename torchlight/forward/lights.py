@@ -106,6 +106,11 @@ class Lights:
             raise TorchlightError(f"{path}: could not be read ({error})") from None
         except json.JSONDecodeError as error:
             raise TorchlightError(f"{path}: not valid JSON ({error})") from None
+        return cls.from_dict(data, path, default_size)
+
+    @classmethod
+    def from_dict(cls, data, path: str, default_size: float = DEFAULT_SIZE) -> "Lights":
+        """Validates parsed ``lights.json`` content (``path`` names it in messages)."""
         if not isinstance(data, dict) or not isinstance(data.get("lights"), list):
             raise TorchlightError(f'{path}: expected an object {{"lights": [...]}} with a list of lights')
 

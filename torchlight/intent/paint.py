@@ -20,7 +20,8 @@ A rule selects surface points by everything in its ``select`` (all must hold):
 - ``"plane": N`` or a list: plane indices as labelled in ``votes.png``;
 - ``"box": [[x0, y0, z0], [x1, y1, z1]]`` (or ``{"min": [...], "max": [...]}``), metres;
 - ``"height": [H0, H1]``: metres above the floor (the scene's lowest point);
-- ``"facing": "up" | "down" | "walls"``: the surface normal within 30° of up, of down, or of horizontal.
+- ``"facing": "up" | "down" | "walls"``: the surface normal within 30° of up, of down, or of horizontal;
+- ``"faces": [i, ...]``: faces of the mesh file by their index in it (what the studio saves).
 
 and paints them with one of ``"level": E`` (optionally with ``"min"`` / ``"max"`` too), ``"min": E``
 (at least), ``"max": E`` (at most), ``"range": [E0, E1]``, or ``"unpainted": true`` (erases earlier
@@ -44,7 +45,7 @@ from torchlight.intent.targets import Target, texel_faces
 
 FACING_COS = math.cos(math.radians(30))  # "up" / "down": the normal within 30° of the axis
 FACING_SIN = math.sin(math.radians(30))  # "walls": within 30° of horizontal
-SELECTORS = ("all", "part", "plane", "box", "height", "facing")
+SELECTORS = ("all", "part", "plane", "box", "height", "facing", "faces")
 PAINTS = ("level", "min", "max", "range", "unpainted")
 RULE_KEYS = set(SELECTORS) | set(PAINTS) | {"select", "weight", "name"}
 
@@ -120,6 +121,8 @@ class PaintSpec(Target):
             for name in names:
                 faces |= scene.part_faces(name)
             out &= torch.from_numpy(faces)[face]
+        if "faces" in sel:
+            out &= torch.from_numpy(np.isin(scene.mesh.face_index, sel["faces"]))[face]
         if "plane" in sel:
             planes = sel["plane"] if isinstance(sel["plane"], list) else [sel["plane"]]
             out &= torch.isin(plane, torch.tensor(planes, dtype=plane.dtype))
@@ -154,6 +157,14 @@ class PaintSpec(Target):
         face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
         intent, _ = self._paint(p, normals.detach().float().cpu(), face, self.scene.face_plane[face])
         return intent.to(points.device)
+
+    def intent_at_faces(self) -> Intent:
+        """The intent per mesh face (``[F]``, the order of ``scene.mesh.faces``), judged at each face's
+        centroid: what the studio paints."""
+        mesh = self.scene.mesh
+        centroid = torch.from_numpy(mesh.vertices[mesh.faces].mean(1)).float()
+        normal = torch.from_numpy(mesh.face_normals).float()
+        return self._paint(centroid, normal, torch.arange(len(mesh.faces)), self.scene.face_plane.cpu())[0]
 
     def _texels(self, index=None):
         rc, centre, normal = self.scene.texel_points()
@@ -297,6 +308,12 @@ def _parse_select(select: dict, at: str) -> dict:
         if h0 > h1:
             raise TorchlightError(f"{at}.select.height = {band!r}: from is above to")
         out["height"] = [h0, h1]
+    if "faces" in select:
+        faces = select["faces"]
+        if not (isinstance(faces, list) and faces and all(isinstance(i, int) and not isinstance(i, bool) and i >= 0
+                                                          for i in faces)):
+            raise TorchlightError(f"{at}.select.faces: expected a non-empty list of face indices (integers >= 0)")
+        out["faces"] = faces
     if "facing" in select:
         if select["facing"] not in ("up", "down", "walls"):
             raise TorchlightError(f"{at}.select.facing = {select['facing']!r}; expected \"up\", \"down\" or \"walls\"")
@@ -311,6 +328,9 @@ def _check_selection(scene, select: dict, at: str) -> None:
             scene.part_faces(name)
         except TorchlightError as error:
             raise TorchlightError(f"{at}.select.part: {error}") from None
+    faces = select.get("faces", [])
+    if faces and max(faces) >= len(scene.mesh.input_faces):
+        raise TorchlightError(f"{at}.select.faces: face {max(faces)} is past the mesh's {len(scene.mesh.input_faces)} faces")
     for plane in select.get("plane", []):
         if not 0 <= plane < scene.num_mesh_planes:
             raise TorchlightError(f"{at}.select.plane {plane}: the scene has planes 0..{scene.num_mesh_planes - 1}")

@@ -44,6 +44,7 @@ from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.refine import refine
 from torchlight.inverse.sampling import decision_points
 from torchlight.inverse.voting import VoteStats, cast_votes
+from torchlight.progress import checkpoint
 
 NOISE = 0.002  # relative RMSE: differences below this are the forward model's own accuracy
 VOTED_PROPOSALS = 4  # the strongest peaks of the shortfall's votes
@@ -215,6 +216,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     state = _Set(decide, lights, columns(decide, lights), params, aux=columns(votes, lights))
 
     while len(state.lights) < params.max_lights:  # 1, 2: add where light is missing
+        checkpoint("completion", len(report.added))
         voted = _voted(scene, votes, state.aux_model(), state.lights, params, mount, texel_mask, report.stats, progress)
         proposals, candidates = _proposals(state, torch.ones(len(state.lights), dtype=torch.bool), voted,
                                            columns(decide, voted), grid, grid_columns64)
@@ -251,6 +253,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     # 4: lights the others now make redundant go first (fewer to polish), by the rule of the end; then a
     # polish (the places are chosen: millimetres buy nothing here).
     _prune(state, report, state.least(reachable))
+    checkpoint("polish")
     lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=2, tolerance=1e-3)
     at_fit = _Set(fit, lights, columns(fit, lights), params)
     _prune(at_fit, report, at_fit.least(reachable))  # the rule for adding: far from the mount's reach, small gains count
@@ -266,6 +269,7 @@ def _exchange(state: _Set, grid: Lights, grid_columns, columns, votes, report, p
     for _ in range(passes):
         changed = False
         for k in torch.tensor(state.gains(state.score_of)).argsort().tolist():
+            checkpoint()
             if k >= len(state.lights):  # a light dropped since (its power fitted to 0)
                 continue
             others = torch.arange(len(state.lights)) != k

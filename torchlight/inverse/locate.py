@@ -35,6 +35,7 @@ from torchlight.inverse.refine import merge_close_lights, refine, refine_positio
 from torchlight.inverse.residual import ResidualVoting
 from torchlight.inverse.sampling import VotePoints, texel_points, vote_points
 from torchlight.inverse.snap import snap_to_modules
+from torchlight.progress import checkpoint
 
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")  # the vote op's drawing modes (ops.CONTOURS less "cull")
 COMPLETE_ABOVE = 0.004  # relative error: below twice the forward model's accuracy there is nothing to complete
@@ -230,6 +231,7 @@ def prepare(scene, target, *, density: float = 20.0, seed: int = 0, mounts=None,
     Raises:
         TorchlightError: nothing is painted, or the mount holds no surface.
     """
+    checkpoint("sampling")
     timings = {}
     points = vote_points_ if vote_points_ is not None else vote_points(scene, target, density=density, seed=seed,
                                                                      timings=timings)
@@ -274,6 +276,7 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
     params.validate()
     t0 = time.perf_counter()
     prepared_here = problem is None
+    checkpoint("voting" if prepared_here else None)  # in a power sweep, the sweep reports its runs
     if prepared_here:
         problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
                           fit_points=params.fit_points, vote_points_=vote_points)

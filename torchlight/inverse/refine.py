@@ -19,6 +19,7 @@ from torchlight.forward.lights import Lights
 from torchlight.intent.intent import Intent
 from torchlight.inverse.mounts import Region
 from torchlight.inverse.powers import power_cost
+from torchlight.progress import checkpoint
 
 CONVERGING = 0.25  # a refinement round that cuts the error by this share earns another (see refine)
 PENUMBRA_SAMPLES = 16  # nodes per light edge where a receiver sees part of a light (as direct.irradiance)
@@ -178,6 +179,7 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
     # lights a round's held visibility and penumbrae move only part of the way (a pendant stack's height).
     best, done, limit = None, 0, rounds
     while done < limit:
+        checkpoint()
         done += 1
         before = lights
         lights, errors = round_of(lights, max_shift=reach)

@@ -25,6 +25,7 @@ from torchlight.inverse.extract import Peaks, find_peaks, merge_peaks, smooth_vo
 from torchlight.inverse.lightset import LightSet, standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.voting import VoteStats, cast_votes
+from torchlight.progress import checkpoint
 
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
@@ -322,6 +323,7 @@ class ResidualVoting:
         params, history, peaks = self.p, [], first
         self.last_votes = None
         for number in range(1, params.passes + 1):
+            checkpoint()
             if number > 1:
                 self.fit_powers(upper=1.0)  # brighter than the standard only where one light explains it best
                 for k in range(len(self.set)):  # re-fit every light on its local votes

@@ -34,6 +34,7 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.direct import transfer
 from torchlight.inverse.locate import LocateParams, LocateResult, Problem, finish, locate, prepare
 from torchlight.inverse.sampling import VotePoints
+from torchlight.progress import checkpoint
 
 
 MIN_CAP = 8  # the fewest lights a sweep's run may place
@@ -116,6 +117,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         sweep_options["refine"] = False
 
     def run(power: float) -> LocateResult | None:
+        checkpoint("power sweep", len(runs))
         t = time.perf_counter()
         found = [r["lights"] for r in runs if r["result"] is not None]
         # A run that needs more than twice the lights of the best so far is past the right power: it

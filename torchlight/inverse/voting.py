@@ -13,6 +13,7 @@ from tqdm.auto import tqdm
 
 from torchlight.ops import contour_candidates
 from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
+from torchlight.progress import checkpoint
 
 # Vote points per chunk: bounds the (vote, plane) pair and candidate lists in memory.
 CHUNK_VOTES = 4096
@@ -78,6 +79,7 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
     show = progress if progress is not None else count > 4 * CHUNK_VOTES
     for a in tqdm(chunks, desc="voting", unit="chunk", disable=not show, leave=False):
         b = min(count, a + CHUNK_VOTES)
+        checkpoint()
         t = time.perf_counter()
         vote, texel, pairs = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b], frame, grid,
                                                 atlas.mask if texel_mask is None else texel_mask,

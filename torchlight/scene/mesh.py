@@ -91,12 +91,15 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
     """Reads a mesh file or takes a ``trimesh.Trimesh``, validates it and drops degenerate faces.
 
     Args:
-        source: a path (``.obj .ply .stl .off .gltf .glb``) or a ``trimesh.Trimesh``.
+        source: a path (``.obj .ply .stl .off .gltf .glb``), a ``trimesh.Trimesh``, or a
+            :class:`MeshData` already read (returned as it is).
         min_area: faces smaller than this (m²) are degenerate; they are dropped with a warning.
 
     Raises:
         TorchlightError: missing or unreadable file, no triangles, non-finite coordinates, bad indices.
     """
+    if isinstance(source, MeshData):
+        return source
     input_parts: dict[str, np.ndarray] = {}
     if isinstance(source, trimesh.Trimesh):
         mesh, name = source, "<trimesh>"

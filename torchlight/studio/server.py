@@ -1,109 +1,113 @@
-"""The studio's backend: a small ASGI app (FastAPI) that holds one scene in memory and locates lights for
-what the page paints.
+"""The studio's backend: a small ASGI app (FastAPI) that holds one scene in memory, serves the page, and
+locates lights for what the page paints.
 
-The scene (its mesh, atlas and raycaster) is built once, when the server starts or a mesh is uploaded, so
-no request pays for it. The page paints per mesh face; it sends the paint as one binary message
-(:func:`parse_paint`) that becomes the same :class:`torchlight.intent.Intent` every other target source
-gives `locate` (:class:`torchlight.intent.targets.FaceTarget`).
+The scene (its mesh, atlas and raycaster: a :class:`torchlight.studio.workspace.Workspace`) is built
+once, when the server starts, a mesh is uploaded or mid-air planes change, so no request pays for it. The
+page paints per mesh face and sends the paint as one binary message (:mod:`torchlight.studio.messages`)
+that becomes the same :class:`torchlight.intent.Intent` every other target source gives ``locate``
+(:class:`torchlight.intent.targets.FaceTarget`).
 
 Routes:
-    GET  /api/scene           the scene: source, faces, vertices, planes, the default mount's planes
-    GET  /api/scene/mesh      the mesh as binary arrays (:func:`mesh_message`)
-    POST /api/scene?name=F    a mesh file's bytes as the body (OBJ, PLY, STL, OFF, glTF/GLB; at most
-                              ``max_upload`` bytes): the new scene
-    POST /api/locate          a paint message as the body; query ``power`` (W, default: chosen),
-                              ``max_lights``, ``seed``: the lights, the painted error, the painted faces
+    GET    /                     the page (and /static/...: its scripts, vendored three.js)
+    GET    /api/scene            the scene: faces, planes, parts, the default mount's planes, face areas
+    GET    /api/scene/mesh       the mesh as binary arrays
+    POST   /api/scene?name=F     a mesh file's bytes (OBJ, PLY, STL, OFF, glTF/GLB; at most ``max_upload``)
+    POST   /api/midair           ``{"heights": [m], "stacks": [[bottom, top, step]]}``: the mid-air planes
+    PUT    /api/paint            a paint message: the paint edits are judged against
+    POST   /api/jobs             a paint message; query ``power`` (lm, default: chosen), ``max_lights``,
+                                 ``seed``, ``mount`` (plane indices, comma-separated; default: the CLI's):
+                                 starts a locate, returns its id
+    GET    /api/jobs/{id}        its state (stage, fraction, status; the result once done)
+    DELETE /api/jobs/{id}        cancels it
+    WS     /api/jobs/{id}/watch  its state as it changes, the result at the end; send "cancel" to cancel
+    POST   /api/locate           a locate, answered when done (same query and body as /api/jobs)
+    POST   /api/achieved         ``{"lights": [...]}`` (lights.json), query ``bounces``: lux per face, report
+    POST   /api/spec/save        a paint message: the paint spec (JSON) that paints the same faces
+    POST   /api/spec/load        a paint spec (JSON): the paint message it paints on this mesh
+    POST   /api/export/radiance  ``{"lights": [...]}``: the scene and lights as Radiance scene text
 
-Every bad request gets one line (``{"detail": ...}``) and a 4xx status; the server keeps serving.
+Every bad request gets one line (``{"detail": ...}``) and a 4xx status; the server keeps serving. It
+reads no file but the package's own and the mesh it was started on.
 """
 from __future__ import annotations
 
+import asyncio
+import json
 import os
-import struct
 import tempfile
-import threading
+import time
+from importlib import resources
 
 import numpy as np
-from fastapi import FastAPI, HTTPException, Request
-from fastapi.responses import Response
+from fastapi import FastAPI, HTTPException, Request, WebSocket, WebSocketDisconnect
+from fastapi.responses import FileResponse, JSONResponse, PlainTextResponse, Response
+from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
 from torchlight.errors import TorchlightError
+from torchlight.studio.jobs import Busy, Jobs, worker
+from torchlight.studio.messages import (MESH_MAGIC, PAINT_MAGIC, json_safe, mesh_message, paint_message,  # noqa: F401
+                                        paint_to_spec, parse_paint)
+from torchlight.studio.workspace import Workspace, check_midair
 
-PAINT_MAGIC = b"TLPAINT1"
-MESH_MAGIC = b"TLMESH01"
 MAX_UPLOAD = 64 << 20  # bytes: a mesh upload larger than this is refused (413)
+MAX_MESSAGE = 16 << 20  # bytes: a paint message, a spec or a lights list larger than this is refused
 MESH_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
-
-
-def mesh_message(vertices: np.ndarray, faces: np.ndarray) -> bytes:
-    """``MESH_MAGIC``, uint32 V, uint32 F, float32 vertices ``[V, 3]`` (m), uint32 faces ``[F, 3]``;
-    little-endian."""
-    v = np.ascontiguousarray(vertices, dtype="<f4")
-    f = np.ascontiguousarray(faces, dtype="<u4")
-    return MESH_MAGIC + struct.pack("<II", len(v), len(f)) + v.tobytes() + f.tobytes()
-
-
-def paint_message(level: np.ndarray, lower: np.ndarray | None = None, upper: np.ndarray | None = None) -> bytes:
-    """The paint of ``F`` faces as the page sends it: ``PAINT_MAGIC``, uint32 F, then float32 ``level``,
-    ``lower`` (minimum) and ``upper`` (maximum), ``[F]`` each, lux, NaN where not given (a face with none
-    of them is unpainted); little-endian."""
-    level = np.asarray(level, dtype="<f4")
-    nan = np.full(len(level), np.nan, dtype="<f4")
-    parts = [level, nan if lower is None else np.asarray(lower, dtype="<f4"), nan if upper is None else np.asarray(upper, dtype="<f4")]
-    return PAINT_MAGIC + struct.pack("<I", len(level)) + b"".join(p.tobytes() for p in parts)
-
-
-def parse_paint(body: bytes, faces: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(level, lower, upper)`` ``[F]`` float64 from a :func:`paint_message` for a mesh of ``faces``
-    faces; a :class:`TorchlightError` naming what is wrong otherwise."""
-    head = len(PAINT_MAGIC) + 4
-    if len(body) < head or body[:len(PAINT_MAGIC)] != PAINT_MAGIC:
-        raise TorchlightError(f"paint message: expected it to start with {PAINT_MAGIC.decode()} and a face count")
-    (count,) = struct.unpack("<I", body[len(PAINT_MAGIC):head])
-    if count != faces:
-        raise TorchlightError(f"paint message: it paints {count} faces, the scene has {faces}")
-    if len(body) != head + 12 * count:
-        raise TorchlightError(f"paint message: expected {head + 12 * count} bytes for {count} faces, got {len(body)}")
-    arrays = np.frombuffer(body, dtype="<f4", offset=head).astype(np.float64).reshape(3, count)
-    return arrays[0], arrays[1], arrays[2]
+WATCH_INTERVAL = 0.1  # s between a watched job's state messages
+STATIC = resources.files("torchlight.studio") / "static"
 
 
 class Studio:
-    """The scene the studio works on, built once per mesh; one locate at a time."""
+    """The server's state: the workspace (replaced whole on an upload), the current paint, the jobs."""
 
-    def __init__(self, source, name: str):
-        from torchlight.scene import Scene
+    def __init__(self, workspace: Workspace, executor, jobs: Jobs | None = None):
+        self.workspace = workspace
+        self.intent = None  # the per-face intent of the last paint the page sent
+        self.executor = executor  # the one thread all torch work runs on (torchlight.studio.jobs)
+        self.jobs = jobs or Jobs(executor)  # kept across scenes: one locate at a time, whichever scene
 
-        self.scene = Scene.from_mesh(source)
-        self.name = name
-        self.busy = threading.Lock()
-        self.summary = self._summary()  # once: the default mount's wall rule is the costly part
+    async def run(self, function, *args):
+        """``function(*args)`` on the worker thread, awaited."""
+        return await asyncio.get_running_loop().run_in_executor(self.executor, lambda: function(*args))
 
-    def _summary(self) -> dict:
-        from torchlight.inverse.mounts import make_mount
-
-        mesh, mount = self.scene.mesh, make_mount(self.scene)
-        return {"source": self.name, "faces": int(len(mesh.faces)), "vertices": int(len(mesh.vertices)),
-                "planes": self.scene.num_planes, "mount": mount.describe(),
-                "mount_planes": [int(p) for p in mount.planes.nonzero()[:, 0].tolist()],
-                "face_plane": [int(p) for p in self.scene.face_plane.tolist()]}
-
-    def locate(self, level, lower, upper, **options) -> dict:
+    def paint(self, body: bytes, where: str = "paint message"):
         from torchlight.intent.targets import FaceTarget
+
+        level, lower, upper = parse_paint(body, len(self.workspace.scene.mesh.faces))
+        target = FaceTarget(self.workspace.scene, level, lower=lower, upper=upper, where=where)
+        self.intent = target.intent
+        return target
+
+    def locate(self, target, workspace: Workspace, *, power=None, max_lights=None, seed=0, mount=None) -> dict:
+        """Lights for ``target`` (a :class:`FaceTarget` on ``workspace``'s scene), with what the page shows."""
         from torchlight.inverse.locate import locate
 
-        target = FaceTarget(self.scene, level, lower=lower, upper=upper, where="paint message")
+        t = time.perf_counter()
         painted = int(target.intent.painted.sum())
         if painted == 0:
             raise TorchlightError("paint message: no face is painted (give a level, a minimum or a maximum)")
-        result = locate(self.scene, target, options.pop("power", None), progress=False, **options)
+        options = {"seed": seed}
+        if max_lights is not None:
+            options["max_lights"] = max_lights
+        if mount is not None:
+            options["mounts"] = tuple(f"plane:{p}" for p in mount)
+        result = locate(workspace.scene, target, power, progress=False, **options)
+        located = time.perf_counter() - t
         lights = result.lights
-        return {"painted_faces": painted, "error": float(result.forward_error), "mount": result.mount.describe(),
-                "lights": [{"position": [float(x) for x in lights.position[k]],
-                            "normal": [float(x) for x in lights.normal[k]],
-                            "power": float(lights.power[k]), "size": float(lights.size[k]), "plane": int(lights.plane[k])}
-                           for k in range(len(lights))]}
+        completion = result.completion
+        gains = completion.gains if completion is not None and len(completion.gains) == len(lights) else None
+        shown = workspace.evaluate(target.intent, lights, gains=gains)
+        return json_safe({
+            "painted_faces": painted, "error": float(result.forward_error), "mount": result.mount.describe(),
+            "mount_planes": [int(p) for p in result.mount.planes.nonzero()[:, 0].tolist()],
+            "lights": lights_json(lights), **shown,
+            "seconds": {"locate": located, "shown": time.perf_counter() - t - located}})
+
+
+def lights_json(lights) -> list[dict]:
+    return [{"position": [float(x) for x in lights.position[k]], "normal": [float(x) for x in lights.normal[k]],
+             "power": float(lights.power[k]), "size": float(lights.size[k]),
+             "plane": int(lights.plane[k]) if lights.plane is not None else -1} for k in range(len(lights))]
 
 
 def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UPLOAD) -> FastAPI:
@@ -113,18 +117,70 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
 
         source, name = scenes.get("office").mesh, "builtin:office"
     app = FastAPI(title="torchlight studio")
-    app.state.studio = Studio(source, name or str(source))
+    executor = worker()
+    app.state.studio = Studio(executor.submit(Workspace, source, name or str(source)).result(), executor)
+    # Imported now, not by the first request: a locate pays for no import.
+    import torchlight.intent.paint  # noqa: F401
+    import torchlight.inverse.locate  # noqa: F401
+    import torchlight.inverse.standard_power  # noqa: F401
 
-    def bad(error: Exception, status: int = 400):
-        return HTTPException(status_code=status, detail=str(error).splitlines()[0] if str(error) else type(error).__name__)
+    def bad(error, status: int = 400):
+        text = str(error).splitlines()[0] if str(error) else type(error).__name__
+        return HTTPException(status_code=status, detail=text)
 
+    async def read_body(request: Request, limit: int, what: str) -> bytes:
+        declared = request.headers.get("content-length")
+        if declared is not None and declared.isdigit() and int(declared) > limit:
+            raise bad(f"{what}: {int(declared)} bytes, at most {limit} allowed", 413)
+        body = bytearray()
+        async for chunk in request.stream():
+            body += chunk
+            if len(body) > limit:
+                raise bad(f"{what}: more than {limit} bytes, at most {limit} allowed", 413)
+        return bytes(body)
+
+    async def read_json(request: Request, what: str):
+        body = await read_body(request, MAX_MESSAGE, what)
+        try:
+            return json.loads(body)
+        except (json.JSONDecodeError, UnicodeDecodeError) as error:
+            raise bad(f"{what}: not valid JSON ({error})")
+
+    def read_lights(data, where: str = "lights"):
+        from torchlight.forward.lights import Lights
+
+        try:
+            return Lights.from_dict(data, where)
+        except TorchlightError as error:
+            raise bad(error)
+
+    def mount_planes(mount: str | None) -> list[int] | None:
+        if mount is None or mount == "":
+            return None
+        planes = app.state.studio.workspace.scene.num_planes
+        try:
+            chosen = sorted({int(p) for p in mount.split(",")})
+        except ValueError:
+            raise bad(f"mount = {mount!r}; expected plane indices separated by commas")
+        if chosen[0] < 0 or chosen[-1] >= planes:
+            raise bad(f"mount = {mount!r}; the scene has planes 0..{planes - 1}")
+        return chosen
+
+    # -- the page ------------------------------------------------------------------------------------
+    @app.get("/", include_in_schema=False)
+    def page():
+        return FileResponse(str(STATIC / "index.html"), media_type="text/html")
+
+    app.mount("/static", StaticFiles(directory=str(STATIC)), name="static")
+
+    # -- the scene -----------------------------------------------------------------------------------
     @app.get("/api/scene")
     def scene_summary():
-        return app.state.studio.summary
+        return app.state.studio.workspace.summary
 
     @app.get("/api/scene/mesh")
     def scene_mesh():
-        mesh = app.state.studio.scene.mesh
+        mesh = app.state.studio.workspace.scene.mesh
         return Response(mesh_message(mesh.vertices, mesh.faces), media_type="application/octet-stream")
 
     @app.post("/api/scene")
@@ -132,45 +188,192 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         suffix = os.path.splitext(name)[1].lower()
         if suffix not in MESH_SUFFIXES:
             raise bad(f"upload {name!r}: expected a mesh file named *{', *'.join(MESH_SUFFIXES)}")
-        declared = request.headers.get("content-length")
-        if declared is not None and declared.isdigit() and int(declared) > max_upload:
-            raise bad(f"upload {name!r}: {int(declared)} bytes, at most {max_upload} allowed", 413)
-        body = bytearray()
-        async for chunk in request.stream():
-            body += chunk
-            if len(body) > max_upload:
-                raise bad(f"upload {name!r}: more than {max_upload} bytes, at most {max_upload} allowed", 413)
+        body = await read_body(request, max_upload, f"upload {name!r}")
         with tempfile.TemporaryDirectory() as folder:
             path = os.path.join(folder, "upload" + suffix)
             with open(path, "wb") as f:
                 f.write(body)
-            try:  # built off the event loop: the server keeps answering while a large mesh loads
-                studio = await run_in_threadpool(Studio, path, name)
+            try:  # read and built off the event loop: the server keeps answering while a large mesh loads
+                from torchlight.scene.mesh import load_mesh
+
+                mesh = await run_in_threadpool(load_mesh, path)
+                mesh.source = name
+                workspace = await app.state.studio.run(Workspace, mesh, name)
             except TorchlightError as error:
-                raise bad(f"upload {name!r}: {error}")
+                raise bad(f"upload {name!r}: {str(error).replace(path, name)}")
             except Exception as error:  # a parser's own error on bytes that are no mesh of that kind
                 raise bad(f"upload {name!r}: not a readable {suffix[1:].upper()} mesh ({type(error).__name__}: {error})")
-        app.state.studio = studio
-        return studio.summary
+        app.state.studio = Studio(workspace, executor, app.state.studio.jobs)
+        return workspace.summary
+
+    @app.post("/api/midair")
+    async def set_midair(request: Request):
+        heights, stacks = _checked(check_midair, await read_json(request, "mid-air planes"), "mid-air planes", bad)
+        old = app.state.studio.workspace
+        try:
+            workspace = await app.state.studio.run(Workspace, old.source, old.name, heights, stacks)
+        except TorchlightError as error:
+            raise bad(f"mid-air planes: {error}")
+        app.state.studio = Studio(workspace, executor, app.state.studio.jobs)
+        return workspace.summary
+
+    # -- paint and locate ----------------------------------------------------------------------------
+    async def painted_target(request: Request):
+        studio = app.state.studio
+        body = await read_body(request, MAX_MESSAGE, "paint message")
+        try:
+            return studio, studio.paint(body)
+        except TorchlightError as error:
+            raise bad(error)
+
+    @app.put("/api/paint")
+    async def put_paint(request: Request):
+        studio, target = await painted_target(request)
+        return {"painted_faces": int(target.intent.painted.sum())}
+
+    @app.post("/api/jobs", status_code=202)
+    async def start_job(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0,
+                        mount: str | None = None):
+        studio, target = await painted_target(request)
+        options = _locate_options(power, max_lights, seed, mount_planes(mount), bad)
+        if int(target.intent.painted.sum()) == 0:
+            raise bad("paint message: no face is painted (give a level, a minimum or a maximum)")
+        workspace = studio.workspace
+        try:
+            entry = studio.jobs.start(lambda: studio.locate(target, workspace, **options))
+        except Busy as error:
+            raise bad(error, 409)
+        return entry.state()
+
+    def job(job_id: str):
+        entry = app.state.studio.jobs.get(job_id)
+        if entry is None:
+            raise bad(f"no job {job_id!r}", 404)
+        return entry
+
+    @app.get("/api/jobs/{job_id}")
+    def job_state(job_id: str):
+        return job(job_id).state()
+
+    @app.delete("/api/jobs/{job_id}")
+    def cancel_job(job_id: str):
+        entry = job(job_id)
+        entry.job.cancel()
+        return entry.state(with_result=False)
+
+    @app.websocket("/api/jobs/{job_id}/watch")
+    async def watch_job(socket: WebSocket, job_id: str):
+        await socket.accept()
+        entry = app.state.studio.jobs.get(job_id)
+        if entry is None:
+            await socket.send_json({"status": "failed", "error": f"no job {job_id!r}"})
+            await socket.close(code=1008)
+            return
+
+        async def listen():  # "cancel" cancels; anything else (bytes too) is answered and ignored
+            while True:
+                message = await socket.receive()
+                if message["type"] == "websocket.disconnect":
+                    return
+                text = message.get("text")
+                if text is not None and text.strip() == "cancel":
+                    entry.job.cancel()
+                else:
+                    shown = repr(text[:40]) if text is not None else f"{len(message.get('bytes') or b'')} bytes"
+                    await socket.send_json({"warning": f"unknown message {shown}; send \"cancel\" to cancel"})
+
+        listener = asyncio.ensure_future(listen())
+        try:
+            last = None
+            while not entry.finished.is_set():
+                state = entry.state(with_result=False)
+                if state != last:
+                    await socket.send_json(state)
+                    last = state
+                await asyncio.sleep(WATCH_INTERVAL)
+            await socket.send_json(entry.state())
+            await socket.close()
+        except (WebSocketDisconnect, RuntimeError):  # the page went away: the job goes on
+            pass
+        finally:
+            listener.cancel()
 
     @app.post("/api/locate")
-    async def locate_paint(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0):
+    async def locate_now(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0,
+                         mount: str | None = None):
+        studio, target = await painted_target(request)
+        options = _locate_options(power, max_lights, seed, mount_planes(mount), bad)
+        try:
+            entry = studio.jobs.start(lambda: studio.locate(target, studio.workspace, **options))
+        except Busy as error:
+            raise bad(error, 409)
+        await run_in_threadpool(entry.finished.wait)
+        if entry.status != "done":
+            raise bad(entry.error or entry.status, 400)
+        return entry.result
+
+    # -- edit and see, save, export ------------------------------------------------------------------
+    @app.post("/api/achieved")
+    async def achieved(request: Request, bounces: int = 0):
+        if not 0 <= bounces <= 16:
+            raise bad(f"bounces = {bounces}; expected 0 (direct light) to 16")
+        lights = read_lights(await read_json(request, "lights"))
         studio = app.state.studio
-        body = await request.body()
+        answer = await studio.run(studio.workspace.evaluate, studio.intent, lights, bounces)
+        return JSONResponse(json_safe(answer))
+
+    @app.post("/api/spec/save")
+    async def save_spec(request: Request):
+        studio = app.state.studio
+        body = await read_body(request, MAX_MESSAGE, "paint message")
+        mesh = studio.workspace.scene.mesh
         try:
-            level, lower, upper = parse_paint(body, len(studio.scene.mesh.faces))
+            level, lower, upper = parse_paint(body, len(mesh.faces))
+            return paint_to_spec(level, lower, upper, mesh.face_index, studio.workspace.name)
         except TorchlightError as error:
             raise bad(error)
-        if not studio.busy.acquire(blocking=False):
-            raise bad("a locate is already running", 409)
+
+    @app.post("/api/spec/load")
+    async def load_spec(request: Request):
+        from torchlight.intent.paint import PaintSpec
+
+        spec = await read_json(request, "paint spec")
         try:
-            options = {"seed": seed, "power": power}
-            if max_lights is not None:
-                options["max_lights"] = max_lights
-            return await run_in_threadpool(studio.locate, level, lower, upper, **options)
+            scene = app.state.studio.workspace.scene
+            intent = await app.state.studio.run(lambda: PaintSpec(scene, spec, where="paint spec").intent_at_faces())
         except TorchlightError as error:
             raise bad(error)
-        finally:
-            studio.busy.release()
+        return Response(paint_message(intent.level.numpy(), intent.lower.numpy(), intent.upper.numpy()),
+                        media_type="application/octet-stream")
+
+    @app.post("/api/export/radiance")
+    async def export_radiance(request: Request, albedo: float = 0.5):
+        from torchlight.io.radiance import scene_to_rad
+
+        lights = read_lights(await read_json(request, "lights"))
+        if not 0 <= albedo < 1:
+            raise bad(f"albedo = {albedo}; expected 0 <= albedo < 1")
+        mesh = app.state.studio.workspace.scene.mesh
+        try:
+            text = scene_to_rad(mesh.vertices, mesh.faces, lights, albedo=albedo)
+        except TorchlightError as error:
+            raise bad(error)
+        return PlainTextResponse(text, headers={"Content-Disposition": 'attachment; filename="scene.rad"'})
 
     return app
+
+
+def _checked(check, data, where: str, bad):
+    try:
+        return check(data, where)
+    except TorchlightError as error:
+        raise bad(error)
+
+
+def _locate_options(power, max_lights, seed, mount, bad) -> dict:
+    if power is not None and not (np.isfinite(power) and power > 0):
+        raise bad(f"power = {power}; expected a positive number of lumens (or none: chosen)")
+    if max_lights is not None and not 1 <= max_lights <= 256:
+        raise bad(f"max_lights = {max_lights}; expected 1 to 256")
+    return {"power": power, "max_lights": max_lights, "seed": seed, "mount": mount}
+

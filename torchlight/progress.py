@@ -1,0 +1,77 @@
+"""Progress and cancellation of long work (a locate) that another thread watches: the studio's jobs.
+
+The work calls :func:`checkpoint` at its stage boundaries and in its inner loops. Outside a job that
+costs nothing; inside one (:meth:`Job.running`, on the thread doing the work) it records the stage and
+an estimate of the fraction done, and raises :class:`Cancelled` once the job was cancelled. A context
+variable carries the job, so no signature between the caller and the loops has to pass it on.
+"""
+from __future__ import annotations
+
+import contextvars
+import threading
+import time
+from contextlib import contextmanager
+
+from torchlight.errors import TorchlightError
+
+# Each stage's share of a locate's progress bar (start, end). The counts inside a stage (sweep runs,
+# lights added) have no known end: the bar approaches a stage's end as done / (done + 2).
+STAGES = {"sampling": (0.0, 0.05), "power sweep": (0.05, 0.55), "voting": (0.05, 0.55),
+          "completion": (0.55, 0.92), "polish": (0.92, 0.99), "done": (1.0, 1.0)}
+
+_current: contextvars.ContextVar["Job | None"] = contextvars.ContextVar("torchlight_job", default=None)
+
+
+class Cancelled(TorchlightError):
+    """The job was cancelled: the work stopped at its next checkpoint, and left no result."""
+
+
+class Job:
+    """Long work's state as its watchers see it: ``stage`` (a name), ``fraction`` (0-1, never going
+    back), ``elapsed`` (s); :meth:`cancel` stops it at its next checkpoint. Thread-safe."""
+
+    def __init__(self):
+        self._cancelled = threading.Event()
+        self._lock = threading.Lock()
+        self.stage, self.fraction = "queued", 0.0
+        self.started = time.perf_counter()
+
+    def cancel(self) -> None:
+        self._cancelled.set()
+
+    @property
+    def cancelled(self) -> bool:
+        return self._cancelled.is_set()
+
+    def report(self, stage: str, done: float | None = None) -> None:
+        start, end = STAGES.get(stage, (self.fraction, self.fraction))
+        within = 0.0 if done is None else done / (done + 2.0)
+        with self._lock:
+            self.stage = stage
+            self.fraction = max(self.fraction, start + (end - start) * within)
+
+    def snapshot(self) -> dict:
+        with self._lock:
+            return {"stage": self.stage, "fraction": round(self.fraction, 4),
+                    "elapsed": round(time.perf_counter() - self.started, 3)}
+
+    @contextmanager
+    def running(self):
+        """Makes this the job of the work done inside (on this thread)."""
+        token = _current.set(self)
+        try:
+            yield self
+        finally:
+            _current.reset(token)
+
+
+def checkpoint(stage: str | None = None, done: float | None = None) -> None:
+    """Inside a job: raises :class:`Cancelled` if it was cancelled, else records ``stage`` (None: the
+    same) and ``done`` (a count within it). Outside a job: nothing."""
+    job = _current.get()
+    if job is None:
+        return
+    if job.cancelled:
+        raise Cancelled("cancelled")
+    if stage is not None:
+        job.report(stage, done)
