@@ -193,6 +193,25 @@ def test_undo_redo_eraser_eyedropper_and_mount_toggles(server, browser):
     page.mouse.click(*at(painted_face))
     assert page.input_value("#level") == "120" and page.input_value("#mode") == "min"
     assert page.evaluate("studio.tool") == "brush"
+    # Add a light on the ceiling (seen from above, through it), then drag it along the ceiling.
+    page.click("[data-tool=add]")
+    page.mouse.click(*page.evaluate("p => studio.screenOf(p)", [4.6, 3.2, 3.0]))
+    page.wait_for_function("studio.lights.length === 1 && studio.achieved !== null", timeout=30_000)
+    light = page.evaluate("studio.lights[0]")
+    assert light["position"][2] == pytest.approx(3.0, abs=1e-3) and light["normal"][2] == pytest.approx(-1.0)
+    assert np.allclose(light["position"][:2], [4.6, 3.2], atol=0.05)
+    before = page.evaluate("Array.from(studio.achieved)")
+    page.click("[data-tool=move]")
+    start = page.evaluate("p => studio.screenOf(p)", light["position"])
+    end = page.evaluate("p => studio.screenOf(p)", [5.6, 2.2, 3.0])
+    page.mouse.move(*start)
+    page.mouse.down()
+    page.mouse.move(*end, steps=8)
+    page.mouse.up()
+    page.wait_for_function("studio.lights[0].position[0] > 5.5", timeout=30_000)
+    moved = page.evaluate("studio.lights[0]")
+    assert np.allclose(moved["position"], [5.6, 2.2, 3.0], atol=0.05) and moved["plane"] == light["plane"]
+    page.wait_for_function(f"studio.achieved[{spot}] !== {before[spot]}", timeout=30_000)
     floor_plane = page.evaluate(f"studio.summary.face_plane[{spot}]")
     assert not page.evaluate(f"studio.mount.has({floor_plane})")
     page.click("[data-tool=mount]")

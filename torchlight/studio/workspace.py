@@ -82,11 +82,19 @@ class Workspace:
             "mesh_planes": scene.num_mesh_planes, "midair": list(self.midair),
             "stacks": [list(s) for s in self.stacks], "units": STUDIO_UNITS,
             "mount": mount.describe(), "mount_planes": [int(p) for p in mount.planes.nonzero()[:, 0].tolist()],
+            "mount_faces": self._mount_faces(mount, rc[surface], face),
             "face_plane": [int(p) for p in scene.face_plane.tolist()],
             "face_area": [round(float(a), 6) for a in mesh.face_areas],
             "parts": {k: np.nonzero(v)[0].tolist() for k, v in mesh.parts.items()},
             "plane_heights": [round(float(h), 4) for h in self._plane_heights()],
             "bounds": [[float(x) for x in c] for c in scene.bounds]}
+
+    @staticmethod
+    def _mount_faces(mount, rc, face) -> list[int]:
+        """The faces with a mount texel (``rc [N, 2]`` texels on ``face [N]``): where the CLI's rules
+        (a wall from 1.8 m, not all of it) let a light go."""
+        on = mount.texels[rc[:, 0], rc[:, 1]].cpu()
+        return torch.unique(face[on]).tolist()
 
     def _plane_heights(self) -> list[float]:
         """Each plane's height above the floor at its origin, m (mid-air planes: their height)."""

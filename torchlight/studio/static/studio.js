@@ -97,6 +97,7 @@ async function loadScene() {
   Object.assign(S, { summary, F, level: nanArray(F), lower: nanArray(F), upper: nanArray(F), lights: [], achieved: null,
                      report: null, locateError: null, received: null, undo: [], redo: [], selected: -1 });
   S.mount = new Set(summary.mount_planes);
+  S.mountFaces = new Set(summary.mount_faces);
   S.mountChanged = false;
   $("scene-name").textContent = `${summary.source}: ${F} faces, ${summary.planes} planes`;
   const part = $("part");
@@ -213,7 +214,7 @@ function refresh() {  // face colours for the current view, the legend, the coun
       rgb = turbo(paintedValue(f) / S.vmax);
       if (isNaN(S.level[f]) && !isNaN(S.lower[f]) && isNaN(S.upper[f])) rgb = rgb.map((v) => 0.6 * v + 0.4);  // at least: lighter
       else if (isNaN(S.level[f]) && isNaN(S.lower[f])) rgb = rgb.map((v) => 0.6 * v);  // at most: darker
-    } else rgb = S.mount.has(S.summary.face_plane[f]) && showMount ? MOUNT_TINT : UNPAINTED;
+    } else rgb = showMount && onMountFace(f) ? MOUNT_TINT : UNPAINTED;
     for (let k = 0; k < 3; k++) color.set(rgb, 9 * f + 3 * k);
   }
   meshObject.geometry.attributes.color.needsUpdate = true;
@@ -321,12 +322,13 @@ async function achievedNow() {
 const raycaster = new THREE.Raycaster();
 raycaster.firstHitOnly = true;
 const pointer = new THREE.Vector2();
-function hitAt(event, objects) {
+function hitsAt(event, objects) {  // what the pointer's ray meets, nearest first
   const rect = renderer.domElement.getBoundingClientRect();
   pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
   raycaster.setFromCamera(pointer, camera);
-  return raycaster.intersectObjects(objects, true)[0] || null;
+  return raycaster.intersectObjects(objects, true);
 }
+function hitAt(event, objects) { return hitsAt(event, objects)[0] || null; }
 
 let stroke = null;  // Map face -> [old triple, new triple] of the stroke under way
 function setFace(f, triple) {
@@ -391,9 +393,42 @@ function sendPaint() {  // what edits' reports judge against (debounced)
 
 let dragging = -1;
 function mountTargets() { return [meshObject, ...midairGroup.children]; }
-function onMount(hit) {
-  const plane = hit.object === meshObject ? S.summary.face_plane[hit.faceIndex] : hit.object.userData.plane;
-  return S.mount.has(plane) ? plane : null;
+// The mount: the CLI's rules as the server applied them (faces with a mount texel) until a plane is
+// toggled here; then whole planes.
+function onMountFace(f) { return S.mountChanged ? S.mount.has(S.summary.face_plane[f]) : S.mountFaces.has(f); }
+function onMount(hit) {  // the plane a light may sit on at this hit, or null
+  if (hit.object !== meshObject) return S.mount.has(hit.object.userData.plane) ? hit.object.userData.plane : null;
+  return onMountFace(hit.faceIndex) ? S.summary.face_plane[hit.faceIndex] : null;
+}
+// Where a light may go under the pointer: the first mount surface hit from the front, else the first hit
+// from behind (the page hides the surfaces facing away from the camera: a ceiling seen from above).
+function mountHitAt(event) {
+  meshObject.material.side = THREE.DoubleSide;
+  raycaster.firstHitOnly = false;
+  let hits;
+  try { hits = hitsAt(event, mountTargets()); } finally { meshObject.material.side = THREE.FrontSide; raycaster.firstHitOnly = true; }
+  const usable = hits.filter((h) => onMount(h) !== null);
+  const facing = (h) => h.object !== meshObject ||
+    new THREE.Vector3().fromArray(faceNormal, 3 * h.faceIndex).dot(raycaster.ray.direction) < 0;
+  return usable.find(facing) || usable[0] || null;
+}
+// Dragging keeps a light on its own plane: the pointer's ray meets that plane, on a mount face of it.
+function dragHitAt(event, light) {
+  hitsAt(event, []);  // aims the ray
+  const n = new THREE.Vector3(...light.normal), plane = new THREE.Plane().setFromNormalAndCoplanarPoint(n, new THREE.Vector3(...light.position));
+  const point = raycaster.ray.intersectPlane(plane, new THREE.Vector3());
+  if (!point) return null;
+  if (light.plane >= S.summary.mesh_planes) return { point, object: midairGroup, plane: light.plane, normal: light.normal };
+  const sphere = new THREE.Sphere(point, 0.01), closest = new THREE.Vector3();
+  let found = null;
+  meshObject.geometry.boundsTree.shapecast({
+    intersectsBounds: (box) => sphere.intersectsBox(box),
+    intersectsTriangle: (tri, f) => {
+      if (found === null && S.summary.face_plane[f] === light.plane && onMountFace(f) &&
+          tri.closestPointToPoint(point, closest).distanceTo(point) <= sphere.radius) found = f;
+    },
+  });
+  return found === null ? null : { point, object: meshObject, faceIndex: found, plane: light.plane };
 }
 function lightAt(hit, plane) {
   const n = hit.object === meshObject ? Array.from(faceNormal.subarray(3 * hit.faceIndex, 3 * hit.faceIndex + 3)) : [0, 0, -1];
@@ -411,8 +446,8 @@ renderer.domElement.addEventListener("pointerdown", (event) => {
         S.selected = dragging = o.userData.light; refresh(); renderer.domElement.setPointerCapture(event.pointerId); return;
       }
       if (S.tool === "add") {
-        const hit = hitAt(event, mountTargets()), plane = hit && onMount(hit);
-        if (plane === null || !hit) { message("a light goes on a mount surface (tinted blue; toggle with the Mount tool)"); return; }
+        const hit = mountHitAt(event), plane = hit && onMount(hit);
+        if (!hit) { message("a light goes on a mount surface (tinted blue; toggle with the Mount tool)"); return; }
         const powers = S.lights.map((l) => l.power).sort((a, b) => a - b);
         S.lights.push({ ...lightAt(hit, plane), power: powers.length ? powers[powers.length >> 1] : 1000, size: 0.2 });
         S.selected = S.lights.length - 1;
@@ -444,9 +479,9 @@ renderer.domElement.addEventListener("pointermove", (event) => {
     const hit = hitAt(event, [meshObject]);
     if (hit) { try { brushAt(hit); refresh(); } catch (error) { message(error.message); } }
   } else if (dragging >= 0) {
-    const hit = hitAt(event, mountTargets()), plane = hit && onMount(hit);
-    if (hit && plane !== null) {
-      Object.assign(S.lights[dragging], lightAt(hit, plane));
+    const light = S.lights[dragging], hit = dragHitAt(event, light);
+    if (hit) {
+      light.position = [hit.point.x, hit.point.y, hit.point.z];
       drawMarkers(); render(); achievedNow();
     }
   }
@@ -496,7 +531,7 @@ async function setMidair(heights, stacks) {
   try {
     S.summary = await (await call("/api/midair", { method: "POST", headers: { "Content-Type": "application/json" },
       body: JSON.stringify({ heights, stacks }) })).json();
-    S.mount = new Set(S.summary.mount_planes); S.mountChanged = false;
+    S.mount = new Set(S.summary.mount_planes); S.mountFaces = new Set(S.summary.mount_faces); S.mountChanged = false;
     showMidair(); refresh();
   } catch (error) { message(error.message); }
 }
