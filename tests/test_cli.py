@@ -204,7 +204,7 @@ def test_simulate_with_bounces_and_face_albedo(tmp_path, capsys):
     args = ["simulate", str(path), "--lights", str(tmp_path / "lights.json"), "--quiet"]
     assert main([*args, "--out", str(tmp_path / "a"), "--bounces", "4", "--albedo", "face:rho"]) == 0
     out = capsys.readouterr().out
-    assert "energy: emitted 200 W" in out and "4 bounces" in out
+    assert "flux: emitted 200 lm" in out and "4 bounces" in out
     assert main([*args, "--out", str(tmp_path / "b"), "--bounces", "4", "--albedo", "0.5"]) == 0
     capsys.readouterr()
     # The same albedo given per face or for all faces gives the same result.

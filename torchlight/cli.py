@@ -2,7 +2,7 @@
 
     torchlight demo [--out DIR]              the office painted (paint, locate, report), then a round trip
     torchlight paint MESH --spec PAINT.json --out DIR   a paint spec on a mesh: samples.csv, painted.ply, target.png
-    torchlight locate MESH --target TARGET --out DIR [--power W] [--mount RULE ...] [--snap M] [--max-lights N]
+    torchlight locate MESH --target TARGET --out DIR [--power LM] [--mount RULE ...] [--snap M] [--max-lights N]
                       [--texel M] [--density N] [--threshold T] [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S]
                       [--device cpu|cuda] [--bounces N --albedo R|face:NAME] [--same-power]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
@@ -13,6 +13,9 @@
 ``MESH`` may be ``builtin:NAME`` (``torchlight scenes`` lists them); its known lights are then used unless
 ``--lights`` is given. ``TARGET`` and ``--spec`` take a paint spec ``.json`` or ``builtin:NAME`` (one of
 ``torchlight.intent.examples.SPECS``). Bad input prints one line ``torchlight: error: ...`` and exits 2.
+
+Units are photometric: illuminance in lx, a luminaire's flux (``--power``, ``power`` in lights.json) in
+lm. The geometry is the same as for W/m² and W (``torchlight.units``): give watts and read W/m².
 """
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ import numpy as np
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.units import DEFAULT_UNITS, unit_names
 
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
@@ -188,18 +192,18 @@ def cmd_simulate(args) -> None:
             rc, centre, normal = scene.texel_points()
             write_samples_csv(os.path.join(tmp, "samples.csv"), centre.cpu().numpy(), normal.cpu().numpy(),
                               E_texel[rc[:, 0], rc[:, 1]].cpu().numpy())
-        kind = "direct irradiance" if sim.bounces == 0 else f"irradiance, {sim.bounces} bounces"
+        kind = "direct illuminance" if sim.bounces == 0 else f"illuminance, {sim.bounces} bounces"
         render_scene(scene, E_texel, os.path.join(tmp, "render.png"), lights=lights, title=f"{kind}, {len(lights)} lights")
     times["write"] = time.perf_counter() - t
 
     covered = E_texel[scene.atlas.mask]
     print(f"scene: {scene}")
-    print(f"lights: {len(lights)}, total power {float(lights.power.sum()):.4g} W")
-    print(f"irradiance on surfaces: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} W/m2"
-          + (f"; at {len(E_at)} points: mean {float(E_at.mean()):.4g} W/m2" if at is not None else ""))
+    print(f"lights: {len(lights)}, total flux {float(lights.power.sum()):.4g} lm")
+    print(f"illuminance on surfaces: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} lx"
+          + (f"; at {len(E_at)} points: mean {float(E_at.mean()):.4g} lx" if at is not None else ""))
     e = sim.energy
-    print(f"energy: emitted {e['emitted']:.4g} W, absorbed {e['absorbed']:.4g} W, escaped {e['escaped']:.4g} W, "
-          f"remaining {e['remaining']:.4g} W ({sim.bounces} bounces, last one added {100 * sim.residual:.3g} % of emitted)")
+    print(f"flux: emitted {e['emitted']:.4g} lm, absorbed {e['absorbed']:.4g} lm, escaped {e['escaped']:.4g} lm, "
+          f"remaining {e['remaining']:.4g} lm ({sim.bounces} bounces, last one added {100 * sim.residual:.3g} % of emitted)")
     print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items())
           + f", total {time.perf_counter() - t0:.2f} s")
     print(f"wrote {os.path.join(args.out, 'irradiance.ply')}, samples.csv, render.png")
@@ -283,7 +287,7 @@ def cmd_paint(args) -> None:
                    "target_max": nan_if_unpainted(at_vertices.upper),
                    "painted": at_vertices.painted.float().numpy(), "weight": at_vertices.weight.numpy()})
         render_scene(scene, painted_atlas(scene, intent), os.path.join(tmp, "target.png"),
-                     label=f"E ({'lx' if spec.units in ('lux', 'lx') else 'W/m2'})",
+                     label=f"E ({unit_names(spec.units)['illuminance']})",
                      title=f"paint spec {args.spec}: levels, or bounds where only bounds are painted (grey: unpainted)")
     _print_painted(scene, intent, f"paint spec {args.spec}")
     names = spec.region_names
@@ -306,7 +310,7 @@ def _locate_options(args) -> dict:
     return options
 
 
-def _print_lights(lights, truth=None, unit: str = "W", gains=None) -> None:
+def _print_lights(lights, truth=None, unit: str = "lm", gains=None) -> None:
     """One line per light; with ``truth``, each found light's nearest true light and the distance; with
     ``gains``, how much higher the painted error would be without it."""
     for k in range(len(lights)):
@@ -376,7 +380,7 @@ def locate_report(scene, target, result, simulation=None):
     regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
     gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
     report = make_report(intent, model, area, lights, region=regions,
-                         names=getattr(target, "region_names", None), units=getattr(target, "units", "W/m2"), gains=gains)
+                         names=getattr(target, "region_names", None), units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
     achieved = torch.zeros(scene.atlas.size, device=centre.device)
     achieved[rc[:, 0], rc[:, 1]] = model.to(achieved)
     return report, painted_atlas(scene, intent), achieved
@@ -523,7 +527,7 @@ def cmd_demo(args) -> None:
         target = SimulatedTarget(scene, truth)
         result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **options)
         found = result.lights
-        print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} W each):")
+        print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} lm each):")
         _print_lights(found, truth)
         _print_result(result)
         E_target = target.at_texels(scene)
@@ -628,7 +632,7 @@ def build_parser() -> argparse.ArgumentParser:
     def locate_arguments(cmd, with_power=True):
         if with_power:
             cmd.add_argument("--power", type=_positive(float), default=None,
-                             help="standard light power, W (omitted: chosen by a sweep scored by forward error)")
+                             help="the standard luminaire's flux, lm (omitted: chosen by a sweep scored by forward error)")
         cmd.add_argument("--density", type=_positive(float), default=20.0, help="vote points per m² (20)")
         cmd.add_argument("--threshold", type=_positive(float), default=0.1,
                          help="peak threshold: a fraction (< 1) of the strongest first-pass peak, or votes (0.1)")
@@ -675,7 +679,7 @@ def build_parser() -> argparse.ArgumentParser:
                                           "the vote pattern (Fig. 4): diagnosis.png, diagnosis.json")
     dia.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
     dia.add_argument("--target", required=True, help=TARGET_HELP)
-    dia.add_argument("--power", type=_positive(float), required=True, help="the standard light power to judge, W")
+    dia.add_argument("--power", type=_positive(float), required=True, help="the standard luminaire's flux to judge, lm")
     dia.add_argument("--out", required=True, help="output folder")
     dia.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     dia.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",

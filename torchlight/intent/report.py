@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 
 from torchlight.intent.intent import Intent
+from torchlight.units import unit_names
 
 TOLERANCE = 0.2  # within ±20 % of the level (and at most 20 % past a bound) counts as met
 MAX_GROUPS = 24  # more distinct painted values than this: the levels vary, one region
@@ -75,11 +76,11 @@ class Report:
 
     @property
     def power_unit(self) -> str:
-        return "lm" if self.units in ("lux", "lx") else "W"
+        return unit_names(self.units)["flux"]
 
     def summary(self) -> list[str]:
         """Lines for the console: the totals, then one per region."""
-        e = "lx" if self.power_unit == "lm" else "W/m2"
+        e = unit_names(self.units)["illuminance"]
         lines = [f"{len(self.lights)} light(s), {self.total_power:.4g} {self.power_unit} in all; painted-area error "
                  f"{100 * self.error:.1f} % (relative RMSE), {100 * self.within:.0f} % of the painted area within ±20 %"]
         for r in self.regions:
@@ -133,7 +134,7 @@ def make_report(intent: Intent, model: torch.Tensor, area: torch.Tensor, lights,
     """The :class:`Report` of ``model [N]`` (achieved irradiance) against ``intent`` at ``N`` points of
     ``area [N]`` m², for ``lights`` (with ``gains`` per light, what each buys, if known); ``region [N]``
     and ``names``: a spec's rule per point (:meth:`PaintSpec.regions_at_texels`)."""
-    unit = "lx" if units in ("lux", "lx") else "W/m2"
+    unit = unit_names(units)["illuminance"]
     region, names = regions_of(intent, names, region, unit)
     model, area = model.detach().double().cpu(), area.detach().double().cpu()
     intent = intent.to("cpu")

@@ -10,6 +10,7 @@ import torch
 from PIL import Image, ImageDraw, ImageFont
 
 from torchlight.scene.atlas import plane_bilinear
+from torchlight.units import unit_names
 
 
 def turbo(x: np.ndarray) -> np.ndarray:
@@ -104,7 +105,7 @@ def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, he
 
 
 def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, lights=None, title: str = "",
-                 label: str = "E (W/m2)", vmax: float | None = None, width: int = 960, height: int = 640,
+                 label: str = "E (lx)", vmax: float | None = None, width: int = 960, height: int = 640,
                  camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0,
                  markers: list | None = None, colours=turbo, symmetric: bool = False) -> Image.Image:
     """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
@@ -233,7 +234,7 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
         painted: ``[H, W]`` atlas of the painted level (the bound where only bounds are painted; NaN
             unpainted); achieved: ``[H, W]`` the lights' irradiance.
     """
-    unit = "lx" if report.power_unit == "lm" else "W/m2"
+    unit = unit_names(report.units)["illuminance"]
     mask = scene.atlas.mask & ~torch.isnan(painted)
     top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995)) if bool(mask.any()) else 1.0
     width, height = 720, 480

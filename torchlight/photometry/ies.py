@@ -1,0 +1,215 @@
+"""IES LM-63 photometric files (1986, 1991, 1995, 2002, 2019), read strictly: every error names the file
+and the line.
+
+A file is a header line (``IESNA:LM-63-2002``, ``IESNA:LM-63-1995``, ``IES:LM-63-2019``, ``IESNA91``, or
+none for 1986), ``[KEYWORD] text`` lines, ``TILT=NONE`` or ``TILT=INCLUDE`` (then the tilt data), and
+numbers separated by spaces or commas, wrapped over lines at will:
+
+    lamps, lumens per lamp (-1: absolute photometry), candela multiplier, vertical angles, horizontal
+    angles, photometric type (1 = C; B and A are refused), units (1 feet, 2 metres), width, length,
+    height of the luminous opening (signs give its shape, LM-63-2002 Table 1);
+    ballast factor, ballast-lamp photometric factor (1995 and before; "future use" in 2002, the file
+    generation type in 2019), input watts;
+    the vertical angles, the horizontal angles, then the candela values, one horizontal angle's at a time.
+
+The candela values times the multiplier and the ballast factor (and, in 1995 and before, the ballast-lamp
+photometric factor, as the standard says; Radiance's ies2rad leaves that one out) are the luminaire's
+intensities. ``TILT=<file>`` (tilt data in another file) is
+refused: torchlight reads only the file it is given.
+"""
+from __future__ import annotations
+
+import math
+import os
+import re
+
+import numpy as np
+
+from torchlight.errors import TorchlightError
+from torchlight.photometry.distribution import Opening, Photometry, Tilt, check_increasing, expand_symmetry, pad_gamma
+
+HEADERS = {"IESNA:LM-63-1995": "1995", "IESNA:LM-63-2002": "2002", "IES:LM-63-2019": "2019",
+           "IESNA:LM-63-2019": "2019", "IESNA91": "1991"}
+FEET = 0.3048  # m
+_SPLIT = re.compile(r"[\s,]+")
+
+
+class _Numbers:
+    """The numbers after the TILT line, with the line each came from."""
+
+    def __init__(self, lines: list[str], first_line: int, path: str):
+        self.path = path
+        self.items: list[tuple[str, int]] = []
+        for k, line in enumerate(lines):
+            self.items.extend((token, first_line + k) for token in _SPLIT.split(line.strip()) if token)
+        self.at = 0
+
+    def last_line(self) -> int:
+        return self.items[-1][1] if self.items else 0
+
+    def take(self, what: str, *, integer: bool = False, count: int | None = None):
+        """The next number (or ``count`` of them) as float (or int); an error naming the line otherwise."""
+        n = 1 if count is None else count
+        if self.at + n > len(self.items):
+            line = self.last_line()
+            have = len(self.items) - self.at
+            raise TorchlightError(f"{self.path}:{line}: the file ends early: expected {n} value(s) for {what}, "
+                                  f"found {have}")
+        out = []
+        for token, line in self.items[self.at:self.at + n]:
+            try:
+                value = float(token)
+            except ValueError:
+                raise TorchlightError(f"{self.path}:{line}: {what}: expected a number, got {token!r}") from None
+            if not math.isfinite(value):
+                raise TorchlightError(f"{self.path}:{line}: {what}: expected a finite number, got {token!r}")
+            if integer:
+                if value != int(value):
+                    raise TorchlightError(f"{self.path}:{line}: {what}: expected a whole number, got {token!r}")
+                value = int(value)
+            out.append(value)
+        self.at += n
+        return out[0] if count is None else np.array(out, dtype=np.float64)
+
+    def line(self) -> int:
+        """The line of the next number (or the last line)."""
+        return self.items[self.at][1] if self.at < len(self.items) else self.last_line()
+
+
+def read_ies(path: str) -> Photometry:
+    """The :class:`Photometry` of an IES LM-63 file; a :class:`TorchlightError` naming the file and the
+    line of the first thing wrong."""
+    name = os.fspath(path)
+    if not os.path.isfile(name):
+        raise TorchlightError(f"{name}: photometric file not found")
+    with open(name, "rb") as f:
+        raw = f.read()
+    return parse_ies(raw.decode("latin-1").lstrip("\ufeff\u00ef\u00bb\u00bf"), name)
+
+
+def parse_ies(text: str, path: str = "<ies>") -> Photometry:
+    """:func:`read_ies` on the text of a file (``path`` names it in messages)."""
+    lines = text.splitlines()
+    if not lines:
+        raise TorchlightError(f"{path}: the file is empty; expected an IES LM-63 photometric file")
+    version = HEADERS.get(lines[0].strip().upper().replace(" ", ""), None)
+    start = 1 if version else 0
+    version = version or "1986"
+    keywords: dict[str, str] = {}
+    tilt_line = None
+    last_key = None
+    for k in range(start, len(lines)):
+        line = lines[k].strip()
+        if line.upper().startswith("TILT"):
+            tilt_line = k
+            break
+        match = re.match(r"\[([^\]]+)\]\s*(.*)", line)
+        if match:
+            key, value = match.group(1).strip().upper(), match.group(2).strip()
+            if key == "MORE" and last_key:
+                keywords[last_key] += "\n" + value
+            else:
+                keywords[key] = value if key not in keywords else keywords[key] + "\n" + value
+                last_key = key
+        elif line and version in ("2002", "2019"):
+            raise TorchlightError(f"{path}:{k + 1}: expected a [KEYWORD] line or TILT=..., got {line[:40]!r}")
+    if tilt_line is None:
+        raise TorchlightError(f"{path}: no TILT= line; expected TILT=NONE or TILT=INCLUDE before the photometric data")
+    tilt_text = lines[tilt_line].strip()
+    tilt_value = tilt_text.split("=", 1)[1].strip() if "=" in tilt_text else ""
+    numbers = _Numbers(lines[tilt_line + 1:], tilt_line + 2, path)
+    tilt = None
+    if tilt_value.upper() == "INCLUDE":
+        geometry = numbers.take("the tilt data's lamp-to-luminaire geometry", integer=True)
+        if geometry not in (1, 2, 3):
+            raise TorchlightError(f"{path}:{numbers.items[numbers.at - 1][1]}: lamp-to-luminaire geometry {geometry}; "
+                                  "expected 1, 2 or 3")
+        count = numbers.take("the number of tilt angles", integer=True)
+        if count < 1:
+            raise TorchlightError(f"{path}:{numbers.items[numbers.at - 1][1]}: {count} tilt angles; expected at least 1")
+        tilt = Tilt(geometry, numbers.take("the tilt angles", count=count), numbers.take("the tilt factors", count=count))
+    elif tilt_value.upper() != "NONE":
+        raise TorchlightError(f"{path}:{tilt_line + 1}: {tilt_text!r} names another file for the tilt data; "
+                              "torchlight reads only the file it is given: expected TILT=NONE or TILT=INCLUDE")
+
+    line = numbers.line()
+    lamps = numbers.take("the number of lamps", integer=True)
+    lumens = numbers.take("lumens per lamp")
+    multiplier = numbers.take("the candela multiplier")
+    n_vertical = numbers.take("the number of vertical angles", integer=True)
+    n_horizontal = numbers.take("the number of horizontal angles", integer=True)
+    kind_line = numbers.line()
+    kind = numbers.take("the photometric type", integer=True)
+    units = numbers.take("the units type", integer=True)
+    width, length, height = (numbers.take(f"the luminous opening's {w}") for w in ("width", "length", "height"))
+    ballast = numbers.take("the ballast factor")
+    second = numbers.take({"2002": "future use", "2019": "the file generation type"}.get(
+        version, "the ballast-lamp photometric factor"))
+    input_watts = numbers.take("the input watts")
+    where = f"{path}:{line}"
+    if kind != 1:
+        names = {2: "type B (floodlights)", 3: "type A (automotive)"}
+        raise TorchlightError(f"{path}:{kind_line}: photometric {names.get(kind, f'type {kind}')}; torchlight reads "
+                              "type C photometry (photometric type 1) only")
+    if units not in (1, 2):
+        raise TorchlightError(f"{path}:{kind_line}: units type {units}; expected 1 (feet) or 2 (metres)")
+    if lamps < 1 or n_vertical < 2 or n_horizontal < 1:
+        raise TorchlightError(f"{where}: {lamps} lamps, {n_vertical} vertical and {n_horizontal} horizontal angles; "
+                              "expected at least 1 lamp, 2 vertical angles and 1 horizontal angle")
+    if not (lumens > 0 or lumens == -1):
+        raise TorchlightError(f"{where}: lumens per lamp {lumens:g}; expected a positive number, or -1 (absolute photometry)")
+    if not multiplier > 0 or not ballast > 0:
+        raise TorchlightError(f"{where}: candela multiplier {multiplier:g}, ballast factor {ballast:g}; expected positive numbers")
+    factor = multiplier * ballast
+    if version in ("1986", "1991", "1995"):
+        if not second > 0:
+            raise TorchlightError(f"{where}: ballast-lamp photometric factor {second:g}; expected a positive number")
+        factor *= second
+    angles_line = numbers.line()
+    gamma = numbers.take("the vertical angles", count=n_vertical)
+    c = numbers.take("the horizontal angles", count=n_horizontal)
+    candela_line = numbers.line()
+    values = numbers.take("the candela values", count=n_vertical * n_horizontal)
+    if numbers.at < len(numbers.items):
+        token, extra_line = numbers.items[numbers.at]
+        raise TorchlightError(f"{path}:{extra_line}: {len(numbers.items) - numbers.at} value(s) after the "
+                              f"{n_vertical} x {n_horizontal} candela values (first {token!r}); expected the file to end")
+    check_increasing(gamma, "the vertical angles", f"{path}:{angles_line}")
+    check_increasing(c, "the horizontal angles", f"{path}:{angles_line}")
+    if np.any(values < 0):
+        raise TorchlightError(f"{path}:{candela_line}: a candela value is negative ({values.min():g}); expected >= 0")
+    table = values.reshape(n_horizontal, n_vertical) * factor
+    c, table, symmetry = expand_symmetry(c, table, f"{path}:{angles_line}")
+    gamma, table = pad_gamma(gamma, table, f"{path}:{angles_line}")
+    scale = FEET if units == 1 else 1.0
+    return Photometry(c=c, gamma=gamma, candela=table, lamp_flux=float("nan") if lumens == -1 else lamps * lumens,
+                      symmetry=symmetry, opening=ies_opening(width * scale, length * scale, height * scale, where),
+                      source=path, format=f"IES LM-63-{version}", keywords=keywords, tilt=tilt,
+                      input_watts=input_watts if input_watts > 0 else float("nan"))
+
+
+def ies_opening(width: float, length: float, height: float, where: str) -> Opening:
+    """The luminous opening from LM-63-2002's signed width, length and height (metres): 0 is none,
+    negative a round dimension (a diameter)."""
+    w, l, h = width, length, height
+    if w == 0 and l == 0 and h == 0:
+        return Opening("point")
+    if w > 0 and l > 0:
+        if h == 0:
+            return Opening("rectangle", w, l, 0.0)
+        if h > 0:
+            return Opening("rectangle with luminous sides", w, l, h)
+    if w < 0 and l < 0:
+        if h == 0:
+            return Opening("circle" if w == l else "ellipse", -w, -l, 0.0)
+        if h > 0:
+            return Opening("vertical cylinder" if w == l else "vertical ellipsoidal cylinder", -w, -l, h)
+        return Opening("sphere" if w == l == h else "ellipsoidal spheroid", -w, -l, -h)
+    if w < 0 and l > 0 and h < 0:
+        return Opening("horizontal cylinder along the length" if w == h else
+                       "horizontal ellipsoidal cylinder along the length", -w, l, -h)
+    if w > 0 and l < 0 and h < 0:
+        return Opening("horizontal cylinder along the width" if l == h else
+                       "horizontal ellipsoidal cylinder along the width", w, -l, -h)
+    raise TorchlightError(f"{where}: luminous opening width {w:g}, length {l:g}, height {h:g} m: no shape of "
+                          "LM-63-2002 Table 1 has these signs")
