@@ -18,6 +18,10 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.scene.planes import tangent_frame
 
+# Radiance's luminous efficacy of its white light, lm/W: its photometric tools (ies2rad) divide candela by
+# it, and rtrace -I's irradiance times it is illuminance in lux.
+WHITE_EFFICACY = 179.0
+
 
 def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo: float = 0.5,
                  light_lift: float = 1e-3) -> str:

@@ -1,0 +1,131 @@
+"""Direct light of manufacturers' luminaires: their intensity distribution I(C, γ) (an IES or EULUMDAT
+file's :class:`torchlight.photometry.Photometry`), with shadows.
+
+A luminaire sits at ``position`` and shines along its ``axis`` (γ = 0: a downlight's nadir); ``aim`` is
+its C = 0 direction (its length), and C = 90 lies along ``axis x aim`` (for a downlight aimed down with C
+= 0 along +x, C = 90 is -y, as Radiance's ies2rad has it). Scaled to the luminaire's flux Φ, a receiver
+at distance d and angle θ to the direction of the light gets ``E = Φ · I₁(C, γ) · cos θ / d²`` (I₁ the
+intensity per lumen), where it sees the luminaire. Closer than ``NEAR`` opening sizes, the opening is
+integrated instead: ``NEAR_NODES²`` points over it, each with its share of the intensity and its own
+shadow ray.
+"""
+from __future__ import annotations
+
+import math
+
+import torch
+
+from torchlight.errors import TorchlightError
+from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
+
+NEAR = 5.0  # opening sizes: closer than this, the opening is integrated
+NEAR_NODES = 6  # per side of the opening
+CHUNK_PAIRS = 1 << 20  # receiver-node pairs at a time
+
+
+class Luminaire:
+    """A :class:`Photometry` as torch tables: intensity per lumen of the luminaire's flux (cd/lm) on its
+    (C, γ) grid (degrees), and its luminous opening."""
+
+    def __init__(self, photometry):
+        shape = photometry.per_lumen()
+        self.photometry = photometry
+        self.name = photometry.source
+        self.c = torch.tensor(shape.c, dtype=torch.float64)
+        self.gamma = torch.tensor(shape.gamma, dtype=torch.float64)
+        self.table = torch.tensor(shape.candela, dtype=torch.float64)  # [NC, NG]
+        self.opening = photometry.opening
+
+    @classmethod
+    def from_file(cls, path: str) -> "Luminaire":
+        from torchlight.photometry import read_photometry
+
+        return cls(read_photometry(path))
+
+    def intensity(self, c: torch.Tensor, gamma: torch.Tensor) -> torch.Tensor:
+        """I₁ at ``c``, ``gamma`` (degrees, same shape), cd/lm: bilinear on the grid, as the file's own
+        readers interpolate."""
+        c64, g64 = torch.remainder(c.double(), 360.0), gamma.double().clamp(0.0, 180.0)
+        i = (torch.searchsorted(self.c, c64.reshape(-1), right=True) - 1).clamp(0, len(self.c) - 2).reshape(c64.shape)
+        j = (torch.searchsorted(self.gamma, g64.reshape(-1), right=True) - 1).clamp(0, len(self.gamma) - 2).reshape(g64.shape)
+        tc = (c64 - self.c[i]) / (self.c[i + 1] - self.c[i])
+        tg = (g64 - self.gamma[j]) / (self.gamma[j + 1] - self.gamma[j])
+        t = self.table
+        low = t[i, j] * (1 - tg) + t[i, j + 1] * tg
+        high = t[i + 1, j] * (1 - tg) + t[i + 1, j + 1] * tg
+        return (low * (1 - tc) + high * tc).to(c.dtype)
+
+    def opening_nodes(self, count: int = NEAR_NODES) -> torch.Tensor:
+        """``[K, 2]`` points over the opening in its own frame (along C = 0, along C = 90), m, each
+        standing for an equal share of it: a grid over a rectangle, a concentric map onto a disc or
+        ellipse (the other shapes by their footprint); ``[[0, 0]]`` for a point."""
+        o = self.opening
+        if o.shape == "point" or o.size == 0:
+            return torch.zeros(1, 2, dtype=torch.float64)
+        s = (torch.arange(count, dtype=torch.float64) + 0.5) / count * 2 - 1
+        a, b = torch.meshgrid(s, s, indexing="ij")
+        a, b = a.reshape(-1), b.reshape(-1)
+        if "rectangle" in o.shape:
+            return torch.stack([0.5 * o.length * a, 0.5 * o.width * b], 1)
+        # Shirley and Chiu's concentric map: the square's equal areas onto the disc's.
+        first = a.abs() > b.abs()
+        radius = torch.where(first, a, b)
+        angle = torch.where(first, (math.pi / 4) * b / a.where(first, torch.ones_like(a)),
+                            math.pi / 2 - (math.pi / 4) * a / b.where(~first, torch.ones_like(b)))
+        return torch.stack([0.5 * o.length * radius * torch.cos(angle), 0.5 * o.width * radius * torch.sin(angle)], 1)
+
+
+def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: torch.Tensor, axis: torch.Tensor,
+                         aim: torch.Tensor, flux: torch.Tensor, luminaire: Luminaire, *, scene=None,
+                         per_light: bool = False) -> torch.Tensor:
+    """Direct illuminance of ``L`` luminaires of one kind at ``N`` receivers.
+
+    Args:
+        points, normals: ``[N, 3]`` receivers (m) and their unit normals.
+        position, axis, aim: ``[L, 3]``: where each luminaire is, its γ = 0 direction and its C = 0
+            direction (made perpendicular to the axis here).
+        flux: ``[L]`` each luminaire's flux, lm (W gives W/m²).
+        luminaire: their :class:`Luminaire`; scene: casts shadows when given.
+        per_light: ``[N, L]`` contributions instead of their sum.
+
+    Returns:
+        ``[N]`` (or ``[N, L]``) illuminance, lx.
+    """
+    dtype = points.dtype
+    axis = axis / axis.norm(dim=-1, keepdim=True)
+    aim = aim - (aim * axis).sum(-1, keepdim=True) * axis
+    if bool((aim.norm(dim=-1) < 1e-6).any()):
+        raise TorchlightError("a luminaire's aim (its C = 0 direction) must not lie along its axis")
+    aim = aim / aim.norm(dim=-1, keepdim=True)
+    across = torch.cross(axis, aim, dim=-1)  # C = 90
+    nodes = luminaire.opening_nodes().to(dtype)  # [K, 2]
+    size = luminaire.opening.size
+    N, L, K = points.shape[0], position.shape[0], nodes.shape[0]
+    out = points.new_zeros(N, L)
+    rows = max(1, CHUNK_PAIRS // max(1, L * K))
+    for a in range(0, N, rows):
+        p, n = points[a:a + rows], normals[a:a + rows]  # [n, 3]
+        centre = position[None] - p[:, None]  # [n, L, 3] receiver -> luminaire centre
+        near = centre.norm(dim=-1) < NEAR * size  # [n, L]: integrate the opening there
+        source = (position[:, None] + nodes[None, :, :1] * aim[:, None] + nodes[None, :, 1:] * across[:, None])  # [L, K, 3]
+        # Far receivers see the centre only: node 0 standing for the whole opening (weight 1).
+        weight = torch.where(near[..., None], torch.full((1, 1, K), 1.0 / K, dtype=dtype),
+                             torch.cat([torch.ones(1, 1, 1, dtype=dtype), torch.zeros(1, 1, K - 1, dtype=dtype)], -1))
+        here = torch.where(near[..., None, None], source[None], position[None, :, None])  # [n, L, K, 3]
+        d = p[:, None, None] - here  # luminaire -> receiver
+        dist = d.norm(dim=-1).clamp_min(1e-9)
+        unit = d / dist[..., None]
+        cos_gamma = (unit * axis[None, :, None]).sum(-1).clamp(-1.0, 1.0)
+        gamma = torch.rad2deg(torch.acos(cos_gamma))
+        c = torch.rad2deg(torch.atan2((unit * across[None, :, None]).sum(-1), (unit * aim[None, :, None]).sum(-1)))
+        cos_receiver = (-(unit * n[:, None, None]).sum(-1)).clamp_min(0.0)
+        e = luminaire.intensity(c, gamma) * cos_receiver / dist.pow(2) * weight
+        if scene is not None:
+            lit = (e > 0).reshape(-1)
+            start = (here + SURFACE_OFFSET * axis[None, :, None]).reshape(-1, 3)
+            end = (p[:, None, None] + SURFACE_OFFSET * n[:, None, None]).expand_as(here).reshape(-1, 3)
+            visible = torch.zeros_like(lit)
+            visible[lit] = segments_visible(scene.raycaster, start[lit], end[lit])
+            e = e * visible.reshape(e.shape)
+        out[a:a + rows] = e.sum(-1) * flux[None].to(dtype)
+    return out if per_light else out.sum(-1)
