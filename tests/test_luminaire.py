@@ -60,3 +60,43 @@ def test_direct_light_matches_radiance(tmp_path, monkeypatch, name, exponent, op
     assert np.percentile(relative, 95) <= 0.02, (np.percentile(relative, [50, 95, 100]), theirs.max())
     dark = ~lit  # and where Radiance is dark (the desk's shadow, the ceiling), so is torchlight
     assert np.all(ours[dark] <= 0.05 * theirs.max() * 1.1)
+
+
+def test_lights_that_are_luminaires_in_lights_json_and_the_cli(tmp_path, capsys):
+    import json
+
+    from torchlight.cli import main
+    from torchlight.errors import TorchlightError
+    from torchlight.forward.direct import texel_irradiance
+
+    path = tmp_path / "spot.ies"
+    path.write_text(ies_text(exponent=8.0, lumens=1500.0, peak=cone_peak(1500.0, 8.0)))
+    built = scenes.room_with_desk()
+    scene = Scene.from_mesh(built.mesh)
+    entries = [{"position": [2.0, 2.0, 2.99], "normal": [0, 0, -1], "power": 1500.0, "luminaire": "spot.ies"},
+               {"position": [4.0, 1.5, 2.99], "normal": [0, 0, -1], "power": 750.0, "luminaire": "spot.ies",
+                "aim": [0, 1, 0]}]
+    (tmp_path / "lights.json").write_text(json.dumps({"lights": entries}))
+    lights = Lights.from_json(str(tmp_path / "lights.json"))
+    assert lights.luminaire is not None and torch.allclose(lights.aims()[0], torch.tensor([1.0, 0.0, 0.0]))
+    # The forward model of such lights is the luminaire's, at every texel.
+    rc, centre, normal = scene.texel_points()
+    theirs = luminaire_irradiance(centre.double(), normal.double(), lights.position.double(), lights.normal.double(),
+                                  lights.aims().double(), lights.power.double(), lights.luminaire, scene=scene)
+    ours = texel_irradiance(scene, lights)[rc[:, 0], rc[:, 1]]
+    assert torch.allclose(ours.double(), theirs, rtol=1e-5, atol=1e-6) and float(ours.max()) > 100
+    # Written and read back; the CLI's simulate with them, and with --luminaire on the scene's own lights.
+    lights.to_json(str(tmp_path / "again.json"))
+    assert Lights.from_json(str(tmp_path / "again.json")).luminaire.name == str(path)
+    built.mesh.export(str(tmp_path / "room.ply"))
+    assert main(["simulate", str(tmp_path / "room.ply"), "--lights", str(tmp_path / "lights.json"), "--out",
+                 str(tmp_path / "a"), "--quiet"]) == 0
+    assert "total flux 2250 lm" in capsys.readouterr().out
+    assert main(["simulate", "builtin:room", "--luminaire", str(path), "--out", str(tmp_path / "b"), "--quiet"]) == 0
+    # Two kinds in one set, or a file named in a message (the studio), are refused in one line.
+    entries[1]["luminaire"] = "other.ies"
+    (tmp_path / "mixed.json").write_text(json.dumps({"lights": entries}))
+    assert main(["simulate", "builtin:room", "--lights", str(tmp_path / "mixed.json"), "--out", str(tmp_path / "c")]) == 2
+    assert "the same file for every light" in capsys.readouterr().err
+    with pytest.raises(TorchlightError, match="not accepted here"):
+        Lights.from_dict({"lights": entries}, "message")

@@ -6,6 +6,7 @@
                       [--texel M] [--density N] [--threshold T] [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S]
                       [--device cpu|cuda] [--bounces N --albedo R|face:NAME] [--same-power]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
+                      [--luminaire FILE.ies|FILE.ldt]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
     torchlight scenes                        list the built-in scenes
@@ -95,8 +96,9 @@ def mesh_source(mesh_arg: str):
     return mesh_arg, None
 
 
-def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size):
-    """``(Scene, Lights)`` from the CLI's MESH and --lights arguments."""
+def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size,
+                          luminaire: str | None = None):
+    """``(Scene, Lights)`` from the CLI's MESH, --lights and --luminaire arguments."""
     from torchlight.forward.lights import DEFAULT_SIZE, Lights
     from torchlight.scene import Scene
 
@@ -107,6 +109,10 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
     lights = Lights.from_json(lights_arg, default_size=light_size or DEFAULT_SIZE) if lights_arg else builtin_lights
     if light_size is not None:
         lights = lights.with_size(light_size)
+    if luminaire is not None:  # every light becomes that luminaire, aimed along its normal
+        from torchlight.forward.luminaire import Luminaire
+
+        lights = dataclasses.replace(lights, luminaire=Luminaire.from_file(luminaire))
     return scene, lights
 
 
@@ -155,7 +161,7 @@ def cmd_simulate(args) -> None:
     t0 = time.perf_counter()
     device = _device(args.device)
     scene, lights = load_scene_and_lights(args.mesh, args.lights, texel=args.texel, up=args.up, device=device,
-                                          light_size=args.light_size)
+                                          light_size=args.light_size, luminaire=args.luminaire)
     albedo = albedo_argument(args.albedo, scene)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
     times["load"] = time.perf_counter() - t0
@@ -597,6 +603,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--patch-texels", type=_positive(int), default=4, help="patch edge for the indirect part, texels (4)")
     sim.add_argument("--rays-per-patch", type=_positive(int), default=256, help="gather rays per patch (256)")
     sim.add_argument("--light-size", type=_positive(float), help="edge of every light square, m (default: lights.json, else 0.2)")
+    sim.add_argument("--luminaire", metavar="FILE", help="every light is this luminaire (an .ies or .ldt file), aimed "
+                                                          "along its normal, C = 0 along its aim (lights.json) or the plane")
     sim.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     sim.add_argument("--samples-per-side", type=_positive(int), default=3, help="quadrature nodes per light edge (3)")
     sim.add_argument("--up", choices=["x", "y", "z"], default="z", help="world up axis (z)")

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.scene.planes import tangent_frame
 from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
@@ -131,7 +132,18 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
 
     Returns:
         ``[N]`` (or ``[N, L]``) irradiance in W/m² (power unit per m²).
+
+    Lights that are a manufacturer's luminaire (``lights.luminaire``) shine by its photometry
+    (:func:`torchlight.forward.luminaire.luminaire_irradiance`; the quadrature options are the square's).
     """
+    if lights.luminaire is not None:
+        from torchlight.forward.luminaire import luminaire_irradiance
+
+        if visible is not None:
+            raise TorchlightError("irradiance: held visibility is for Lambertian lights; a luminaire traces its own")
+        return luminaire_irradiance(points, normals, lights.position.to(points), lights.normal.to(points),
+                                    lights.aims().to(points), lights.power.to(points), lights.luminaire, scene=scene,
+                                    per_light=per_light)
     refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
     if visible is None and scene is not None:
         visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)

@@ -16,16 +16,22 @@ DEFAULT_SIZE = 0.2  # m, edge of the square emitter used by forward simulation
 
 @dataclass
 class Lights:
-    """``L`` standard lights: small Lambertian squares of total power ``power`` facing ``normal``.
+    """``L`` standard lights: small Lambertian squares of total power ``power`` facing ``normal``, or,
+    with a ``luminaire``, that manufacturer's luminaire (its photometry) aimed along ``normal``.
 
     Attributes:
         position: ``[L, 3]`` centre, metres.
-        normal: ``[L, 3]`` unit emission normal (the normal of the plane the light sits on).
-        power: ``[L]`` total emitted power Φ, W (or lm).
-        size: ``[L]`` edge of the square emitter, metres (0 = point form).
+        normal: ``[L, 3]`` unit emission normal (the normal of the plane the light sits on; a
+            luminaire's axis, γ = 0).
+        power: ``[L]`` total emitted power Φ, lm (or W).
+        size: ``[L]`` edge of the square emitter, metres (0 = point form; a luminaire has its own opening).
         votes: ``[L]`` vote mass of the peak that found the light, or None.
         plane: ``[L]`` int64 plane the light was found on (-1 unknown), or None.
         midair: ``[L]`` bool, found on a mid-air plane, or None.
+        aim: ``[L, 3]`` a luminaire's C = 0 direction, or None (then the plane's first in-plane axis,
+            :func:`torchlight.scene.planes.tangent_frame`: +x for a downlight).
+        luminaire: the :class:`torchlight.forward.luminaire.Luminaire` all of them are, or None
+            (Lambertian squares).
     """
 
     position: torch.Tensor
@@ -35,6 +41,8 @@ class Lights:
     votes: torch.Tensor | None = None
     plane: torch.Tensor | None = None
     midair: torch.Tensor | None = None
+    aim: torch.Tensor | None = None
+    luminaire: object | None = None  # a Luminaire: one kind per set, not indexed with the lights
 
     def __post_init__(self):
         count = self.position.shape[0]
@@ -45,6 +53,8 @@ class Lights:
             value = getattr(self, name)
             if value is not None and value.shape != (count,):
                 raise TorchlightError(f"lights: {name} must have shape [{count}], got {tuple(value.shape)}")
+        if self.aim is not None and self.aim.shape != (count, 3):
+            raise TorchlightError(f"lights: aim must be [{count}, 3], got {tuple(self.aim.shape)}")
 
     def __len__(self) -> int:
         return self.position.shape[0]
@@ -61,14 +71,23 @@ class Lights:
         size = as_tensor(size).reshape(-1).expand(count).clone()
         return cls(position, normal.contiguous(), power, size, **extra)
 
+    def _tensors(self):
+        return [f.name for f in fields(self) if f.name != "luminaire" and getattr(self, f.name) is not None]
+
     def to(self, device) -> "Lights":
-        return replace(self, **{f.name: getattr(self, f.name).to(device) for f in fields(self)
-                                if getattr(self, f.name) is not None})
+        return replace(self, **{name: getattr(self, name).to(device) for name in self._tensors()})
 
     def subset(self, keep: torch.Tensor) -> "Lights":
         """The lights selected by ``keep`` (``[L]`` bool or indices)."""
-        return replace(self, **{f.name: getattr(self, f.name)[keep] for f in fields(self)
-                                if getattr(self, f.name) is not None})
+        return replace(self, **{name: getattr(self, name)[keep] for name in self._tensors()})
+
+    def aims(self) -> torch.Tensor:
+        """``[L, 3]`` each luminaire's C = 0 direction: ``aim``, else the first in-plane axis of its normal."""
+        if self.aim is not None:
+            return self.aim
+        from torchlight.scene.planes import tangent_frame
+
+        return tangent_frame(self.normal, torch.tensor([0.0, 0.0, 1.0], dtype=self.normal.dtype))[0]
 
     def with_size(self, size: float) -> "Lights":
         return replace(self, size=torch.full_like(self.power, float(size)))
@@ -87,6 +106,9 @@ class Lights:
                 entry["plane"] = int(self.plane[k])
             if self.midair is not None:
                 entry["midair"] = bool(self.midair[k])
+            if self.luminaire is not None:
+                entry["luminaire"] = os.path.abspath(self.luminaire.name)
+                entry["aim"] = [round(float(x), 6) for x in self.aims()[k]]
             entries.append(entry)
         tmp = f"{path}.tmp"
         with open(tmp, "w", encoding="utf-8") as f:
@@ -106,11 +128,13 @@ class Lights:
             raise TorchlightError(f"{path}: could not be read ({error})") from None
         except json.JSONDecodeError as error:
             raise TorchlightError(f"{path}: not valid JSON ({error})") from None
-        return cls.from_dict(data, path, default_size)
+        return cls.from_dict(data, path, default_size, read_files=True)
 
     @classmethod
-    def from_dict(cls, data, path: str, default_size: float = DEFAULT_SIZE) -> "Lights":
-        """Validates parsed ``lights.json`` content (``path`` names it in messages)."""
+    def from_dict(cls, data, path: str, default_size: float = DEFAULT_SIZE, *, read_files: bool = False) -> "Lights":
+        """Validates parsed ``lights.json`` content (``path`` names it in messages). A ``luminaire`` file
+        (relative to ``path``'s folder) is read only with ``read_files``: content from elsewhere (the
+        studio's messages) may not make torchlight open files."""
         if not isinstance(data, dict) or not isinstance(data.get("lights"), list):
             raise TorchlightError(f'{path}: expected an object {{"lights": [...]}} with a list of lights')
 
@@ -133,7 +157,7 @@ class Lights:
                 raise TorchlightError(f"{path}: lights[{k}].{key} = {value!r}; expected a list of 3 finite numbers")
             return value
 
-        pos, nrm, pwr, siz, votes, plane, midair = [], [], [], [], [], [], []
+        pos, nrm, pwr, siz, votes, plane, midair, aim, files = [], [], [], [], [], [], [], [], []
         for k, entry in enumerate(data["lights"]):
             if not isinstance(entry, dict):
                 raise TorchlightError(f"{path}: lights[{k}] is {type(entry).__name__}; expected an object")
@@ -154,6 +178,15 @@ class Lights:
                 if not isinstance(entry["midair"], bool):
                     raise TorchlightError(f"{path}: lights[{k}].midair = {entry['midair']!r}; expected true or false")
                 midair.append(entry["midair"])
+            if "luminaire" in entry:
+                if not read_files:
+                    raise TorchlightError(f"{path}: lights[{k}].luminaire: a file name is not accepted here (no file is "
+                                          "read for a message)")
+                if not isinstance(entry["luminaire"], str) or not entry["luminaire"]:
+                    raise TorchlightError(f"{path}: lights[{k}].luminaire = {entry['luminaire']!r}; expected the path "
+                                          "of an .ies or .ldt file")
+                files.append(entry["luminaire"])
+            aim.append(vector(k, entry, "aim") if "aim" in entry else None)
         count = len(pos)
 
         def optional(values, dtype, name):
@@ -163,8 +196,22 @@ class Lights:
                 raise TorchlightError(f"{path}: '{name}' is given for some lights but not all")
             return torch.tensor(values, dtype=dtype)
 
-        return cls.create(torch.tensor(pos, dtype=torch.float32).reshape(-1, 3),
-                          torch.tensor(nrm, dtype=torch.float32).reshape(-1, 3),
-                          torch.tensor(pwr, dtype=torch.float32), torch.tensor(siz, dtype=torch.float32),
-                          votes=optional(votes, torch.float32, "votes"), plane=optional(plane, torch.int64, "plane"),
-                          midair=optional(midair, torch.bool, "midair"))
+        luminaire = None
+        if files:
+            if len(files) != count or len(set(files)) > 1:
+                raise TorchlightError(f"{path}: 'luminaire' must name the same file for every light (one kind of "
+                                      "luminaire per set)")
+            from torchlight.forward.luminaire import Luminaire
+
+            luminaire = Luminaire.from_file(os.path.join(os.path.dirname(os.path.abspath(path)), files[0]))
+        lights = cls.create(torch.tensor(pos, dtype=torch.float32).reshape(-1, 3),
+                            torch.tensor(nrm, dtype=torch.float32).reshape(-1, 3),
+                            torch.tensor(pwr, dtype=torch.float32), torch.tensor(siz, dtype=torch.float32),
+                            votes=optional(votes, torch.float32, "votes"), plane=optional(plane, torch.int64, "plane"),
+                            midair=optional(midair, torch.bool, "midair"), luminaire=luminaire)
+        if any(a is not None for a in aim):  # an aim where given, the plane's first axis elsewhere
+            default = lights.aims()
+            given = torch.stack([torch.tensor(a, dtype=torch.float32) if a is not None else default[k]
+                                 for k, a in enumerate(aim)])
+            lights = replace(lights, aim=given)
+        return lights
