@@ -8,6 +8,7 @@ import struct
 import numpy as np
 import pytest
 import torch
+import trimesh
 from fastapi.testclient import TestClient
 
 from torchlight.forward.direct import irradiance
@@ -270,3 +271,7 @@ def test_midair_planes_and_the_radiance_export():
     lights = lights_json(scenes.get("room").lights)
     text = client.post("/api/export/radiance", json={"lights": lights}).text
     assert text.count(" polygon light") == len(lights) and text.count(" polygon face") == before["faces"]
+    glb = client.post("/api/export/gltf", json={"lights": lights})
+    assert glb.status_code == 200 and glb.content[:4] == b"glTF"
+    loaded = trimesh.load(io.BytesIO(glb.content), file_type="glb", force="mesh")
+    assert len(loaded.faces) == before["faces"]

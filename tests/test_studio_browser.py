@@ -6,6 +6,7 @@ page painted, that every light is on the mount (the same mount rules, recomputed
 view differs from the painted one by the report's error, and that the screenshots show the scene.
 Never skipped: scripts/install.sh installs the browser (apt's chromium) and Playwright.
 """
+import json
 import os
 import shutil
 import socket
@@ -144,6 +145,13 @@ def test_paint_desks_locate_and_see(server, browser, tmp_path):
     before = np.asarray(Image.open(tmp_path / "painted.png").convert("RGB"), dtype=np.int16)
     after = np.asarray(Image.open(shot).convert("RGB"), dtype=np.int16)
     assert (np.abs(before - after).sum(2) > 30).mean() > 0.05  # the achieved view is on screen
+    # The exports the page offers, as the browser downloads them.
+    for button, starts in (("#save-lights", b'{\n  "lights"'), ("#save-glb", b"glTF"), ("#save-spec", b"{")):
+        with page.expect_download() as download:
+            page.click(button)
+        assert open(download.value.path(), "rb").read().startswith(starts), button
+    saved = json.load(open(download.value.path()))
+    assert sum(len(rule["select"]["faces"]) for rule in saved["rules"]) == painted
     # Edit and see: a light at twice its power, and the achieved view and report follow.
     power = lights[0]["power"]
     page.fill("#lights tbody tr:first-child input", str(round(2 * power)))

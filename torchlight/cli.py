@@ -8,6 +8,7 @@
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
                       [--luminaire FILE.ies|FILE.ldt]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
+    torchlight export DIR [--gltf FILE.glb] [--radiance FILE.rad] [--mesh MESH]   a locate's lights for other tools
     torchlight scene NAME --out DIR          write a built-in scene (PLY + lights.json)
     torchlight scenes                        list the built-in scenes
 
@@ -342,14 +343,16 @@ def _print_result(result) -> None:
     print(f"painted-area error at the fit texels: {100 * result.forward_error:.2f} % relative RMSE")
 
 
-def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None) -> None:
+def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None,
+                          mesh: str | None = None) -> None:
     from torchlight.io.render import render_report, render_votes
 
     result.lights.to_json(os.path.join(folder, "lights.json"))
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
     completion = result.completion
-    summary = {"params": dataclasses.asdict(result.params), "timings": result.timings,
+    summary = {"mesh": mesh if mesh is None or mesh.startswith("builtin:") else os.path.abspath(mesh),
+               "params": dataclasses.asdict(result.params), "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
                "mount": list(result.mount.rules) if result.mount is not None else None,
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
@@ -431,7 +434,7 @@ def cmd_locate(args) -> None:
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
     with output_dir(args.out) as tmp:
-        _write_locate_outputs(tmp, scene, result, outer, report, painted, achieved)
+        _write_locate_outputs(tmp, scene, result, outer, report, painted, achieved, mesh=args.mesh)
     unit = report.power_unit
     print(f"scene: {scene}")
     print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
@@ -519,7 +522,7 @@ def cmd_demo(args) -> None:
         result = locate(scene, spec, None, progress=not args.quiet, **options)
         seconds = time.perf_counter() - started
         report, painted, achieved = locate_report(scene, spec, result)
-        _write_locate_outputs(painted_dir, scene, result, None, report, painted, achieved)
+        _write_locate_outputs(painted_dir, scene, result, None, report, painted, achieved, mesh=f"builtin:{args.scene}")
         _print_completion(result)
         print(f"found {len(result.lights)} light(s) in {seconds:.1f} s (mount: {result.mount.describe()}):")
         _print_lights(result.lights, unit=report.power_unit, gains=[light["buys"] for light in report.lights])
@@ -555,7 +558,7 @@ def cmd_demo(args) -> None:
         for k, panel in enumerate(panels):
             grid.paste(panel, ((k % 2) * cell_w, (k // 2) * cell_h))
         grid.resize((cell_w, cell_h), Image.LANCZOS).save(os.path.join(tmp, "demo.png"))
-        _write_locate_outputs(tmp, scene, result)
+        _write_locate_outputs(tmp, scene, result, mesh=f"builtin:{args.scene}")
     print(f"re-simulated found lights vs target at all texels: {100 * rel:.2f} % relative RMSE")
     print(f"wrote {args.out}/painted/ (target.png, report.png, report.json, lights.json, votes.png, samples.csv) and "
           f"{args.out}/demo.png (the round trip: target, found lights, their simulation), votes.png, lights.json")
@@ -570,6 +573,59 @@ def cmd_studio(args) -> None:
     app = create_app(source, args.mesh, max_upload=int(args.max_upload * (1 << 20)))
     print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}); open it in a browser, Ctrl+C stops it")
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
+
+
+def cmd_export(args) -> None:
+    """A locate's (or any folder's) lights.json on its mesh, for other tools: glTF, Radiance."""
+    from torchlight.forward.radiosity import simulate
+
+    if not (args.gltf or args.radiance):
+        raise TorchlightError("export: say what to write: --gltf FILE.glb and/or --radiance FILE.rad")
+    lights_path = os.path.join(args.dir, "lights.json")
+    mesh_arg = args.mesh
+    if mesh_arg is None:
+        try:
+            with open(os.path.join(args.dir, "locate.json"), encoding="utf-8") as f:
+                mesh_arg = json.load(f).get("mesh")
+        except (OSError, json.JSONDecodeError):
+            mesh_arg = None
+        if not mesh_arg:
+            raise TorchlightError(f"{args.dir}: no locate.json naming its mesh; give --mesh MESH")
+    scene, lights = load_scene_and_lights(mesh_arg, lights_path, texel=args.texel, up=args.up, device=torch.device("cpu"),
+                                          light_size=None)
+    albedo = albedo_argument(args.albedo, scene)
+    mesh = scene.mesh
+    written = []
+    if args.gltf:
+        from torchlight.io.gltf import glb_bytes
+
+        sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=not args.quiet)
+        data = glb_bytes(mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights,
+                         name=os.path.basename(mesh.source))
+        _write_file(args.gltf, data)
+        written.append(args.gltf)
+    if args.radiance:
+        from torchlight.io.radiance import scene_to_rad
+
+        if lights.luminaire is not None:
+            raise TorchlightError("export --radiance: luminaires go out as Radiance brightdata next; this set's lights "
+                                  "are luminaires (give Lambertian lights, or --gltf)")
+        if not isinstance(albedo, float):
+            raise TorchlightError("export --radiance: give one --albedo for all surfaces (per-face albedo comes later)")
+        _write_file(args.radiance, scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=albedo).encode())
+        written.append(args.radiance)
+    print(f"{len(lights)} lights on {mesh_arg}; wrote " + ", ".join(written))
+
+
+def _write_file(path: str, data: bytes) -> None:
+    """``data`` into ``path``, whole or not at all."""
+    folder = os.path.dirname(os.path.abspath(path))
+    if not os.path.isdir(folder):
+        raise TorchlightError(f"{path}: its folder does not exist")
+    tmp = f"{path}.partial"
+    with open(tmp, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
 
 
 def cmd_scene(args) -> None:
@@ -718,6 +774,19 @@ def build_parser() -> argparse.ArgumentParser:
     std.add_argument("--max-upload", type=_positive(float), default=64.0, metavar="MB",
                      help="largest mesh the page may drop, MB (64)")
     std.set_defaults(func=cmd_studio)
+
+    exp = sub.add_parser("export", help="a locate's lights on its mesh for other tools: glTF (Blender) and Radiance")
+    exp.add_argument("dir", help="a folder with lights.json (torchlight locate's --out)")
+    exp.add_argument("--mesh", help="the mesh (default: the one its locate.json names)")
+    exp.add_argument("--gltf", metavar="FILE.glb", help="the mesh with the achieved illuminance per vertex, the lights "
+                                                        "as KHR_lights_punctual spots in candela")
+    exp.add_argument("--radiance", metavar="FILE.rad", help="the surfaces (albedo) and lights as Radiance scene text")
+    exp.add_argument("--albedo", default="0.5", help="surface reflectance for Radiance and the bounces (0.5)")
+    exp.add_argument("--bounces", type=int, default=0, help="interreflected bounces in the glTF's illuminance (0)")
+    exp.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
+    exp.add_argument("--up", choices=["x", "y", "z"], default="z", help="world up axis (z)")
+    exp.add_argument("--quiet", action="store_true", help="no progress bars")
+    exp.set_defaults(func=cmd_export)
 
     lst = sub.add_parser("scenes", help="list the built-in scenes")
     lst.set_defaults(func=cmd_scenes)

@@ -25,6 +25,8 @@ Routes:
     POST   /api/spec/save        a paint message: the paint spec (JSON) that paints the same faces
     POST   /api/spec/load        a paint spec (JSON): the paint message it paints on this mesh
     POST   /api/export/radiance  ``{"lights": [...]}``: the scene and lights as Radiance scene text
+    POST   /api/export/gltf      ``{"lights": [...]}``: a GLB of the mesh, its direct illuminance per vertex
+                                 and the lights (:mod:`torchlight.io.gltf`)
 
 Every bad request gets one line (``{"detail": ...}``) and a 4xx status; the server keeps serving. It
 reads no file but the package's own and the mesh it was started on.
@@ -359,6 +361,22 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         except TorchlightError as error:
             raise bad(error)
         return PlainTextResponse(text, headers={"Content-Disposition": 'attachment; filename="scene.rad"'})
+
+    @app.post("/api/export/gltf")
+    async def export_gltf(request: Request):
+        from torchlight.forward.radiosity import simulate
+        from torchlight.io.gltf import glb_bytes
+
+        lights = read_lights(await read_json(request, "lights"))
+        workspace = app.state.studio.workspace
+        mesh = workspace.scene.mesh
+
+        def build() -> bytes:
+            lux = simulate(workspace.scene, lights, bounces=0, progress=False).at_vertices().numpy()
+            return glb_bytes(mesh.vertices, mesh.input_faces, lux, lights, name=workspace.name)
+
+        return Response(await app.state.studio.run(build), media_type="model/gltf-binary",
+                        headers={"Content-Disposition": 'attachment; filename="scene.glb"'})
 
     return app
 

@@ -593,7 +593,7 @@ function finished(result) {
 }
 
 // -- files --------------------------------------------------------------------------------------------------
-function download(name, text, type = "application/json") {
+function download(name, text, type = "application/json") {  // text: a string or a Blob
   const a = document.createElement("a");
   a.href = URL.createObjectURL(new Blob([text], { type }));
   a.download = name; a.click();
@@ -608,13 +608,17 @@ $("save-report").addEventListener("click", () => {
   if (!S.report) { message("no report yet: locate or add lights first"); return; }
   download("report.json", JSON.stringify(S.report, null, 2));
 });
-$("save-rad").addEventListener("click", async () => {
-  try {
-    const text = await (await call("/api/export/radiance", { method: "POST", headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({ lights: S.lights }) })).text();
-    download("scene.rad", text, "text/plain");
-  } catch (error) { message(error.message); }
-});
+// The server's exports of the scene with the lights as they are now.
+for (const [button, route, name, type] of [["save-rad", "radiance", "scene.rad", "text/plain"],
+                                            ["save-glb", "gltf", "scene.glb", "model/gltf-binary"]]) {
+  $(button).addEventListener("click", async () => {
+    try {
+      const blob = await (await call(`/api/export/${route}`, { method: "POST", headers: { "Content-Type": "application/json" },
+        body: JSON.stringify({ lights: S.lights }) })).blob();
+      download(name, blob, type);
+    } catch (error) { message(error.message); }
+  });
+}
 $("load-spec").addEventListener("change", async (event) => {
   const file = event.target.files[0];
   if (!file) return;
