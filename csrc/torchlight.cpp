@@ -38,6 +38,12 @@ TORCH_LIBRARY(torchlight, m) {
         "Tensor plane_frame, Tensor plane_grid, Tensor plane_allowed, Tensor texel_mask, float texel, float power, "
         "str contour) -> (Tensor, Tensor, Tensor)");
 
+  // The same for a photometric luminaire (csrc/luminaire_math.h): contour="exact" only, every corner within
+  // the reach sqrt(power * peak / E_s); c_grid [NC], gamma_grid [NG] degrees and table [NC, NG] cd/lm float64.
+  m.def("luminaire_contour_candidates(Tensor vote_pos, Tensor vote_normal, Tensor vote_irradiance, Tensor vote_plane, "
+        "Tensor plane_frame, Tensor plane_grid, Tensor plane_allowed, Tensor texel_mask, float texel, float power, "
+        "Tensor c_grid, Tensor gamma_grid, Tensor table) -> (Tensor, Tensor, Tensor)");
+
   // The paper's deformed ellipse (eq. 3) for contours in the normalised frame (csrc/deformed_ellipse.h).
   //   alpha [N] radians in [0, pi): angle between the receiver's normal and the light plane's -normal
   //   ratio [N] in (0, 1): target e_s / brightest e_max

@@ -101,6 +101,34 @@ def contour_candidates(vote_pos: torch.Tensor, vote_normal: torch.Tensor, vote_i
     return vote.to(device), texel_index.to(device), int(pairs)
 
 
+@torch.library.register_fake("torchlight::luminaire_contour_candidates")
+def _luminaire_contour_candidates_fake(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
+                                       plane_allowed, texel_mask, texel, power, c_grid, gamma_grid, table):
+    count = torch.library.get_ctx().new_dynamic_size()
+    return vote_plane.new_empty((count,)), vote_plane.new_empty((count,)), vote_plane.new_empty(())
+
+
+def luminaire_contour_candidates(vote_pos: torch.Tensor, vote_normal: torch.Tensor, vote_irradiance: torch.Tensor,
+                                 vote_plane: torch.Tensor, plane_frame: torch.Tensor, plane_grid: torch.Tensor,
+                                 texel_mask: torch.Tensor, luminaire, *, texel: float, power: float,
+                                 plane_allowed: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor, int]:
+    """:func:`contour_candidates` (``contour="exact"``) for a photometric luminaire of flux ``power``
+    (a :class:`torchlight.forward.luminaire.Luminaire`) mounted on each plane, aimed along the plane's
+    normal with C = 0 along its ``u``: texels whose corners straddle E(s, ·) = E_s, E the luminaire's
+    illuminance (csrc/luminaire_math.h). Same arguments and result."""
+    device = vote_pos.device
+    if plane_allowed is None:
+        plane_allowed = torch.ones(plane_frame.shape[0], dtype=torch.bool, device=device)
+    run_on = device if has_kernel("luminaire_contour_candidates", device) else torch.device("cpu")
+    f32 = lambda t: t.to(device=run_on, dtype=torch.float32).contiguous()  # noqa: E731
+    f64 = lambda t: t.to(device=run_on, dtype=torch.float64).contiguous()  # noqa: E731
+    vote, texel_index, pairs = torch.ops.torchlight.luminaire_contour_candidates(
+        f32(vote_pos), f32(vote_normal), f32(vote_irradiance), vote_plane.to(run_on, torch.int64), f32(plane_frame),
+        plane_grid.to(run_on, torch.int64), plane_allowed.to(run_on, torch.bool), texel_mask.to(run_on, torch.bool),
+        float(texel), float(power), f64(luminaire.c), f64(luminaire.gamma), f64(luminaire.table))
+    return vote.to(device), texel_index.to(device), int(pairs)
+
+
 def has_kernel(op: str, device: torch.device) -> bool:
     """Whether ``torchlight::op`` has a kernel for ``device``'s type in this build."""
     key = {"cpu": "CPU", "cuda": "CUDA"}.get(device.type)

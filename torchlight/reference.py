@@ -77,11 +77,20 @@ def _candidates(votes: list, texels: list) -> tuple[torch.Tensor, torch.Tensor]:
     return torch.cat(votes), torch.cat(texels)
 
 
-def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
-                                 texel_mask, *, texel, power, plane_allowed=None, contour="exact"):
-    """Same function as :func:`torchlight.ops.contour_candidates` (without the pair count): every corner
-    of every plane evaluated in float64, no culling, no bounding boxes."""
-    assert contour == "exact"
+def _straddling(f: torch.Tensor, row0: int, col0: int, W: int, texel_mask: torch.Tensor) -> torch.Tensor:
+    """The flat atlas texels of a plane (its grid at ``row0``, ``col0``) whose corner values ``f [rows + 1,
+    cols + 1]`` are not all on one side of 0 (>= 0 inside), and that the mask keeps."""
+    inside = (f >= 0).to(torch.int64)
+    count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
+    rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
+    flat = (row0 + rr) * W + (col0 + cc)
+    return flat[texel_mask.reshape(-1)[flat]]
+
+
+def _contour_reference(light, vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
+                       texel_mask, texel, plane_allowed):
+    """Every pair's straddling texels for a light of illuminance ``light(s, n_s, corners, n_c, u, v)``
+    at every corner of every plane, in float64: ``(vote_index [K], texel_index [K])``."""
     W = texel_mask.shape[1]
     votes, texels = [], []
     for sv, s, n_s, e_s, origin, u, v, n_c, (row0, col0, rows, cols) in _pairs(
@@ -89,15 +98,20 @@ def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
         jj, ii = torch.meshgrid(torch.arange(rows + 1, dtype=torch.float64),
                                 torch.arange(cols + 1, dtype=torch.float64), indexing="ij")
         corners = origin + (ii * texel)[..., None] * u + (jj * texel)[..., None] * v
-        f = power * point_irradiance_reference(s, n_s, corners, n_c) - e_s
-        inside = (f >= 0).to(torch.int64)
-        count = inside[:-1, :-1] + inside[1:, :-1] + inside[:-1, 1:] + inside[1:, 1:]
-        rr, cc = torch.nonzero((count > 0) & (count < 4), as_tuple=True)
-        flat = (row0 + rr) * W + (col0 + cc)
-        flat = flat[texel_mask.reshape(-1)[flat]]
+        flat = _straddling(light(s, n_s, corners, n_c, u, v) - e_s, row0, col0, W, texel_mask)
         votes.append(torch.full_like(flat, sv))
         texels.append(flat)
     return _candidates(votes, texels)
+
+
+def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
+                                 texel_mask, *, texel, power, plane_allowed=None, contour="exact"):
+    """Same function as :func:`torchlight.ops.contour_candidates` (without the pair count): every corner
+    of every plane evaluated in float64, no culling, no bounding boxes."""
+    assert contour == "exact"
+    return _contour_reference(lambda s, n_s, c, n_c, u, v: power * point_irradiance_reference(s, n_s, c, n_c),
+                              vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, texel_mask,
+                              texel, plane_allowed)
 
 
 def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
@@ -155,3 +169,36 @@ def ellipse_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
         votes.append(torch.full_like(flat, sv))
         texels.append(flat)
     return _candidates(votes, texels)
+
+
+def luminaire_irradiance_reference(s, n_s, c, n_c, u, v, power, c_grid, gamma_grid, table):
+    """A luminaire's illuminance at receiver ``s`` (normal ``n_s``) from ``c`` on a plane (axis ``n_c``,
+    C = 0 along ``u``, C = 90 along ``v``), flux ``power``, intensity per lumen ``table [NC, NG]`` on
+    ``c_grid``, ``gamma_grid`` (degrees); broadcasting ``[..., 3]`` (float64). Light leaves only into the
+    plane's front half-space."""
+    d = s - c  # luminaire -> receiver
+    r2 = (d * d).sum(-1)
+    r = r2.clamp_min(1e-24).sqrt()
+    cos_s = -(n_s * d).sum(-1) / r
+    front = (n_c * d).sum(-1)
+    gamma = torch.rad2deg(torch.acos((front / r).clamp(-1, 1)))
+    cdeg = torch.remainder(torch.rad2deg(torch.atan2((d * v).sum(-1), (d * u).sum(-1))), 360.0)
+    i = (torch.searchsorted(c_grid, cdeg.reshape(-1), right=True) - 1).clamp(0, len(c_grid) - 2).reshape(cdeg.shape)
+    j = (torch.searchsorted(gamma_grid, gamma.reshape(-1), right=True) - 1).clamp(0, len(gamma_grid) - 2).reshape(gamma.shape)
+    tc = (cdeg - c_grid[i]) / (c_grid[i + 1] - c_grid[i])
+    tg = (gamma - gamma_grid[j]) / (gamma_grid[j + 1] - gamma_grid[j])
+    low = table[i, j] * (1 - tg) + table[i, j + 1] * tg
+    high = table[i + 1, j] * (1 - tg) + table[i + 1, j + 1] * tg
+    intensity = low * (1 - tc) + high * tc
+    lit = (cos_s > 0) & (front > 0) & (r2 > 1e-24)
+    return torch.where(lit, power * intensity * cos_s / r2.clamp_min(1e-24), torch.zeros((), dtype=d.dtype))
+
+
+def luminaire_contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,
+                                           texel_mask, *, texel, power, c_grid, gamma_grid, table, plane_allowed=None):
+    """Same function as :func:`torchlight.ops.luminaire_contour_candidates` (without the pair count):
+    every corner of every plane evaluated in float64, no culling."""
+    c_grid, gamma_grid, table = c_grid.double(), gamma_grid.double(), table.double()
+    return _contour_reference(
+        lambda s, n_s, c, n_c, u, v: luminaire_irradiance_reference(s, n_s, c, n_c, u, v, power, c_grid, gamma_grid, table),
+        vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, texel_mask, texel, plane_allowed)

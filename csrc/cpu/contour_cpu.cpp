@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "contour_math.h"
+#include "cpu/candidates.h"
 #include "cpu/ellipse_table.h"
 #include "deformed_ellipse.h"
 
@@ -234,13 +235,9 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
   const at::Tensor plane_frame = plane_frame_in.contiguous(), plane_grid = plane_grid_in.contiguous();
   const at::Tensor plane_allowed = plane_allowed_in.contiguous(), texel_mask = texel_mask_in.contiguous();
   const int64_t S = vote_pos.size(0), P = plane_frame.size(0), W = texel_mask.size(1);
-  const float* pos = vote_pos.data_ptr<float>();
-  const float* nrm = vote_normal.data_ptr<float>();
-  const float* irr = vote_irr.data_ptr<float>();
-  const int64_t* own = vote_plane.data_ptr<int64_t>();
-  const float* frame = plane_frame.data_ptr<float>();
-  const int64_t* grid = plane_grid.data_ptr<int64_t>();
-  const bool* allowed = plane_allowed.data_ptr<bool>();
+  const VoteInputs in{vote_pos.data_ptr<float>(), vote_normal.data_ptr<float>(), vote_irr.data_ptr<float>(),
+                      vote_plane.data_ptr<int64_t>(), plane_frame.data_ptr<float>(), plane_grid.data_ptr<int64_t>(),
+                      plane_allowed.data_ptr<bool>(), S, P};
   const bool* mask = texel_mask.data_ptr<bool>();
   const bool cull_only = contour == "cull";
   const bool ellipse = contour == "ellipse" || contour == "ellipse-fit";
@@ -248,83 +245,61 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
 
   // Fixed blocks of votes, each with its own output, concatenated in block order: the result does not
   // depend on the number of threads.
-  const int64_t block = 64;
-  const int64_t blocks = (S + block - 1) / block;
+  const int64_t blocks = (S + kVoteBlock - 1) / kVoteBlock;
   std::vector<std::vector<int64_t>> out_vote(blocks), out_texel(blocks);
   std::vector<int64_t> out_pairs(blocks, 0);
-  at::parallel_for(0, blocks, 1, [&](int64_t b0, int64_t b1) {
-    std::vector<double> corner;           // corner values of one pair's bounding box (dense scan)
+  struct Scratch {
+    std::vector<double> corner;               // corner values of one pair's bounding box (dense scan)
     std::vector<int64_t> row_a, row_b, cand;  // row intervals and candidate texels (row march)
     std::vector<int64_t> drawn;               // texels of one pair's ellipse
-    for (int64_t b = b0; b < b1; ++b) {
-      for (int64_t sv = b * block; sv < std::min(S, (b + 1) * block); ++sv) {
-        const Vec3 s = make_vec3(pos + 3 * sv), n_s = make_vec3(nrm + 3 * sv);
-        const double e_t = irr[sv];
-        if (!(e_t > 0.0)) continue;
-        for (int64_t p = 0; p < P; ++p) {
-          if (p == own[sv] || !allowed[p]) continue;
-          const float* f = frame + 12 * p;
-          const Vec3 origin = make_vec3(f), u = make_vec3(f + 3), v = make_vec3(f + 6), n_c = make_vec3(f + 9);
-          const int64_t row0 = grid[4 * p], col0 = grid[4 * p + 1], rows = grid[4 * p + 2], cols = grid[4 * p + 3];
-          PairSetup setup;
-          if (!setup_pair(s, n_s, e_t, power, texel, origin, u, v, n_c, rows, cols, &setup)) continue;
-          ++out_pairs[b];
-          if (cull_only) continue;
-          const PairFrame& pf = setup.frame;
-          const PairGeometry& g = setup.g;
-          const int64_t i0 = setup.i0, i1 = setup.i1, j0 = setup.j0, j1 = setup.j1;
-          auto emit = [&](int64_t i, int64_t j) {
-            const int64_t flat = (row0 + j) * W + (col0 + i);
-            if (!mask[flat]) return;
-            out_vote[b].push_back(sv);
-            out_texel[b].push_back(flat);
-          };
-          if (ellipse) {  // the paper's method: eq. 3 from the vote table (or fitted)
-            ellipse_texels(pair_ellipse(setup, table, 0.25 * texel), texel, cols, rows, drawn);
-            for (int64_t flat : drawn) emit(flat % cols, flat / cols);
-            continue;
-          }
-          const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
-          if (ni * nj > kDenseCorners) {
-            // Start the march on the corner row nearest the brightest point q (DESIGN.md §2.2).
-            const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
-            const double vq = tilt > 1e-12 ? pf.h * max_normalised_irradiance_offset(-dot(n_s, n_c), tilt) : 0.0;
-            const double qy = pf.foot_y + (tilt > 1e-12 ? vq * g.lit_y / tilt : 0.0);
-            const int64_t js = std::max(j0, std::min(j1, (int64_t)std::llround(qy / texel)));
-            if (march_rows(g, i0, i1, j0, j1, js, row_a, row_b)) {
-              for (int64_t j = j0; j < j1; ++j)
-                emit_row(j, row_a[j - j0], row_b[j - j0], row_a[j - j0 + 1], row_b[j - j0 + 1], i0, i1, cand, emit);
-              continue;
-            }
-          }
-          // Small boxes (and the rare pair whose region misses the start row): every corner.
-          corner.resize(ni * nj);
-          for (int64_t j = 0; j < nj; ++j)
-            for (int64_t i = 0; i < ni; ++i) corner[j * ni + i] = corner_value(g, i0 + i, j0 + j);
-          for (int64_t j = 0; j + 1 < nj; ++j) {
-            for (int64_t i = 0; i + 1 < ni; ++i) {
-              const double* c = &corner[j * ni + i];
-              if (sign_changes(c[0], c[1], c[ni], c[ni + 1])) emit(i0 + i, j0 + j);
-            }
-          }
-        }
+  };
+  for_each_pair<Scratch>(in, [&](const VotePair& q, Scratch& scratch) {
+    const Vec3 n_s = q.n_s, n_c = q.n_c;
+    const int64_t rows = q.rows, cols = q.cols;
+    PairSetup setup;
+    if (!setup_pair(q.s, n_s, q.e_target, power, texel, q.origin, q.u, q.v, n_c, rows, cols, &setup)) return;
+    ++out_pairs[q.block];
+    if (cull_only) return;
+    const PairFrame& pf = setup.frame;
+    const PairGeometry& g = setup.g;
+    const int64_t i0 = setup.i0, i1 = setup.i1, j0 = setup.j0, j1 = setup.j1;
+    auto emit = [&](int64_t i, int64_t j) {
+      const int64_t flat = (q.row0 + j) * W + (q.col0 + i);
+      if (!mask[flat]) return;
+      out_vote[q.block].push_back(q.vote);
+      out_texel[q.block].push_back(flat);
+    };
+    if (ellipse) {  // the paper's method: eq. 3 from the vote table (or fitted)
+      ellipse_texels(pair_ellipse(setup, table, 0.25 * texel), texel, cols, rows, scratch.drawn);
+      for (int64_t flat : scratch.drawn) emit(flat % cols, flat / cols);
+      return;
+    }
+    const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
+    if (ni * nj > kDenseCorners) {
+      // Start the march on the corner row nearest the brightest point q (DESIGN.md §2.2).
+      const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
+      const double vq = tilt > 1e-12 ? pf.h * max_normalised_irradiance_offset(-dot(n_s, n_c), tilt) : 0.0;
+      const double qy = pf.foot_y + (tilt > 1e-12 ? vq * g.lit_y / tilt : 0.0);
+      const int64_t js = std::max(j0, std::min(j1, (int64_t)std::llround(qy / texel)));
+      std::vector<int64_t>&row_a = scratch.row_a, &row_b = scratch.row_b;
+      if (march_rows(g, i0, i1, j0, j1, js, row_a, row_b)) {
+        for (int64_t j = j0; j < j1; ++j)
+          emit_row(j, row_a[j - j0], row_b[j - j0], row_a[j - j0 + 1], row_b[j - j0 + 1], i0, i1, scratch.cand, emit);
+        return;
+      }
+    }
+    std::vector<double>& corner = scratch.corner;
+    corner.resize(ni * nj);
+    for (int64_t j = 0; j < nj; ++j)
+      for (int64_t i = 0; i < ni; ++i) corner[j * ni + i] = corner_value(g, i0 + i, j0 + j);
+    for (int64_t j = 0; j + 1 < nj; ++j) {
+      for (int64_t i = 0; i + 1 < ni; ++i) {
+        const double* c = &corner[j * ni + i];
+        if (sign_changes(c[0], c[1], c[ni], c[ni + 1])) emit(i0 + i, j0 + j);
       }
     }
   });
-  int64_t total = 0, pairs = 0;
-  for (int64_t b = 0; b < blocks; ++b) {
-    total += (int64_t)out_vote[b].size();
-    pairs += out_pairs[b];
-  }
-  const auto options = vote_plane.options();
-  at::Tensor vote_index = at::empty({total}, options), texel_index = at::empty({total}, options);
-  int64_t at_ = 0;
-  for (int64_t b = 0; b < blocks; ++b) {
-    std::copy(out_vote[b].begin(), out_vote[b].end(), vote_index.data_ptr<int64_t>() + at_);
-    std::copy(out_texel[b].begin(), out_texel[b].end(), texel_index.data_ptr<int64_t>() + at_);
-    at_ += (int64_t)out_vote[b].size();
-  }
-  return {vote_index, texel_index, at::full({}, pairs, options)};
+  return join_candidates(out_vote, out_texel, out_pairs, vote_plane.options());
 }
 
 TORCH_LIBRARY_IMPL(torchlight, CPU, m) { m.impl("contour_candidates", &contour_candidates_cpu); }
