@@ -63,3 +63,15 @@ def test_kernel_matches_the_reference_and_the_forward_model(room, symmetry, expo
     hit = torch.zeros(len(points), dtype=torch.bool)
     hit[vote[near]] = True
     assert hit.float().mean() > 0.95, hit.float().mean()
+
+
+@pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA device")
+def test_cuda_kernel_matches_the_cpu_kernel(room):
+    lum = luminaire("none", 10.0)
+    ceiling, texel, points, normals, own, e = true_light(room, lum, 1500.0)
+    lit = e > 1e-3 * float(e.max())
+    frame, grid = plane_tables(room)
+    args = [points[lit], normals[lit], e[lit].float(), own[lit], frame, grid, room.atlas.mask]
+    cpu = luminaire_contour_candidates(*args, lum, texel=room.atlas.texel, power=1500.0)
+    gpu = luminaire_contour_candidates(*[a.cuda() for a in args], lum, texel=room.atlas.texel, power=1500.0)
+    assert torch.equal(cpu[0], gpu[0].cpu()) and torch.equal(cpu[1], gpu[1].cpu()) and cpu[2] == gpu[2]

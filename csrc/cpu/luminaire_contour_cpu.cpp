@@ -18,6 +18,20 @@ void check_contour_inputs(const at::Tensor& vote_pos, const at::Tensor& vote_nor
                           const at::Tensor& plane_allowed, const at::Tensor& texel_mask, double texel, double power,
                           const std::string& contour, c10::DeviceType device);
 
+// The luminaire's table: float64 on `device`, c_grid [NC] and gamma_grid [NG] (at least 2 angles each),
+// table [NC, NG]. The CUDA glue checks with it too.
+void check_luminaire_table(const at::Tensor& c_grid, const at::Tensor& gamma_grid, const at::Tensor& table,
+                           c10::DeviceType device) {
+  for (const at::Tensor* t : {&c_grid, &gamma_grid, &table}) {
+    TORCH_CHECK(t->scalar_type() == at::kDouble && t->device().type() == device,
+                "luminaire_contour_candidates: c_grid, gamma_grid and table must be float64 on ", device);
+  }
+  TORCH_CHECK(c_grid.dim() == 1 && gamma_grid.dim() == 1 && c_grid.size(0) >= 2 && gamma_grid.size(0) >= 2,
+              "luminaire_contour_candidates: c_grid [NC] and gamma_grid [NG] need at least 2 angles each");
+  TORCH_CHECK(table.dim() == 2 && table.size(0) == c_grid.size(0) && table.size(1) == gamma_grid.size(0),
+              "luminaire_contour_candidates: table must be [NC, NG]");
+}
+
 std::tuple<at::Tensor, at::Tensor, at::Tensor> luminaire_contour_candidates_cpu(
     const at::Tensor& vote_pos_in, const at::Tensor& vote_normal_in, const at::Tensor& vote_irradiance_in,
     const at::Tensor& vote_plane_in, const at::Tensor& plane_frame_in, const at::Tensor& plane_grid_in,
@@ -25,13 +39,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> luminaire_contour_candidates_cpu(
     const at::Tensor& c_grid_in, const at::Tensor& gamma_grid_in, const at::Tensor& table_in) {
   check_contour_inputs(vote_pos_in, vote_normal_in, vote_irradiance_in, vote_plane_in, plane_frame_in, plane_grid_in,
                        plane_allowed_in, texel_mask_in, texel, power, "exact", c10::DeviceType::CPU);
-  TORCH_CHECK(c_grid_in.scalar_type() == at::kDouble && gamma_grid_in.scalar_type() == at::kDouble &&
-                  table_in.scalar_type() == at::kDouble,
-              "luminaire_contour_candidates: c_grid, gamma_grid and table must be float64");
-  TORCH_CHECK(c_grid_in.dim() == 1 && gamma_grid_in.dim() == 1 && c_grid_in.size(0) >= 2 && gamma_grid_in.size(0) >= 2,
-              "luminaire_contour_candidates: c_grid [NC] and gamma_grid [NG] need at least 2 angles each");
-  TORCH_CHECK(table_in.dim() == 2 && table_in.size(0) == c_grid_in.size(0) && table_in.size(1) == gamma_grid_in.size(0),
-              "luminaire_contour_candidates: table must be [NC, NG]");
+  check_luminaire_table(c_grid_in, gamma_grid_in, table_in, c10::DeviceType::CPU);
   const at::Tensor vote_pos = vote_pos_in.contiguous(), vote_normal = vote_normal_in.contiguous();
   const at::Tensor vote_irr = vote_irradiance_in.contiguous(), vote_plane = vote_plane_in.contiguous();
   const at::Tensor plane_frame = plane_frame_in.contiguous(), plane_grid = plane_grid_in.contiguous();

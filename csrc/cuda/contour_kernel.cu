@@ -3,6 +3,7 @@
 // csrc/deformed_ellipse.h, the code the CPU kernel runs, so both mark the same texels.
 #include "cuda/contour_kernel.h"
 #include "deformed_ellipse.h"
+#include "luminaire_math.h"
 
 namespace torchlight {
 
@@ -21,10 +22,31 @@ __device__ bool pair_setup(const ContourParams& p, int64_t t, PairSetup* setup, 
                     make_vec3(f), make_vec3(f + 3), make_vec3(f + 6), make_vec3(f + 9), *rows, *cols, setup);
 }
 
+__device__ PhotometricTable luminaire_table(const ContourParams& p) {
+  return PhotometricTable{p.lum_c, p.lum_gamma, p.lum_value, p.lum_nc, p.lum_ng, p.lum_peak};
+}
+
+__device__ bool luminaire_setup(const ContourParams& p, int64_t t, LuminairePair* pair) {
+  const int64_t sv = t / p.planes, pl = t % p.planes;
+  const double e_t = p.vote_irradiance[sv];
+  if (!(e_t > 0.0) || pl == p.vote_plane[sv] || !p.plane_allowed[pl]) return false;
+  const float* f = p.plane_frame + 12 * pl;
+  return setup_luminaire_pair(make_vec3(p.vote_pos + 3 * sv), make_vec3(p.vote_normal + 3 * sv), e_t, p.power, p.texel,
+                              luminaire_table(p), make_vec3(f), make_vec3(f + 3), make_vec3(f + 6), make_vec3(f + 9),
+                              p.plane_grid[4 * pl + 2], p.plane_grid[4 * pl + 3], pair);
+}
+
 // One thread per (vote, plane) pair.
 __global__ void setup_pairs_kernel(ContourParams p, int8_t* kept, int64_t* count, PairEllipse* ellipses) {
   const int64_t t = static_cast<int64_t>(blockIdx.x) * blockDim.x + threadIdx.x;
   if (t >= p.votes * p.planes) return;
+  if (p.luminaire) {
+    LuminairePair pair;
+    const bool ok = luminaire_setup(p, t, &pair);
+    kept[t] = ok ? 1 : 0;
+    count[t] = ok ? (pair.i1 - pair.i0) * (pair.j1 - pair.j0) : 0;
+    return;
+  }
   PairSetup setup;
   int64_t rows, cols;
   if (!pair_setup(p, t, &setup, &rows, &cols)) {
@@ -65,6 +87,19 @@ __global__ void pair_texels_kernel(ContourParams p, int64_t first, int64_t n, co
     if (in_grid < 0) return;
     const int64_t flat = (row0 + in_grid / cols) * p.width + (col0 + in_grid % cols);
     if (p.texel_mask[flat]) key[out] = t * atlas_texels + flat;
+    return;
+  }
+  if (p.luminaire) {
+    LuminairePair g;
+    luminaire_setup(p, t, &g);  // kept by setup_pairs_kernel, so it succeeds
+    const PhotometricTable table = luminaire_table(p);
+    const int64_t ni = g.i1 - g.i0;
+    const int64_t i = g.i0 + local % ni, j = g.j0 + local / ni;
+    const int64_t flat = (row0 + j) * p.width + (col0 + i);
+    if (!p.texel_mask[flat]) return;
+    if (sign_changes(luminaire_corner_value(g, table, i, j), luminaire_corner_value(g, table, i + 1, j),
+                     luminaire_corner_value(g, table, i, j + 1), luminaire_corner_value(g, table, i + 1, j + 1)))
+      key[out] = flat;
     return;
   }
   PairSetup setup;

@@ -20,6 +20,14 @@ struct ContourParams {
   double texel, power;
   bool ellipse;                 // draw the deformed ellipse (else the exact iso-line)
   const double* table;          // vote table for ellipses (null: fit every pair)
+  // A photometric luminaire instead of the standard Lambertian light (csrc/luminaire_math.h): its type C
+  // table per lumen, device pointers (c [nc], gamma [ng] degrees; value [nc, ng] cd/lm), exact mode only.
+  bool luminaire = false;
+  const double* lum_c = nullptr;
+  const double* lum_gamma = nullptr;
+  const double* lum_value = nullptr;
+  int64_t lum_nc = 0, lum_ng = 0;
+  double lum_peak = 0.0;
 };
 
 // Bytes of one pair's drawing state for ellipses (a PairEllipse).
