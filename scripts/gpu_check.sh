@@ -40,7 +40,8 @@ tests=(tests/test_ops.py tests/test_contour.py tests/test_ellipse.py)
 stack=0
 if $PY -c "import open3d, kornia, trimesh" 2>/dev/null; then
   stack=1
-  tests+=(tests/test_locate.py::test_round_trip_on_the_gpu_finds_the_cpu_lights)
+  tests+=(tests/test_locate.py::test_round_trip_on_the_gpu_finds_the_cpu_lights
+          tests/test_luminaire_votes.py::test_cuda_kernel_matches_the_cpu_kernel)
 fi
 $PY -m pytest -q -rs "${tests[@]}" 2>&1 | tee "$out/tests.log" | tail -15
 note "== tests: $(tail -1 "$out/tests.log")"
