@@ -250,7 +250,9 @@ def test_a_saved_spec_paints_what_the_page_painted(client):
     # What the CLI's locate gets from the file is what the page's paint gives it.
     texels, page = painted.intent_at_texels(scene), FaceTarget(scene, level, lower=lower, upper=upper).intent_at_texels(scene)
     for name in ("level", "lower", "upper"):
-        assert torch.equal(torch.isnan(getattr(texels, name)), torch.isnan(getattr(page, name)))
+        ours, theirs = getattr(texels, name), getattr(page, name)
+        assert torch.equal(torch.isnan(ours), torch.isnan(theirs)) and torch.equal(ours.nan_to_num(-1), theirs.nan_to_num(-1))
+    assert torch.equal(texels.weight > 0, page.weight > 0)
     loaded = client.post("/api/spec/load", json=spec)
     assert loaded.status_code == 200 and loaded.content == body
     bad = client.post("/api/spec/load", json={"rules": [{"select": {"faces": [10 ** 7]}, "level": 5}]})
