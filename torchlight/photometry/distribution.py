@@ -9,6 +9,7 @@ and W relate to W/sr: the geometry is the same, only the unit of light differs.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -178,6 +179,32 @@ def pad_gamma(gamma: np.ndarray, candela: np.ndarray, where: str) -> tuple[np.nd
         gamma = np.concatenate([gamma, [last + step, 180.0]])
         candela = np.concatenate([candela, np.zeros((len(candela), 2))], 1)
     return gamma, candela
+
+
+def read_text(path: str) -> tuple[str, str]:
+    """``(name, text)`` of a photometric file (latin-1: the files are ASCII, a stray byte is no error)."""
+    name = os.fspath(path)
+    if not os.path.isfile(name):
+        raise TorchlightError(f"{name}: photometric file not found")
+    with open(name, "rb") as f:
+        return name, f.read().decode("latin-1")
+
+
+def parse_number(token: str, what: str, where: str, *, integer: bool = False, shown: str | None = None):
+    """``token`` as a finite float (a whole number as int with ``integer``); else an error naming
+    ``where`` (file:line), ``what`` is read there, and the token as the file has it (``shown``)."""
+    shown = token if shown is None else shown
+    try:
+        value = float(token)
+    except ValueError:
+        raise TorchlightError(f"{where}: {what}: expected a number, got {shown!r}") from None
+    if not math.isfinite(value):
+        raise TorchlightError(f"{where}: {what}: expected a finite number, got {shown!r}")
+    if integer:
+        if value != int(value):
+            raise TorchlightError(f"{where}: {what}: expected a whole number, got {shown!r}")
+        return int(value)
+    return value
 
 
 def check_increasing(values: np.ndarray, what: str, where: str) -> None:

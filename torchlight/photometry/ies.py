@@ -19,14 +19,13 @@ refused: torchlight reads only the file it is given.
 """
 from __future__ import annotations
 
-import math
-import os
 import re
 
 import numpy as np
 
 from torchlight.errors import TorchlightError
-from torchlight.photometry.distribution import Opening, Photometry, Tilt, check_increasing, expand_symmetry, pad_gamma
+from torchlight.photometry.distribution import (Opening, Photometry, Tilt, check_increasing, expand_symmetry, pad_gamma,
+                                                parse_number, read_text)
 
 HEADERS = {"IESNA:LM-63-1995": "1995", "IESNA:LM-63-2002": "2002", "IES:LM-63-2019": "2019",
            "IESNA:LM-63-2019": "2019", "IESNA91": "1991"}
@@ -55,19 +54,8 @@ class _Numbers:
             have = len(self.items) - self.at
             raise TorchlightError(f"{self.path}:{line}: the file ends early: expected {n} value(s) for {what}, "
                                   f"found {have}")
-        out = []
-        for token, line in self.items[self.at:self.at + n]:
-            try:
-                value = float(token)
-            except ValueError:
-                raise TorchlightError(f"{self.path}:{line}: {what}: expected a number, got {token!r}") from None
-            if not math.isfinite(value):
-                raise TorchlightError(f"{self.path}:{line}: {what}: expected a finite number, got {token!r}")
-            if integer:
-                if value != int(value):
-                    raise TorchlightError(f"{self.path}:{line}: {what}: expected a whole number, got {token!r}")
-                value = int(value)
-            out.append(value)
+        out = [parse_number(token, what, f"{self.path}:{line}", integer=integer)
+               for token, line in self.items[self.at:self.at + n]]
         self.at += n
         return out[0] if count is None else np.array(out, dtype=np.float64)
 
@@ -79,12 +67,8 @@ class _Numbers:
 def read_ies(path: str) -> Photometry:
     """The :class:`Photometry` of an IES LM-63 file; a :class:`TorchlightError` naming the file and the
     line of the first thing wrong."""
-    name = os.fspath(path)
-    if not os.path.isfile(name):
-        raise TorchlightError(f"{name}: photometric file not found")
-    with open(name, "rb") as f:
-        raw = f.read()
-    return parse_ies(raw.decode("latin-1").lstrip("\ufeff\u00ef\u00bb\u00bf"), name)
+    name, text = read_text(path)
+    return parse_ies(text.lstrip("\ufeff\u00ef\u00bb\u00bf"), name)
 
 
 def parse_ies(text: str, path: str = "<ies>") -> Photometry:

@@ -11,13 +11,12 @@ time, for the planes the symmetry indicator keeps:
 """
 from __future__ import annotations
 
-import math
-import os
 
 import numpy as np
 
 from torchlight.errors import TorchlightError
-from torchlight.photometry.distribution import Opening, Photometry, check_increasing, expand_symmetry, pad_gamma
+from torchlight.photometry.distribution import (Opening, Photometry, check_increasing, expand_symmetry, pad_gamma,
+                                                parse_number, read_text)
 
 MAX_LAMP_SETS = 20
 
@@ -38,17 +37,7 @@ class _Lines:
         token = self.text(what)
         # Some writers use a decimal comma ("0,5"); a value is one number either way.
         value_text = token.replace(",", ".") if token.count(",") == 1 and "." not in token else token
-        try:
-            value = float(value_text)
-        except ValueError:
-            raise TorchlightError(f"{self.path}:{self.at}: {what}: expected a number, got {token!r}") from None
-        if not math.isfinite(value):
-            raise TorchlightError(f"{self.path}:{self.at}: {what}: expected a finite number, got {token!r}")
-        if integer:
-            if value != int(value):
-                raise TorchlightError(f"{self.path}:{self.at}: {what}: expected a whole number, got {token!r}")
-            return int(value)
-        return value
+        return parse_number(value_text, what, f"{self.path}:{self.at}", integer=integer, shown=token)
 
     def numbers(self, count: int, what: str) -> np.ndarray:
         return np.array([self.number(what) for _ in range(count)], dtype=np.float64)
@@ -57,11 +46,8 @@ class _Lines:
 def read_ldt(path: str) -> Photometry:
     """The :class:`Photometry` of a EULUMDAT file; a :class:`TorchlightError` naming the file and the
     line of the first thing wrong."""
-    name = os.fspath(path)
-    if not os.path.isfile(name):
-        raise TorchlightError(f"{name}: photometric file not found")
-    with open(name, "rb") as f:
-        return parse_ldt(f.read().decode("latin-1"), name)
+    name, text = read_text(path)
+    return parse_ldt(text, name)
 
 
 def parse_ldt(text: str, path: str = "<ldt>") -> Photometry:
