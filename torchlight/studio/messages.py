@@ -8,6 +8,7 @@ import struct
 import numpy as np
 
 from torchlight.errors import TorchlightError
+from torchlight.intent.report import painted_text
 
 PAINT_MAGIC = b"TLPAINT1"
 MESH_MAGIC = b"TLMESH01"
@@ -59,7 +60,8 @@ def paint_to_spec(level, lower, upper, face_index: np.ndarray, source: str) -> d
     faces = np.nonzero(painted)[0]
     for k, row in enumerate(unique):
         l, lo, hi = (None if x < 0 else float(x) for x in row)
-        rule = {"name": _rule_name(l, lo, hi), "select": {"faces": [int(i) for i in face_index[faces[inverse.reshape(-1) == k]]]}}
+        name = painted_text(*(float("nan") if x < 0 else float(x) for x in row), "lx")  # as the report names it
+        rule = {"name": name, "select": {"faces": [int(i) for i in face_index[faces[inverse.reshape(-1) == k]]]}}
         if l is not None:
             rule["level"] = l
         if lo is not None:
@@ -68,15 +70,6 @@ def paint_to_spec(level, lower, upper, face_index: np.ndarray, source: str) -> d
             rule["max"] = hi
         rules.append(rule)
     return {"units": "lux", "description": f"painted in torchlight studio on {source}", "rules": rules}
-
-
-def _rule_name(level, lower, upper) -> str:
-    f = lambda x: f"{x:.4g}"  # noqa: E731
-    if level is not None:
-        return f"{f(level)} lx"
-    if lower is not None and upper is not None:
-        return f"{f(lower)}-{f(upper)} lx"
-    return f"at least {f(lower)} lx" if lower is not None else f"at most {f(upper)} lx"
 
 
 def json_safe(value):
