@@ -1,9 +1,10 @@
 // Iso-illuminance contours of a manufacturer's luminaire: the math the CPU (and CUDA) vote kernels share.
 //
 // A luminaire of flux `power` at c on plane P (its axis n_c: gamma = 0; C = 0 along the plane's u,
-// C = 90 along v) gives a receiver s (normal n_s), d = s - c, r = |d|,
+// C = 90 along u x n_c = -v: counterclockwise seen from behind the luminaire, as IES files and Radiance's
+// ies2rad have it) gives a receiver s (normal n_s), d = s - c, r = |d|,
 //   E(s, c) = power * I1(C, gamma) * max(0, <n_s, -d>) / r^3,   gamma = acos(<d, n_c> / r),
-//   C = atan2(<d, v>, <d, u>),
+//   C = atan2(-<d, v>, <d, u>),
 // with I1 the intensity per lumen (cd/lm) on a type C table, bilinear as the file readers interpolate,
 // and no light behind the plane (<d, n_c> <= 0). Vote point s with target E_s votes for the texels of P
 // whose corners straddle E(s, .) = E_s. No closed form bounds E's level sets (a batwing's are not
@@ -48,7 +49,7 @@ C10_HOST_DEVICE inline double table_intensity(const PhotometricTable& t, double 
   return low * (1.0 - tc) + high * tc;
 }
 
-// Illuminance at s (normal n_s) from a luminaire of flux `power` at c (axis n_c, C = 0 along u, 90 along v).
+// Illuminance at s (normal n_s) from a luminaire of flux `power` at c (axis n_c, C = 0 along u, 90 along -v).
 C10_HOST_DEVICE inline double luminaire_illuminance(Vec3 s, Vec3 n_s, Vec3 c, Vec3 n_c, Vec3 u, Vec3 v, double power,
                                                     const PhotometricTable& t) {
   const Vec3 d = sub(s, c);
@@ -59,7 +60,7 @@ C10_HOST_DEVICE inline double luminaire_illuminance(Vec3 s, Vec3 n_s, Vec3 c, Ve
   double cg = front / r;
   cg = cg > 1.0 ? 1.0 : cg;
   const double gamma = acos(cg) * (180.0 / M_PI);
-  double cdeg = atan2(dot(d, v), dot(d, u)) * (180.0 / M_PI);
+  double cdeg = atan2(-dot(d, v), dot(d, u)) * (180.0 / M_PI);
   cdeg = cdeg < 0.0 ? cdeg + 360.0 : cdeg;
   return power * table_intensity(t, cdeg, gamma) * cos_s / r2;
 }

@@ -13,7 +13,7 @@ from torchlight.cli import main
 from torchlight.forward.direct import texel_irradiance
 from torchlight.forward.lights import Lights
 from torchlight.forward.radiosity import simulate
-from torchlight.io.radiance import rtrace_irradiance
+from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance
 from torchlight.scene import Scene, scenes
 
 COMPONENT = {5126: ("<f4", 4), 5125: ("<u4", 4)}
@@ -87,22 +87,29 @@ def test_gltf_holds_the_mesh_its_illuminance_and_the_lights(located, tmp_path):
     assert len(loaded.faces) == len(indices)
 
 
+def against_rtrace(scene, lights, text: str, every: int, ds: float, title: str) -> np.ndarray:
+    """torchlight's direct light at every ``every``-th texel against ``rtrace -I -ab 0`` on the scene text
+    (Radiance's photometric convention, as ies2rad's: lx = 179 x rtrace -I): the relative difference at
+    the points Radiance gives over 5 % of its maximum, printed."""
+    rc, centre, normal = scene.texel_points()
+    pick = torch.arange(0, len(centre), every)
+    ours = texel_irradiance(scene, lights)[rc[pick, 0], rc[pick, 1]].numpy()
+    points, normals = centre[pick].numpy().astype(np.float64), normal[pick].numpy().astype(np.float64)
+    theirs = WHITE_EFFICACY * rtrace_irradiance(text, points + 1e-3 * normals, normals,
+                                                params=["-ab", "0", "-ds", f"{ds:g}", "-dj", "0", "-dt", "0", "-dc", "1"])
+    lit = theirs > 0.05 * theirs.max()
+    relative = np.abs(ours[lit] - theirs[lit]) / theirs[lit]
+    print(f"{title}: {lit.sum()} lit points, p50 {np.percentile(relative, 50):.4f}, "
+          f"p95 {np.percentile(relative, 95):.4f}, peak {theirs.max():.0f} lx")
+    return relative
+
+
 def test_radiance_export_renders_as_torchlight_simulates(located, tmp_path):
     rad = tmp_path / "office.rad"
     assert main(["export", str(located), "--radiance", str(rad), "--albedo", "0.5"]) == 0
-    scene = Scene.from_mesh(scenes.get("office").mesh)
-    lights = Lights.from_json(str(located / "lights.json"))
-    rc, centre, normal = scene.texel_points()
-    pick = torch.arange(0, len(centre), 7)
-    ours = texel_irradiance(scene, lights)[rc[pick, 0], rc[pick, 1]].numpy()
-    points, normals = centre[pick].numpy().astype(np.float64), normal[pick].numpy().astype(np.float64)
-    theirs = rtrace_irradiance(rad.read_text(), points + 1e-3 * normals, normals,
-                               params=["-ab", "0", "-ds", "0.01", "-dj", "0", "-dt", "0", "-dc", "1"])
-    lit = theirs > 0.05 * theirs.max()
-    relative = np.abs(ours[lit] - theirs[lit]) / theirs[lit]
-    print(f"Radiance export: {lit.sum()} lit points, p50 {np.percentile(relative, 50):.4f}, "
-          f"p95 {np.percentile(relative, 95):.4f}")
-    assert lit.sum() > 500 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
+    relative = against_rtrace(Scene.from_mesh(scenes.get("office").mesh), Lights.from_json(str(located / "lights.json")),
+                              rad.read_text(), 7, 0.01, "Radiance export")
+    assert len(relative) > 500 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
 
 
 def test_export_refuses_what_it_cannot_do(located, tmp_path, capsys):
@@ -113,3 +120,59 @@ def test_export_refuses_what_it_cannot_do(located, tmp_path, capsys):
     assert main(["export", str(tmp_path), "--mesh", "builtin:office", "--gltf", str(tmp_path / "x.glb")]) == 2
     assert "lights file not found" in capsys.readouterr().err
     assert not (tmp_path / "x.glb").exists()
+
+
+@pytest.fixture(scope="module")
+def located_luminaires(tmp_path_factory):
+    """A locate with an asymmetric luminaire (I(C) with no symmetry, so a mirrored or turned distribution
+    shows) as the standard light, on a target made by four of them, one on a wall."""
+    from tests.photometry_files import ies_text
+
+    out = tmp_path_factory.mktemp("luminaires")
+    ies = out / "asymmetric.ies"
+    ies.write_text(ies_text(exponent=2.0, gamma=np.arange(0, 90.01, 1.0), lumens=2000.0, symmetry="none",
+                            peak=2000.0 * 3 / (2 * math.pi)))
+    truth = scenes.office_light_sets()["4 lights"]
+    truth.to_json(str(out / "truth.json"))
+    assert main(["simulate", "builtin:office", "--lights", str(out / "truth.json"), "--luminaire", str(ies),
+                 "--out", str(out / "sim"), "--quiet"]) == 0
+    assert main(["locate", "builtin:office", "--target", str(out / "sim" / "samples.csv"), "--luminaire", str(ies),
+                 "--power", "100", "--out", str(out / "found"), "--quiet"]) == 0
+    return out / "found"
+
+
+def test_radiance_export_of_luminaires_renders_as_torchlight_simulates(located_luminaires, tmp_path):
+    rad = tmp_path / "office.rad"
+    assert main(["export", str(located_luminaires), "--radiance", str(rad), "--albedo", "0.5"]) == 0
+    text = rad.read_text()
+    lights = Lights.from_json(str(located_luminaires / "lights.json"))
+    assert lights.luminaire is not None and text.count(" brightdata ") == len(lights) == 4
+    assert (tmp_path / "office.dat").exists() and str(tmp_path / "office.dat") in text
+    relative = against_rtrace(Scene.from_mesh(scenes.get("office").mesh), lights, text, 7, 0.01,
+                              "Radiance export of luminaires")
+    assert len(relative) > 500 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
+
+
+@pytest.mark.parametrize("shape, opening", [("rectangle", (0.3, 0.6, 0.0)), ("circle", (-0.4, -0.4, 0.0)),
+                                            ("ellipse", (-0.3, -0.5, 0.0))])
+def test_radiance_export_of_an_opening_renders_as_torchlight_simulates(tmp_path, shape, opening):
+    # A luminaire with a luminous opening, turned on a wall, and another on the ceiling: far from the
+    # opening both simulators see a point source; the near field (closer than 5 opening sizes) is the
+    # opening integrated, in Radiance by its own sampling of the polygon or ring.
+    from tests.photometry_files import ies_text
+    from torchlight.forward.luminaire import Luminaire
+    from torchlight.io.radiance import luminaire_data, scene_to_rad
+
+    path = tmp_path / f"{shape}.ies"
+    path.write_text(ies_text(exponent=1.0, gamma=np.arange(0, 90.01, 1.0), lumens=2000.0, symmetry="none",
+                             opening=opening, peak=2000.0 / math.pi))
+    luminaire = Luminaire.from_file(str(path))
+    assert luminaire.opening.shape == shape
+    lights = Lights.create([[2.0, 2.0, 3.0], [4.5, 0.0, 2.2]], [[0, 0, -1.0], [0, 1.0, 0]], [2000.0, 1000.0],
+                           luminaire=luminaire, aim=torch.tensor([[0.6, 0.8, 0.0], [0.0, 0.0, 1.0]]))
+    scene = Scene.from_mesh(scenes.room().mesh)
+    data = tmp_path / "lum.dat"
+    data.write_text(luminaire_data(luminaire))
+    text = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=0.5, data_file=str(data), light_lift=0.0)
+    relative = against_rtrace(scene, lights, text, 3, 0.02, shape)
+    assert len(relative) > 300 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])

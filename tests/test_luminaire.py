@@ -14,10 +14,10 @@ from torchlight.forward.lights import Lights
 from torchlight.scene import Scene, scenes
 
 
-def downlights(tmp_path, name: str, exponent: float, opening=(0.0, 0.0, 0.0)):
+def downlights(tmp_path, name: str, exponent: float, opening=(0.0, 0.0, 0.0), symmetry: str = "rotational"):
     path = tmp_path / f"{name}.ies"
     path.write_text(ies_text(exponent=exponent, gamma=np.arange(0, 90.01, 1.0), lumens=2000.0, opening=opening,
-                             peak=cone_peak(2000.0, exponent)))
+                             peak=cone_peak(2000.0, exponent), symmetry=symmetry))
     subprocess.run(["ies2rad", "-dm", "-t", "default", "-o", name, path.name], cwd=tmp_path, env=_radiance_env(),
                    check=True, capture_output=True)
     return path
@@ -28,13 +28,15 @@ def cone_peak(flux: float, exponent: float) -> float:
     return flux * (exponent + 1) / (2 * np.pi)
 
 
-@pytest.mark.parametrize("name, exponent, opening, first", [
-    ("narrow", 20.0, (0.0, 0.0, 0.0), 2.0),   # a spot: a narrow beam onto the desk and floor
-    ("wide", 2.0, (0.0, 0.0, 0.0), 2.0),      # a wide downlight lighting the walls too
-    ("panel", 1.0, (-0.6, -0.6, 0.0), 0.5),   # a 60 cm disc 20 cm from a wall: the wall is near-field
+@pytest.mark.parametrize("name, exponent, opening, first, symmetry", [
+    ("narrow", 20.0, (0.0, 0.0, 0.0), 2.0, "rotational"),   # a spot: a narrow beam onto the desk and floor
+    ("wide", 2.0, (0.0, 0.0, 0.0), 2.0, "rotational"),      # a wide downlight lighting the walls too
+    ("panel", 1.0, (-0.6, -0.6, 0.0), 0.5, "rotational"),   # a 60 cm disc 20 cm from a wall: the wall is near-field
+    # I(C) without symmetry (1 + 0.3 cos C + 0.15 sin 2C): C = 90 must lie where Radiance has it, not mirrored.
+    ("asymmetric", 2.0, (0.0, 0.0, 0.0), 2.0, "none"),
 ])
-def test_direct_light_matches_radiance(tmp_path, monkeypatch, name, exponent, opening, first):
-    path = downlights(tmp_path, name, exponent, opening)
+def test_direct_light_matches_radiance(tmp_path, monkeypatch, name, exponent, opening, first, symmetry):
+    path = downlights(tmp_path, name, exponent, opening, symmetry)
     luminaire = Luminaire.from_file(str(path))
     assert luminaire.photometry.flux == pytest.approx(2000.0, rel=2e-3)
     scene = Scene.from_mesh(scenes.room_with_desk().mesh)

@@ -40,7 +40,7 @@ def test_office_direct_matches_radiance():
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)
     ours = irradiance(points, normals, lights, scene=scene, samples_per_side=8, penumbra_samples_per_side=64).numpy()
-    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, light_lift=0.0)
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, light_lift=0.0, efficacy=1.0)  # W in, W/m² out
     lifted = points.numpy().astype(np.float64) + 1e-3 * normals.numpy()  # rtrace starts just off the surface
     theirs, penumbra = radiance_direct(rad, lifted, normals.numpy().astype(np.float64))
     bright = theirs > 0.05 * theirs.max()
@@ -87,7 +87,7 @@ def office_radiance_target():
     rc, centre, normal = scene.texel_points()
     keep = (rc[:, 0] % 2 == 0) & (rc[:, 1] % 2 == 0)  # a 0.2 m grid
     centre, normal = centre[keep].double().numpy(), normal[keep].double().numpy()
-    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, truth, albedo=0.5)  # lights 1 mm off the ceiling
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, truth, albedo=0.5, efficacy=1.0)  # lights 1 mm off the ceiling
     # One rtrace process: with -n 2 the processes share the ambient cache in whatever order they run, and
     # the target differs from run to run by ~0.5 %.
     values = rtrace_irradiance(rad, centre + 1e-3 * normal, normal, params=[*RTRACE_AMBIENT[:-2], "-n", "1"])

@@ -5,6 +5,7 @@
     torchlight locate MESH --target TARGET --out DIR [--power LM] [--mount RULE ...] [--snap M] [--max-lights N]
                       [--texel M] [--density N] [--threshold T] [--passes N] [--midair Z|Z0:Z1:STEP] [--seed S]
                       [--device cpu|cuda] [--bounces N --albedo R|face:NAME] [--same-power]
+                      [--luminaire FILE.ies|FILE.ldt]
     torchlight simulate MESH --lights LIGHTS.json --out DIR [--at POINTS.csv] [--albedo R] [--light-size M] [--bounces N]
                       [--luminaire FILE.ies|FILE.ldt]
     torchlight target MESH --target TARGET --out DIR   a target looked up on the atlas (samples.csv, target.png)
@@ -307,11 +308,20 @@ def cmd_paint(args) -> None:
           "target_max, painted, weight), target.png")
 
 
+def _luminaire(path: str | None):
+    """The :class:`Luminaire` of a ``--luminaire`` file, or None (a Lambertian square)."""
+    if path is None:
+        return None
+    from torchlight.forward.luminaire import Luminaire
+
+    return Luminaire.from_file(path)
+
+
 def _locate_options(args) -> dict:
     options = dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
                    light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
                    fit_power=not args.same_power, mounts=tuple(args.mount) if args.mount else None, snap=args.snap,
-                   min_gain=args.min_gain)
+                   min_gain=args.min_gain, luminaire=_luminaire(args.luminaire))
     if args.max_lights is not None:
         options["max_lights"] = args.max_lights
     return options
@@ -351,8 +361,10 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
     completion = result.completion
+    params = dataclasses.asdict(dataclasses.replace(result.params, luminaire=None))
+    params["luminaire"] = None if result.params.luminaire is None else os.path.abspath(result.params.luminaire.name)
     summary = {"mesh": mesh if mesh is None or mesh.startswith("builtin:") else os.path.abspath(mesh),
-               "params": dataclasses.asdict(result.params), "timings": result.timings,
+               "params": params, "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
                "mount": list(result.mount.rules) if result.mount is not None else None,
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
@@ -532,6 +544,8 @@ def cmd_demo(args) -> None:
         # 2. The paper's ground-truth test: known lights, simulated, located again.
         scene = Scene.from_mesh(built.mesh, device=_device(args.device))
         truth = built.lights
+        if options["luminaire"] is not None:  # the known lights are that luminaire too, aimed as locate aims it
+            truth = dataclasses.replace(truth, luminaire=options["luminaire"], aim=truth.aims())
         print(f"\ndemo 2, a round trip: {built.description}, its known lights simulated and located again")
         target = SimulatedTarget(scene, truth)
         result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **options)
@@ -605,15 +619,22 @@ def cmd_export(args) -> None:
         _write_file(args.gltf, data)
         written.append(args.gltf)
     if args.radiance:
-        from torchlight.io.radiance import scene_to_rad
+        from torchlight.io.radiance import luminaire_data, scene_to_rad
 
-        if lights.luminaire is not None:
-            raise TorchlightError("export --radiance: luminaires go out as Radiance brightdata next; this set's lights "
-                                  "are luminaires (give Lambertian lights, or --gltf)")
         if not isinstance(albedo, float):
             raise TorchlightError("export --radiance: give one --albedo for all surfaces (per-face albedo comes later)")
-        _write_file(args.radiance, scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=albedo).encode())
-        written.append(args.radiance)
+        data_file = None
+        if lights.luminaire is not None:  # the distribution beside the scene, named by its absolute path
+            data_file = os.path.splitext(os.path.abspath(args.radiance))[0] + ".dat"
+            if any(c.isspace() for c in data_file):
+                raise TorchlightError(f"export --radiance {args.radiance}: Radiance cannot name a data file whose path "
+                                      "has spaces; write it elsewhere")
+        text = scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=albedo, data_file=data_file)
+        if data_file is not None:
+            _write_file(data_file, luminaire_data(lights.luminaire).encode())
+            written.append(data_file)
+        _write_file(args.radiance, text.encode())
+        written.append(args.radiance + " (illuminance in lx = 179 x rtrace -I)")
     print(f"{len(lights)} lights on {mesh_arg}; wrote " + ", ".join(written))
 
 
@@ -704,6 +725,10 @@ def build_parser() -> argparse.ArgumentParser:
                          help="most voting passes on the residual; 1 = the paper's single pass (12)")
         cmd.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
         cmd.add_argument("--light-size", type=float, default=0.2, help="light square edge in the forward model, m (0.2)")
+        cmd.add_argument("--luminaire", metavar="FILE", default=None,
+                         help="the standard light is this manufacturer's luminaire (an .ies or .ldt file; --power is its "
+                              "flux), aimed along the normal of the surface it is on with C0 along the plane's first "
+                              "axis (default: a Lambertian square of --light-size)")
         cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact",
                          help="contour rasterization: exact iso-lines, or the paper's deformed ellipse from the vote "
                               "table (ellipse) or fitted per vote (ellipse-fit) (exact)")

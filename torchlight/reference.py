@@ -173,7 +173,7 @@ def ellipse_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
 
 def luminaire_irradiance_reference(s, n_s, c, n_c, u, v, power, c_grid, gamma_grid, table):
     """A luminaire's illuminance at receiver ``s`` (normal ``n_s``) from ``c`` on a plane (axis ``n_c``,
-    C = 0 along ``u``, C = 90 along ``v``), flux ``power``, intensity per lumen ``table [NC, NG]`` on
+    C = 0 along ``u``, C = 90 along ``-v``: ``u x n_c``), flux ``power``, intensity per lumen ``table [NC, NG]`` on
     ``c_grid``, ``gamma_grid`` (degrees); broadcasting ``[..., 3]`` (float64). Light leaves only into the
     plane's front half-space."""
     d = s - c  # luminaire -> receiver
@@ -182,7 +182,7 @@ def luminaire_irradiance_reference(s, n_s, c, n_c, u, v, power, c_grid, gamma_gr
     cos_s = -(n_s * d).sum(-1) / r
     front = (n_c * d).sum(-1)
     gamma = torch.rad2deg(torch.acos((front / r).clamp(-1, 1)))
-    cdeg = torch.remainder(torch.rad2deg(torch.atan2((d * v).sum(-1), (d * u).sum(-1))), 360.0)
+    cdeg = torch.remainder(torch.rad2deg(torch.atan2(-(d * v).sum(-1), (d * u).sum(-1))), 360.0)
     i = (torch.searchsorted(c_grid, cdeg.reshape(-1), right=True) - 1).clamp(0, len(c_grid) - 2).reshape(cdeg.shape)
     j = (torch.searchsorted(gamma_grid, gamma.reshape(-1), right=True) - 1).clamp(0, len(gamma_grid) - 2).reshape(gamma.shape)
     tc = (cdeg - c_grid[i]) / (c_grid[i + 1] - c_grid[i])

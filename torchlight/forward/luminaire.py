@@ -2,8 +2,9 @@
 file's :class:`torchlight.photometry.Photometry`), with shadows.
 
 A luminaire sits at ``position`` and shines along its ``axis`` (γ = 0: a downlight's nadir); ``aim`` is
-its C = 0 direction (its length), and C = 90 lies along ``axis x aim`` (for a downlight aimed down with C
-= 0 along +x, C = 90 is -y, as Radiance's ies2rad has it). Scaled to the luminaire's flux Φ, a receiver
+its C = 0 direction (its length), and C = 90 lies along ``aim x axis``: counterclockwise seen from behind
+the luminaire (for a downlight aimed down with C = 0 along +x, C = 90 is +y, as IES files and Radiance's
+ies2rad have it). Scaled to the luminaire's flux Φ, a receiver
 at distance d and angle θ to the direction of the light gets ``E = Φ · I₁(C, γ) · cos θ / d²`` (I₁ the
 intensity per lumen), where it sees the luminaire. Closer than ``NEAR`` opening sizes, the opening is
 integrated instead: ``NEAR_NODES²`` points over it, each with its share of the intensity and its own
@@ -55,6 +56,11 @@ class Luminaire:
         high = t[i + 1, j] * (1 - tg) + t[i + 1, j + 1] * tg
         return (low * (1 - tc) + high * tc).to(c.dtype)
 
+    @property
+    def peak(self) -> float:
+        """The largest intensity per lumen, cd/lm (a Lambertian emitter's is 1/π)."""
+        return float(self.table.max())
+
     def opening_nodes(self, count: int = NEAR_NODES) -> torch.Tensor:
         """``[K, 2]`` points over the opening in its own frame (along C = 0, along C = 90), m, each
         standing for an equal share of it: a grid over a rectangle, a concentric map onto a disc or
@@ -75,6 +81,33 @@ class Luminaire:
         return torch.stack([0.5 * o.length * radius * torch.cos(angle), 0.5 * o.width * radius * torch.sin(angle)], 1)
 
 
+def photometric_frame(axis: torch.Tensor, aim: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """``[..., 3]`` unit γ = 0, C = 0 and C = 90 directions of luminaires with ``axis`` and ``aim`` (the
+    aim made perpendicular to the axis)."""
+    axis = axis / axis.norm(dim=-1, keepdim=True)
+    aim = aim - (aim * axis).sum(-1, keepdim=True) * axis
+    if bool((aim.norm(dim=-1) < 1e-6).any()):
+        raise TorchlightError("a luminaire's aim (its C = 0 direction) must not lie along its axis")
+    aim = aim / aim.norm(dim=-1, keepdim=True)
+    return axis, aim, torch.cross(aim, axis, dim=-1)
+
+
+def per_lumen(d: torch.Tensor, normal: torch.Tensor, axis: torch.Tensor, aim: torch.Tensor, across: torch.Tensor,
+              luminaire: Luminaire) -> torch.Tensor:
+    """Illuminance per lumen of the luminaire's flux (lx/lm, unshadowed, point form) at receivers ``d``
+    away from it (luminaire -> receiver, m) with unit ``normal``; its frame ``axis``, ``aim``,
+    ``across`` from :func:`photometric_frame`. All ``[..., 3]``, broadcast; ``[...]``. Differentiable
+    in ``d`` away from the axis itself (the refinement moves luminaires through it)."""
+    dist = d.norm(dim=-1).clamp_min(1e-9)
+    unit = d / dist[..., None]
+    # acos' is infinite at ±1: a hair inside, so a receiver right under the light has a finite gradient.
+    cos_gamma = (unit * axis).sum(-1).clamp(-1.0 + 1e-7, 1.0 - 1e-7)
+    gamma = torch.rad2deg(torch.acos(cos_gamma))
+    c = torch.rad2deg(torch.atan2((unit * across).sum(-1), (unit * aim).sum(-1) + 1e-12))
+    cos_receiver = (-(unit * normal).sum(-1)).clamp_min(0.0)
+    return luminaire.intensity(c, gamma) * cos_receiver / dist.pow(2)
+
+
 def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: torch.Tensor, axis: torch.Tensor,
                          aim: torch.Tensor, flux: torch.Tensor, luminaire: Luminaire, *, scene=None,
                          per_light: bool = False) -> torch.Tensor:
@@ -92,12 +125,7 @@ def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: 
         ``[N]`` (or ``[N, L]``) illuminance, lx.
     """
     dtype = points.dtype
-    axis = axis / axis.norm(dim=-1, keepdim=True)
-    aim = aim - (aim * axis).sum(-1, keepdim=True) * axis
-    if bool((aim.norm(dim=-1) < 1e-6).any()):
-        raise TorchlightError("a luminaire's aim (its C = 0 direction) must not lie along its axis")
-    aim = aim / aim.norm(dim=-1, keepdim=True)
-    across = torch.cross(axis, aim, dim=-1)  # C = 90
+    axis, aim, across = photometric_frame(axis, aim)
     nodes = luminaire.opening_nodes().to(dtype)  # [K, 2]
     size = luminaire.opening.size
     N, L, K = points.shape[0], position.shape[0], nodes.shape[0]
@@ -112,14 +140,8 @@ def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: 
         weight = torch.where(near[..., None], torch.full((1, 1, K), 1.0 / K, dtype=dtype),
                              torch.cat([torch.ones(1, 1, 1, dtype=dtype), torch.zeros(1, 1, K - 1, dtype=dtype)], -1))
         here = torch.where(near[..., None, None], source[None], position[None, :, None])  # [n, L, K, 3]
-        d = p[:, None, None] - here  # luminaire -> receiver
-        dist = d.norm(dim=-1).clamp_min(1e-9)
-        unit = d / dist[..., None]
-        cos_gamma = (unit * axis[None, :, None]).sum(-1).clamp(-1.0, 1.0)
-        gamma = torch.rad2deg(torch.acos(cos_gamma))
-        c = torch.rad2deg(torch.atan2((unit * across[None, :, None]).sum(-1), (unit * aim[None, :, None]).sum(-1)))
-        cos_receiver = (-(unit * n[:, None, None]).sum(-1)).clamp_min(0.0)
-        e = luminaire.intensity(c, gamma) * cos_receiver / dist.pow(2) * weight
+        e = per_lumen(p[:, None, None] - here, n[:, None, None], axis[None, :, None], aim[None, :, None],
+                      across[None, :, None], luminaire) * weight
         if scene is not None:
             lit = (e > 0).reshape(-1)
             start = (here + SURFACE_OFFSET * axis[None, :, None]).reshape(-1, 3)

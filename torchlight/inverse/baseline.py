@@ -32,14 +32,14 @@ class Baseline:
     curve: list = field(default_factory=list)
 
 
-def grid_candidates(scene, mount, spacing: float = 0.4, size: float = 0.2):
-    """Standard lights (1 W, squares of ``size`` m) at the mount texels on a ``spacing``-metre grid of
+def grid_candidates(scene, mount, spacing: float = 0.4, size: float = 0.2, luminaire=None):
+    """Standard lights (1 lm, squares of ``size`` m or ``luminaire``s) at the mount texels on a ``spacing``-metre grid of
     every plane (its texels every spacing/texel rows and columns, from half a step in)."""
     atlas = scene.atlas
     stride = max(1, round(spacing / atlas.texel))
     ij = atlas.texel_ij
     on = mount.texels & (ij[..., 0] % stride == stride // 2) & (ij[..., 1] % stride == stride // 2)
-    return standard_lights(scene, atlas.centre[on], atlas.texel_plane[on], 1.0, size)
+    return standard_lights(scene, atlas.centre[on], atlas.texel_plane[on], 1.0, size, luminaire=luminaire)
 
 
 def candidate_columns(scene, fit, candidates, samples_per_side: int = 3, chunk: int = 64) -> torch.Tensor:

@@ -202,7 +202,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     # Decisions are taken on a share of the fit texels (a quadrature of them all, cheaper: decision_points);
     # the votes on the shortfall need the lights' light at the vote points too.
     decide = decision_points(scene, fit, DECISION_POINTS)
-    grid = grid_candidates(scene, mount, GRID, params.light_size)
+    grid = grid_candidates(scene, mount, GRID, params.light_size, luminaire=params.luminaire)
     grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
     grid_columns64 = grid_columns.double()  # every proposal ranks them in float64: converted once
 
@@ -316,15 +316,17 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
     shortfall = votes.intent.residual(vote_model).clamp_min(0)
     active = shortfall > 0.02 * float(votes.irradiance.max())
     if not bool(active.any()):
-        return standard_lights(scene, votes.position[:0], votes.plane[:0], 1.0, params.light_size)
+        return standard_lights(scene, votes.position[:0], votes.plane[:0], 1.0, params.light_size,
+                               luminaire=params.luminaire)
     cast, s = cast_votes(scene, votes.position[active], votes.normal[active], votes.plane[active], shortfall[active],
                          power=params.power, contour=params.contour, allowed_planes=mount.planes, texel_mask=texel_mask,
-                         progress=progress)
+                         progress=progress, luminaire=params.luminaire)
     stats.add(s)
     peaks = merge_peaks(find_peaks(scene, smooth_votes(cast, texel_mask), threshold=1e-6), params.merge_radius)
     peaks = peaks.subset(_far_from(peaks.position, lights, params.merge_radius))
     take = torch.arange(min(VOTED_PROPOSALS, len(peaks)))
-    return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take])
+    return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take],
+                           luminaire=params.luminaire)
 
 
 def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns,
@@ -371,5 +373,9 @@ def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_colu
 
 
 def _cat(a: Lights, b: Lights) -> Lights:
-    return Lights(*(torch.cat([getattr(a, f), getattr(b, f)]) for f in ("position", "normal", "power", "size", "votes",
-                                                                          "plane", "midair")))
+    """Both sets as one (of one kind: ``a``'s luminaire, aims where the sets have them)."""
+    joined = {f: torch.cat([getattr(a, f), getattr(b, f)]) for f in ("position", "normal", "power", "size", "votes",
+                                                                     "plane", "midair")}
+    if a.luminaire is not None:
+        joined["aim"] = torch.cat([a.aims(), b.aims()])
+    return Lights(**joined, luminaire=a.luminaire)

@@ -25,7 +25,7 @@ under ``LARGE_FACTOR``, ``unclear`` when the pass found no cluster at all, else 
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import torch
 
@@ -161,7 +161,7 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
     clusters, factor = [], float("nan")
     lights = result.lights
     if len(lights):
-        standard = Lights(lights.position, lights.normal, torch.full_like(lights.power, power), lights.size)
+        standard = replace(lights, power=torch.full_like(lights.power, power))
         each = irradiance(pts.position, pts.normal, standard, scene=scene, per_light=True, samples_per_side=1,
                           penumbra_samples_per_side=0)                                        # [S, L]
         scale = nonnegative_least_squares(each.double(), pts.irradiance.double()).float()

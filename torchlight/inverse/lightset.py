@@ -2,6 +2,7 @@
 it is judged on."""
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import torch
@@ -58,18 +59,28 @@ class LightSet:
         """``[S]`` all lights together."""
         return self.contribution @ self.scale
 
-    def lights(self, scene, power: float, size: float) -> Lights:
-        """The set as :class:`Lights` of ``scale · power`` W, squares of edge ``size`` m."""
-        return standard_lights(scene, self.position, self.plane, power * self.scale, size, votes=self.strength)
+    def lights(self, scene, power: float, size: float, luminaire=None) -> Lights:
+        """The set as :class:`Lights` of ``scale · power`` lm, squares of edge ``size`` m (or ``luminaire``s)."""
+        return standard_lights(scene, self.position, self.plane, power * self.scale, size, votes=self.strength,
+                               luminaire=luminaire)
 
 
 def standard_lights(scene, position: torch.Tensor, plane: torch.Tensor, power, size: float,
-                    votes: torch.Tensor | None = None) -> Lights:
-    """Standard lights at ``position [L, 3]`` on ``plane [L]``, facing the planes' normals: ``power`` W
-    (a number or ``[L]``), squares of edge ``size`` m, ``votes [L]`` (default 0)."""
+                    votes: torch.Tensor | None = None, luminaire=None) -> Lights:
+    """Standard lights at ``position [L, 3]`` on ``plane [L]``, facing the planes' normals: ``power`` lm
+    (a number or ``[L]``), squares of edge ``size`` m, ``votes [L]`` (default 0). With a ``luminaire``
+    (:class:`torchlight.forward.luminaire.Luminaire`) they are that luminaire, aimed as the vote op
+    draws it: its axis the plane's normal, C = 0 along the plane's ``u``."""
     count = position.shape[0]
     power = torch.as_tensor(power, dtype=position.dtype, device=position.device).expand(count).clone()
     votes = torch.zeros(count, device=position.device) if votes is None else votes
+    aim = None if luminaire is None else scene.planes.u[plane].to(position)
     return Lights(position=position, normal=scene.planes.normal[plane], power=power,
                   size=torch.full((count,), float(size), device=position.device), votes=votes, plane=plane,
-                  midair=scene.planes.midair[plane])
+                  midair=scene.planes.midair[plane], aim=aim, luminaire=luminaire)
+
+
+def peak_intensity(luminaire=None) -> float:
+    """The standard light's largest intensity per lumen, cd/lm: ``luminaire``'s, else a Lambertian
+    square's 1/π."""
+    return 1.0 / math.pi if luminaire is None else luminaire.peak

@@ -102,6 +102,10 @@ class LocateParams:
             error go by (a power sweep's runs refine on the vote points, the chosen one again on the fit
             texels).
         finish: run :func:`finish` (completion, snap, the error at the fit texels); a sweep's runs do not.
+        luminaire: the standard light is this manufacturer's luminaire
+            (:class:`torchlight.forward.luminaire.Luminaire`, ``power`` its flux), aimed along the normal of
+            the plane it is on with its C = 0 along the plane's ``u``; None: a Lambertian square of
+            ``light_size``. Exact contours only.
     """
 
     power: float
@@ -136,6 +140,7 @@ class LocateParams:
     power_cost: float = 0.03
     refine_on: str = "fit"
     finish: bool = True
+    luminaire: object | None = None
 
     def validate(self) -> None:
         if not (isinstance(self.power, (int, float)) and math.isfinite(self.power) and self.power > 0):
@@ -156,6 +161,9 @@ class LocateParams:
             raise TorchlightError(f"min_gain must be in [0, 1) (relative RMSE), got {self.min_gain!r}")
         if self.refine_on not in ("fit", "votes"):
             raise TorchlightError(f"refine_on must be 'fit' or 'votes', got {self.refine_on!r}")
+        if self.luminaire is not None and self.contour != "exact":
+            raise TorchlightError(f"contour {self.contour!r} is the Lambertian light's ellipse; a luminaire votes with "
+                                  "exact contours (contour='exact')")
         if self.snap is not None and not (math.isfinite(self.snap) and self.snap > 0):
             raise TorchlightError(f"snap must be a positive module size in metres, got {self.snap!r}")
 
@@ -319,7 +327,7 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
         timings["residual passes"] = time.perf_counter() - t - (voting_after - voting_before)
     timings["extraction"] = run.timings["extraction"]
 
-    lights = run.set.lights(scene, params.power, params.light_size)
+    lights = run.set.lights(scene, params.power, params.light_size, params.luminaire)
     t = time.perf_counter()
     if params.refine and len(lights):
         lights = _refine_and_drop_noise(scene, problem.on(params.refine_on), lights, params, problem.mount,

@@ -22,7 +22,7 @@ import torch
 
 from torchlight.forward.direct import irradiance
 from torchlight.inverse.extract import Peaks, find_peaks, merge_peaks, smooth_votes
-from torchlight.inverse.lightset import LightSet, standard_lights
+from torchlight.inverse.lightset import LightSet, peak_intensity, standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.voting import VoteStats, cast_votes
 from torchlight.progress import checkpoint
@@ -53,14 +53,16 @@ class ResidualVoting:
         self.stats = VoteStats()
         self.timings = {"residual passes": 0.0, "extraction": 0.0}
         # A candidate light is judged on the vote points it could give over 5 % of the brightest target
-        # even unshadowed and face on: power / (π r²) >= 0.05 · max E, i.e. within this radius.
-        self.reach = math.sqrt(params.power / (math.pi * 0.05 * max(float(self.target.max()), 1e-30)))
+        # even unshadowed and face on: power · I₁max / r² >= 0.05 · max E (I₁max = 1/π for a Lambertian
+        # square), i.e. within this radius.
+        self.reach = math.sqrt(params.power * peak_intensity(params.luminaire)
+                               / (0.05 * max(float(self.target.max()), 1e-30)))
         self.texel_mask = scene.atlas.mask & mount.texels
 
     # -- the forward model at the vote points ---------------------------------------------------------------
     def light(self, position, plane):
         """Standard lights at ``position [N, 3]`` on ``plane [N]``."""
-        return standard_lights(self.scene, position, plane, self.p.power, self.p.light_size)
+        return standard_lights(self.scene, position, plane, self.p.power, self.p.light_size, luminaire=self.p.luminaire)
 
     def simulate(self, position, plane) -> torch.Tensor:
         """``[S]`` irradiance of one standard light at the vote points (area form, shadows)."""
@@ -123,7 +125,7 @@ class ResidualVoting:
         allowed = self.mount.planes if allowed_planes is None else allowed_planes & self.mount.planes
         votes, stats = cast_votes(self.scene, pts.position[active], pts.normal[active], pts.plane[active], values[active],
                                   power=scale * self.p.power, contour=self.p.contour, allowed_planes=allowed,
-                                  texel_mask=self.texel_mask, progress=self.progress)
+                                  texel_mask=self.texel_mask, progress=self.progress, luminaire=self.p.luminaire)
         self.stats.add(stats)
         return votes
 

@@ -105,7 +105,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     # must be within reach (a painted level can ask one light for more than the painted area receives in
     # all, most of its flux landing elsewhere), and a power far above that only over-explains them.
     lit = points.irradiance > 0
-    reach = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount), REACH_QUANTILE))
+    reach = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount, luminaire=defaults.luminaire),
+                                 REACH_QUANTILE))
     # A target made by known lights in a closed room received their total power, a painted intent's flux
     # says little: only there is the start capped by the reach.
     start = max(received, reach) if problem.exact else min(max(received, reach), REACH_MARGIN * reach)
@@ -188,17 +189,26 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     return choice
 
 
-def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk: int = 256) -> torch.Tensor:
-    """``[S]`` W: the power a standard light needs to give each point its vote level from the best place
-    on the mount (visibility ignored; the mount's texel centres, every k-th where there are more than
-    ``max_texels``)."""
+def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk: int = 256,
+                 luminaire=None) -> torch.Tensor:
+    """``[S]`` lm: the power a standard light (a Lambertian square, or ``luminaire`` aimed as
+    :func:`torchlight.inverse.lightset.standard_lights` aims it) needs to give each point its vote level
+    from the best place on the mount (visibility ignored; the mount's texel centres, every k-th where
+    there are more than ``max_texels``)."""
     centres, normals = scene.atlas.centre[mount.texels], scene.atlas.normal[mount.texels]
     step = max(1, math.ceil(len(centres) / max_texels))
     centres, normals = centres[::step], normals[::step]
+    if luminaire is not None:
+        from torchlight.forward.luminaire import per_lumen, photometric_frame
+
+        frame = photometric_frame(normals, scene.planes.u[scene.atlas.texel_plane[mount.texels][::step]].to(normals))
     best = []
     for a in range(0, len(points), chunk):
         d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
-        best.append(transfer(d, points.normal[a:a + chunk, None], normals[None]).amax(1))
+        if luminaire is None:
+            best.append(transfer(d, points.normal[a:a + chunk, None], normals[None]).amax(1))
+        else:
+            best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
     return points.irradiance / torch.cat(best).clamp_min(1e-30) if best else points.irradiance
 
 

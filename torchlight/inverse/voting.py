@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import torch
 from tqdm.auto import tqdm
 
-from torchlight.ops import contour_candidates
+from torchlight.ops import contour_candidates, luminaire_contour_candidates
 from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
 from torchlight.progress import checkpoint
 
@@ -49,7 +49,7 @@ def plane_tables(scene) -> tuple[torch.Tensor, torch.Tensor]:
 
 def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, contour: str = "exact",
                allowed_planes: torch.Tensor | None = None, texel_mask: torch.Tensor | None = None,
-               progress: bool | None = None) -> tuple[torch.Tensor, VoteStats]:
+               progress: bool | None = None, luminaire=None) -> tuple[torch.Tensor, VoteStats]:
     """Accumulates the votes of ``S`` vote points into a vote atlas.
 
     Args:
@@ -61,6 +61,8 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
             (the paper's deformed ellipse from the vote table, or fitted per vote).
         allowed_planes: ``[P]`` bool, vote only for these planes (default all).
         texel_mask: ``[H, W]`` bool, vote only for these texels (default the covered ones; a mount).
+        luminaire: the standard light is this :class:`torchlight.forward.luminaire.Luminaire` (aimed along
+            each plane's normal, C = 0 along its u; exact contours only), not a Lambertian square.
 
     Returns:
         votes ``[H, W]`` float32 (visible contour texels per vote, summed) and the stage statistics.
@@ -81,10 +83,15 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
         b = min(count, a + CHUNK_VOTES)
         checkpoint()
         t = time.perf_counter()
-        vote, texel, pairs = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b], frame, grid,
-                                                atlas.mask if texel_mask is None else texel_mask,
-                                                texel=atlas.texel, power=power,
-                                                plane_allowed=allowed_planes, contour=contour)
+        mask = atlas.mask if texel_mask is None else texel_mask
+        if luminaire is not None:
+            vote, texel, pairs = luminaire_contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b],
+                                                              frame, grid, mask, luminaire, texel=atlas.texel, power=power,
+                                                              plane_allowed=allowed_planes)
+        else:
+            vote, texel, pairs = contour_candidates(position[a:b], normal[a:b], irradiance[a:b], own_plane[a:b], frame,
+                                                    grid, mask, texel=atlas.texel, power=power,
+                                                    plane_allowed=allowed_planes, contour=contour)
         vote = vote + a
         stats.pairs += pairs
         stats.candidates += int(vote.shape[0])

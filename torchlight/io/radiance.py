@@ -3,10 +3,19 @@
 Radiance is the reference simulator of architectural lighting; torchlight's tests check its own forward
 model against it. A standard light becomes a ``light`` polygon of radiance L = Φ / (π·size²), the same
 square torchlight integrates (edges along :func:`torchlight.scene.planes.tangent_frame` with world z),
-lifted 1 mm off its surface so the two polygons are not coplanar.
+lifted 1 mm off its surface so the two polygons are not coplanar. A manufacturer's luminaire becomes what
+Radiance's ies2rad makes of its file: a ``brightdata`` distribution (``source.cal``'s ``src_phi``,
+``src_theta``) on a ``light`` of its opening's shape (a tiny sphere for a point, a polygon for a
+rectangle, a ring for a circle or, of the same area, an ellipse), turned and placed per light, its
+intensity table in a data file.
+
+Values are in Radiance's photometric convention (ies2rad's): light in lumens is written divided by
+``WHITE_EFFICACY``, so ``179 × rtrace -I`` is illuminance in lx. ``efficacy=1`` writes the values
+as they are (W in, W/m² out: the forward checks).
 """
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import tempfile
@@ -24,26 +33,115 @@ WHITE_EFFICACY = 179.0
 
 
 def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo: float = 0.5,
-                 light_lift: float = 1e-3) -> str:
+                 light_lift: float = 1e-3, efficacy: float = WHITE_EFFICACY, data_file: str | None = None) -> str:
     """Radiance scene text: every face a grey ``plastic`` polygon of reflectance ``albedo``, every light
-    a one-sided ``light`` square (counter-clockwise seen from its front)."""
-    lines = [f"void plastic surface 0 0 5 {albedo:g} {albedo:g} {albedo:g} 0 0"]
+    a one-sided ``light`` square (counter-clockwise seen from its front), or, for luminaires, their
+    ``brightdata`` on the opening (:func:`luminaire_to_rad`; ``data_file`` the path the scene names for
+    :func:`luminaire_data`'s text). Light in lm is written divided by ``efficacy``."""
+    lines = [f"# torchlight scene: {len(faces)} faces, {len(lights)} lights; light values are lm / {efficacy:g}"
+             + (" (Radiance's white efficacy: illuminance in lx = 179 x rtrace -I irradiance)"
+                if efficacy == WHITE_EFFICACY else ""),
+             f"void plastic surface 0 0 5 {albedo:g} {albedo:g} {albedo:g} 0 0"]
     for k, face in enumerate(faces):
         coords = " ".join(f"{x:.9g}" for x in vertices[face].reshape(-1))
         lines.append(f"surface polygon face{k} 0 0 9 {coords}")
+    if lights.luminaire is not None:
+        if data_file is None:
+            raise TorchlightError("Radiance export: luminaires need a data file for their distribution (data_file)")
+        lines += luminaire_to_rad(lights, data_file, efficacy=efficacy, light_lift=light_lift)
+        return "\n".join(lines) + "\n"
     normal = lights.normal.detach().double().cpu()
     u, v = tangent_frame(normal, torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))
     for k in range(len(lights)):
         size = float(lights.size[k])
         if size <= 0:
             raise TorchlightError(f"Radiance export: light {k} has size 0; Radiance needs an area light")
-        radiance = float(lights.power[k]) / (np.pi * size * size)
+        radiance = float(lights.power[k]) / (efficacy * np.pi * size * size)
         c = lights.position[k].detach().double().cpu() + light_lift * normal[k]
         h = 0.5 * size
         corners = [c + h * (su * u[k] + sv * v[k]) for su, sv in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         lines.append(f"void light lamp{k} 0 0 3 {radiance:.9g} {radiance:.9g} {radiance:.9g}")
         lines.append(f"lamp{k} polygon light{k} 0 0 12 " + " ".join(f"{float(x):.9g}" for p in corners for x in p))
     return "\n".join(lines) + "\n"
+
+
+POINT_RADIUS = 5e-4  # m: the sphere ies2rad gives a point source
+
+
+def luminaire_data(luminaire) -> str:
+    """A :class:`torchlight.forward.luminaire.Luminaire`'s intensity per lumen (cd/lm) as a Radiance data
+    file: two dimensions, C (``src_phi``) then γ (``src_theta``), at the table's own angles."""
+    lines = ["2"]
+    for axis in (luminaire.c, luminaire.gamma):
+        # Radiance reads the angles in single precision and wants them strictly increasing: a step a hair
+        # wide (the edge at the horizon of a downlight's table) is widened to 0.01°.
+        angles = axis.double().cpu().numpy().copy()
+        for j in range(1, len(angles)):
+            angles[j] = max(angles[j], angles[j - 1] + 0.01)
+        lines.append(f"0 0 {len(angles)} " + " ".join(f"{x:.9g}" for x in angles))
+    table = luminaire.table.double().cpu().numpy()
+    lines += [" ".join(f"{x:.9g}" for x in row) for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def luminaire_to_rad(lights: Lights, data_file: str, *, efficacy: float = WHITE_EFFICACY,
+                     light_lift: float = 1e-3) -> list[str]:
+    """Radiance lines for luminaires (``lights.luminaire``), one ``brightdata`` each (its flux over the
+    opening's area and ``efficacy`` the multiplier of ``data_file``'s cd/lm), the distribution turned
+    into place: Radiance's source frame (light along -z, C = 0 along +x, C = 90 along +y) onto the
+    light's axis, aim and ``aim x axis``. The opening sits ``light_lift`` m (plus a sphere's radius)
+    along the axis from the light's position."""
+    from torchlight.forward.luminaire import photometric_frame
+
+    opening = lights.luminaire.opening
+    axis, aim, across = (t.detach().double().cpu() for t in photometric_frame(lights.normal.double(),
+                                                                               lights.aims().double()))
+    flat = opening.shape != "point" and opening.size > 0
+    round_ = flat and "rectangle" not in opening.shape
+    if not flat:
+        area = math.pi * POINT_RADIUS ** 2  # corr: the sphere's projected area
+    elif round_:
+        area = math.pi * opening.length * opening.width / 4  # flatcorr: the footprint's
+    else:
+        area = opening.length * opening.width
+    lines = []
+    for k in range(len(lights)):
+        rotation = torch.stack([aim[k], across[k], -axis[k]], 1).numpy()  # columns: the source frame's axes
+        rx, ry, rz = _euler_xyz(rotation)
+        lift = light_lift + (0.0 if flat else POINT_RADIUS)
+        centre = lights.position[k].detach().double().cpu().numpy() + lift * axis[k].numpy()
+        transform = f"-rx {rx:.9g} -ry {ry:.9g} -rz {rz:.9g} -t " + " ".join(f"{x:.9g}" for x in centre)
+        multiplier = float(lights.power[k]) / (efficacy * area)
+        correction = "flatcorr" if flat else "corr"
+        lines.append(f"void brightdata lum{k}_dist {5 + len(transform.split())} {correction} {data_file} source.cal "
+                     f"src_phi src_theta {transform} 0 1 {multiplier:.9g}")
+        lines.append(f"lum{k}_dist light lum{k}_light 0 0 3 1 1 1")
+        if not flat:
+            lines.append(f"lum{k}_light sphere lum{k} 0 0 4 " + " ".join(f"{x:.9g}" for x in centre) + f" {POINT_RADIUS:g}")
+        elif round_:  # a circle; an ellipse as the circle of its area (Radiance samples many-sided polygons poorly)
+            lines.append(f"lum{k}_light ring lum{k} 0 0 8 " + " ".join(f"{x:.9g}" for x in centre) + " "
+                         + " ".join(f"{x:.9g}" for x in axis[k].numpy())
+                         + f" 0 {0.5 * math.sqrt(opening.length * opening.width):.9g}")
+        else:  # a rectangle, counter-clockwise seen from the front (the axis side)
+            a = 0.5 * opening.length * np.array([-1, 1, 1, -1])
+            b = 0.5 * opening.width * np.array([1, 1, -1, -1])
+            corners = centre[None] + a[:, None] * aim[k].numpy() + b[:, None] * across[k].numpy()
+            lines.append(f"lum{k}_light polygon lum{k} 0 0 {corners.size} " + " ".join(f"{x:.9g}" for x in corners.reshape(-1)))
+    return lines
+
+
+def _euler_xyz(rotation: np.ndarray) -> tuple[float, float, float]:
+    """Degrees (rx, ry, rz) with ``rotation = Rz · Ry · Rx``, the matrix ``xform -rx rx -ry ry -rz rz``
+    applies (each about a world axis, in that order)."""
+    sy = -rotation[2, 0]
+    ry = math.asin(max(-1.0, min(1.0, sy)))
+    if abs(sy) < 1 - 1e-9:
+        rx = math.atan2(rotation[2, 1], rotation[2, 2])
+        rz = math.atan2(rotation[1, 0], rotation[0, 0])
+    else:  # gimbal lock: the x and z turns act alike; all of it in x
+        rz = 0.0
+        rx = math.atan2(-rotation[1, 2], rotation[1, 1])
+    return math.degrees(rx), math.degrees(ry), math.degrees(rz)
 
 
 def _radiance_env():
@@ -87,7 +185,7 @@ def compare_irradiance(scene, lights: Lights, ours, points: np.ndarray, normals:
         difference, and ``table``: per plane (index, normal, points, mean |difference|, mean E of both)
         over the bright points.
     """
-    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=albedo, light_lift=0.0)
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=albedo, light_lift=0.0, efficacy=1.0)
     points, normals = np.asarray(points, dtype=np.float64), np.asarray(normals, dtype=np.float64)
     theirs = rtrace_irradiance(rad, points + 1e-3 * normals, normals, params=params)
     ours = np.asarray(ours, dtype=np.float64)
