@@ -299,3 +299,60 @@ def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
         assert len(found) == 2 and torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15
     with pytest.raises(SystemExit):
         main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--contour", "spline"])
+
+
+def test_rough_edges_end_in_one_line_before_any_work(room_files, tmp_path):
+    # --out naming a file, or a folder under a file: refused before the work, one line, exit 2.
+    (tmp_path / "taken").write_text("a file")
+    for out in (tmp_path / "taken", tmp_path / "taken" / "inside"):
+        result = run("simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--out", out)
+        assert result.returncode == 2 and "Traceback" not in result.stderr and "--out" in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1
+    assert (tmp_path / "taken").read_text() == "a file"
+    # A texel that would not fit in memory: refused with the size that would, nothing allocated or written.
+    result = run("simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--texel", "1e-4",
+                 "--out", tmp_path / "tiny")
+    assert result.returncode == 2 and "a texel of at least" in result.stderr and "Traceback" not in result.stderr
+    assert not (tmp_path / "tiny").exists()
+
+
+def test_lights_outside_the_scene_are_warned_about(room_files, tmp_path):
+    lights = json.loads((room_files / "lights.json").read_text())
+    lights["lights"][0]["position"] = [600.0, 200.0, 300.0]  # centimetres given as metres
+    (tmp_path / "far.json").write_text(json.dumps(lights))
+    result = run("simulate", room_files / "room.ply", "--lights", tmp_path / "far.json", "--out", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    warnings = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "lights[0]" in warnings[0] and "outside the scene's bounds" in warnings[0]
+
+
+def test_no_progress_bars_into_a_log(tmp_path):
+    # Not a terminal (a pipe, as in a log): no bar at all, not even without --quiet.
+    result = run("locate", "builtin:office", "--target", "builtin:office", "--out", tmp_path / "out")
+    assert result.returncode == 0, result.stderr
+    assert "%|" not in result.stderr and "chunk" not in result.stderr and "voting" not in result.stderr, result.stderr
+
+
+def test_one_progress_bar_on_a_terminal(tmp_path):
+    # On a terminal (a pseudo-terminal here): one bar for the whole locate, not one per inner loop.
+    import pty
+
+    command = [sys.executable, "-m", "torchlight.cli", "locate", "builtin:office", "--target", "builtin:office",
+               "--out", str(tmp_path / "out")]
+    pid, fd = pty.fork()
+    if pid == 0:  # the child: its stdout and stderr are the terminal
+        os.execv(sys.executable, command)
+    output = b""
+    while True:
+        try:
+            chunk = os.read(fd, 65536)
+        except OSError:
+            break
+        if not chunk:
+            break
+        output += chunk
+    _, status = os.waitpid(pid, 0)
+    text = output.decode(errors="replace")
+    assert os.waitstatus_to_exitcode(status) == 0, text
+    bars = {line.split(":")[0].split("(")[0].strip() for line in text.replace("\r", "\n").splitlines() if "%|" in line}
+    assert bars == {"locate"}, bars  # only the run's bar: no voting, shadow-ray or gather bars

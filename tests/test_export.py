@@ -176,3 +176,21 @@ def test_radiance_export_of_an_opening_renders_as_torchlight_simulates(tmp_path,
     text = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=0.5, data_file=str(data), light_lift=0.0)
     relative = against_rtrace(scene, lights, text, 3, 0.02, shape)
     assert len(relative) > 300 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
+
+
+def test_gltf_of_luminaires_states_their_peak_candela(located_luminaires, tmp_path):
+    # Each spot's intensity is its luminaire's peak in candela at its own flux: the file's largest
+    # candela value (the analytic shape it was written from, at the stored angles) per lumen of the file.
+    from tests.photometry_files import STORED_C, shape
+
+    glb = tmp_path / "office.glb"
+    assert main(["export", str(located_luminaires), "--gltf", str(glb), "--quiet"]) == 0
+    document, _ = read_glb(str(glb))
+    lights = Lights.from_json(str(located_luminaires / "lights.json"))
+    peak_cd = shape(STORED_C["none"][:, None], np.arange(0, 90.01, 1.0)[None], "none", 2.0, 2000.0 * 3 / (2 * math.pi)).max()
+    spots = document["extensions"]["KHR_lights_punctual"]["lights"]
+    assert len(spots) == len(lights) == 4
+    for k, spot in enumerate(spots):
+        expected = float(lights.power[k]) * peak_cd / lights.luminaire.photometry.flux
+        assert spot["intensity"] == pytest.approx(expected, rel=1e-4)
+    assert len(trimesh.load(str(glb), force="mesh").faces) == len(scenes.get("office").mesh.faces)

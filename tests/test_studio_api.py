@@ -277,3 +277,38 @@ def test_midair_planes_and_the_radiance_export():
     assert glb.status_code == 200 and glb.content[:4] == b"glTF"
     loaded = trimesh.load(io.BytesIO(glb.content), file_type="glb", force="mesh")
     assert len(loaded.faces) == before["faces"]
+
+
+def test_a_studio_with_a_luminaire_locates_shows_and_exports_it(tmp_path):
+    # torchlight studio --luminaire FILE: the lights found, shown and exported are that luminaire, aimed
+    # as locate aims them; the page never names the file. Checked against the luminaire's forward model.
+    from dataclasses import replace
+
+    from tests.photometry_files import ies_text
+    from torchlight.forward.lights import Lights
+    from torchlight.forward.luminaire import Luminaire
+
+    path = tmp_path / "spot.ies"
+    path.write_text(ies_text(exponent=8.0, gamma=np.arange(0, 90.01, 1.0), lumens=1500.0, peak=1500.0 * 9 / (2 * np.pi)))
+    luminaire = Luminaire.from_file(str(path))
+    client = TestClient(create_app(scenes.get("room").mesh, "builtin:room", luminaire=luminaire))
+    scene = client.app.state.studio.workspace.scene
+    v = scene.mesh.vertices[scene.mesh.faces]
+    floor = np.cross(v[:, 1] - v[:, 0], v[:, 2] - v[:, 0])[:, 2] > 0
+    level = np.where(floor & (v[:, :, 2].max(1) < 1e-3), 300.0, np.nan)
+    answer = client.post("/api/locate", content=paint_message(level)).json()
+    assert answer["lights"] and all("aim" in light and "luminaire" not in light for light in answer["lights"])
+    lights = replace(Lights.from_dict({"lights": answer["lights"]}, "answer"), luminaire=luminaire)
+    fit = texel_points(scene, FaceTarget(scene, level), painted_only=True)
+    model = irradiance(fit.position, fit.normal, lights, scene=scene, progress=False)
+    assert fit.intent.relative_error(model, fit.area) == pytest.approx(answer["error"], rel=1e-3)
+    # An edit is seen as the luminaire lights it (not as a square of the same flux).
+    shown = client.post("/api/achieved", json={"lights": answer["lights"]}).json()
+    square = client.app.state.studio.workspace.per_face(
+        client.app.state.studio.workspace.model(replace(lights, luminaire=None, aim=None)))
+    assert not np.allclose(shown["achieved"], square.numpy(), rtol=0.05)
+    assert answer["report"]["error"] == pytest.approx(shown["report"]["error"], rel=1e-6)
+    glb = client.post("/api/export/gltf", json={"lights": answer["lights"]})
+    assert glb.status_code == 200 and glb.content[:4] == b"glTF"
+    refused = client.post("/api/export/radiance", json={"lights": answer["lights"]})
+    assert refused.status_code == 400 and "torchlight export" in refused.json()["detail"]

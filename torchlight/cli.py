@@ -37,6 +37,7 @@ import numpy as np
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS, unit_names
 
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
@@ -49,9 +50,13 @@ TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property
 def output_dir(path: str):
     """Yields a private folder whose files are moved into ``path`` only if the block succeeds, so a
     failed run never leaves files that look complete."""
+    check_out(path)
     created = not os.path.isdir(path)
-    os.makedirs(path, exist_ok=True)
-    staging = tempfile.mkdtemp(prefix=".partial-", dir=path)
+    try:
+        os.makedirs(path, exist_ok=True)
+        staging = tempfile.mkdtemp(prefix=".partial-", dir=path)
+    except OSError as error:
+        raise TorchlightError(f"--out {path}: the folder cannot be created or written ({error.strerror})") from None
     ok = False
     try:
         yield staging
@@ -62,6 +67,20 @@ def output_dir(path: str):
         shutil.rmtree(staging, ignore_errors=True)
         if created and not ok and not os.listdir(path):
             os.rmdir(path)
+
+
+def check_out(path: str) -> None:
+    """Refuses an output folder that cannot be one before any work: a file of that name, or a file (or
+    an unwritable folder) where one of its parents would go."""
+    if os.path.exists(path) and not os.path.isdir(path):
+        raise TorchlightError(f"--out {path}: a file of that name exists; give a folder")
+    parent = os.path.dirname(os.path.abspath(path))
+    while not os.path.exists(parent):
+        parent = os.path.dirname(parent)
+    if not os.path.isdir(parent):
+        raise TorchlightError(f"--out {path}: {parent} is a file, so the folder cannot be created there")
+    if not os.access(parent if not os.path.isdir(path) else path, os.W_OK | os.X_OK):
+        raise TorchlightError(f"--out {path}: {parent if not os.path.isdir(path) else path} is not writable")
 
 
 def _positive(kind):
@@ -115,7 +134,22 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
         from torchlight.forward.luminaire import Luminaire
 
         lights = dataclasses.replace(lights, luminaire=Luminaire.from_file(luminaire))
+    warn_outside(scene, lights, lights_arg or mesh_arg)
     return scene, lights
+
+
+def warn_outside(scene, lights, where: str, margin: float = 0.01) -> None:
+    """One warning line per light more than ``margin`` m outside the scene's bounding box (a light in the
+    wrong units or axes lights nothing there, silently)."""
+    low = torch.as_tensor(scene.mesh.vertices.min(0), dtype=torch.float64) - margin
+    high = torch.as_tensor(scene.mesh.vertices.max(0), dtype=torch.float64) + margin
+    position = lights.position.detach().double().cpu()
+    outside = ((position < low) | (position > high)).any(1)
+    for k in torch.nonzero(outside)[:, 0].tolist():
+        p = position[k].tolist()
+        print(f"torchlight: warning: {where}: lights[{k}] at ({p[0]:.3g}, {p[1]:.3g}, {p[2]:.3g}) m is outside the "
+              f"scene's bounds ({', '.join(f'{a:.3g}' for a in (low + margin).tolist())}) to "
+              f"({', '.join(f'{b:.3g}' for b in (high - margin).tolist())}) m", file=sys.stderr)
 
 
 def albedo_argument(text: str, scene):
@@ -170,7 +204,7 @@ def cmd_simulate(args) -> None:
 
     t = time.perf_counter()
     sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, patch_texels=args.patch_texels,
-                   rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=not args.quiet)
+                   rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=_bars(args))
     times["texels"] = time.perf_counter() - t
     t = time.perf_counter()
     E_vertex = sim.at_vertices().numpy()
@@ -308,6 +342,11 @@ def cmd_paint(args) -> None:
           "target_max, painted, weight), target.png")
 
 
+def _bars(args) -> bool:
+    """Progress bars: on a terminal unless --quiet; never into a log or a pipe."""
+    return not args.quiet and sys.stderr.isatty()
+
+
 def _luminaire(path: str | None):
     """The :class:`Luminaire` of a ``--luminaire`` file, or None (a Lambertian square)."""
     if path is None:
@@ -438,11 +477,13 @@ def cmd_locate(args) -> None:
     if args.bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
-        outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=args.bounces,
-                                      progress=not args.quiet, **_locate_options(args))
+        with one_bar(_bars(args)):
+            outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=args.bounces,
+                                          progress=False, **_locate_options(args))
         result, choice = outer.result, outer.power_choice
     else:
-        result = locate(scene, target, args.power, progress=not args.quiet, **_locate_options(args))
+        with one_bar(_bars(args)):
+            result = locate(scene, target, args.power, progress=False, **_locate_options(args))
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
     with output_dir(args.out) as tmp:
@@ -482,7 +523,7 @@ def cmd_diagnose(args) -> None:
     add_midair(scene, args.midair)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
     result = diagnose(scene, target, args.power, density=args.density, seed=args.seed, threshold=args.threshold,
-                      contour=args.contour, progress=not args.quiet)
+                      contour=args.contour, progress=_bars(args))
     with output_dir(args.out) as tmp:
         render_diagnosis(scene, result, os.path.join(tmp, "diagnosis.png"))
         with open(os.path.join(tmp, "diagnosis.json"), "w", encoding="utf-8") as f:
@@ -531,7 +572,8 @@ def cmd_demo(args) -> None:
         render_scene(scene, painted_atlas(scene, intent), os.path.join(painted_dir, "target.png"), label="E (lx)",
                      title=f"builtin:{spec_name}: the painted intent (grey: unpainted)")
         started = time.perf_counter()
-        result = locate(scene, spec, None, progress=not args.quiet, **options)
+        with one_bar(_bars(args)):
+            result = locate(scene, spec, None, progress=False, **options)
         seconds = time.perf_counter() - started
         report, painted, achieved = locate_report(scene, spec, result)
         _write_locate_outputs(painted_dir, scene, result, None, report, painted, achieved, mesh=f"builtin:{args.scene}")
@@ -548,7 +590,8 @@ def cmd_demo(args) -> None:
             truth = dataclasses.replace(truth, luminaire=options["luminaire"], aim=truth.aims())
         print(f"\ndemo 2, a round trip: {built.description}, its known lights simulated and located again")
         target = SimulatedTarget(scene, truth)
-        result = locate(scene, target, float(truth.power[0]), progress=not args.quiet, **options)
+        with one_bar(_bars(args)):
+            result = locate(scene, target, float(truth.power[0]), progress=False, **options)
         found = result.lights
         print(f"found {len(found)} of {len(truth)} lights ({float(truth.power[0]):g} lm each):")
         _print_lights(found, truth)
@@ -584,8 +627,10 @@ def cmd_studio(args) -> None:
     from torchlight.studio.server import create_app
 
     source, _ = mesh_source(args.mesh)
-    app = create_app(source, args.mesh, max_upload=int(args.max_upload * (1 << 20)))
-    print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}); open it in a browser, Ctrl+C stops it")
+    luminaire = _luminaire(args.luminaire)
+    app = create_app(source, args.mesh, max_upload=int(args.max_upload * (1 << 20)), luminaire=luminaire)
+    light = f", luminaire {args.luminaire}" if luminaire is not None else ""
+    print(f"torchlight studio on http://{args.host}:{args.port} ({args.mesh}{light}); open it in a browser, Ctrl+C stops it")
     uvicorn.run(app, host=args.host, port=args.port, log_level="warning")
 
 
@@ -613,7 +658,7 @@ def cmd_export(args) -> None:
     if args.gltf:
         from torchlight.io.gltf import glb_bytes
 
-        sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=not args.quiet)
+        sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=_bars(args))
         data = glb_bytes(mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights,
                          name=os.path.basename(mesh.source))
         _write_file(args.gltf, data)
@@ -795,6 +840,8 @@ def build_parser() -> argparse.ArgumentParser:
                                         "(a local web app; its API: torchlight.studio.server)")
     std.add_argument("mesh", nargs="?", default="builtin:office", help="mesh file or builtin:NAME (builtin:office)")
     std.add_argument("--host", default="127.0.0.1", help="address to serve on (127.0.0.1: this machine only)")
+    std.add_argument("--luminaire", metavar="FILE", default=None,
+                     help="locate, show and export this luminaire (.ies or .ldt) instead of the Lambertian square")
     std.add_argument("--port", type=_port, default=8000, help="port (8000)")
     std.add_argument("--max-upload", type=_positive(float), default=64.0, metavar="MB",
                      help="largest mesh the page may drop, MB (64)")
@@ -821,6 +868,8 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
+        if getattr(args, "out", None):  # before any work: minutes of it must not end at a folder
+            check_out(args.out)
         args.func(args)
     except TorchlightError as error:
         print(f"torchlight: error: {error}", file=sys.stderr)

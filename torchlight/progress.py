@@ -65,6 +65,45 @@ class Job:
             _current.reset(token)
 
 
+@contextmanager
+def one_bar(enabled: bool, desc: str = "locate"):
+    """One progress bar on stderr for the long work inside (a locate on the CLI), drawn from its
+    checkpoints by a watcher thread: its stage and fraction done, instead of a bar per inner loop.
+    Disabled (no bar, no thread): nothing but the work."""
+    if not enabled:
+        yield
+        return
+    import shutil
+
+    from tqdm.auto import tqdm
+
+    job, stop = Job(), threading.Event()
+    # A terminal that reports no size (a bare pseudo-terminal) would hide the bar: 100 x 24 then.
+    size = shutil.get_terminal_size((100, 24))
+    bar = tqdm(total=100, desc=desc, bar_format="{desc}: {percentage:3.0f}%|{bar}| {elapsed}", leave=False,
+               ncols=size.columns, nrows=size.lines)
+
+    def draw(fraction: float, stage: str) -> None:
+        bar.n = round(100 * fraction)
+        bar.set_description_str(f"{desc} ({stage})", refresh=True)
+
+    def watch():
+        while not stop.wait(0.25):
+            state = job.snapshot()
+            draw(state["fraction"], state["stage"])
+
+    watcher = threading.Thread(target=watch, daemon=True)
+    watcher.start()
+    try:
+        with job.running():
+            yield
+        draw(1.0, "done")
+    finally:
+        stop.set()
+        watcher.join()
+        bar.close()
+
+
 def checkpoint(stage: str | None = None, done: float | None = None) -> None:
     """Inside a job: raises :class:`Cancelled` if it was cancelled, else records ``stage`` (None: the
     same) and ``done`` (a count within it). Outside a job: nothing."""

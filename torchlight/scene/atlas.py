@@ -2,11 +2,13 @@
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
+from torchlight.errors import TorchlightError
 from torchlight.ops import texel_coverage
 from torchlight.scene.planes import Planes
 
@@ -57,6 +59,38 @@ class Atlas:
         return Atlas(**fields)
 
 
+# Bytes per atlas texel at the peak of building it (float64 frames and centres) and of the per-texel work
+# after (irradiance, its visibility); a refusal below this is certain to have run out.
+BYTES_PER_TEXEL = 256
+
+
+def check_fits(texels: float, texel: float) -> None:
+    """Refuses an atlas of ``texels`` texels of ``texel`` m that would not fit in half the memory this
+    machine has available, before anything is allocated, saying which texel size would."""
+    available = available_memory()
+    need = texels * BYTES_PER_TEXEL
+    if available is not None and need > 0.5 * available:
+        fits = texel * math.sqrt(need / (0.5 * available))
+        raise TorchlightError(f"texel {texel:g} m: the atlas would hold {texels:.3g} texels (about {need / 1e9:.3g} GB "
+                              f"to build and use) and {available / 1e9:.3g} GB are available; a texel of at least "
+                              f"{fits:.2g} m fits (is the mesh in other units than metres?)")
+
+
+def available_memory() -> float | None:
+    """Bytes of memory available to a new allocation (Linux's MemAvailable), or None where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
 def _shelf_pack(shape: np.ndarray, gutter: int) -> tuple[np.ndarray, int, int]:
     """Places ``[P, 2]`` (rows, cols) rectangles on shelves, tallest first; returns offsets and atlas size."""
     padded = shape + gutter
@@ -83,6 +117,7 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
     """
     extent = planes.extent.double().cpu().numpy()
     shape = np.maximum(np.ceil(extent / texel - 1e-6), 1).astype(np.int64)[:, ::-1].copy()  # (rows, cols)
+    check_fits(float(((shape + gutter).prod(1)).sum()), texel)
     offset, height, width = _shelf_pack(shape, gutter)
 
     texel_plane = torch.full((height, width), -1, dtype=torch.int64)

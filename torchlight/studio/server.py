@@ -34,6 +34,7 @@ reads no file but the package's own and the mesh it was started on.
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import json
 import os
 import tempfile
@@ -62,8 +63,9 @@ STATIC = resources.files("torchlight.studio") / "static"
 class Studio:
     """The server's state: the workspace (replaced whole on an upload), the current paint, the jobs."""
 
-    def __init__(self, workspace: Workspace, executor, jobs: Jobs | None = None):
+    def __init__(self, workspace: Workspace, executor, jobs: Jobs | None = None, luminaire=None):
         self.workspace = workspace
+        self.luminaire = luminaire  # the standard light (a Luminaire given at start), or None: Lambertian squares
         self.intent = None  # the per-face intent of the last paint the page sent
         self.executor = executor  # the one thread all torch work runs on (torchlight.studio.jobs)
         self.jobs = jobs or Jobs(executor)  # kept across scenes: one locate at a time, whichever scene
@@ -93,7 +95,7 @@ class Studio:
             options["max_lights"] = max_lights
         if mount is not None:
             options["mounts"] = tuple(f"plane:{p}" for p in mount)
-        result = locate(workspace.scene, target, power, progress=False, **options)
+        result = locate(workspace.scene, target, power, progress=False, luminaire=self.luminaire, **options)
         located = time.perf_counter() - t
         lights = result.lights
         completion = result.completion
@@ -107,20 +109,28 @@ class Studio:
 
 
 def lights_json(lights) -> list[dict]:
-    return [{"position": [float(x) for x in lights.position[k]], "normal": [float(x) for x in lights.normal[k]],
-             "power": float(lights.power[k]), "size": float(lights.size[k]),
-             "plane": int(lights.plane[k]) if lights.plane is not None else -1} for k in range(len(lights))]
+    """The page's lights (a luminaire's aim too; never its file, which only the server names)."""
+    entries = [{"position": [float(x) for x in lights.position[k]], "normal": [float(x) for x in lights.normal[k]],
+                "power": float(lights.power[k]), "size": float(lights.size[k]),
+                "plane": int(lights.plane[k]) if lights.plane is not None else -1} for k in range(len(lights))]
+    if lights.luminaire is not None:
+        for entry, aim in zip(entries, lights.aims().tolist()):
+            entry["aim"] = [float(x) for x in aim]
+    return entries
 
 
-def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UPLOAD) -> FastAPI:
-    """The studio app on ``source`` (a mesh path or ``trimesh.Trimesh``; default: the built-in office)."""
+def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UPLOAD, luminaire=None) -> FastAPI:
+    """The studio app on ``source`` (a mesh path or ``trimesh.Trimesh``; default: the built-in office).
+    ``luminaire`` (a :class:`torchlight.forward.luminaire.Luminaire`): every light located, shown and
+    exported is that luminaire, not a Lambertian square."""
     if source is None:
         from torchlight.scene import scenes
 
         source, name = scenes.get("office").mesh, "builtin:office"
     app = FastAPI(title="torchlight studio")
     executor = worker()
-    app.state.studio = Studio(executor.submit(Workspace, source, name or str(source)).result(), executor)
+    app.state.studio = Studio(executor.submit(Workspace, source, name or str(source)).result(), executor,
+                              luminaire=luminaire)
     # Imported now, not by the first request: a locate pays for no import.
     import torchlight.intent.paint  # noqa: F401
     import torchlight.inverse.locate  # noqa: F401
@@ -152,9 +162,14 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         from torchlight.forward.lights import Lights
 
         try:
-            return Lights.from_dict(data, where)
+            lights = Lights.from_dict(data, where)
         except TorchlightError as error:
             raise bad(error)
+        luminaire = app.state.studio.luminaire
+        if luminaire is None:
+            return lights
+        # The server's luminaire, aimed where the page says (a light it added: along its plane's first axis).
+        return dataclasses.replace(lights, luminaire=luminaire, aim=lights.aims())
 
     def mount_planes(mount: str | None) -> list[int] | None:
         if mount is None or mount == "":
@@ -356,6 +371,9 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         if not 0 <= albedo < 1:
             raise bad(f"albedo = {albedo}; expected 0 <= albedo < 1")
         mesh = app.state.studio.workspace.scene.mesh
+        if lights.luminaire is not None:
+            raise bad("the Radiance export of luminaires writes their distribution beside the scene: save lights.json "
+                      "and run torchlight export DIR --radiance FILE.rad")
         try:
             text = scene_to_rad(mesh.vertices, mesh.faces, lights, albedo=albedo)
         except TorchlightError as error:

@@ -108,14 +108,17 @@ class Workspace:
         from torchlight.forward.direct import irradiance
         from torchlight.forward.lights import Lights
 
-        keys = [tuple(round(float(x), 6) for x in (*lights.position[k], *lights.normal[k], lights.size[k]))
+        # A luminaire's light depends on its aim too (one luminaire per studio: the kind needs no key).
+        aims = lights.aims() if lights.luminaire is not None else torch.zeros_like(lights.position)
+        keys = [tuple(round(float(x), 6) for x in (*lights.position[k], *lights.normal[k], lights.size[k], *aims[k]))
                 for k in range(len(lights))]
         with self._lock:
             found = {key: self.columns[key] for key in keys if key in self.columns}
         missing = sorted({key for key in keys if key not in found})
         if missing:
             table = torch.tensor(missing, dtype=torch.float32)
-            unit = Lights.create(table[:, :3], table[:, 3:6], 1.0, table[:, 6])
+            unit = Lights.create(table[:, :3], table[:, 3:6], 1.0, table[:, 6], luminaire=lights.luminaire,
+                                 aim=table[:, 7:10] if lights.luminaire is not None else None)
             new = irradiance(self.points, self.normals, unit, scene=self.scene, per_light=True, progress=False)
             found.update({key: new[:, j].double().cpu() for j, key in enumerate(missing)})
         with self._lock:
