@@ -261,10 +261,14 @@ class Simulation(Target):
 
     def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light
-        plus the indirect light of the surface the point lies on."""
-        direct = irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
-                            samples_per_side=self.samples_per_side)
-        return direct + self.indirect_at_surface(points)
+        plus the indirect light of the surface the point lies on (told by its normal, on edges too)."""
+        from torchlight.forward.visibility import off_other_surfaces, surface_plane
+
+        # A point on an edge or in a corner is lit as the surface its normal says it is on: its shadow rays
+        # start clear of the adjacent surfaces, its indirect light is that surface's.
+        direct = irradiance(off_other_surfaces(self.scene, points, normals), normals, self.lights.to(points.device),
+                            scene=self.scene, samples_per_side=self.samples_per_side)
+        return direct + self.indirect_at(points, surface_plane(self.scene, points, normals))
 
 
 def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,

@@ -32,3 +32,49 @@ def segments_visible(raycaster: o3d.t.geometry.RaycastingScene, start: torch.Ten
         occluded = raycaster.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=1.0).numpy()
         out[a:b] = torch.from_numpy(~occluded)
     return out.to(start.device)
+
+
+def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance: float = 2e-3,
+                  chunk: int = 4096) -> torch.Tensor:
+    """``[N]`` int64 the plane each surface point (``[N, 3]``, unit ``normals [N, 3]``) lies on, told by
+    its normal: a plane facing the same way (within 8°) within ``tolerance`` m of it and whose bounding
+    rectangle holds it; where none does, the plane of the nearest face. A point on an edge (the floor at
+    the foot of a wall) belongs to the surface its normal says, not to whichever face is nearest."""
+    planes = scene.planes
+    solid = ~planes.midair.cpu()
+    origin, u, v, n = (t.cpu().double() for t in (planes.origin, planes.u, planes.v, planes.normal))
+    extent = planes.extent.cpu().double()
+    p, pn = points.detach().cpu().double(), normals.detach().cpu().double()
+    out = torch.full((len(p),), -1, dtype=torch.int64)
+    for a in range(0, len(p), chunk):
+        rel = p[a:a + chunk, None] - origin[None]  # [n, P, 3]
+        x, y, h = (rel * u).sum(-1), (rel * v).sum(-1), (rel * n).sum(-1)
+        fits = ((pn[a:a + chunk] @ n.T) > 0.99) & (h.abs() < tolerance) & solid[None] \
+            & (x > -tolerance) & (y > -tolerance) & (x < extent[:, 0] + tolerance) & (y < extent[:, 1] + tolerance)
+        score = torch.where(fits, h.abs(), torch.full_like(h, float("inf")))
+        best = score.min(1)
+        out[a:a + chunk] = torch.where(torch.isfinite(best.values), best.indices, torch.full_like(best.indices, -1))
+    missing = out < 0
+    if bool(missing.any()):
+        hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(p[missing].float().numpy()))
+        out[missing] = scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
+    return out.to(points.device)
+
+
+def off_other_surfaces(scene, points: torch.Tensor, normals: torch.Tensor, offset: float = SURFACE_OFFSET) -> torch.Tensor:
+    """``[N, 3]`` the points moved so that their shadow rays (which start ``offset`` along the normal)
+    start clear of every other surface too: a point on an edge or in a corner would start its rays on
+    the adjacent wall, and every ray would hit it at once (the point comes out dark). Where the lifted
+    start still touches a surface, it is pushed ``offset`` along that face's normal (twice: a corner
+    touches two)."""
+    start = (points.detach().cpu().double() + offset * normals.detach().cpu().double())
+    face_normal = scene.planes.normal.cpu().double()[scene.face_plane]  # [F, 3] as the faces are oriented
+    for _ in range(2):
+        hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(start.float().numpy()))
+        touching = torch.from_numpy((np.linalg.norm(hit["points"].numpy() - start.float().numpy(), axis=1)
+                                     < 0.5 * offset))
+        if not bool(touching.any()):
+            break
+        face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))[touching]
+        start[touching] += offset * face_normal[face]
+    return (start - offset * normals.detach().cpu().double()).to(points)
