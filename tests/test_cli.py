@@ -237,14 +237,30 @@ def test_simulate_bad_radiosity_input(tmp_path, capsys):
         assert not (tmp_path / "o").exists()
 
 
+def test_locate_reads_a_target_without_albedo_as_direct_light(room_files, tmp_path, capsys):
+    sim = tmp_path / "sim"
+    assert main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--quiet",
+                 "--out", str(sim)]) == 0
+    for extra, says in (([], "(no --albedo"), (["--albedo", "0.5", "--bounces", "0"], "(--bounces 0")):
+        capsys.readouterr()
+        assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
+                     "--out", str(tmp_path / "direct"), "--quiet", *extra]) == 0
+        out = capsys.readouterr().out
+        assert f"target read as direct light only {says}" in out and "outer pass" not in out
+        found = json.loads((tmp_path / "direct" / "lights.json").read_text())["lights"]
+        assert len(found) == 2
+
+
 def test_locate_with_bounces(room_files, tmp_path, capsys):
     sim = tmp_path / "sim"
     base = ["--lights", str(room_files / "lights.json"), "--quiet", "--albedo", "0.5"]
     assert main(["simulate", str(room_files / "room.ply"), *base, "--out", str(sim), "--bounces", "8"]) == 0
     capsys.readouterr()
+    # --albedo without --bounces: the target is total light, interreflections taken out (all bounces).
     assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
-                 "--out", str(tmp_path / "found"), "--bounces", "8", "--albedo", "0.5", "--quiet"]) == 0
+                 "--out", str(tmp_path / "found"), "--albedo", "0.5", "--quiet"]) == 0
     out = capsys.readouterr().out
+    assert "target read as total light: direct and 8 interreflected bounces at albedo 0.5" in out
     assert "outer pass 1:" in out and "forward error with interreflections" in out
     found = torch.tensor([d["position"] for d in json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]])
     assert len(found) == 2

@@ -40,6 +40,8 @@ from torchlight.errors import TorchlightError
 from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS, unit_names
 
+DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
+ALL_BOUNCES = 8  # "interreflections": simulate's default, converged to its tolerance well before
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
 TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property, NaN = unpainted), vertex:rgb "
@@ -468,17 +470,26 @@ def cmd_locate(args) -> None:
 
     device = _device(args.device)
     scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
-    if args.bounces < 0:
-        raise TorchlightError(f"--bounces must be >= 0, got {args.bounces}")
+    # A target given with an albedo is what one sees, total light: interreflections unless --bounces says.
+    bounces = args.bounces if args.bounces is not None else (ALL_BOUNCES if args.albedo is not None else 0)
+    if bounces < 0:
+        raise TorchlightError(f"--bounces must be >= 0, got {bounces}")
     add_midair(scene, args.midair)
-    albedo = albedo_argument(args.albedo, scene)
+    albedo = albedo_argument(args.albedo if args.albedo is not None else DEFAULT_ALBEDO, scene)
     target = load_target(args.target, scene, albedo=albedo)
+    if bounces == 0:
+        why = "--bounces 0" if args.bounces == 0 else "no --albedo"
+        print(f"target read as direct light only ({why}; give --albedo R for total light with interreflections)")
+    else:
+        why = f"--bounces {bounces}" if args.bounces is not None else "--albedo given; --bounces 0 reads it as direct light"
+        print(f"target read as total light: direct and {bounces} interreflected bounces at albedo {args.albedo or DEFAULT_ALBEDO} "
+              f"({why})")
     outer = None
-    if args.bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
+    if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
         with one_bar(_bars(args)):
-            outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=args.bounces,
+            outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=bounces,
                                           progress=False, **_locate_options(args))
         result, choice = outer.result, outer.power_choice
     else:
@@ -800,11 +811,13 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
                      help="add a non-occluding horizontal plane at height Z (lights face down), or a stack of them "
                           "from Z0 to Z1 every STEP m (a light's height is where it is in focus); repeatable")
-    loc.add_argument("--albedo", default="0.7",
-                     help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property: converts "
-                          "painted colours, and drives --bounces (0.7)")
-    loc.add_argument("--bounces", type=int, default=0,
-                     help="the target includes this many interreflected bounces: take them out in a loop (0 = direct only)")
+    loc.add_argument("--albedo", default=None,
+                     help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property: converts painted "
+                          "colours (0.7 when not given); given, the target is read as total light, interreflections "
+                          f"included ({ALL_BOUNCES} bounces unless --bounces says otherwise)")
+    loc.add_argument("--bounces", type=int, default=None,
+                     help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
+                          f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
     loc.add_argument("--up", choices=["x", "y", "z"], default="z")
     locate_arguments(loc)
     loc.set_defaults(func=cmd_locate)
