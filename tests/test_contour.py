@@ -142,11 +142,23 @@ def test_closed_form_maximum(alpha_deg):
         assert (len(flat) > 0) == expect_votes
 
 
-def test_cull_mode_counts_the_same_pairs():
-    args, kw = random_case(2)
-    _, _, pairs = ops.contour_candidates(*args, **kw)
-    vote, texel, culled = ops.contour_candidates(*args, **kw, contour="cull")
-    assert culled == pairs and len(vote) == 0 and len(texel) == 0
+@pytest.mark.parametrize("seed", range(3))
+def test_culling_keeps_every_pair_with_a_contour_and_drops_others(seed):
+    # Against the reference (no culling, every corner of every plane): the pairs left after culling hold
+    # every (vote, plane) pair the reference finds texels for, and are fewer than all lit pairs (random
+    # planes face every way: many are behind a vote or it behind them). "cull" mode counts the same.
+    args, kw = random_case(seed)
+    pos, nrm, irr, own, frame, grid, mask = args
+    vote, texel, pairs = ops.contour_candidates(*args, **kw)
+    ref_vote, ref_texel = contour_candidates_reference(*args, **kw)
+    plane_of_texel = torch.full(mask.shape, -1, dtype=torch.int64)
+    for p, (r, c, h, w) in enumerate(grid.tolist()):
+        plane_of_texel[r:r + h, c:c + w] = p
+    with_contour = {(int(v), int(plane_of_texel.reshape(-1)[t])) for v, t in zip(ref_vote, ref_texel)}
+    lit_pairs = int((irr > 0).sum()) * (len(frame) - 1)
+    assert len(with_contour) <= pairs < lit_pairs, (len(with_contour), pairs, lit_pairs)
+    culled_vote, culled_texel, culled = ops.contour_candidates(*args, **kw, contour="cull")
+    assert culled == pairs and len(culled_vote) == 0 and len(culled_texel) == 0
 
 
 def test_bad_contour_mode():

@@ -162,6 +162,23 @@ def test_texel_irradiance_is_zero_off_mask_and_positive_under_light():
     assert block.max().item() == pytest.approx(100 / (math.pi * 9), rel=0.01)
 
 
+def test_visibility_per_node_is_the_segments_geometry():
+    # A light square 2 m over a floor point, half hidden by a plate at 1 m covering x < 1: a node is
+    # hidden exactly when the segment from the point to it crosses z = 1 at x < 1, i.e. when the node's
+    # own x is below 1 (the crossing is halfway). Counted per node, from the nodes' own coordinates.
+    from torchlight.forward.direct import light_sample_points
+
+    floor = quad([-2, -2, 0], [6, 0, 0], [0, 6, 0])
+    plate = quad([-1, -1, 1.0], [0, 3, 0], [2, 0, 0])  # facing down; x from -1 to 1, y from -1 to 2
+    scene = Scene.from_mesh(trimesh.util.concatenate([floor, plate]))
+    lights = Lights.create([[1.0, 0.5, 2.0]], [0, 0, -1], 100.0, 0.4)
+    point = torch.tensor([[1.0, 0.5, 0.0]])
+    vis = visibility(scene, point, torch.tensor([[0.0, 0, 1]]), lights, samples_per_side=4)  # [1, 1, 16]
+    nodes, _ = light_sample_points(lights, 4)
+    crossing = 0.5 * (point[0, 0] + nodes[0, :, 0])  # x where each segment meets z = 1
+    assert torch.equal(vis[0, 0], crossing >= 1.0) and 0 < int(vis.sum()) < 16
+
+
 def test_visibility_mask_shape_and_open_sky():
     scene = Scene.from_mesh(quad([0, 0, 0], [2, 0, 0], [0, 2, 0]))
     lights = Lights.create([[1.0, 1.0, 2.0], [1.0, 1.0, -2.0]], [[0, 0, -1], [0, 0, 1]], 50.0, 0.1)

@@ -60,4 +60,5 @@ def test_direct_only_voting_fails_on_interreflected_target():
     target = simulate(scene, truth, bounces=8, albedo=0.5, seed=1, progress=False)
     naive = locate(scene, target, 100.0, progress=False)
     recall, precision, _ = match(truth, naive.lights)
-    assert recall < 1 or precision < 1
+    # The interreflected light is explained by extra dim lights (17 for 4 when measured), and still poorly.
+    assert len(naive.lights) >= 2 * len(truth) and precision < 0.5 and naive.forward_error > 0.05

@@ -93,7 +93,8 @@ def test_midair_pendants():
 @pytest.mark.parametrize("seed", [0, 2])  # at seed 2 six refinement rounds once stopped 3 cm off
 def test_midair_stack_finds_pendants_and_their_heights(seed):
     # Three pendants 0.7 m below a 3.2 m ceiling over a table, 1.2 m apart; a stack 2.0:3.0:0.1 finds
-    # their height (paper Fig. 5): all within 15 cm in 3D, nothing else, the median within 2 cm.
+    # their height (paper Fig. 5): every one found, nothing else, each within 1 cm in 3D (the README's
+    # figure is the largest error this prints).
     built = scenes.dining()
     scene = Scene.from_mesh(built.mesh)
     stack = scene.add_midair_stack(2.0, 3.0, 0.1)
@@ -102,7 +103,7 @@ def test_midair_stack_finds_pendants_and_their_heights(seed):
     recall, precision, errors = match(built.lights, result.lights)  # 3D distances: heights included
     print(f"\nstack 2.0:3.0:0.1: recall {recall:.0%}, precision {precision:.0%}, largest error "
           f"{100 * errors.max():.2f} cm, heights {result.lights.position[:, 2].tolist()}")
-    assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
+    assert recall == 1 and precision == 1 and errors.max() <= 0.01
     assert bool(result.lights.midair.all())
 
 

@@ -128,11 +128,14 @@ def test_round_trip_at_seeds_that_once_missed(case, power, seed):
 def test_same_power_keeps_the_standard_power():
     truth = scenes.office_light_sets()["mixed powers"]
     scene = Scene.from_mesh(scenes.office().mesh)
-    result = locate(scene, SimulatedTarget(scene, truth), 100.0, fit_power=False, progress=False)
-    assert torch.all(result.lights.power == 100.0)
-    # One standard power cannot give this target: the 50 W light is missed or lights land off.
-    recall, precision, _ = match(truth, result.lights)
-    assert recall < 1 or precision < 1 or result.forward_error > 0.05
+    target = SimulatedTarget(scene, truth)
+    same = locate(scene, target, 100.0, fit_power=False, progress=False)
+    assert torch.all(same.lights.power == 100.0)
+    # One standard power cannot give lights of 50, 100 and 200 lm: against the same run with powers
+    # fitted (the baseline, which meets the target), its lights explain it poorly.
+    fitted = locate(scene, target, 100.0, progress=False)
+    assert match(truth, fitted.lights)[:2] == (1, 1) and fitted.forward_error < 0.01
+    assert same.forward_error > 0.05 and match(truth, same.lights)[0] < 1
 
 
 @pytest.mark.parametrize("case", ["1 light", "4 lights", "8 lights", "3 pendants"])

@@ -5,7 +5,6 @@ import torch
 
 from tests.conftest import box_room
 from torchlight.scene import scenes
-from torchlight.forward.direct import irradiance, texel_irradiance
 from torchlight.errors import TorchlightError
 from torchlight.scene.mesh import write_ply
 from torchlight.inverse.sampling import uniform_surface_points
@@ -160,10 +159,21 @@ def test_bad_samples_npz_and_missing_file(tmp_path):
         SampleTarget.from_file(str(tmp_path / "none.csv"))
 
 
-def test_simulated_target_equals_forward_model():
-    built = scenes.office()
-    scene = Scene.from_mesh(built.mesh)
-    target = SimulatedTarget(scene, built.lights)
-    assert torch.allclose(target.at_texels(scene), texel_irradiance(scene, built.lights))
+def test_simulated_target_is_the_closed_form_light_of_its_lights():
+    # One small Lambertian square (2 cm) 2 m over a floor: E = Φ/π · cos θ · cos θ' / d² = Φ h² / (π d⁴),
+    # at the texel centres and at points between them (the square differs from a point by ~(s/d)²).
+    from tests.conftest import quad
+    from torchlight.forward.lights import Lights
+
+    scene = Scene.from_mesh(quad([0, 0, 0], [4, 0, 0], [0, 4, 0], cells=4))
+    flux, light = 100.0, torch.tensor([1.5, 2.0, 2.0])
+    target = SimulatedTarget(scene, Lights.create(light[None], [0, 0, -1.0], flux, 0.02))
+
+    def closed_form(points):
+        h = light[2] - points[:, 2]
+        return flux * h ** 2 / (torch.pi * (points - light).pow(2).sum(1) ** 2)
+
+    rc, centre, _ = scene.texel_points()
+    assert torch.allclose(target.at_texels(scene)[rc[:, 0], rc[:, 1]], closed_form(centre), rtol=1e-3)
     points, normals = uniform_surface_points(scene, 100)
-    assert torch.allclose(target.at(points, normals), irradiance(points, normals, built.lights, scene=scene))
+    assert torch.allclose(target.at(points, normals), closed_form(points), rtol=1e-3)
