@@ -45,6 +45,8 @@ def test_square_light_centre():
     lights = Lights.create([[0, 0, 1]], [0, 0, -1], math.pi * 1.0, 1.0, dtype=torch.float64)
     e = irradiance(torch.tensor([[0.0, 0, 0]]).double(), torch.tensor([[0.0, 0, 1]]).double(), lights,
                    samples_per_side=4)
+    print(f"\nsquare light's centre, 4 x 4 nodes: {e.item():.6f} against 0.752275 "
+          f"({100 * abs(e.item() / 0.752275 - 1):.3f} % off)")
     assert e.item() == pytest.approx(0.752275, rel=5e-3)
     # The closed form itself: E/L = 4·(x/√(1+x²))·atan(x/√(1+x²)) with x = a / 2h, for a square.
     x = 0.5

@@ -69,7 +69,11 @@ def test_furnace(rho):
     assert abs(sim.energy["escaped"]) < 0.5 and abs(sim.energy["remaining"]) < 1.0
     texel_area = scene.atlas.coverage * scene.texel**2
     mean_b = float((sim.radiosity * texel_area).sum()) / area
-    assert mean_b == pytest.approx(rho / (1 - rho) * 100.0 / area, rel=0.01)
+    expected_b = rho / (1 - rho) * 100.0 / area
+    print(f"\nfurnace, rho = {rho}: absorbed {sim.energy['absorbed']:.3f} of 100 lm "
+          f"({100 * abs(sim.energy['absorbed'] / 100.0 - 1):.2f} % off), mean radiosity "
+          f"{100 * abs(mean_b / expected_b - 1):.2f} % off rho·Φ/((1 - rho)·A)")
+    assert mean_b == pytest.approx(expected_b, rel=0.01)
     # Bounce by bounce: the k-th bounce adds about rho^k of the first.
     two = simulate(scene, light, bounces=2, albedo=rho, progress=False)
     one = simulate(scene, light, bounces=1, albedo=rho, progress=False)
