@@ -133,9 +133,7 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
     if light_size is not None:
         lights = lights.with_size(light_size)
     if luminaire is not None:  # every light becomes that luminaire, aimed along its normal
-        from torchlight.forward.luminaire import Luminaire
-
-        lights = dataclasses.replace(lights, luminaire=Luminaire.from_file(luminaire))
+        lights = dataclasses.replace(lights, luminaire=_luminaire(luminaire))
     warn_outside(scene, lights, lights_arg or mesh_arg)
     return scene, lights
 
@@ -143,8 +141,8 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float
 def warn_outside(scene, lights, where: str, margin: float = 0.01) -> None:
     """One warning line per light more than ``margin`` m outside the scene's bounding box (a light in the
     wrong units or axes lights nothing there, silently)."""
-    low = torch.as_tensor(scene.mesh.vertices.min(0), dtype=torch.float64) - margin
-    high = torch.as_tensor(scene.mesh.vertices.max(0), dtype=torch.float64) + margin
+    low, high = (torch.as_tensor(b, dtype=torch.float64) for b in scene.bounds)
+    low, high = low - margin, high + margin
     position = lights.position.detach().double().cpu()
     outside = ((position < low) | (position > high)).any(1)
     for k in torch.nonzero(outside)[:, 0].tolist():

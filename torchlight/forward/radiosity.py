@@ -231,11 +231,12 @@ class Simulation(Target):
         values = plane_bilinear(self.scene, self.indirect, plane.cpu().numpy(), points.detach().cpu().double().numpy())
         return torch.from_numpy(values).float().to(points.device)
 
-    def indirect_at_surface(self, points: torch.Tensor) -> torch.Tensor:
-        """Indirect irradiance ``[N]`` at surface points ``[N, 3]``, on the plane of the nearest face."""
-        hit = self.scene.raycaster.compute_closest_points(o3d.core.Tensor(points.detach().float().cpu().numpy()))
-        plane = self.scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
-        return self.indirect_at(points, plane)
+    def indirect_at_surface(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+        """Indirect irradiance ``[N]`` at surface points ``[N, 3]`` with unit normals ``[N, 3]``, on the
+        plane their normal says they lie on (on edges and in corners too)."""
+        from torchlight.forward.visibility import surface_plane
+
+        return self.indirect_at(points, surface_plane(self.scene, points, normals))
 
     def at_vertices(self) -> torch.Tensor:
         """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there)."""
@@ -262,13 +263,13 @@ class Simulation(Target):
     def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light
         plus the indirect light of the surface the point lies on (told by its normal, on edges too)."""
-        from torchlight.forward.visibility import off_other_surfaces, surface_plane
+        from torchlight.forward.visibility import off_other_surfaces
 
         # A point on an edge or in a corner is lit as the surface its normal says it is on: its shadow rays
         # start clear of the adjacent surfaces, its indirect light is that surface's.
         direct = irradiance(off_other_surfaces(self.scene, points, normals), normals, self.lights.to(points.device),
                             scene=self.scene, samples_per_side=self.samples_per_side)
-        return direct + self.indirect_at(points, surface_plane(self.scene, points, normals))
+        return direct + self.indirect_at_surface(points, normals)
 
 
 def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,

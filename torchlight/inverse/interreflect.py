@@ -35,20 +35,20 @@ class DirectPart(Target):
         self.target, self.simulation = target, simulation
 
     def intent_at(self, points, normals):
-        return self.of_total(self.target.intent_at(points, normals), points)
+        return self.of_total(self.target.intent_at(points, normals), points, normals)
 
-    def of_total(self, intent: Intent, points: torch.Tensor) -> Intent:
-        """The direct part of ``intent`` already looked up at ``points [N, 3]``: its levels and bounds less
-        the indirect light there (at least 0)."""
+    def of_total(self, intent: Intent, points: torch.Tensor, normals: torch.Tensor) -> Intent:
+        """The direct part of ``intent`` already looked up at ``points [N, 3]`` (unit ``normals [N, 3]``):
+        its levels and bounds less the indirect light there (at least 0)."""
         if self.simulation is None:
             return intent
-        indirect = self.simulation.indirect_at_surface(points).to(intent.level)
+        indirect = self.simulation.indirect_at_surface(points, normals).to(intent.level)
         less = lambda x: (x - indirect).clamp_min(0)  # noqa: E731  (NaN stays NaN: not given)
         return replace(intent, level=less(intent.level), lower=less(intent.lower), upper=less(intent.upper))
 
     def points(self, points: VotePoints) -> VotePoints:
         """``points`` (carrying the full target) carrying the direct part instead."""
-        return points.with_intent(self.of_total(points.intent, points.position))
+        return points.with_intent(self.of_total(points.intent, points.position, points.normal))
 
     def problem(self, problem: Problem) -> Problem:
         """``problem`` (its points carrying the full target) with the direct part instead."""
