@@ -11,7 +11,7 @@ import trimesh
 
 from torchlight.scene import scenes
 from torchlight.cli import main
-from torchlight.forward.direct import irradiance, vertex_irradiance
+from torchlight.forward.direct import irradiance
 from torchlight.scene.mesh import write_ply
 from torchlight.scene import Scene
 from torchlight.intent.targets import read_samples
@@ -40,10 +40,19 @@ def test_simulate_writes_ply_samples_and_render(room_files, tmp_path):
     assert sorted(os.listdir(out)) == ["irradiance.ply", "render.png", "samples.csv"]
     mesh = trimesh.load(out / "irradiance.ply", process=False, maintain_order=True)
     built = scenes.room()
-    np.testing.assert_allclose(mesh.vertices, built.mesh.vertices, atol=1e-5)  # input vertex order
+    count = len(built.mesh.vertices)
+    # The mesh split to the texel size, its input vertices first in their order.
+    np.testing.assert_allclose(mesh.vertices[:count], built.mesh.vertices, atol=1e-5)
+    assert len(mesh.vertices) > 5 * count and mesh.edges_unique_length.max() <= 0.1 + 1e-6
     got = mesh.metadata["_ply_raw"]["vertex"]["data"]["irradiance"]
-    want = vertex_irradiance(Scene.from_mesh(built.mesh), built.lights).numpy()
-    np.testing.assert_allclose(got, want, rtol=1e-5)
+    # At every vertex inside the floor: the direct light there (the forward model at that point).
+    inside = (mesh.vertices[:, 2] < 1e-9) & (mesh.vertices[:, :2].min(1) > 0.01) \
+        & (mesh.vertices[:, 0] < 5.99) & (mesh.vertices[:, 1] < 3.99)
+    scene = Scene.from_mesh(built.mesh)
+    points = torch.from_numpy(mesh.vertices[inside]).float()
+    want = irradiance(points, torch.tensor([[0.0, 0.0, 1.0]]).expand_as(points), built.lights, scene=scene).numpy()
+    assert inside.sum() > 1000
+    np.testing.assert_allclose(got[inside], want, rtol=2e-3)
     samples = read_samples(str(out / "samples.csv"))  # the samples format, readable as a target
     assert len(samples["points"]) == int(Scene.from_mesh(built.mesh).atlas.mask.sum())
     with open(out / "render.png", "rb") as f:

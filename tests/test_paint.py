@@ -75,7 +75,7 @@ def inward_faces(room):
     """The box room's faces wound so that their normals face into the room (as in a file)."""
     v, f = room.vertices, room.faces.copy()
     wound = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
-    flip = (wound * room.face_normals).sum(1) < 0
+    flip = (wound * (v.mean(0) - v[f].mean(1))).sum(1) < 0  # wound away from the room's middle
     f[flip] = f[flip][:, ::-1]
     return f
 
@@ -83,8 +83,10 @@ def inward_faces(room):
 def obj_with_groups(path):
     """The box room as an OBJ: groups floor, ceiling and walls."""
     room = box_room()
-    up = room.face_normals[:, 2]
     faces = inward_faces(room)
+    up = np.cross(room.vertices[faces[:, 1]] - room.vertices[faces[:, 0]],
+                  room.vertices[faces[:, 2]] - room.vertices[faces[:, 0]])[:, 2]
+    up = up / np.abs(up).max()
     lines = [f"v {x} {y} {z}" for x, y, z in room.vertices]
     for name, keep in (("floor", up > 0.5), ("ceiling", up < -0.5), ("walls", np.abs(up) <= 0.5)):
         lines.append(f"g {name}")
@@ -106,8 +108,10 @@ def test_obj_groups_are_parts(tmp_path):
 
 def test_ply_face_property_selects_a_part(tmp_path):
     room = box_room()
-    label = (room.face_normals[:, 2] > 0.5).astype(np.float64) * 3
-    write_ply(str(tmp_path / "room.ply"), room.vertices, inward_faces(room), {}, face_properties={"label": label})
+    faces = inward_faces(room)
+    v = room.vertices
+    label = (np.cross(v[faces[:, 1]] - v[faces[:, 0]], v[faces[:, 2]] - v[faces[:, 0]])[:, 2] > 0).astype(np.float64) * 3
+    write_ply(str(tmp_path / "room.ply"), v, faces, {}, face_properties={"label": label})  # the floor: label 3
     scene = Scene.from_mesh(str(tmp_path / "room.ply"))
     spec = PaintSpec(scene, {"rules": [{"select": {"part": "label=3"}, "level": 10}]})
     intent = spec.intent_at_texels(scene)

@@ -7,7 +7,7 @@ import torch
 from tests.conftest import box_room, quad
 from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
-from torchlight.inverse.sampling import DISC_CONSTANT, vote_points
+from torchlight.inverse.sampling import DISC_CONSTANT, MIN_VOTE_POINTS, vote_points
 from torchlight.scene import Scene
 from torchlight.intent.targets import Target
 
@@ -51,11 +51,14 @@ def test_independent_of_tessellation():
     fine = Scene.from_mesh(quad([0, 0, 0], [6, 0, 0], [0, 4, 0], cells=30))
     a, b = vote_points(coarse, Flat(), seed=0), vote_points(fine, Flat(), seed=0)
     assert len(b) == pytest.approx(len(a), rel=0.03)
-    # Uniform over the surface either way: the points of each 1 x 1 m cell stay near 20.
+    # Uniform over the surface either way: the points of each 1 x 1 m cell stay near their mean (the 24 m²
+    # quad gets the floor of MIN_VOTE_POINTS, about 42 per m², rather than 20).
+    assert len(a) >= 0.85 * MIN_VOTE_POINTS
     for vp in (a, b):
         cells = (vp.position[:, 0].floor() * 4 + vp.position[:, 1].floor()).long()
         counts = torch.bincount(cells, minlength=24).float()
-        assert counts.min() >= 12 and counts.max() <= 30
+        mean = len(vp) / 24
+        assert counts.min() >= 0.6 * mean and counts.max() <= 1.5 * mean
 
 
 def test_bad_density():

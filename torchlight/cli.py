@@ -38,7 +38,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.progress import one_bar
-from torchlight.units import DEFAULT_UNITS, unit_names
+from torchlight.units import DEFAULT_UNITS, LENGTH_UNITS, unit_names
 
 DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
 ALL_BOUNCES = 8  # "interreflections": simulate's default, converged to its tolerance well before
@@ -119,16 +119,45 @@ def mesh_source(mesh_arg: str):
     return mesh_arg, None
 
 
-def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, *, texel: float, up: str, device, light_size,
-                          luminaire: str | None = None):
-    """``(Scene, Lights)`` from the CLI's MESH, --lights and --luminaire arguments."""
-    from torchlight.forward.lights import DEFAULT_SIZE, Lights
+def load_scene(mesh_arg: str, args, device):
+    """The :class:`Scene` of the CLI's MESH with ``args``' ``--texel --up --unit --normals``; warns where
+    faces were turned or the scene's size suggests another unit."""
     from torchlight.scene import Scene
+
+    scene = Scene.from_mesh(mesh_source(mesh_arg)[0], texel=args.texel, up=args.up, unit=args.unit,
+                            normals=args.normals, device=device)
+    turned = int(scene.orientation.turned.sum())
+    if turned and args.normals == "auto":
+        print(f"torchlight: warning: {mesh_arg}: {turned} of {len(scene.mesh.faces)} faces faced away from the room and "
+              "were turned to face it (--normals keep: as given)", file=sys.stderr)
+    if scene.scale_hint:
+        print(f"torchlight: warning: {mesh_arg}: {scene.scale_hint}", file=sys.stderr)
+    return scene
+
+
+def mesh_arguments(cmd) -> None:
+    """``--unit`` and ``--normals``, for every command that reads a mesh."""
+    from torchlight.scene.orient import NORMAL_MODES
+
+    cmd.add_argument("--unit", choices=list(LENGTH_UNITS), default="m",
+                     help="unit of the mesh's coordinates, and of the points of samples files and --at grids; files "
+                          "written beside the mesh (irradiance.ply, samples.csv, painted.ply) use it too, lights.json "
+                          "is in metres (m)")
+    cmd.add_argument("--normals", choices=list(NORMAL_MODES), default="auto",
+                     help="which way faces face: auto turns faces towards the room where that can be told (a mesh "
+                          "written as a solid faces out), keep takes them as given, flip reverses them all (auto)")
+
+
+def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, args, *, device, light_size,
+                          luminaire: str | None = None):
+    """``(Scene, Lights)`` from the CLI's MESH, --lights and --luminaire arguments (and ``args``' scene
+    options, see :func:`load_scene`)."""
+    from torchlight.forward.lights import DEFAULT_SIZE, Lights
 
     source, builtin_lights = mesh_source(mesh_arg)
     if lights_arg is None and builtin_lights is None:
         raise TorchlightError("--lights LIGHTS.json is required (only builtin: scenes come with lights)")
-    scene = Scene.from_mesh(source, texel=texel, up=up, device=device)
+    scene = load_scene(mesh_arg, args, device)
     lights = Lights.from_json(lights_arg, default_size=light_size or DEFAULT_SIZE) if lights_arg else builtin_lights
     if light_size is not None:
         lights = lights.with_size(light_size)
@@ -188,18 +217,22 @@ def add_midair(scene, specs) -> None:
 
 
 def cmd_simulate(args) -> None:
-    from torchlight.scene.mesh import write_ply
+    from torchlight.scene.mesh import face_normals_and_areas, write_ply
     from torchlight.forward.radiosity import simulate
     from torchlight.io.render import render_scene
-    from torchlight.intent.targets import read_points_csv, write_samples_csv
+    from torchlight.intent.targets import points_in_scene_unit, read_points_csv, write_samples_csv
+    from torchlight.scene.orient import share_on_backs
+    from torchlight.units import metres_per
 
     times = {}
     t0 = time.perf_counter()
     device = _device(args.device)
-    scene, lights = load_scene_and_lights(args.mesh, args.lights, texel=args.texel, up=args.up, device=device,
-                                          light_size=args.light_size, luminaire=args.luminaire)
+    scene, lights = load_scene_and_lights(args.mesh, args.lights, args, device=device, light_size=args.light_size,
+                                          luminaire=args.luminaire)
     albedo = albedo_argument(args.albedo, scene)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
+    if at is not None:
+        at["points"] = points_in_scene_unit(at["points"], scene, args.at)
     times["load"] = time.perf_counter() - t0
 
     t = time.perf_counter()
@@ -207,7 +240,10 @@ def cmd_simulate(args) -> None:
                    rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=_bars(args))
     times["texels"] = time.perf_counter() - t
     t = time.perf_counter()
-    E_vertex = sim.at_vertices().numpy()
+    # irradiance.ply: the mesh split to the texel size, so that a vertex target read from it holds the light
+    # across every surface (the input's corners alone miss most of it).
+    vertices, faces, parent = scene.subdivided()
+    E_vertex = sim.at_vertices(vertices, faces, scene.face_plane[torch.from_numpy(parent)]).numpy()
     times["vertices"] = time.perf_counter() - t
     if at is not None:
         t = time.perf_counter()
@@ -216,28 +252,33 @@ def cmd_simulate(args) -> None:
 
     t = time.perf_counter()
     E_texel = sim.irradiance
+    in_unit = 1.0 / metres_per(scene.mesh.unit)  # files beside the mesh are written in its unit
     with output_dir(args.out) as tmp:
-        mesh = scene.mesh
-        face_rho = np.broadcast_to(np.asarray(albedo, dtype=np.float64), (len(mesh.faces),))
-        area = mesh.face_areas
-        rho_v = np.zeros(len(mesh.vertices))
-        weight = np.zeros(len(mesh.vertices))
+        face_rho = np.broadcast_to(np.asarray(albedo, dtype=np.float64), (len(scene.mesh.faces),))[parent]
+        area = face_normals_and_areas(vertices, faces)[1]
+        rho_v = np.zeros(len(vertices))
+        weight = np.zeros(len(vertices))
         for k in range(3):
-            np.add.at(rho_v, mesh.faces[:, k], face_rho * area)
-            np.add.at(weight, mesh.faces[:, k], area)
+            np.add.at(rho_v, faces[:, k], face_rho * area)
+            np.add.at(weight, faces[:, k], area)
         rho_v = np.where(weight > 0, rho_v / np.maximum(weight, 1e-30), 0.0)
-        write_ply(os.path.join(tmp, "irradiance.ply"), mesh.vertices, mesh.input_faces,
+        write_ply(os.path.join(tmp, "irradiance.ply"), vertices * in_unit, faces,
                   {"irradiance": E_vertex, "radiosity": rho_v * E_vertex})
         if at is not None:
-            write_samples_csv(os.path.join(tmp, "samples.csv"), at["points"], at["normals"], E_at.cpu().numpy())
+            write_samples_csv(os.path.join(tmp, "samples.csv"), at["points"] * in_unit, at["normals"], E_at.cpu().numpy())
         else:
             rc, centre, normal = scene.texel_points()
-            write_samples_csv(os.path.join(tmp, "samples.csv"), centre.cpu().numpy(), normal.cpu().numpy(),
+            write_samples_csv(os.path.join(tmp, "samples.csv"), centre.cpu().numpy() * in_unit, normal.cpu().numpy(),
                               E_texel[rc[:, 0], rc[:, 1]].cpu().numpy())
         kind = "direct illuminance" if sim.bounces == 0 else f"illuminance, {sim.bounces} bounces"
         render_scene(scene, E_texel, os.path.join(tmp, "render.png"), lights=lights, title=f"{kind}, {len(lights)} lights")
     times["write"] = time.perf_counter() - t
 
+    backs = share_on_backs(scene, lights)
+    if backs > 0.5:  # a black result must not pass without a word
+        print(f"torchlight: warning: {args.mesh}: {100 * backs:.0f} % of the light reaches the backs of surfaces, which "
+              "stay dark: the faces seem to face away from the room (--normals auto turns them, --normals flip "
+              "reverses them all)", file=sys.stderr)
     covered = E_texel[scene.atlas.mask]
     print(f"scene: {scene}")
     print(f"lights: {len(lights)}, total flux {float(lights.power.sum()):.4g} lm")
@@ -252,10 +293,13 @@ def cmd_simulate(args) -> None:
 
 
 def write_intent_samples(path: str, scene, intent) -> None:
-    """The intent at the scene's covered texels as a samples file (unpainted: empty E)."""
+    """The intent at the scene's covered texels as a samples file (unpainted: empty E), its positions in
+    the unit of the scene's mesh."""
     from torchlight.intent.targets import write_samples_csv
+    from torchlight.units import metres_per
 
     _, centre, normal = scene.texel_points()
+    centre = centre / metres_per(scene.mesh.unit)
     level = torch.where(intent.painted, intent.level, torch.full_like(intent.level, float("nan")))
     exact = bool(torch.isnan(intent.lower).all() and torch.isnan(intent.upper).all() and (intent.weight <= 1).all()
                  and ((intent.weight == 1) | ~intent.painted).all())
@@ -287,10 +331,9 @@ def _print_painted(scene, intent, what: str) -> None:
 def cmd_target(args) -> None:
     from torchlight.io.render import render_scene
     from torchlight.intent.targets import load_target
-    from torchlight.scene import Scene
 
     device = _device(args.device)
-    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    scene = load_scene(args.mesh, args, device)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
     intent = target.intent_at_texels(scene)
     with output_dir(args.out) as tmp:
@@ -305,12 +348,12 @@ def cmd_paint(args) -> None:
     from torchlight.forward.direct import vertex_samples
     from torchlight.intent.targets import load_target
     from torchlight.io.render import render_scene
-    from torchlight.scene import Scene
     from torchlight.scene.mesh import write_ply
+    from torchlight.units import metres_per
 
     if not (args.spec.lower().endswith(".json") or args.spec.startswith("builtin:")):
         raise TorchlightError(f"--spec {args.spec}: expected a paint spec .json or builtin:NAME")
-    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=_device(args.device))
+    scene = load_scene(args.mesh, args, _device(args.device))
     spec = load_target(args.spec, scene)
     intent = spec.intent_at_texels(scene)
     # The PLY gets one vertex per (vertex, plane) so that each surface keeps its own paint at corners.
@@ -324,7 +367,7 @@ def cmd_paint(args) -> None:
     nan_if_unpainted = lambda x: np.where(at_vertices.painted.numpy(), x.numpy(), np.nan)  # noqa: E731
     with output_dir(args.out) as tmp:
         write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
-        write_ply(os.path.join(tmp, "painted.ply"), mesh.vertices[vertex.numpy()], faces,
+        write_ply(os.path.join(tmp, "painted.ply"), mesh.vertices[vertex.numpy()] / metres_per(mesh.unit), faces,
                   {"target": nan_if_unpainted(at_vertices.level), "target_min": nan_if_unpainted(at_vertices.lower),
                    "target_max": nan_if_unpainted(at_vertices.upper),
                    "painted": at_vertices.painted.float().numpy(), "weight": at_vertices.weight.numpy()})
@@ -463,11 +506,10 @@ def _print_completion(result) -> None:
 
 def cmd_locate(args) -> None:
     from torchlight.inverse.locate import locate
-    from torchlight.scene import Scene
     from torchlight.intent.targets import load_target
 
     device = _device(args.device)
-    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    scene = load_scene(args.mesh, args, device)
     # A target given with an albedo is what one sees, total light: interreflections unless --bounces says.
     bounces = args.bounces if args.bounces is not None else (ALL_BOUNCES if args.albedo is not None else 0)
     if bounces < 0:
@@ -524,11 +566,10 @@ def cmd_locate(args) -> None:
 
 def cmd_diagnose(args) -> None:
     from torchlight.inverse.diagnose import diagnose, render_diagnosis
-    from torchlight.scene import Scene
     from torchlight.intent.targets import load_target
 
     device = _device(args.device)
-    scene = Scene.from_mesh(mesh_source(args.mesh)[0], texel=args.texel, up=args.up, device=device)
+    scene = load_scene(args.mesh, args, device)
     add_midair(scene, args.midair)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
     result = diagnose(scene, target, args.power, density=args.density, seed=args.seed, threshold=args.threshold,
@@ -636,6 +677,10 @@ def cmd_studio(args) -> None:
     from torchlight.studio.server import create_app
 
     source, _ = mesh_source(args.mesh)
+    if args.unit != "m":  # read here in its unit: the studio works in metres
+        from torchlight.scene.mesh import load_mesh
+
+        source = load_mesh(source, unit=args.unit)
     luminaire = _luminaire(args.luminaire)
     app = create_app(source, args.mesh, max_upload=int(args.max_upload * (1 << 20)), luminaire=luminaire)
     light = f", luminaire {args.luminaire}" if luminaire is not None else ""
@@ -659,8 +704,7 @@ def cmd_export(args) -> None:
             mesh_arg = None
         if not mesh_arg:
             raise TorchlightError(f"{args.dir}: no locate.json naming its mesh; give --mesh MESH")
-    scene, lights = load_scene_and_lights(mesh_arg, lights_path, texel=args.texel, up=args.up, device=torch.device("cpu"),
-                                          light_size=None)
+    scene, lights = load_scene_and_lights(mesh_arg, lights_path, args, device=torch.device("cpu"), light_size=None)
     albedo = albedo_argument(args.albedo, scene)
     mesh = scene.mesh
     written = []
@@ -739,6 +783,7 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     sim.add_argument("--samples-per-side", type=_positive(int), default=3, help="quadrature nodes per light edge (3)")
     sim.add_argument("--up", choices=["x", "y", "z"], default="z", help="world up axis (z)")
+    mesh_arguments(sim)
     sim.add_argument("--device", default="cpu", help="cpu or cuda")
     sim.add_argument("--quiet", action="store_true", help="no progress bars")
     sim.set_defaults(func=cmd_simulate)
@@ -751,6 +796,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="reflectance in (0, 1), or face:NAME, converting painted colours to irradiance (0.7)")
     tgt.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     tgt.add_argument("--up", choices=["x", "y", "z"], default="z")
+    mesh_arguments(tgt)
     tgt.add_argument("--device", default="cpu")
     tgt.set_defaults(func=cmd_target)
 
@@ -760,6 +806,7 @@ def build_parser() -> argparse.ArgumentParser:
     pnt.add_argument("--out", required=True, help="output folder")
     pnt.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     pnt.add_argument("--up", choices=["x", "y", "z"], default="z")
+    mesh_arguments(pnt)
     pnt.add_argument("--device", default="cpu")
     pnt.set_defaults(func=cmd_paint)
 
@@ -817,6 +864,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
                           f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
     loc.add_argument("--up", choices=["x", "y", "z"], default="z")
+    mesh_arguments(loc)
     locate_arguments(loc)
     loc.set_defaults(func=cmd_locate)
 
@@ -835,6 +883,7 @@ def build_parser() -> argparse.ArgumentParser:
     dia.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
     dia.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact", help="contour rasterization (exact)")
     dia.add_argument("--up", choices=["x", "y", "z"], default="z")
+    mesh_arguments(dia)
     dia.add_argument("--device", default="cpu", help="cpu or cuda")
     dia.add_argument("--quiet", action="store_true", help="no progress bars")
     dia.set_defaults(func=cmd_diagnose)
@@ -853,6 +902,8 @@ def build_parser() -> argparse.ArgumentParser:
     std.add_argument("--host", default="127.0.0.1", help="address to serve on (127.0.0.1: this machine only)")
     std.add_argument("--luminaire", metavar="FILE", default=None,
                      help="locate, show and export this luminaire (.ies or .ldt) instead of the Lambertian square")
+    std.add_argument("--unit", choices=list(LENGTH_UNITS), default="m",
+                     help="unit of the mesh's coordinates (m); the studio shows metres")
     std.add_argument("--port", type=_port, default=8000, help="port (8000)")
     std.add_argument("--max-upload", type=_positive(float), default=64.0, metavar="MB",
                      help="largest mesh the page may drop, MB (64)")
@@ -868,6 +919,7 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("--bounces", type=int, default=0, help="interreflected bounces in the glTF's illuminance (0)")
     exp.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     exp.add_argument("--up", choices=["x", "y", "z"], default="z", help="world up axis (z)")
+    mesh_arguments(exp)
     exp.add_argument("--quiet", action="store_true", help="no progress bars")
     exp.set_defaults(func=cmd_export)
 

@@ -20,6 +20,7 @@ from tqdm.auto import tqdm
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
+from torchlight.scene.mesh import face_normals_and_areas
 from torchlight.scene.planes import tangent_frame
 from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
 
@@ -204,36 +205,44 @@ def texel_irradiance(scene, lights: Lights, **kwargs) -> torch.Tensor:
     return out
 
 
-def vertex_samples(scene):
+def vertex_samples(scene, vertices=None, faces=None, face_plane=None):
     """Where per-vertex results are evaluated: one point per (vertex, plane) pair, a millimetre inside
     one of the plane's faces at that vertex.
+
+    Args:
+        scene: the scene; ``vertices [V, 3]`` m, ``faces [F, 3]`` and their ``face_plane [F]``: another
+            tessellation of its surfaces (the mesh subdivided), or None for the scene's mesh.
 
     Returns:
         points ``[M, 3]``, normals ``[M, 3]``, plane ``[M]``, vertex ``[M]`` (input vertex index) and
         weight ``[M]`` (area of the plane's faces at the vertex).
     """
-    mesh = scene.mesh
-    faces = torch.from_numpy(mesh.faces)
+    if vertices is None:
+        vertices, faces, face_plane = scene.mesh.vertices, scene.mesh.faces, scene.face_plane
+    face_plane = torch.as_tensor(face_plane)
+    face_normals, face_areas = face_normals_and_areas(vertices, faces)
+    faces = torch.from_numpy(np.asarray(faces))
     corner_vertex = faces.reshape(-1)
     corner_face = torch.arange(len(faces)).repeat_interleave(3)
-    key = corner_vertex * scene.num_mesh_planes + scene.face_plane[corner_face]
+    key = corner_vertex * scene.num_mesh_planes + face_plane[corner_face]
     uniq, inverse = torch.unique(key, return_inverse=True)
     first = torch.full((len(uniq),), len(corner_vertex), dtype=torch.int64).scatter_reduce(
         0, inverse, torch.arange(len(corner_vertex)), reduce="amin")
-    vertices = torch.from_numpy(mesh.vertices)
+    vertices = torch.from_numpy(np.asarray(vertices))
     vertex, face = corner_vertex[first], corner_face[first]
     toward = vertices[faces[face]].mean(1) - vertices[vertex]
     step = torch.clamp(0.25 * toward.norm(dim=-1, keepdim=True), max=1e-3)
     points = (vertices[vertex] + step * toward / toward.norm(dim=-1, keepdim=True).clamp_min(1e-12)).float()
-    normals = torch.from_numpy(mesh.face_normals).float()[face]
-    area = torch.from_numpy(mesh.face_areas).float()
+    normals = torch.from_numpy(face_normals).float()[face]
+    area = torch.from_numpy(face_areas).float()
     weight = torch.zeros(len(uniq)).index_add_(0, inverse, area[corner_face])
-    return points, normals, scene.face_plane[face], vertex, weight
+    return points, normals, face_plane[face], vertex, weight
 
 
-def per_vertex(scene, vertex: torch.Tensor, weight: torch.Tensor, values: torch.Tensor) -> torch.Tensor:
-    """Area-weighted mean of (vertex, plane) values per input vertex: ``[V]`` (0 for unused vertices)."""
-    count = len(scene.mesh.vertices)
+def per_vertex(scene, vertex: torch.Tensor, weight: torch.Tensor, values: torch.Tensor, count: int | None = None) -> torch.Tensor:
+    """Area-weighted mean of (vertex, plane) values per vertex: ``[count]`` (default: the scene's input
+    vertices; 0 for unused vertices)."""
+    count = len(scene.mesh.vertices) if count is None else count
     values = values.detach().float().cpu()
     total = torch.zeros(count).index_add_(0, vertex, values * weight)
     norm = torch.zeros(count).index_add_(0, vertex, weight)

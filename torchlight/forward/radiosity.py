@@ -238,14 +238,17 @@ class Simulation(Target):
 
         return self.indirect_at(points, surface_plane(self.scene, points, normals))
 
-    def at_vertices(self) -> torch.Tensor:
-        """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there)."""
-        points, normals, plane, vertex, weight = vertex_samples(self.scene)
+    def at_vertices(self, vertices=None, faces=None, face_plane=None) -> torch.Tensor:
+        """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there), or
+        at the ``vertices [V, 3]`` of another tessellation ``faces [F, 3]`` of the scene's surfaces whose
+        faces lie on ``face_plane [F]`` (see :meth:`Scene.subdivided`)."""
+        points, normals, plane, vertex, weight = vertex_samples(self.scene, vertices, faces, face_plane)
         device = self.direct.device
         points, normals = points.to(device), normals.to(device)
         direct = irradiance(points, normals, self.lights.to(device), scene=self.scene,
                             samples_per_side=self.samples_per_side)
-        return per_vertex(self.scene, vertex, weight, direct + self.indirect_at(points, plane))
+        count = None if vertices is None else len(vertices)
+        return per_vertex(self.scene, vertex, weight, direct + self.indirect_at(points, plane), count)
 
     def at_texels(self, scene) -> torch.Tensor:
         """Total irradiance at the atlas texels ``[H, W]`` (``scene`` must be the simulated scene)."""

@@ -36,7 +36,6 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 import torch
 
 from torchlight.errors import TorchlightError
@@ -152,9 +151,12 @@ class PaintSpec(Target):
         return Intent(level, lower, upper, weight), winner
 
     def intent_at(self, points, normals):
+        from torchlight.forward.visibility import surface_plane
+        from torchlight.intent.targets import faces_on_planes
+
         p = points.detach().float().cpu()
-        hit = self.scene.raycaster.compute_closest_points(o3d.core.Tensor(np.ascontiguousarray(p.numpy())))
-        face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
+        # The face of the surface the point is on by its normal (on an edge: not the adjacent wall's).
+        face, _ = faces_on_planes(self.scene, p, surface_plane(self.scene, p, normals.detach().float().cpu()))
         intent, _ = self._paint(p, normals.detach().float().cpu(), face, self.scene.face_plane[face])
         return intent.to(points.device)
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import os
+import sys
 
 import numpy as np
 import open3d as o3d
@@ -22,6 +23,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.intent.intent import Intent, check_intent
+from torchlight.units import metres_per
 
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
 BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
@@ -261,8 +263,12 @@ class SampleTarget(Target):
         return self.intent.level
 
     @classmethod
-    def from_file(cls, path: str, **kwargs) -> "SampleTarget":
+    def from_file(cls, path: str, *, scene=None, **kwargs) -> "SampleTarget":
+        """The samples of ``path``; with ``scene``, their positions are read in its mesh's unit (see
+        :func:`points_in_scene_unit`)."""
         s = read_samples(path)
+        if scene is not None:
+            s["points"] = points_in_scene_unit(s["points"], scene, path)
         target = cls(s["points"], s["normals"], s["irradiance"], lower=s.get("irradiance_min"),
                      upper=s.get("irradiance_max"), weight=s.get("weight"), **kwargs)
         if not bool(target.intent.painted.any()):
@@ -425,7 +431,9 @@ class VertexTarget(Target):
                       weight.nan_to_num(0.0))
 
     def intent_at(self, points, normals):
-        face, uv = closest_faces(points, self.scene.raycaster)
+        from torchlight.forward.visibility import surface_plane
+
+        face, uv = faces_on_planes(self.scene, points, surface_plane(self.scene, points, normals))
         return self._interpolate(face, uv).to(points.device)
 
     def intent_at_texels(self, scene, index=None):
@@ -450,7 +458,9 @@ class FaceTarget(Target):
                                       ("face levels", "face minimums", "face maximums"), values, lower, upper, weight)
 
     def intent_at(self, points, normals):
-        face, _ = closest_faces(points, self.scene.raycaster)
+        from torchlight.forward.visibility import surface_plane
+
+        face, _ = faces_on_planes(self.scene, points, surface_plane(self.scene, points, normals))
         return self.intent.subset(face).to(points.device)
 
     def intent_at_texels(self, scene, index=None):
@@ -469,6 +479,24 @@ def closest_faces(points: torch.Tensor, raycaster, face_ids: torch.Tensor | None
     return (face if face_ids is None else face_ids[face]), torch.from_numpy(hit["primitive_uvs"].numpy())
 
 
+def faces_on_planes(scene, points: torch.Tensor, plane: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """The face of plane ``plane [N]`` closest to each of ``points [N, 3]`` and the barycentric (u, v)
+    there: ``[N]`` int64, ``[N, 2]``. A point on an edge where planes meet (a wall standing on the floor)
+    is looked up among its own plane's faces, not whichever is nearest."""
+    points, plane = points.detach().cpu(), plane.cpu()
+    face, uv = closest_faces(points, scene.raycaster)
+    for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
+        redo = (plane == p) & (scene.face_plane[face] != plane)
+        ids = torch.nonzero(scene.face_plane == p)[:, 0]
+        if len(ids) == 0:  # a mid-air plane: no face of its own (its texels are no surface)
+            continue
+        own = o3d.t.geometry.RaycastingScene()
+        own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
+                          o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
+        face[redo], uv[redo] = closest_faces(points[redo], own, ids)
+    return face, uv
+
+
 def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
     """The mesh face under each covered texel centre (order of ``scene.texel_points()``) and the
     barycentric (u, v) of the centre on it: ``[N]`` int64, ``[N, 2]``. A centre on an edge where
@@ -480,17 +508,7 @@ def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
     rc, centre, _ = scene.texel_points()
     centre = centre.cpu()
 
-    face, uv = closest_faces(centre, scene.raycaster)
-    plane = scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu()
-    for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
-        redo = (plane == p) & (scene.face_plane[face] != plane)
-        ids = torch.nonzero(scene.face_plane == p)[:, 0]
-        if len(ids) == 0:  # a mid-air plane: no face of its own (its texels are no surface)
-            continue
-        own = o3d.t.geometry.RaycastingScene()
-        own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
-                          o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
-        face[redo], uv[redo] = closest_faces(centre[redo], own, ids)
+    face, uv = faces_on_planes(scene, centre, scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu())
     scene._texel_faces = (face, uv)
     return face, uv
 
@@ -509,11 +527,29 @@ class SimulatedTarget(Target):
                           samples_per_side=self.samples_per_side)
 
 
+def points_in_scene_unit(points: np.ndarray, scene, path: str) -> np.ndarray:
+    """``[N, 3]`` metres: points of a file that goes with ``scene``'s mesh, written in the mesh's unit
+    (``scene.mesh.unit``). Where they lie in the scene only when read as metres (a file torchlight wrote
+    in metres, a grid exported separately), they are read so, and a line says it."""
+    unit = scene.mesh.unit
+    if unit == "m" or len(points) == 0:
+        return points
+    scaled = points * metres_per(unit)
+    lo, hi = scene.bounds
+    margin = 0.01 * float(np.linalg.norm(hi - lo))
+    inside = lambda p: float((((p >= lo - margin) & (p <= hi + margin)).all(1)).mean())  # noqa: E731
+    if inside(scaled) < 0.5 and inside(points) > 0.9:
+        print(f"torchlight: note: {path}: the points lie in the scene in metres, not in {unit}: read in metres",
+              file=sys.stderr)
+        return points
+    return scaled
+
+
 def load_target(spec: str, scene, *, albedo=0.7) -> Target:
     """Target from a command-line spec: ``vertex:NAME`` (PLY property; ``vertex:rgb`` for vertex colours,
     converted by ``albedo``, uniform or ``[F]`` per kept face), a paint spec (``.json``, or
     ``builtin:NAME`` for one of :data:`torchlight.intent.examples.SPECS`) or a samples file path
-    (``.csv`` / ``.npz``)."""
+    (``.csv`` / ``.npz``; positions in the unit of the scene's mesh)."""
     if spec.lower().endswith(".json") or spec.startswith("builtin:"):
         from torchlight.intent.paint import PaintSpec  # noqa: PLC0415  (paint builds on this module)
 
@@ -530,4 +566,4 @@ def load_target(spec: str, scene, *, albedo=0.7) -> Target:
         if name == "rgb" or (name in ("color", "colors") and name not in props):
             return VertexTarget.from_colors(scene, albedo=albedo)
         return VertexTarget.from_property(scene, name)
-    return SampleTarget.from_file(spec)
+    return SampleTarget.from_file(spec, scene=scene)

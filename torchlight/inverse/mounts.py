@@ -7,7 +7,8 @@ the mount are masked before extraction and the refinement keeps lights on it.
 Rules (``--mount RULE``, repeatable; their union is the mount):
 
 - ``ceiling``: surfaces facing down (within 60° of straight down) at least ``CEILING_MIN_HEIGHT``
-  above the floor (the scene's lowest point), so the underside of a table never counts;
+  above the floor (the scene's lowest point), so the underside of a table never counts (in a scene
+  lower than 3 m, a model or a Cornell box, 60 % of its height; so for walls);
 - ``walls`` or ``walls:MIN_HEIGHT``: vertical surfaces (within 10°) from that height above the floor
   (default 1.8 m), on planes whose top meets a ceiling (room walls, not the sides of furniture);
 - ``plane:N``: plane N (as numbered in ``votes.png``); ``part:NAME``: a named part of the mesh (OBJ
@@ -29,6 +30,7 @@ from torchlight.errors import TorchlightError
 DEFAULT_MOUNTS = ("ceiling", "walls", "midair")
 WALL_MIN_HEIGHT = 1.8  # m above the floor: head height, as lighting designers mount wall luminaires
 CEILING_MIN_HEIGHT = 1.8  # m: a downward face lower than this is furniture (a table's underside)
+SMALL_SCENE_SHARE = 0.6  # in a scene lower than 3 m (a model, a Cornell box), these heights are this share of it
 CEILING_COS = math.cos(math.radians(60))  # facing down within 60°: flat and sloped ceilings
 WALL_SIN = math.sin(math.radians(10))  # vertical within 10°
 WALL_TOP_GAP = 0.3  # m: a wall's top is this close to a ceiling
@@ -110,11 +112,18 @@ def texel_heights(scene) -> torch.Tensor:
     return scene.atlas.centre @ up - scene.floor_height
 
 
+def scaled_height(scene, height: float) -> float:
+    """``height`` (m above the floor), or ``SMALL_SCENE_SHARE`` of the scene's height where that is lower:
+    head height means nothing in a half-metre box."""
+    lo, hi = scene.bounds
+    return min(height, SMALL_SCENE_SHARE * float((hi - lo) @ scene.up))
+
+
 def _ceiling(scene) -> torch.Tensor:
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
     mesh_texel = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)]
-    return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= CEILING_MIN_HEIGHT)
+    return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= scaled_height(scene, CEILING_MIN_HEIGHT))
 
 
 def _walls(scene, min_height: float, chunk: int = 2048) -> torch.Tensor:
@@ -158,7 +167,7 @@ def _rule_texels(scene, rule: str) -> torch.Tensor:
         return _ceiling(scene)
     if kind == "walls":
         try:
-            height = float(arg) if arg else WALL_MIN_HEIGHT
+            height = float(arg) if arg else scaled_height(scene, WALL_MIN_HEIGHT)
         except ValueError:
             raise TorchlightError(f"--mount {rule!r}: expected walls or walls:MIN_HEIGHT in metres") from None
         if not math.isfinite(height):

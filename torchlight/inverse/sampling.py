@@ -17,6 +17,9 @@ from torchlight.intent.intent import Intent
 # elimination then keeps about `density` points per m² (measured in tests/test_sampling.py).
 DISC_CONSTANT = 0.68
 OVERSAMPLE = 4
+# A small scene (a Cornell box: 2 m² of surface) gets at least this many vote points, however low the
+# density, but never more than one per texel: voting needs points on every surface to find a light.
+MIN_VOTE_POINTS = 1000
 R2_STEPS = (0.7548776662466927, 0.5698402909980532)  # 1/ρ, 1/ρ² (ρ: the plastic number): see decision_points
 
 
@@ -121,11 +124,13 @@ def _disc_elimination(points: torch.Tensor, plane: torch.Tensor, radius: float, 
 
 def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
     """Poisson-disc points over all mesh planes: ``(position [S, 3], normal [S, 3], plane [S], area)``,
-    ``area`` being the m² each point stands for."""
+    ``area`` being the m² each point stands for. The density is raised where it would give fewer than
+    :data:`MIN_VOTE_POINTS` points (to at most one per texel)."""
     if not (math.isfinite(density) and density > 0):
         raise TorchlightError(f"density must be a positive number of vote points per m², got {density}")
     generator = torch.Generator().manual_seed(int(seed))
     total_area = float(scene.mesh.face_areas.sum())
+    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
     wanted = max(1, round(density * total_area))
     if wanted > 20_000_000:
         raise TorchlightError(f"density {density}/m² over {total_area:.0f} m² asks for {wanted} vote points; lower it")

@@ -73,7 +73,7 @@ def check_fits(texels: float, texel: float) -> None:
         fits = texel * math.sqrt(need / (0.5 * available))
         raise TorchlightError(f"texel {texel:g} m: the atlas would hold {texels:.3g} texels (about {need / 1e9:.3g} GB "
                               f"to build and use) and {available / 1e9:.3g} GB are available; a texel of at least "
-                              f"{fits:.2g} m fits (is the mesh in other units than metres?)")
+                              f"{fits:.2g} m fits")
 
 
 def available_memory() -> float | None:

@@ -11,6 +11,7 @@ import numpy as np
 import trimesh
 
 from torchlight.errors import TorchlightError
+from torchlight.units import metres_per
 
 SUPPORTED_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
 
@@ -29,6 +30,7 @@ class MeshData:
         parts: named parts, name -> ``[F]`` bool over the kept faces: OBJ objects (``o``) and groups
             (``g``), glTF nodes and meshes (a face may be in several).
         source: the file it came from, or ``"<trimesh>"``.
+        unit: the unit the file's coordinates were in (``vertices`` are in metres whatever it was).
     """
 
     vertices: np.ndarray
@@ -39,19 +41,20 @@ class MeshData:
     face_properties: dict[str, np.ndarray] = field(default_factory=dict)
     parts: dict[str, np.ndarray] = field(default_factory=dict)
     source: str = "<trimesh>"
+    unit: str = "m"
 
     @property
     def face_normals(self) -> np.ndarray:
         """``[F, 3]`` unit normals from the winding (counter-clockwise seen from the front)."""
-        return _face_normals_and_areas(self.vertices, self.faces)[0]
+        return face_normals_and_areas(self.vertices, self.faces)[0]
 
     @property
     def face_areas(self) -> np.ndarray:
         """``[F]`` face areas in m²."""
-        return _face_normals_and_areas(self.vertices, self.faces)[1]
+        return face_normals_and_areas(self.vertices, self.faces)[1]
 
 
-def _face_normals_and_areas(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def face_normals_and_areas(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     corners = vertices[faces]
     cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
     twice_area = np.linalg.norm(cross, axis=1)
@@ -87,17 +90,19 @@ def _ply_face_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.ndar
     return props
 
 
-def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
+def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     """Reads a mesh file or takes a ``trimesh.Trimesh``, validates it and drops degenerate faces.
 
     Args:
         source: a path (``.obj .ply .stl .off .gltf .glb``), a ``trimesh.Trimesh``, or a
             :class:`MeshData` already read (returned as it is).
-        min_area: faces smaller than this (m²) are degenerate; they are dropped with a warning.
+        unit: the unit of the coordinates (``mm cm m in ft``); they are scaled to metres.
+        min_area: faces smaller than this (m², after scaling) are degenerate; they are dropped with a warning.
 
     Raises:
         TorchlightError: missing or unreadable file, no triangles, non-finite coordinates, bad indices.
     """
+    scale = metres_per(unit)
     if isinstance(source, MeshData):
         return source
     input_parts: dict[str, np.ndarray] = {}
@@ -128,18 +133,18 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
         if not isinstance(mesh, trimesh.Trimesh):
             raise TorchlightError(f"{name}: contains no triangle mesh")
 
-    vertices = np.asarray(mesh.vertices, dtype=np.float64).reshape(-1, 3)
+    vertices = np.asarray(mesh.vertices, dtype=np.float64).reshape(-1, 3) * scale
     faces = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)
     if len(faces) == 0 or len(vertices) == 0:
         raise TorchlightError(f"{name}: the mesh is empty (no triangles)")
     bad = ~np.isfinite(vertices).all(axis=1)
     if bad.any():
         raise TorchlightError(f"{name}: vertex {int(np.argmax(bad))} has a non-finite coordinate "
-                              f"({bad.sum()} such vertices); expected finite x, y, z in metres")
+                              f"({bad.sum()} such vertices); expected finite x, y, z")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise TorchlightError(f"{name}: a face refers to a vertex outside 0..{len(vertices) - 1}")
 
-    _, areas = _face_normals_and_areas(vertices, faces)
+    _, areas = face_normals_and_areas(vertices, faces)
     keep = areas > min_area
     if not keep.any():
         raise TorchlightError(f"{name}: every face is degenerate (area <= {min_area} m²)")
@@ -155,7 +160,7 @@ def load_mesh(source, *, min_area: float = 1e-10) -> MeshData:
             props["alpha"] = colors[:, 3] / 255.0
     return MeshData(vertices=vertices, faces=faces[keep], face_index=np.nonzero(keep)[0].astype(np.int64),
                     input_faces=faces, vertex_properties=props, face_properties=_ply_face_properties(mesh, len(faces)),
-                    parts={k: v[keep] for k, v in input_parts.items()}, source=name)
+                    parts={k: v[keep] for k, v in input_parts.items()}, source=name, unit=unit)
 
 
 def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:

@@ -103,6 +103,29 @@ def _grow_regions(faces_in: np.ndarray, neighbours: dict, normals, centroids, ve
     return labels
 
 
+def _edge_neighbours(faces: np.ndarray, most: int = 8) -> np.ndarray:
+    """``[E, 2]`` pairs of faces sharing an edge, an edge shared by more than two faces included (a wall
+    written with both its sides: four faces on each edge; trimesh's face adjacency skips those)."""
+    edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 3, 2), axis=2).reshape(-1, 2)
+    owner = np.repeat(np.arange(len(faces)), 3)
+    _, group = np.unique(edges, axis=0, return_inverse=True)
+    group = group.reshape(-1)
+    order = np.argsort(group, kind="stable")
+    group, owner = group[order], owner[order]
+    starts = np.r_[0, np.nonzero(np.diff(group))[0] + 1]
+    counts = np.diff(np.r_[starts, len(group)])
+    pairs = []
+    for k in range(2, most + 1):  # edges shared by k faces: every pair of them
+        first = starts[counts == k]
+        if len(first) == 0:
+            continue
+        for i in range(k):
+            for j in range(i + 1, k):
+                pairs.append(np.stack([owner[first + i], owner[first + j]], 1))
+    pairs = np.concatenate(pairs) if pairs else np.zeros((0, 2), dtype=np.int64)
+    return pairs[pairs[:, 0] != pairs[:, 1]]
+
+
 def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float = 1.0,
                 distance_tol: float = 1e-3) -> np.ndarray:
     """Groups faces into planes: connected through shared edges, normals within ``angle_tol_deg``, and
@@ -120,7 +143,7 @@ def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float
     # Shared edges are found on positions, not indices: STL and many OBJ files repeat vertices per face.
     _, merged = np.unique(np.round(vertices / (0.1 * distance_tol)), axis=0, return_inverse=True)
     merged_faces = merged.reshape(-1)[faces]
-    pairs = trimesh.graph.face_adjacency(faces=merged_faces)
+    pairs = _edge_neighbours(merged_faces)
     cos_tol = np.cos(np.radians(angle_tol_deg))
     if len(pairs):
         a, b = pairs[:, 0], pairs[:, 1]

@@ -1,6 +1,8 @@
 """Scene: the mesh, its planes and texel atlas, mid-air planes, and the open3d occluder scene."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import open3d as o3d
 import torch
@@ -8,6 +10,8 @@ import torch
 from torchlight.scene.atlas import build_atlas
 from torchlight.errors import TorchlightError
 from torchlight.scene.mesh import MeshData, load_mesh
+from torchlight.scene.orient import NORMAL_MODES, face_the_room
+from torchlight.units import metres_per, scale_hint
 from torchlight.scene.planes import Planes, group_faces, plane_frames, up_vector
 
 
@@ -25,23 +29,34 @@ class Scene:
         up: ``[3]`` float64 world up axis.
         raycaster: open3d ``RaycastingScene`` of the mesh's faces (the occluders), on the CPU;
             its primitive ids are face indices of ``mesh.faces``.
+        orientation: which faces were turned to face the room (:mod:`torchlight.scene.orient`).
+        scale_hint: a sentence suggesting another unit when the scene's size is implausible, or None.
     """
 
     def __init__(self, mesh: MeshData, *, texel: float = 0.1, gutter: int = 2, up: str = "z",
-                 angle_tol_deg: float = 1.0, distance_tol: float = 1e-3, device="cpu"):
+                 angle_tol_deg: float = 1.0, distance_tol: float = 1e-3, normals: str = "auto", device="cpu"):
         if not (isinstance(texel, (int, float)) and np.isfinite(texel) and texel > 0):
             raise TorchlightError(f"texel must be a positive size in metres, got {texel!r}")
         if not (isinstance(gutter, int) and gutter >= 1):
             raise TorchlightError(f"gutter must be a positive number of texels, got {gutter!r}")
+        if normals not in NORMAL_MODES:
+            raise TorchlightError(f"normals {normals!r}: expected one of {', '.join(NORMAL_MODES)}")
+        self.orientation = face_the_room(mesh.vertices, mesh.faces, normals)
+        if self.orientation.turned.any():  # the turned faces, as read too (results are written with them)
+            input_faces = mesh.input_faces.copy()
+            input_faces[mesh.face_index] = self.orientation.faces
+            mesh = dataclasses.replace(mesh, faces=self.orientation.faces, input_faces=input_faces)
         self.mesh = mesh
         self.up = up_vector(up)
         self.texel, self.gutter = float(texel), gutter
         self.device = torch.device(device)
         self.bounds = np.stack([mesh.vertices[mesh.faces].reshape(-1, 3).min(0),
                                 mesh.vertices[mesh.faces].reshape(-1, 3).max(0)])
-        if texel > np.linalg.norm(self.bounds[1] - self.bounds[0]):
-            raise TorchlightError(f"texel {texel} m is larger than the whole scene "
-                                  f"(diagonal {np.linalg.norm(self.bounds[1] - self.bounds[0]):.3g} m)")
+        diagonal = float(np.linalg.norm(self.bounds[1] - self.bounds[0]))
+        self.scale_hint = scale_hint(diagonal / metres_per(mesh.unit), mesh.unit)
+        if texel > diagonal:
+            raise TorchlightError(f"texel {texel} m is larger than the whole scene (diagonal {diagonal:.3g} m)"
+                                  + (f"; {self.scale_hint}" if self.scale_hint else ""))
         face_plane = group_faces(mesh.vertices, mesh.faces, angle_tol_deg=angle_tol_deg, distance_tol=distance_tol)
         self.face_plane = torch.from_numpy(face_plane)
         self.num_mesh_planes = int(face_plane.max()) + 1
@@ -56,19 +71,25 @@ class Scene:
         self.raycaster = o3d.t.geometry.RaycastingScene()
         self.raycaster.add_triangles(o3d.core.Tensor(mesh.vertices.astype(np.float32)),
                                      o3d.core.Tensor(mesh.faces.astype(np.uint32)))
-        self._rebuild()
+        try:
+            self._rebuild()
+        except TorchlightError as error:  # an atlas too large for memory: often a mesh in millimetres
+            hint = self.scale_hint or "is the mesh in other units than metres? (--unit)"
+            raise TorchlightError(f"{error}; {hint}") from None
 
     @classmethod
-    def from_mesh(cls, source, texel: float = 0.1, **kwargs) -> "Scene":
+    def from_mesh(cls, source, texel: float = 0.1, unit: str = "m", **kwargs) -> "Scene":
         """Scene from a mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or a ``trimesh.Trimesh``.
 
         Args:
             source: path or ``trimesh.Trimesh``.
             texel: atlas texel size, metres (default 0.1).
+            unit: the unit of the mesh's coordinates: ``mm cm m in ft`` (default ``m``).
             **kwargs: ``gutter`` (texels, default 2), ``up`` (``"z"``), ``angle_tol_deg`` (1.0) and
-                ``distance_tol`` (metres, 1e-3) for plane grouping, ``device``.
+                ``distance_tol`` (metres, 1e-3) for plane grouping, ``normals`` (``auto``: faces turned
+                to face the room where that can be told, ``keep``, ``flip``), ``device``.
         """
-        return cls(load_mesh(source), texel=texel, **kwargs)
+        return cls(load_mesh(source, unit=unit), texel=texel, **kwargs)
 
     # -- planes -----------------------------------------------------------------------------------------
     @property
@@ -181,6 +202,27 @@ class Scene:
                               f"PROPERTY=VALUE: {props})")
 
     # -- surface samples --------------------------------------------------------------------------------
+    def subdivided(self, max_edge: float | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The mesh's kept faces split until no edge is longer than ``max_edge`` m (default: the texel),
+        each plane with vertices of its own: ``(vertices [V', 3], faces [F', 3], parent [F'])``, the input
+        vertices first in their order (each for the first plane that uses it; a corner shared by planes
+        is repeated after them for the others), ``parent`` the index (into ``mesh.faces``) of the face
+        each new face lies in. Per-vertex results on it follow the light across every surface, and each
+        surface keeps its own at edges and corners."""
+        import trimesh
+
+        vertices, faces, parent = trimesh.remesh.subdivide_to_size(
+            self.mesh.vertices, self.mesh.faces, max_edge=max_edge or self.texel, max_iter=12, return_index=True)
+        faces, parent = np.asarray(faces, dtype=np.int64), np.asarray(parent, dtype=np.int64)
+        plane = self.face_plane.numpy()[parent]
+        # One vertex per (vertex, plane): the first plane's keeps the vertex's index, the others get new ones.
+        corner_vertex, corner_plane = faces.reshape(-1), np.repeat(plane, 3)
+        pairs, pair_of_corner = np.unique(np.stack([corner_vertex, corner_plane], 1), axis=0, return_inverse=True)
+        first = np.r_[True, pairs[1:, 0] != pairs[:-1, 0]]  # pairs are sorted by vertex, then plane
+        index = np.where(first, pairs[:, 0], len(vertices) + np.cumsum(~first) - 1)
+        vertices = np.concatenate([np.asarray(vertices), np.asarray(vertices)[pairs[~first, 0]]])
+        return vertices, index[pair_of_corner.reshape(-1)].reshape(-1, 3), parent
+
     def texel_points(self) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """Covered texels as surface samples: ``(rows_cols [N, 2], centres [N, 3], normals [N, 3])``."""
         rc = torch.nonzero(self.atlas.mask)
