@@ -339,6 +339,14 @@ def test_rough_edges_end_in_one_line_before_any_work(room_files, tmp_path):
                  "--out", tmp_path / "tiny")
     assert result.returncode == 2 and "a texel of at least" in result.stderr and "Traceback" not in result.stderr
     assert not (tmp_path / "tiny").exists()
+    # So for every option that sizes the work: gather rays, vote points.
+    for args, fits in ((["simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--bounces", "1",
+                         "--rays-per-patch", "1000000000"], "rays per patch fit"),
+                       (["locate", "builtin:office", "--target", "builtin:office", "--power", "100",
+                         "--density", "1e8"], "a density of at most")):
+        result = run(*args, "--out", tmp_path / "big")
+        assert result.returncode == 2 and fits in result.stderr and "Traceback" not in result.stderr, result.stderr
+        assert len(result.stderr.strip().splitlines()) == 1 and not (tmp_path / "big").exists()
 
 
 def test_lights_outside_the_scene_are_warned_about(room_files, tmp_path):
@@ -358,12 +366,15 @@ def test_no_progress_bars_into_a_log(tmp_path):
     assert "%|" not in result.stderr and "chunk" not in result.stderr and "voting" not in result.stderr, result.stderr
 
 
-def test_one_progress_bar_on_a_terminal(tmp_path):
-    # On a terminal (a pseudo-terminal here): one bar for the whole locate, not one per inner loop.
+@pytest.mark.parametrize("command, bar", [
+    (["locate", "builtin:office", "--target", "builtin:office"], "locate"),
+    (["simulate", "builtin:office", "--bounces", "2"], "simulate"),
+])
+def test_one_progress_bar_on_a_terminal(tmp_path, command, bar):
+    # On a terminal (a pseudo-terminal here): one bar for the whole run, not one per inner loop.
     import pty
 
-    command = [sys.executable, "-m", "torchlight.cli", "locate", "builtin:office", "--target", "builtin:office",
-               "--out", str(tmp_path / "out")]
+    command = [sys.executable, "-m", "torchlight.cli", *command, "--out", str(tmp_path / "out")]
     pid, fd = pty.fork()
     if pid == 0:  # the child: its stdout and stderr are the terminal
         os.execv(sys.executable, command)
@@ -380,4 +391,4 @@ def test_one_progress_bar_on_a_terminal(tmp_path):
     text = output.decode(errors="replace")
     assert os.waitstatus_to_exitcode(status) == 0, text
     bars = {line.split(":")[0].split("(")[0].strip() for line in text.replace("\r", "\n").splitlines() if "%|" in line}
-    assert bars == {"locate"}, bars  # only the run's bar: no voting, shadow-ray or gather bars
+    assert bars == {bar}, bars  # only the run's bar: no voting, shadow-ray or gather bars

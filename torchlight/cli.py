@@ -236,8 +236,9 @@ def cmd_simulate(args) -> None:
     times["load"] = time.perf_counter() - t0
 
     t = time.perf_counter()
-    sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, patch_texels=args.patch_texels,
-                   rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=_bars(args))
+    with one_bar(_bars(args), desc="simulate"):  # one bar for the whole simulation, none into a log
+        sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, patch_texels=args.patch_texels,
+                       rays_per_patch=args.rays_per_patch, samples_per_side=args.samples_per_side, progress=False)
     times["texels"] = time.perf_counter() - t
     t = time.perf_counter()
     # irradiance.ply: the mesh split to the texel size, so that a vertex target read from it holds the light
@@ -572,8 +573,9 @@ def cmd_diagnose(args) -> None:
     scene = load_scene(args.mesh, args, device)
     add_midair(scene, args.midair)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
-    result = diagnose(scene, target, args.power, density=args.density, seed=args.seed, threshold=args.threshold,
-                      contour=args.contour, progress=_bars(args))
+    with one_bar(_bars(args), desc="diagnose"):
+        result = diagnose(scene, target, args.power, density=args.density, seed=args.seed, threshold=args.threshold,
+                          contour=args.contour, progress=False)
     with output_dir(args.out) as tmp:
         render_diagnosis(scene, result, os.path.join(tmp, "diagnosis.png"))
         with open(os.path.join(tmp, "diagnosis.json"), "w", encoding="utf-8") as f:
@@ -711,7 +713,8 @@ def cmd_export(args) -> None:
     if args.gltf:
         from torchlight.io.gltf import glb_bytes
 
-        sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=_bars(args))
+        with one_bar(_bars(args), desc="simulate"):
+            sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=False)
         data = glb_bytes(mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights,
                          name=os.path.basename(mesh.source))
         _write_file(args.gltf, data)

@@ -17,7 +17,9 @@ from torchlight.errors import TorchlightError
 # Each stage's share of a locate's progress bar (start, end). The counts inside a stage (sweep runs,
 # lights added) have no known end: the bar approaches a stage's end as done / (done + 2).
 STAGES = {"sampling": (0.0, 0.05), "power sweep": (0.05, 0.55), "voting": (0.05, 0.55),
-          "completion": (0.55, 0.92), "polish": (0.92, 0.99), "done": (1.0, 1.0)}
+          "completion": (0.55, 0.92), "polish": (0.92, 0.99), "done": (1.0, 1.0),
+          # a simulation's (on its own: inside a locate the bar never goes back, only the stage name shows)
+          "direct light": (0.0, 0.6), "gather rays": (0.6, 0.95), "bounces": (0.95, 0.99)}
 
 _current: contextvars.ContextVar["Job | None"] = contextvars.ContextVar("torchlight_job", default=None)
 
@@ -43,9 +45,9 @@ class Job:
     def cancelled(self) -> bool:
         return self._cancelled.is_set()
 
-    def report(self, stage: str, done: float | None = None) -> None:
+    def report(self, stage: str, done: float | None = None, fraction: float | None = None) -> None:
         start, end = STAGES.get(stage, (self.fraction, self.fraction))
-        within = 0.0 if done is None else done / (done + 2.0)
+        within = fraction if fraction is not None else 0.0 if done is None else done / (done + 2.0)
         with self._lock:
             self.stage = stage
             self.fraction = max(self.fraction, start + (end - start) * within)
@@ -104,13 +106,14 @@ def one_bar(enabled: bool, desc: str = "locate"):
         bar.close()
 
 
-def checkpoint(stage: str | None = None, done: float | None = None) -> None:
+def checkpoint(stage: str | None = None, done: float | None = None, fraction: float | None = None) -> None:
     """Inside a job: raises :class:`Cancelled` if it was cancelled, else records ``stage`` (None: the
-    same) and ``done`` (a count within it). Outside a job: nothing."""
+    same) and ``done`` (a count within it, of no known end) or ``fraction`` (0-1 of it). Outside a job:
+    nothing."""
     job = _current.get()
     if job is None:
         return
     if job.cancelled:
         raise Cancelled("cancelled")
     if stage is not None:
-        job.report(stage, done)
+        job.report(stage, done, fraction)

@@ -32,6 +32,8 @@ from torchlight.scene.planes import tangent_frame
 from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
 from torchlight.forward.visibility import SURFACE_OFFSET
+from torchlight.memory import check_memory
+from torchlight.progress import checkpoint
 
 
 @dataclass
@@ -127,11 +129,24 @@ class GatherRays:
     escaped: torch.Tensor
 
 
+# Bytes per gather ray kept for the whole solve (the patch it lands on), and the working memory of one chunk.
+BYTES_PER_GATHER_RAY = 8
+GATHER_CHUNK_BYTES = 400e6
+
+
+def check_gather_memory(patches: int, rays_per_patch: int) -> None:
+    """Refuses gather rays that would not fit in memory, before any is cast, saying how many would."""
+    check_memory(patches * rays_per_patch * BYTES_PER_GATHER_RAY + GATHER_CHUNK_BYTES,
+                 f"--rays-per-patch {rays_per_patch} over {patches} patches",
+                 lambda factor: f"at most {int(rays_per_patch / factor)} rays per patch fit (or a larger --patch-texels)")
+
+
 def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0, progress: bool | None = None) -> GatherRays:
     """Casts ``rays_per_patch`` stratified cosine-weighted rays from random points of every patch."""
     atlas, planes = scene.atlas, scene.planes
     generator = torch.Generator().manual_seed(seed)
     count = len(patches.area)
+    check_gather_memory(count, rays_per_patch)
     live = torch.nonzero(patches.area > 0)[:, 0]
     hit = torch.full((count, rays_per_patch), -1, dtype=torch.int64)
     owner = atlas.texel_plane.cpu()
@@ -152,6 +167,7 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
     chunk = max(1, (1 << 20) // rays_per_patch)
     show = progress if progress is not None else len(live) * rays_per_patch > 8 << 20
     for a in tqdm(range(0, len(live), chunk), desc="gather rays", unit="chunk", disable=not show, leave=False):
+        checkpoint("gather rays", fraction=a / max(1, len(live)))
         ids = live[a:a + chunk]
         n = len(ids)
         # A random covered texel of each patch per ray (by coverage), a random point in it.
@@ -293,6 +309,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     if not (isinstance(patch_texels, int) and patch_texels >= 1 and isinstance(rays_per_patch, int) and rays_per_patch >= 1):
         raise TorchlightError("patch_texels and rays_per_patch must be positive integers")
     albedo = check_albedo(albedo, len(scene.mesh.faces))
+    checkpoint("direct light")
     direct = texel_irradiance(scene, lights, samples_per_side=samples_per_side, progress=progress)
     rho = texel_albedo_map(scene, albedo).to(direct.device)
     emitted = float(lights.power.sum())
@@ -313,6 +330,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
         valid = hit >= 0
         safe = hit.clamp_min(0)
         for done in range(1, bounces + 1):
+            checkpoint("bounces", fraction=(done - 1) / bounces)
             b = patches.albedo * (e_direct + e_ind)
             new = torch.where(valid, b[safe], torch.zeros(())).mean(1)
             # What this bounce still adds: light reflected once more than last time.

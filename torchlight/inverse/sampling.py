@@ -12,6 +12,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.intent.intent import Intent
+from torchlight.memory import check_memory
 
 # Disc radius r = DISC_CONSTANT / sqrt(density): with OVERSAMPLE candidates per wanted point, dart
 # elimination then keeps about `density` points per m² (measured in tests/test_sampling.py).
@@ -20,6 +21,10 @@ OVERSAMPLE = 4
 # A small scene (a Cornell box: 2 m² of surface) gets at least this many vote points, however low the
 # density, but never more than one per texel: voting needs points on every surface to find a light.
 MIN_VOTE_POINTS = 1000
+# Bytes per vote point at the peak of sampling (its OVERSAMPLE candidates in float64, their disc test) and of
+# the voting after (its intent, contours and visibility per plane); 20 M points are refused in any case.
+BYTES_PER_VOTE_POINT = 600
+MAX_VOTE_POINTS = 20_000_000
 R2_STEPS = (0.7548776662466927, 0.5698402909980532)  # 1/ρ, 1/ρ² (ρ: the plastic number): see decision_points
 
 
@@ -132,8 +137,11 @@ def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
     total_area = float(scene.mesh.face_areas.sum())
     density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
     wanted = max(1, round(density * total_area))
-    if wanted > 20_000_000:
-        raise TorchlightError(f"density {density}/m² over {total_area:.0f} m² asks for {wanted} vote points; lower it")
+    if wanted > MAX_VOTE_POINTS:
+        raise TorchlightError(f"density {density:g}/m² over {total_area:.0f} m² asks for {wanted} vote points, more than "
+                              f"{MAX_VOTE_POINTS}; a density of at most {density * MAX_VOTE_POINTS / wanted:.3g}/m² fits")
+    check_memory(wanted * BYTES_PER_VOTE_POINT, f"density {density:g}/m² over {total_area:.0f} m² asks for {wanted} "
+                 "vote points", lambda factor: f"a density of at most {density / factor:.3g}/m² fits")
     points, face = _area_uniform(scene, OVERSAMPLE * wanted, generator)
     plane = scene.face_plane[face]
     kept = _disc_elimination(points, plane, DISC_CONSTANT / math.sqrt(density), generator)

@@ -2,13 +2,12 @@
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass
 
 import numpy as np
 import torch
 
-from torchlight.errors import TorchlightError
+from torchlight.memory import check_memory
 from torchlight.ops import texel_coverage
 from torchlight.scene.planes import Planes
 
@@ -67,28 +66,8 @@ BYTES_PER_TEXEL = 256
 def check_fits(texels: float, texel: float) -> None:
     """Refuses an atlas of ``texels`` texels of ``texel`` m that would not fit in half the memory this
     machine has available, before anything is allocated, saying which texel size would."""
-    available = available_memory()
-    need = texels * BYTES_PER_TEXEL
-    if available is not None and need > 0.5 * available:
-        fits = texel * math.sqrt(need / (0.5 * available))
-        raise TorchlightError(f"texel {texel:g} m: the atlas would hold {texels:.3g} texels (about {need / 1e9:.3g} GB "
-                              f"to build and use) and {available / 1e9:.3g} GB are available; a texel of at least "
-                              f"{fits:.2g} m fits")
-
-
-def available_memory() -> float | None:
-    """Bytes of memory available to a new allocation (Linux's MemAvailable), or None where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024
-    except OSError:
-        pass
-    try:
-        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
+    check_memory(texels * BYTES_PER_TEXEL, f"texel {texel:g} m: the atlas would hold {texels:.3g} texels",
+                 lambda factor: f"a texel of at least {texel * math.sqrt(factor):.2g} m fits")
 
 
 def _shelf_pack(shape: np.ndarray, gutter: int) -> tuple[np.ndarray, int, int]:
