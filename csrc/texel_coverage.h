@@ -75,12 +75,19 @@ C10_HOST_DEVICE inline float triangle_texel_area(const float* tri, float x0, flo
 }
 
 // Covered fraction of texel (row, col) by the triangles [first, last) of its plane, summed in
-// triangle order (the CPU kernel adds in the same order, so both give the same float sums).
+// triangle order: the one sum both kernels call, so both give the same floats.
 C10_HOST_DEVICE inline float texel_coverage_at(const float* tri_xy, int64_t first, int64_t last, int64_t row,
                                                int64_t col) {
   float sum = 0.f;
+  const float x0 = static_cast<float>(col), y0 = static_cast<float>(row);
   for (int64_t t = first; t < last; ++t) {
-    sum += triangle_texel_area(tri_xy + 6 * t, static_cast<float>(col), static_cast<float>(row));
+    const float* c = tri_xy + 6 * t;
+    // A triangle whose bounding box misses the texel adds nothing: skip the clipping (adding 0 would
+    // leave the sum as it is, so the result does not depend on this test).
+    const float xmin = fminf(c[0], fminf(c[2], c[4])), xmax = fmaxf(c[0], fmaxf(c[2], c[4]));
+    const float ymin = fminf(c[1], fminf(c[3], c[5])), ymax = fmaxf(c[1], fmaxf(c[3], c[5]));
+    if (xmax <= x0 || xmin >= x0 + 1.f || ymax <= y0 || ymin >= y0 + 1.f) continue;
+    sum += triangle_texel_area(c, x0, y0);
   }
   return sum > 1.f ? 1.f : sum;
 }

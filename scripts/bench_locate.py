@@ -98,6 +98,9 @@ def main():
     s = result.stats
     print(f"vote points {s['vote_points']} ({s['voting_points']} lit), pairs {s['pairs']}, candidates {s['candidates']}, "
           f"rays {s['rays']}, passes {s['passes']}")
+    rate = s["rays"] / max(report["seconds"]["visibility"], 1e-9) / 1e6
+    report["visibility_rays_per_second_m"] = rate
+    print(f"visibility: {s['rays'] / 1e6:.2f} M rays in {report['seconds']['visibility']:.3f} s, {rate:.1f} M rays/s")
     print(f"first vote distribution (sampling + one pass, what the paper timed): {s['first_pass_seconds']:.3f} s")
     print(f"lights {report['lights_found']} found / {report['lights_true']} true, worst error "
           f"{100 * (report['max_error_m'] or 0):.2f} cm, forward error {100 * result.forward_error:.2f} %")

@@ -1,6 +1,7 @@
 """The torchlight command: outputs, and one clear message per bad input."""
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -172,10 +173,34 @@ def test_locate_round_trip_through_files(room_files, tmp_path):
         assert "found 2 light(s)" in result.stdout and "contour raster" in result.stdout
 
 
+def readme_demo_blocks() -> list[list[str]]:
+    """The README's blocks of what ``torchlight demo`` prints: indented lines after a paragraph that
+    names the demo and ends in "prints:"."""
+    lines = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read().splitlines()
+    blocks = []
+    for k, line in enumerate(lines):
+        if line.rstrip().endswith("prints:") and "torchlight demo" in " ".join(lines[max(0, k - 3):k + 1]):
+            block, j = [], k + 1
+            while j < len(lines) and (lines[j].startswith("    ") or not lines[j].strip()):
+                if lines[j].strip():
+                    block.append(lines[j][4:])
+                j += 1
+            blocks.append(block)
+    return blocks
+
+
 def test_demo(tmp_path, capsys):
     assert main(["demo", "--out", str(tmp_path / "demo"), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "found 5 of 5 lights" in out
+    # The README shows what it prints: every line of its demo blocks is a line of the output ("..." stands
+    # for what varies: times, lights left out).
+    blocks = readme_demo_blocks()
+    assert len(blocks) == 2
+    printed = out.splitlines()
+    for line in (x for block in blocks for x in block if x.strip() != "..."):
+        pattern = re.compile(".*".join(re.escape(part) for part in line.split("...")) + "$")
+        assert any(pattern.match(p) for p in printed), f"README line not printed by the demo: {line!r}"
     assert {"demo.png", "votes.png", "lights.json", "target.png", "found.png", "simulated.png", "scene.png"} <= set(
         os.listdir(tmp_path / "demo"))
 

@@ -68,6 +68,22 @@ def test_bad_shapes_raise():
         ops.texel_coverage(torch.zeros(2, 3, 2), torch.tensor([0, 1]), torch.zeros(2, 2, dtype=torch.int64))
 
 
+@pytest.mark.parametrize("device", ["cpu", pytest.param("cuda", marks=pytest.mark.skipif(
+    not torch.cuda.is_available(), reason="needs a CUDA GPU"))])
+def test_bad_values_are_refused_on_every_device(device):
+    # One checked path: values a kernel would index with out of bounds are refused on the CPU and on CUDA.
+    tri_xy, offsets, owner = random_case(3, planes=3, tris=4, size=8)
+    cases = {
+        "non-decreasing": (tri_xy, torch.tensor([0, 8, 4, len(tri_xy)]), owner),
+        "non-finite": (torch.where(torch.arange(tri_xy.numel()).reshape(tri_xy.shape) == 5,
+                                   torch.tensor(float("nan")), tri_xy), offsets, owner),
+        "names a plane": (tri_xy, offsets, torch.where(owner == 0, torch.tensor(7), owner)),
+    }
+    for message, args in cases.items():
+        with pytest.raises(RuntimeError, match=message):
+            ops.texel_coverage(*(a.to(device) for a in args))
+
+
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="needs a CUDA GPU")
 def test_cuda_equals_cpu():
     tri_xy, offsets, owner = random_case(7, planes=8, tris=20, size=16)
