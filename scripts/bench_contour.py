@@ -117,7 +117,7 @@ def main():
                              date=time.strftime("%Y-%m-%d")))
             print(f"{mode:<13}{device:<8}{best:>10.4f}{pairs:>10}{len(vote):>12}  {agreement}")
     for device in devices:  # what the paper's vote table buys: drawing the ellipses from it, not fitting each vote
-        seconds = {r["mode"]: r["seconds"] for r in rows if r["device"] == device}
+        seconds = {r["mode"]: r["seconds"] for r in rows if r.get("device") == device and "mode" in r}
         print(f"{device}: ellipse (vote table) {seconds['ellipse']:.3f} s, ellipse-fit (per vote) {seconds['ellipse-fit']:.3f} s: "
               f"the table is {seconds['ellipse-fit'] / seconds['ellipse']:.1f}x faster; exact {seconds['exact']:.3f} s")
     write_json(rows, args.json or os.path.join("bench_results", f"contour_{inputs['scene']}.json"))
