@@ -78,6 +78,52 @@ def test_room_with_interreflections_matches_radiance():
     assert comparison["relative"][bright].mean() <= 0.03
 
 
+def test_partition_room_interreflections_three_ways():
+    # Issue 15, item 2: the 8 x 5 x 3 m room with a free-standing partition, rho = 0.5, four 100 W ceiling
+    # lights, two bounces, at surface points away from edges (10 cm from any other surface): torchlight's
+    # radiosity against Radiance -ab 2, and a third estimator, a brute-force path tracer (tests/path_tracer.py),
+    # that shows which of the two is biased.
+    from tests import path_tracer
+    from torchlight.forward.radiosity import simulate
+
+    built = scenes.partition()
+    scene = Scene.from_mesh(built.mesh)
+    lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
+                           built.lights.size)
+    sim = simulate(scene, lights, bounces=2, albedo=0.5, progress=False)
+    points, normals = uniform_surface_points(scene, 400, seed=3)
+    p, n = points.double().numpy(), normals.double().numpy()
+    room_lo, room_hi = np.zeros(3), np.array([8.0, 5.0, 3.0])
+    wall_lo, wall_hi = np.array([3.0, 2.4, 0.0]), np.array([5.5, 2.6, 2.0])
+    inside = (np.minimum(p - room_lo, room_hi - p) > 0.1).sum(1) >= 2  # off the shell's edges
+    near_partition = ((p > wall_lo - 0.1) & (p < wall_hi + 0.1)).all(1)
+    ours = sim.at(points, normals).double().numpy()
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=0.5, light_lift=0.0, efficacy=1.0)
+    radiance = rtrace_irradiance(rad, p + 1e-3 * n, n, params=RTRACE_AMBIENT)
+    direct = path_tracer.direct_at(scene, lights, p, n)
+    bounced, error = path_tracer.indirect(scene, lights, p, n, albedo=0.5, bounces=2, paths=2048, seed=1)
+    traced = direct + bounced
+    keep = inside & ~near_partition & (radiance > 0.05 * radiance.max())
+    assert keep.sum() >= 250
+
+    def stats(a, b):
+        rel = (a[keep] - b[keep]) / b[keep]
+        return np.median(rel), np.abs(rel).mean(), np.percentile(np.abs(rel), 95)
+
+    print(f"\npartition room, {keep.sum()} points, two bounces at rho = 0.5 (median signed, mean |d|, p95 |d|):")
+    for name, a, b in (("torchlight vs Radiance", ours, radiance), ("path tracer vs Radiance", traced, radiance),
+                       ("torchlight vs path tracer", ours, traced)):
+        median, mean, p95 = stats(a, b)
+        print(f"  {name:27s} {100 * median:+.2f} %  {100 * mean:.2f} %  {100 * p95:.2f} %")
+    print(f"  path tracer's own standard error: median {100 * np.median(error[keep] / traced[keep]):.2f} %")
+    median, mean, p95 = stats(ours, radiance)
+    assert p95 <= 0.04 and mean <= 0.02  # the issue's goal
+    median, mean, p95 = stats(traced, radiance)
+    assert abs(median) <= 0.01  # the third estimator agrees with Radiance: neither is biased by more than 1 %
+    median, mean, p95 = stats(ours, traced)
+    assert abs(median) <= 0.01 and p95 <= 0.04
+
+
 @pytest.fixture(scope="module")
 def office_radiance_target():
     """The office's "4 lights" (100 W each) rendered by Radiance (-ab 2, rho = 0.5) at every other texel

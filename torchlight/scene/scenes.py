@@ -239,6 +239,16 @@ def corridor() -> BuiltinScene:
     return BuiltinScene("corridor", b.build(), lights, "16 x 2.2 x 2.6 m corridor, door frames, 4 lights")
 
 
+def partition() -> BuiltinScene:
+    """An 8 × 5 × 3 m room with a free-standing 2 m partition (2.5 × 0.2 m) in its middle and four 100 W
+    ceiling lights: the room interreflections are checked on against Radiance and a path tracer."""
+    b = MeshBuilder()
+    b.box([0, 0, 0], [8.0, 5.0, 3.0], cell=0.5, inward=True, **ROOM_SHELL)
+    b.box([3.0, 2.4, 0.0], [5.5, 2.6, 2.0], cell=0.5, skip=("-z",), part="partition")
+    lights = _ceiling_lights([[2.0, 1.25], [6.0, 1.25], [2.0, 3.75], [6.0, 3.75]], 3.0)
+    return BuiltinScene("partition", b.build(), lights, "8 x 5 x 3 m room, a free-standing partition, 4 lights")
+
+
 def teaser() -> BuiltinScene:
     """Paper-scale scene like the paper's teaser: about 14,600 triangles on about 517 planes."""
     s = building(3, 2, room_size=(6.0, 5.0), furniture=90, lights_per_room=1, cell=0.47, seed=1)
@@ -254,7 +264,7 @@ def floor() -> BuiltinScene:
 
 
 BUILTINS = {"room": room, "office": office, "dining": dining, "gallery": gallery, "corridor": corridor,
-            "teaser": teaser, "floor": floor}
+            "partition": partition, "teaser": teaser, "floor": floor}
 
 
 def get(name: str) -> BuiltinScene:
