@@ -27,6 +27,7 @@ from torchlight.units import metres_per
 
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
 BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
+SAMPLE_SMOOTHING = 0.1  # of the neighbours' mean squared distance, added to each one's in the fit's weights
 
 
 class Target:
@@ -314,9 +315,11 @@ def _moving_least_squares(values, usable, idw_weight, d2, basis) -> torch.Tensor
     values = torch.where(usable, values, torch.zeros_like(values))
     w_idw = idw_weight * usable
     idw = (w_idw * values).sum(1) / w_idw.sum(1).clamp_min(1e-30)
-    # Weights for the fit stay finite at a sample (1/d² would make its neighbours count for nothing).
+    # Weights for the fit stay finite at a sample (1/d² would make its neighbours count for nothing), yet
+    # a sample outweighs its neighbours tenfold at its own place: on a coarse grid over a small room (a
+    # Cornell box at 10 cm) equal weights blurred the shadow edges and the light came back 4.5 % dim.
     typical = ((d2 * usable).sum(1) / usable.sum(1).clamp_min(1)).double()
-    w = usable / (d2.double() + typical[:, None] + 1e-12)
+    w = usable / (d2.double() + SAMPLE_SMOOTHING * typical[:, None] + 1e-12)
     normal_matrix = torch.einsum("nk,nki,nkj->nij", w, basis, basis)
     rhs = torch.einsum("nk,nki,nk->ni", w, basis, values.double())
     scale = normal_matrix[:, 0, 0].clamp_min(1e-30)
