@@ -119,6 +119,8 @@ def test_office_with_flipped_or_doubled_faces_round_trips_like_the_office(varian
                      "--out", loc, "--quiet")
         assert result.returncode == 0, result.stderr
         found[name] = lights_of(loc)[0]
+        painted = [line for line in result.stdout.splitlines() if "painted-area error" in line and "lm in all" in line]
+        print(f"\n{name}: {painted[-1] if painted else result.stdout[-200:]}")
     for name, position in found.items():
         assert len(position) == len(built.lights), name
         error = torch.cdist(built.lights.position, position).min(1).values

@@ -3,6 +3,9 @@
 #include <torch/library.h>
 #include <torch/torch.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "texel_coverage.h"
 
 namespace torchlight {
@@ -49,16 +52,30 @@ at::Tensor texel_coverage_cpu(const at::Tensor& tri_xy_in, const at::Tensor& off
   const int64_t* owner = texel_plane.data_ptr<int64_t>();
   float* out = coverage.data_ptr<float>();
 
-  // One texel at a time, as the CUDA kernel's threads: the shared sum over its plane's triangles.
-  at::parallel_for(0, height, 1, [&](int64_t begin, int64_t end) {
-    for (int64_t row = begin; row < end; ++row) {
-      for (int64_t col = 0; col < width; ++col) {
-        const int64_t p = owner[row * width + col];
-        if (p < 0) continue;
-        out[row * width + col] = texel_coverage_at(tri, off[p], off[p + 1], row, col);
+  // Triangle by triangle over the texels its box covers (a texel at a time, as the CUDA threads do, costs
+  // every texel all its plane's triangles: 4 s on the floor scene). Planes own disjoint texels, so threads
+  // on different planes never write the same texel, and each texel adds its triangles in order, the
+  // order of the CUDA kernel's texel_coverage_at: the same float sums.
+  at::parallel_for(0, offsets.size(0) - 1, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t p = begin; p < end; ++p) {
+      for (int64_t t = off[p]; t < off[p + 1]; ++t) {
+        const float* c = tri + 6 * t;
+        const float xmin = std::min({c[0], c[2], c[4]}), xmax = std::max({c[0], c[2], c[4]});
+        const float ymin = std::min({c[1], c[3], c[5]}), ymax = std::max({c[1], c[3], c[5]});
+        const int64_t c0 = std::max<int64_t>(0, static_cast<int64_t>(std::floor(xmin)));
+        const int64_t c1 = std::min<int64_t>(width - 1, static_cast<int64_t>(std::ceil(xmax)) - 1);
+        const int64_t r0 = std::max<int64_t>(0, static_cast<int64_t>(std::floor(ymin)));
+        const int64_t r1 = std::min<int64_t>(height - 1, static_cast<int64_t>(std::ceil(ymax)) - 1);
+        for (int64_t row = r0; row <= r1; ++row) {
+          for (int64_t col = c0; col <= c1; ++col) {
+            if (owner[row * width + col] != p) continue;
+            out[row * width + col] += triangle_texel_area(c, static_cast<float>(col), static_cast<float>(row));
+          }
+        }
       }
     }
   });
+  coverage.clamp_max_(1.f);
   return coverage;
 }
 
