@@ -7,13 +7,26 @@
 
 The target is the direct-light simulation of the scene's known lights (standard power: theirs, 100 W,
 unless --power; ``auto`` times the whole sweep that chooses it, and the stages are the chosen run's).
-Prints a table on stdout and writes the same figures as JSON. Timings are the best of --repeat runs.
+The known lights' light at the vote points is the test's input: it is simulated once (the first run)
+and the best run is timed without it. Prints a table on stdout and writes the same figures as JSON.
+Timings are the best of --repeat runs.
+
+    python scripts/bench_locate.py --whole-command [--scene teaser|floor] [--power W|auto] [--repeat 3]
+
+times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
+from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
+direct light at every covered 10 cm texel (``samples.csv`` as ``torchlight simulate`` writes it), with
+the stages the command reports and the start-up (``import torchlight.cli``) timed alone.
 """
 import argparse
+import math
 import os
 import platform
+import re
 import resource
+import subprocess
 import sys
+import tempfile
 import time
 
 import torch
@@ -25,6 +38,8 @@ from torchlight.scene import Scene
 from torchlight.intent.targets import SimulatedTarget
 from torchlight.inverse.voting import plane_tables
 
+# The paper's figures (Table 1, GTX 480): one vote distribution, seconds.
+PAPER_SECONDS = {"teaser": 1.138, "floor": 15.489}
 STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
 
@@ -39,7 +54,11 @@ def main():
     parser.add_argument("--contour", default="exact", choices=["exact", "ellipse", "ellipse-fit"])
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
+    parser.add_argument("--whole-command", action="store_true",
+                        help="time `python -m torchlight locate` from process start to exit on a calculation grid")
     args = parser.parse_args()
+    if args.whole_command:
+        return whole_command(args)
 
     built = scenes.get(args.scene)
     scene = Scene.from_mesh(built.mesh, texel=args.texel, device=args.device)
@@ -49,8 +68,13 @@ def main():
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     if args.device.startswith("cuda"):
         torch.cuda.reset_peak_memory_stats()
-    best = None
+    best, given = None, None
     for _ in range(args.repeat):
+        if args.power == "auto":  # the same locate at the known lights' power, in turn: the ratio's baseline
+            t = time.perf_counter()
+            locate(scene, target, float(built.lights.power[0]), density=args.density, contour=args.contour,
+                   progress=False)
+            given = min(given or math.inf, time.perf_counter() - t)
         t = time.perf_counter()
         power = None if args.power == "auto" else float(args.power or built.lights.power[0])
         result = locate(scene, target, power, density=args.density, contour=args.contour, progress=False)
@@ -111,10 +135,73 @@ def main():
         for run in result.power_choice["sweep"]:
             print(f"  {run['power']:>9.4g} W: {run['lights']:>3} lights, forward error {100 * run['forward_error']:6.2f} %, "
                   f"{run['seconds']:.2f} s")
+        report["given_power_seconds"] = given
+        print(f"the same locate at the known lights' {float(built.lights.power[0]):g} W, in turn with it: {given:.2f} s; "
+              f"without a power {wall / given:.2f}x that")
+    paper = PAPER_SECONDS.get(args.scene)
+    if paper is not None:
+        report["paper_seconds"] = paper
+        print(f"against the paper's {paper:.3f} s on a GTX 480: locate {wall / paper:.2f}x its time, the first vote "
+              f"distribution {s['first_pass_seconds'] / paper:.2f}x")
     suffix = ("_auto" if args.power == "auto" else "") + ("" if args.contour == "exact" else "_" + args.contour)
     path = args.json or os.path.join("bench_results", f"locate_{args.scene}_{args.device.replace(':', '')}{suffix}.json")
     write_json(report, path)
     return 0
+
+
+def whole_command(args) -> int:
+    """``python -m torchlight locate`` on the scene as PLY and a 10 cm calculation grid, start to exit."""
+    from torchlight.intent.targets import write_samples_csv
+
+    built = scenes.get(args.scene)
+    scene = Scene.from_mesh(built.mesh, texel=args.texel)
+    _, centre, normal = scene.texel_points()
+    level = SimulatedTarget(scene, built.lights).at(centre, normal)
+    power = "auto" if args.power == "auto" else f"{float(args.power or built.lights.power[0]):g}"
+    with tempfile.TemporaryDirectory() as tmp:
+        mesh, grid = os.path.join(tmp, f"{args.scene}.ply"), os.path.join(tmp, "grid.csv")
+        built.mesh.export(mesh)
+        write_samples_csv(grid, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy())
+        command = [sys.executable, "-m", "torchlight", "locate", mesh, "--target", grid, "--out", os.path.join(tmp, "out"),
+                   "--quiet", "--device", args.device] + ([] if power == "auto" else ["--power", power])
+        startup = min(_wall([sys.executable, "-c", "import torchlight.cli"]) for _ in range(args.repeat))
+        runs = [_wall(command, keep=True) for _ in range(args.repeat)]
+    wall, out = min(runs)
+    stages = dict(re.findall(r"([a-z +]+) ([0-9.]+) s", out.split("time: ", 1)[1].splitlines()[0])) if "time: " in out else {}
+    stages = {k.strip(): float(v) for k, v in stages.items()}
+    report = {"scene": args.scene, "mode": "whole command", "grid_samples": len(centre), "power": power,
+              "command": " ".join(["python -m torchlight locate", f"{args.scene}.ply", "--target grid.csv",
+                                   "--quiet"] + ([] if power == "auto" else ["--power", power])),
+              "wall_seconds": wall, "startup_seconds": startup, "locate_stages": stages,
+              "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
+              "date": time.strftime("%Y-%m-%d"), "repeat": args.repeat}
+    print(f"whole command on '{args.scene}' ({len(centre)} grid samples, power {power}), start to exit, "
+          f"best of {args.repeat}:")
+    print(f"{'part':<26}{'seconds':>10}")
+    print(f"{'start-up (import)':<26}{startup:>10.3f}")
+    for k, v in stages.items():
+        print(f"{'  locate: ' + k:<26}{v:>10.3f}")
+    print(f"{'whole command':<26}{wall:>10.3f}")
+    paper = PAPER_SECONDS.get(args.scene)
+    if paper is not None:
+        report["paper_seconds"] = paper
+        print(f"against the paper's {paper:.3f} s on a GTX 480: {wall / paper:.2f}x its time")
+    path = args.json or os.path.join("bench_results", f"locate_{args.scene}_whole{'_auto' if power == 'auto' else ''}.json")
+    write_json(report, path)
+    return 0
+
+
+def _wall(command, keep: bool = False):
+    """Seconds from start to exit of ``command`` (and, with ``keep``, its stdout)."""
+    # As an installed package runs: with its modules' bytecode cached (this machine's environment turns
+    # the cache off, and every start would compile torchlight's modules again).
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+    t = time.perf_counter()
+    done = subprocess.run(command, capture_output=True, text=True, env=env)
+    wall = time.perf_counter() - t
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
+    return (wall, done.stdout) if keep else wall
 
 
 if __name__ == "__main__":

@@ -61,40 +61,76 @@ def _chunks(count: int, per_item: int):
 
 
 def _geometry(points, normals, samples, light_normal):
-    """Cosines and squared distances for every (receiver, light, node): each ``[n, L, K]``.
-    ``samples`` is ``[L, K, 3]``, or ``[n, L, K, 3]`` to give every receiver its own light positions."""
-    d = (samples if samples.dim() == 4 else samples[None]) - points[:, None, None, :]  # receiver -> emitter
+    """Cosines and squared distances for every (receiver, light, node): each ``[n, L, K]`` (the cosines
+    times the distance). ``samples`` is ``[L, K, 3]``, or ``[n, L, K, 3]`` to give every receiver its own
+    light positions."""
+    if samples.dim() == 3:
+        return _shared_geometry(points, normals, samples, light_normal)
+    d = samples - points[:, None, None, :]  # receiver -> emitter
     r2 = (d * d).sum(-1).clamp_min(1e-12)
     cos_s = (d * normals[:, None, None, :]).sum(-1).clamp_min(0)
     cos_c = -(d * light_normal[None, :, None, :]).sum(-1)
     return cos_s, cos_c.clamp_min(0), r2
 
 
+def _shared_geometry(points, normals, samples, light_normal):
+    """:func:`_geometry` for nodes shared by every receiver (``samples [L, K, 3]``), without the
+    ``[n, L, K, 3]`` differences: relative to each light's centre c, a receiver p' = p - c and a node
+    q' = q - c (within the square, so q'·n_c = 0) give d = q' - p', |d|² = |p'|² - 2 p'·q' + |q'|²
+    (no cancellation: |q'| is the square's size), d·n_s = n_s·q' - n_s·p' and -d·n_c = p'·n_c."""
+    centre = samples.mean(1)  # [L, 3]: the Gauss-Legendre nodes are symmetric about it
+    q = samples - centre[:, None]  # [L, K, 3]
+    p = points[:, None, :] - centre[None]  # [n, L, 3]
+    r2 = ((p * p).sum(-1)[..., None] - 2 * torch.einsum("nlc,lkc->nlk", p, q) + (q * q).sum(-1)[None]).clamp_min(1e-12)
+    cos_s = (torch.einsum("nc,lkc->nlk", normals, q) - torch.einsum("nc,nlc->nl", normals, p)[..., None]).clamp_min(0)
+    cos_c = (p * light_normal[None]).sum(-1)[..., None].expand_as(r2).clamp_min(0)
+    return cos_s, cos_c, r2
+
+
 def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, samples_per_side: int = 3,
-               progress: bool | None = None) -> torch.Tensor:
+               progress: bool | None = None, negligible: float | None = None) -> torch.Tensor:
     """Which light nodes each receiver sees: ``[N, L, K]`` bool (False also where no light can arrive).
 
     Args:
         scene: a :class:`torchlight.Scene` (its occluders block; mid-air planes do not).
         points, normals: ``[N, 3]`` receivers (metres, unit normals).
+        negligible: W/m²; a node is taken as seen without a ray where the whole light, unshadowed and
+            placed at that node, would give the receiver less than this: far from a light, where it gives
+            next to nothing, a shadow changes next to nothing (the light's irradiance there is at most
+            ``negligible`` too high). None: every node is traced.
     """
     samples, _ = light_sample_points(lights, samples_per_side)
     samples, light_normal = samples.detach(), lights.normal.detach()
     count, per = points.shape[0], samples.shape[0] * samples.shape[1]
+    lifted = (samples + SURFACE_OFFSET * light_normal[:, None]).reshape(-1, 3)  # [L K, 3] rays end off the light
     out = torch.zeros((count, samples.shape[0], samples.shape[1]), dtype=torch.bool, device=points.device)
     chunks = _chunks(count, per)
     show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
     for a, b in tqdm(chunks, desc="shadow rays", unit="chunk", disable=not show, leave=False):
         p, n = points[a:b].detach(), normals[a:b].detach()
-        cos_s, cos_c, _ = _geometry(p, n, samples, light_normal)
+        cos_s, cos_c, r2 = _geometry(p, n, samples, light_normal)
         lit = (cos_s > 0) & (cos_c > 0)  # only these need a ray
-        idx = torch.nonzero(lit)
-        start = p[idx[:, 0]] + SURFACE_OFFSET * n[idx[:, 0]]
-        end = samples[idx[:, 1], idx[:, 2]] + SURFACE_OFFSET * light_normal[idx[:, 1]]
-        block = torch.zeros_like(lit)
-        block[lit] = segments_visible(scene.raycaster, start, end)
+        block = lit.clone()
+        if negligible is not None:
+            light = cos_s * cos_c / (math.pi * r2 * r2) * lights.power.detach()[None, :, None]  # the whole light, at this node
+            lit = lit & (light >= negligible)
+        flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (receiver, light node) pairs, flattened
+        start = (p + SURFACE_OFFSET * n).index_select(0, torch.div(flat, per, rounding_mode="floor"))
+        end = lifted.index_select(0, flat % per)
+        block.view(-1)[flat] = segments_visible(scene.raycaster, start, end)
         out[a:b] = block
     return out
+
+
+def _reachable(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
+    """``[M]`` indices of the receivers some light can reach: those facing some node of its square and
+    in front of it. A node lies within ``size / sqrt(2)`` of the light's centre, in its plane, so a
+    receiver whose normal keeps the centre more than that behind it, or that lies behind the light's
+    plane, gets nothing from it (the test is exact, not a cut-off)."""
+    d = lights.position.detach()[None] - points.detach()[:, None]  # [N, L, 3] receiver -> light centre
+    facing = (d * normals.detach()[:, None]).sum(-1) > -math.sqrt(0.5) * lights.size.detach()[None]
+    in_front = (d * lights.normal.detach()[None]).sum(-1) < 0
+    return torch.nonzero((facing & in_front).any(1))[:, 0]
 
 
 def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Tensor:
@@ -109,8 +145,8 @@ def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Ten
 def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None) -> torch.Tensor:
     """``[n, L]`` irradiance at receivers ``[n, 3]`` from each light, its nodes ``samples`` (``[L, K, 3]``
     or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``."""
-    d = (samples if samples.dim() == 4 else samples[None]) - points[:, None, None, :]
-    e = transfer(d, normals[:, None, None, :], lights.normal[None, :, None, :]) * weights
+    cos_s, cos_c, r2 = _geometry(points, normals, samples, lights.normal)
+    e = cos_s * cos_c / (math.pi * r2 * r2) * weights
     if visible is not None:
         e = e * visible
     return e.sum(-1) * lights.power
@@ -118,7 +154,7 @@ def node_irradiance(points, normals, samples, weights, lights: Lights, visible=N
 
 def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, scene=None,
                visible: torch.Tensor | None = None, samples_per_side: int = 3, penumbra_samples_per_side: int = 16,
-               progress: bool | None = None, per_light: bool = False) -> torch.Tensor:
+               progress: bool | None = None, per_light: bool = False, negligible: float | None = None) -> torch.Tensor:
     """Direct irradiance at receivers.
 
     Args:
@@ -130,6 +166,8 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         penumbra_samples_per_side: where ``scene`` casts shadows and a receiver sees only part of a light
             (penumbra), that light is integrated again with this many nodes per edge (0 = never).
         per_light: return ``[N, L]`` contributions instead of their sum.
+        negligible: W/m²; light nodes giving a receiver less than this unshadowed are not traced
+            (see :func:`visibility`). None: every node is.
 
     Returns:
         ``[N]`` (or ``[N, L]``) irradiance in W/m² (power unit per m²).
@@ -145,9 +183,18 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         return luminaire_irradiance(points, normals, lights.position.to(points), lights.normal.to(points),
                                     lights.aims().to(points), lights.power.to(points), lights.luminaire, scene=scene,
                                     per_light=per_light)
+    if visible is None and len(lights) and points.shape[0]:
+        rows = _reachable(points, normals, lights)
+        if len(rows) < 0.9 * points.shape[0]:  # the rest face away from every light, or lie behind it
+            e = irradiance(points[rows], normals[rows], lights, scene=scene, samples_per_side=samples_per_side,
+                           penumbra_samples_per_side=penumbra_samples_per_side, progress=progress, per_light=True,
+                           negligible=negligible)
+            out = e.new_zeros((points.shape[0], len(lights))).index_copy(0, rows, e)
+            return out if per_light else out.sum(-1)
     refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
     if visible is None and scene is not None:
-        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)
+        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress,
+                             negligible=negligible)
     samples, weights = light_sample_points(lights, samples_per_side)
     out = []
     for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
@@ -162,7 +209,7 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
             rows = torch.nonzero(partial[:, k])[:, 0]
             one = Lights(lights.position[k:k + 1], lights.normal[k:k + 1], lights.power[k:k + 1], lights.size[k:k + 1])
             fine = irradiance(points[rows], normals[rows], one, scene=scene, samples_per_side=penumbra_samples_per_side,
-                              penumbra_samples_per_side=0, progress=False)
+                              penumbra_samples_per_side=0, progress=False, negligible=negligible)
             e = e.index_put((rows, torch.full_like(rows, k)), fine)
     return e if per_light else e.sum(-1)
 

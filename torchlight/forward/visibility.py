@@ -24,12 +24,14 @@ def segments_visible(raycaster: o3d.t.geometry.RaycastingScene, start: torch.Ten
     count = start.shape[0]
     out = torch.empty(count, dtype=torch.bool)
     s = start.detach().float().cpu()
-    d = end.detach().float().cpu() - s
+    e = end.detach().float().cpu()
     for a in range(0, count, CHUNK_RAYS):
         b = min(count, a + CHUNK_RAYS)
-        rays = np.ascontiguousarray(torch.cat([s[a:b], d[a:b]], 1).numpy())
+        rays = torch.empty((b - a, 6))
+        rays[:, :3] = s[a:b]
+        torch.sub(e[a:b], s[a:b], out=rays[:, 3:])
         # Directions are not normalised, so t in [0, 1] spans exactly the segment.
-        occluded = raycaster.test_occlusions(o3d.core.Tensor(rays), tnear=0.0, tfar=1.0).numpy()
+        occluded = raycaster.test_occlusions(o3d.core.Tensor.from_numpy(rays.numpy()), tnear=0.0, tfar=1.0).numpy()
         out[a:b] = torch.from_numpy(~occluded)
     return out.to(start.device)
 

@@ -118,8 +118,13 @@ def regions_of(intent: Intent, names: list[str] | None = None, region: torch.Ten
     key = torch.stack([intent.level, intent.lower, intent.upper], 1).double()[painted]
     digits = torch.where(key > 0, 10 ** (torch.floor(torch.log10(key.clamp_min(1e-30))) - 3), torch.ones_like(key))
     key = (torch.round(key / digits) * digits).nan_to_num(-1.0)
-    unique, inverse = torch.unique(key, dim=0, return_inverse=True)
     out = torch.full((len(intent),), -1, dtype=torch.int64)
+    # A level that varies from point to point (a calculation grid) has too many values in one column for
+    # groups; told by the column alone, before the rows are compared (a slow sort on a large grid).
+    if any(len(torch.unique(key[:, k])) > MAX_GROUPS for k in range(key.shape[1])):
+        out[painted] = 0
+        return out, ["painted area"]
+    unique, inverse = torch.unique(key, dim=0, return_inverse=True)
     if len(unique) > MAX_GROUPS:
         out[painted] = 0
         return out, ["painted area"]

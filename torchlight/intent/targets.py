@@ -14,7 +14,9 @@ vertices) nearest to it are, and its values come from painted ones alone.
 from __future__ import annotations
 
 import csv
+import io
 import os
+import re
 import sys
 
 import numpy as np
@@ -22,6 +24,7 @@ import open3d as o3d
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.fingerprint import fingerprint
 from torchlight.intent.intent import Intent, check_intent
 from torchlight.units import metres_per
 
@@ -121,12 +124,13 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
         raise TorchlightError(f"{path}: samples file not found")
     try:
         with open(path, newline="", encoding="utf-8") as f:
-            rows = list(csv.reader(f))
+            text = f.read()
     except (OSError, UnicodeDecodeError) as error:
         raise TorchlightError(f"{path}: could not be read ({error})") from None
-    if not rows:
+    first, _, body = text.partition("\n")
+    if not first.strip():
         raise TorchlightError(f"{path}: empty file; expected a header {','.join(SAMPLE_COLUMNS)}")
-    header = [h.strip() for h in rows[0]]
+    header = [h.strip() for h in next(csv.reader([first]))]
     missing = [c for c in SAMPLE_COLUMNS[:6] if c not in header]
     if require_irradiance and not any(c in header for c in ("E", "E_min", "E_max")):
         missing.append("E")
@@ -137,8 +141,42 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
     columns = [c for c in SAMPLE_COLUMNS + BOUND_COLUMNS if c in header]
     optional = set(SAMPLE_COLUMNS[6:] + BOUND_COLUMNS)  # may be empty: not given
     index = [header.index(c) for c in columns]
-    data = np.empty((len(rows) - 1, len(columns)))
-    for line, row in enumerate(rows[1:], start=2):
+    data = _parse_columns(body, index)
+    if data is None or np.isnan(data[:, :6]).any():  # something to point at: cell by cell, for the message
+        data = _parse_cells(path, body, columns, index, optional)
+    if len(data) == 0:
+        raise TorchlightError(f"{path}: no samples after the header")
+    column = {name: data[:, k] for k, name in enumerate(columns)}
+    out = {"points": data[:, 0:3], "normals": data[:, 3:6]}
+    if require_irradiance:
+        nan = np.full(len(data), np.nan)
+        out.update(irradiance=column.get("E", nan), irradiance_min=column.get("E_min", nan),
+                   irradiance_max=column.get("E_max", nan), weight=column.get("weight", np.ones(len(data))))
+    return _validate_samples(out, path)
+
+
+_EMPTY_CELL = re.compile(r"(?<=,)[ \t]*(?=,|\r?$)|^[ \t]*(?=,)", re.MULTILINE)
+
+
+def _parse_columns(body: str, index: list[int]) -> np.ndarray | None:
+    """``[N, len(index)]`` the columns ``index`` of a CSV body, by numpy's C parser (empty cells read as
+    NaN, blank lines skipped); None where it cannot (a cell not a number, a row too short, quoting)."""
+    if not body.strip():
+        return np.empty((0, len(index)))
+    if '"' in body:
+        return None
+    try:
+        return np.loadtxt(io.StringIO(_EMPTY_CELL.sub("nan", body)), delimiter=",", usecols=index, ndmin=2,
+                          dtype=np.float64, comments=None)
+    except ValueError:
+        return None
+
+
+def _parse_cells(path: str, body: str, columns: list[str], index: list[int], optional: set) -> np.ndarray:
+    """The slow reading of :func:`read_points_csv`, cell by cell, that names the first bad cell."""
+    rows = list(csv.reader(body.splitlines()))
+    data = np.empty((len(rows), len(columns)))
+    for line, row in enumerate(rows, start=2):
         for k, (name, col) in enumerate(zip(columns, index)):
             text = row[col].strip() if col < len(row) else None
             if text == "" and name in optional:
@@ -149,15 +187,7 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
             except (TypeError, ValueError):
                 value = text if text is not None else "<missing>"
                 raise TorchlightError(f"{path}: line {line}, column {name} = {value!r}; expected a number") from None
-    if len(data) == 0:
-        raise TorchlightError(f"{path}: no samples after the header")
-    column = {name: data[:, k] for k, name in enumerate(columns)}
-    out = {"points": data[:, 0:3], "normals": data[:, 3:6]}
-    if require_irradiance:
-        nan = np.full(len(data), np.nan)
-        out.update(irradiance=column.get("E", nan), irradiance_min=column.get("E_min", nan),
-                   irradiance_max=column.get("E_max", nan), weight=column.get("weight", np.ones(len(data))))
-    return _validate_samples(out, path)
+    return data
 
 
 def _validate_samples(samples: dict[str, np.ndarray], where: str) -> dict[str, np.ndarray]:
@@ -518,16 +548,26 @@ def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
 
 # -- simulated --------------------------------------------------------------------------------------------
 class SimulatedTarget(Target):
-    """Target made by forward simulation of known lights (direct light, with shadows)."""
+    """Target made by forward simulation of known lights (direct light, with shadows). The simulation at
+    the last few point sets is kept: a round trip asks again at the same points (the runs of a benchmark,
+    of a power sweep), and the known lights' light there is the test's input, not work of the inverse."""
+
+    REMEMBERED = 4  # point sets whose simulation is kept
 
     def __init__(self, scene, lights, *, samples_per_side: int = 3):
         self.scene, self.lights, self.samples_per_side = scene, lights, samples_per_side
+        self._known: dict = {}
 
     def at(self, points, normals):
         from torchlight.forward.direct import irradiance
 
-        return irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
-                          samples_per_side=self.samples_per_side)
+        key = fingerprint(points, normals)
+        if key not in self._known:
+            if len(self._known) >= self.REMEMBERED:
+                self._known.pop(next(iter(self._known)))
+            self._known[key] = irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
+                                          samples_per_side=self.samples_per_side)
+        return self._known[key].clone()
 
 
 def points_in_scene_unit(points: np.ndarray, scene, path: str) -> np.ndarray:

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field, replace
 import torch
 
 from torchlight.errors import TorchlightError
-from torchlight.forward.direct import irradiance
 from torchlight.forward.lights import DEFAULT_SIZE, Lights
 from torchlight.inverse.complete import complete
 from torchlight.inverse.lightset import standard_lights
@@ -398,8 +397,8 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
 
 def _error(scene, fit, lights: Lights, params) -> float:
     """The intent's relative error of ``lights`` at the fit points."""
-    model = irradiance(fit.position, fit.normal, lights, scene=scene, samples_per_side=params.samples_per_side,
-                       progress=False) if len(lights) else torch.zeros(len(fit), device=fit.position.device)
+    model = fit.light_of(scene, lights, params.samples_per_side).sum(1) if len(lights) \
+        else torch.zeros(len(fit), device=fit.position.device)
     return fit.intent.relative_error(model, fit.area)
 
 

@@ -126,7 +126,21 @@ def _ceiling(scene) -> torch.Tensor:
     return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= scaled_height(scene, CEILING_MIN_HEIGHT))
 
 
-def _walls(scene, min_height: float, chunk: int = 2048) -> torch.Tensor:
+def nearest_distance(points: torch.Tensor, to: torch.Tensor) -> torch.Tensor:
+    """``[N]`` the distance from each of ``points [N, 3]`` to the nearest of ``to [M, 3]``, m (a k-d tree:
+    a building's wall rims against its ceiling texels are millions of pairs)."""
+    import numpy as np  # noqa: PLC0415
+    import open3d as o3d  # noqa: PLC0415  (loaded where used: import torchlight stays light)
+
+    if len(points) == 0:
+        return points.new_zeros(0)
+    index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.ascontiguousarray(to.detach().float().cpu().numpy())))
+    index.knn_index()
+    _, d2 = index.knn_search(o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy())), 1)
+    return torch.from_numpy(d2.numpy()[:, 0]).to(points).sqrt()
+
+
+def _walls(scene, min_height: float) -> torch.Tensor:
     """Vertical texels from ``min_height`` up, on planes whose top meets a ceiling texel."""
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
@@ -142,7 +156,7 @@ def _walls(scene, min_height: float, chunk: int = 2048) -> torch.Tensor:
     top = torch.full((scene.num_planes,), -math.inf, dtype=h.dtype, device=h.device).scatter_reduce(0, plane, h, "amax")
     on_rim = h >= top[plane] - atlas.texel
     rim, rim_plane = atlas.centre[vertical][on_rim], plane[on_rim]
-    gap = torch.cat([torch.cdist(rim[a:a + chunk], ceiling).min(1).values for a in range(0, len(rim), chunk)])
+    gap = nearest_distance(rim, ceiling)
     nearest = torch.full_like(top, math.inf).scatter_reduce(0, rim_plane, gap, "amin")
     meets = nearest <= WALL_TOP_GAP + atlas.texel
     return vertical & meets[atlas.texel_plane.clamp_min(0)] & (height >= min_height)

@@ -291,11 +291,18 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
             settled = errors.get("start", 0.0) - errors.get("end", 0.0) < 5e-3 * errors.get("start", 0.0)
             if (moved < 0.002 and rescaled < 0.005) or settled:
                 break
-        if best is not None and len(lights):
-            _, errors = round_of(lights, iterations=0, shadow_size=shadow_size)  # where the last round ended, as it is
-            if errors.get("start", 0.0) > best[0]:
-                return best[1]
+        if best is not None and len(lights) and objective(lights, shadow_size) > best[0]:
+            return best[1]  # where the last round ended, as it is, is worse than where it started
         return lights
+
+    def objective(lights, shadow_size):
+        """The objective a round starts from, at ``lights`` (through the forward model, whose light at the
+        points is kept for the significance and the errors that follow)."""
+        if lights.luminaire is not None or shadow_size > 0:
+            return round_of(lights, iterations=0, shadow_size=shadow_size)[1].get("start", 0.0)
+        model = points.light_of(scene, lights, params.samples_per_side).sum(1)
+        price = power_cost(points.intent, points.area, params.power_cost, model)
+        return float((points.area * points.intent.penalty(model)).sum()) + price * float(lights.power.sum())
 
     if lights.luminaire is not None and params.light_size > 0:
         # A luminaire's point source casts hard shadows: a light a little off its place leaves points lit
@@ -327,8 +334,7 @@ def significance(scene, points, lights: Lights, samples_per_side: int = 3) -> tu
     target there (RMS over RMS). A light that explains light no other does leaves a hole (a large
     ratio); one that only soaks up noise in the target (interpolation, a simulator's own noise) changes
     little (a ratio near 1) and gives a small share."""
-    each = irradiance(points.position, points.normal, lights, scene=scene, samples_per_side=samples_per_side,
-                      per_light=True, progress=False)  # [S, L]
+    each = points.light_of(scene, lights, samples_per_side)  # [S, L]
     model = each.sum(1)
     intent, area = points.intent, points.area
     with_all = area * intent.penalty(model)

@@ -20,7 +20,7 @@ import time
 
 import torch
 
-from torchlight.forward.direct import irradiance
+from torchlight.forward.direct import irradiance, paired_irradiance
 from torchlight.inverse.extract import Peaks, find_peaks, merge_peaks, smooth_votes
 from torchlight.inverse.lightset import LightSet, peak_intensity, standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
@@ -29,6 +29,10 @@ from torchlight.progress import checkpoint
 
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
+# Shadow rays are skipped where a candidate light gives a point less than this share of the brightest
+# target even unshadowed: its light there is then at most that much too high, far below the forward
+# model's accuracy (0.2 %), and most points of a building are that far from any one light.
+NEGLIGIBLE = 1e-4
 
 
 class ResidualVoting:
@@ -67,7 +71,8 @@ class ResidualVoting:
     def simulate(self, position, plane) -> torch.Tensor:
         """``[S]`` irradiance of one standard light at the vote points (area form, shadows)."""
         return irradiance(self.points.position, self.points.normal, self.light(position[None], plane[None]),
-                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False)
+                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False,
+                          negligible=NEGLIGIBLE * float(self.target.max()))
 
     def model(self) -> torch.Tensor:
         return self.set.model()
@@ -82,8 +87,14 @@ class ResidualVoting:
         all traced in one batch."""
         pts = self.points
         near = torch.cdist(position, pts.position) < self.reach  # [B, S]
+        lights = self.light(position, plane)
+        if lights.luminaire is None:  # only the pairs within reach, each traced once
+            pb, ps = torch.nonzero(near, as_tuple=True)
+            light_e = paired_irradiance(self.scene, pts.position[ps], pts.normal[ps], lights.subset(pb), samples_per_side=1)
+            split = torch.searchsorted(pb, torch.arange(len(position) + 1, device=pb.device)).tolist()
+            return [(ps[split[b]:split[b + 1]], light_e[split[b]:split[b + 1]]) for b in range(len(position))]
         union = torch.nonzero(near.any(0))[:, 0]
-        light_e = irradiance(pts.position[union], pts.normal[union], self.light(position, plane), scene=self.scene,
+        light_e = irradiance(pts.position[union], pts.normal[union], lights, scene=self.scene,
                              samples_per_side=1, per_light=True, progress=False)  # [U, B]
         return [(union[near[b, union]], light_e[near[b, union], b]) for b in range(len(position))]
 

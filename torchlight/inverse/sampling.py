@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import open3d as o3d
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.fingerprint import fingerprint
 from torchlight.intent.intent import Intent
 from torchlight.memory import check_memory
 
@@ -46,6 +47,7 @@ class VotePoints:
     plane: torch.Tensor
     intent: Intent
     area: torch.Tensor
+    _light: dict = field(default_factory=dict, repr=False, compare=False)  # the last lights' light_of
 
     def __post_init__(self):
         if torch.is_tensor(self.intent):
@@ -70,6 +72,20 @@ class VotePoints:
 
     def with_area(self, area: torch.Tensor) -> "VotePoints":
         return VotePoints(self.position, self.normal, self.plane, self.intent, area)
+
+    def light_of(self, scene, lights, samples_per_side: int = 3) -> torch.Tensor:
+        """``[S, L]`` each of ``lights``' direct light at the points (area form, shadows), W/m². The answer
+        for the last lights asked about is kept: a run asks about the lights it ends with several times
+        (their significance, the error of the set, the error it reports)."""
+        from torchlight.forward.direct import irradiance  # noqa: PLC0415  (the forward model builds on points)
+
+        key = (id(scene), samples_per_side, fingerprint(lights.position, lights.normal, lights.power, lights.size,
+                                                        lights.aim), id(lights.luminaire))
+        if key not in self._light:
+            self._light.clear()
+            self._light[key] = irradiance(self.position, self.normal, lights, scene=scene,
+                                          samples_per_side=samples_per_side, per_light=True, progress=False).detach()
+        return self._light[key]
 
     def painted(self) -> "VotePoints":
         """The points that count (painted: unpainted ones neither vote nor are judged)."""

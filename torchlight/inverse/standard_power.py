@@ -2,24 +2,28 @@
 
 Every watt a light emits lands on some surface of a closed room, so the flux the target's surfaces
 receive, P = Σ E·A, is the lights' total power (less in an open scene). One light of power P is the
-largest standard power that makes sense (in a building of many rooms far too large: while a power finds
-no light at all the sweep divides it by 4). The sweep locates lights at P, P/2, P/4, ... and scores each
+largest standard power that makes sense; the sweep locates lights at P, P/2, P/4, ... and scores each
 by its forward error: a power too large merges neighbouring lights and leaves light unexplained (large
 error); once the error stops falling, smaller powers only add passes (each light is then found as
 several dim ones, merged again). Lights fit their own powers
-(:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights; between
-the best run and the next larger one the sweep tries one power more (a light of the right power can be
-found as two dim ones a factor below it), and the chosen standard power is the median fitted power of
-the best run, located once more if it differs.
+(:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights, and by
+scale invariance (a light at power P that fits at s·P votes as a standard light of s·P) their powers
+say where the standard power is: after a run whose lights explain the target roughly (under 15 %
+error) the sweep goes straight to their median fitted power, and a run whose lights meet the target
+to the forward model's accuracy ends it. The chosen standard power is the median fitted power of the
+best run; its lights are the answer where they meet the target to that accuracy, else it is located
+once more at the median. Where the best run's lights fit its own power and two stand close, the power
+between it and the next larger run is tried first (a light of the right power can be found as two
+dim ones a factor below it).
 
-On a painted intent the error is the intent's (painted area only, bounds as hinges) and the anchor the
-flux the painted area asks for. The anchor is clamped to what lighting the points asks of one light:
-at least (on any target) the power that reaches 90 % of the lit points from their best mount spot (a painted level may
+The first power: a target made by known lights starts at P, at least the reach (the power one light on
+the mount needs to give 90 % of the lit points their level from their best spot); in a building of many
+rooms, where P is more than 4 reaches (the run at P finds no light at all, the next ones merge many into
+each), at 2 reaches. On a painted intent the error is the intent's (painted area only, bounds as hinges)
+and the anchor the flux the painted area asks for, clamped to between the reach (a painted level may
 ask one light for more than the painted area receives in all, most of its light landing on unpainted
-surfaces), at most 1.25 times that (stronger lights only over-explain the points they reach; in a
-building of many rooms the anchor is many lights' worth; a target made by known lights keeps the
-anchor, their total). The sweep's runs are refined on the vote
-points; the chosen one is refined on the painted texels and completed
+surfaces) and 1.25 reaches (stronger lights only over-explain the points they reach). The sweep's runs
+are refined on the painted texels the fit is judged on; the chosen one is completed
 (:func:`torchlight.inverse.locate.finish`).
 """
 from __future__ import annotations
@@ -41,6 +45,8 @@ MIN_CAP = 8  # the fewest lights a sweep's run may place
 EXPLAINED = 0.15  # forward error below which the best run's lights say what the standard power is
 REACH_QUANTILE = 0.9  # the first power reaches this share of the lit points from their best mount spot
 REACH_MARGIN = 1.25  # ... and is at most this many times the power that takes
+ONE_LIGHT_REACH = 4.0  # a target made by known lights whose flux is this many reaches is not one light's
+START_REACHES = 2.0  # ... and its sweep starts at this many reaches
 
 
 @dataclass
@@ -51,10 +57,12 @@ class PowerChoice:
         power: the chosen standard power, W.
         received: flux the target's surfaces receive, W (the flux anchor).
         reach: the power one light on the mount needs to give 90 % of the lit points their level, W.
-        start: the sweep's first power: the anchor, at least the reach (a painted intent: at most 1.25 reach), W.
+        start: the sweep's first power: the anchor, at least the reach (a painted intent: at most 1.25
+            reaches; a target made by known lights of over 4 reaches: 2 reaches), W.
         sweep: per run: ``power`` (W), ``lights``, ``forward_error`` (relative RMSE), ``seconds``, and
             ``powers``: its lights' fitted powers (W).
-        result: the :class:`LocateResult` at the chosen power.
+        result: the :class:`LocateResult` at the chosen power (the best run's lights, finished under it,
+            where they met the target to the forward model's accuracy).
     """
 
     power: float
@@ -110,10 +118,15 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     # A target made by known lights in a closed room received their total power, a painted intent's flux
     # says little: only there is the start capped by the reach.
     start = max(received, reach) if problem.exact else min(max(received, reach), REACH_MARGIN * reach)
+    if problem.exact and received > ONE_LIGHT_REACH * reach:
+        # One light of all the flux is far from what the points ask of one light (in a building of many
+        # rooms that run finds no light at all, and the next ones merge many lights into each): the sweep
+        # starts a little above what one light needs for most points.
+        start = START_REACHES * reach
     runs = []
     # A target made by known lights scores near the noise only once refined; a painted intent that no
     # setup meets is refined once, at the chosen power (finish): its runs need not be.
-    sweep_options = dict(options, finish=False, refine_on="votes")
+    sweep_options = dict(options, finish=False, refine_on="fit")
     if not problem.exact:
         sweep_options["refine"] = False
 
@@ -158,33 +171,58 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             and (not problem.exact or before <= EXPLAINED)
         if stalled == 2 or (stalled and (settled or more)):
             break
+        # Lights that meet the target up to the forward model's accuracy leave nothing a smaller power could
+        # improve (it would only find each light as several dim ones): their powers say the rest (below).
+        if runs[-1]["forward_error"] <= 2 * noise:
+            break
+        # Lights that explain the target roughly have fitted their own powers: their median is where the
+        # standard power most likely is, a better next step than the factor (unless a run was near it).
+        last = runs[-1]
+        if last["result"] is not None and len(last["result"].lights) and last["forward_error"] <= EXPLAINED:
+            median = float(last["result"].lights.power.median())
+            if not any(abs(r["power"] / median - 1) < 0.1 for r in runs) and smallest <= median <= runs[0]["power"]:
+                power = median
+                continue
         power /= factor
     best = _best(runs, tie, noise)
+
+    def explained(r: dict) -> bool:
+        return r["result"] is not None and len(r["result"].lights) > 0 and r["forward_error"] <= EXPLAINED
+
+    def median_of(r: dict) -> float:
+        return float(r["result"].lights.power.median())
+
     # The sweep's powers are a factor apart: between the best and the next larger run (worse: lights merged)
     # a power can find the same lights as fewer, brighter ones (a light of the right power found as two dim
-    # ones a factor below it). Where the lights explain the target, that power is tried too.
-    if best["result"] is not None and best["forward_error"] <= EXPLAINED:
+    # ones a factor below it, which stand close and fit the power they were found at). Tried too.
+    if explained(best) and abs(median_of(best) / best["power"] - 1) <= 0.05 \
+            and _close_pair(best["result"].lights, defaults.min_separation):
         between = best["power"] * math.sqrt(factor)
         if not any(abs(r["power"] / between - 1) < 0.1 for r in runs) and between <= runs[0]["power"] * (1 + 1e-9):
             run(between)
             best = _best(runs, tie, noise)
-    result = best["result"]
+    chosen = best["power"]
     # Lights that explain the target (up to a simulator's or an interpolation's noise) say what the
-    # standard power is; on a painted intent that no setup meets, their powers spread and say little.
-    if result is not None and len(result.lights) and best["forward_error"] <= EXPLAINED:
-        median = float(result.lights.power.median())
-        if abs(median / best["power"] - 1) > 0.05:  # try it
+    # standard power is: their median. On a painted intent that no setup meets, their powers spread and say little.
+    if explained(best) and abs(median_of(best) / best["power"] - 1) > 0.05:
+        if best["forward_error"] <= 2 * noise:
+            # Met up to the forward model's accuracy: a run at the median would find these lights again (they
+            # fit their own powers); the median is the standard power, and these lights are its answer.
+            chosen = median_of(best)
+        else:
+            median = median_of(best)
             run(median)
             best = _best(runs, tie, noise, prefer=median)
+            chosen = best["power"]
     if best["result"] is None or best["lights"] == 0:
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
                               "that gives the target (is it lit by anything this scene can hold?)")
     sweep = [{k: v for k, v in r.items() if k != "result"} for r in runs]
     # The chosen run goes on under the caller's settings (not the sweep's cap on its lights).
-    result = finish(scene, problem, best["result"], replace(best["result"].params, finish=True, refine_on="fit",
-                                                            refine=defaults.refine, max_lights=defaults.max_lights),
-                    progress=progress)
-    choice = PowerChoice(power=best["power"], received=received, sweep=sweep, result=result, reach=reach, start=start)
+    result = finish(scene, problem, best["result"], replace(best["result"].params, power=chosen, finish=True,
+                                                            refine_on="fit", refine=defaults.refine,
+                                                            max_lights=defaults.max_lights), progress=progress)
+    choice = PowerChoice(power=chosen, received=received, sweep=sweep, result=result, reach=reach, start=start)
     result.power_choice = choice.as_dict()
     return choice
 
@@ -203,13 +241,27 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
 
         frame = photometric_frame(normals, scene.planes.u[scene.atlas.texel_plane[mount.texels][::step]].to(normals))
     best = []
-    for a in range(0, len(points), chunk):
+    if luminaire is None:  # eq. 2 per unit power through matrix products, about the mount's middle
+        middle = centres.mean(0)
+        c, nc = centres - middle, normals
+        cc, cn = (c * c).sum(1), (c * nc).sum(1)  # [C]
+        for a in range(0, len(points), chunk):
+            p, ns = points.position[a:a + chunk] - middle, points.normal[a:a + chunk]
+            r2 = ((p * p).sum(1)[:, None] - 2 * p @ c.T + cc[None]).clamp_min(1e-12)
+            cos_s = (ns @ c.T - (ns * p).sum(1)[:, None]).clamp_min(0)
+            cos_c = (p @ nc.T - cn[None]).clamp_min(0)
+            best.append((cos_s * cos_c / (math.pi * r2 * r2)).amax(1))
+    for a in range(0, len(points), chunk) if luminaire is not None else ():
         d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
-        if luminaire is None:
-            best.append(transfer(d, points.normal[a:a + chunk, None], normals[None]).amax(1))
-        else:
-            best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
+        best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
     return points.irradiance / torch.cat(best).clamp_min(1e-30) if best else points.irradiance
+
+
+def _close_pair(lights, distance: float) -> bool:
+    """Whether two of ``lights`` on the same plane stand closer than ``distance`` m."""
+    d = torch.cdist(lights.position, lights.position)
+    same = (lights.plane[:, None] == lights.plane[None]) & ~torch.eye(len(lights), dtype=torch.bool, device=d.device)
+    return bool((same & (d < distance)).any())
 
 
 def _best(runs: list, tie: float, noise: float, prefer: float | None = None) -> dict:

@@ -73,8 +73,9 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
     votes = torch.zeros(H * W, dtype=torch.float32, device=device)
     frame, grid = plane_tables(scene)
     grid = grid.to(device)
-    centre = atlas.centre.reshape(-1, 3)
-    texel_normal = atlas.normal.reshape(-1, 3)
+    # Segments run between points lifted off their surfaces: lifted once here, gathered per candidate.
+    texel_end = (atlas.centre + SURFACE_OFFSET * atlas.normal).reshape(-1, 3)
+    vote_start = position + SURFACE_OFFSET * normal
     stats = VoteStats(vote_points=int(position.shape[0]))
     count = position.shape[0]
     chunks = range(0, count, CHUNK_VOTES)
@@ -97,12 +98,10 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
         stats.candidates += int(vote.shape[0])
         stats.seconds["culling + contour raster"] += time.perf_counter() - t
         t = time.perf_counter()
-        start = position[vote] + SURFACE_OFFSET * normal[vote]
-        end = centre[texel] + SURFACE_OFFSET * texel_normal[texel]
-        visible = segments_visible(scene.raycaster, start, end)
-        stats.rays += int(start.shape[0])
+        visible = segments_visible(scene.raycaster, vote_start.index_select(0, vote), texel_end.index_select(0, texel))
+        stats.rays += int(vote.shape[0])
         stats.seconds["visibility"] += time.perf_counter() - t
         t = time.perf_counter()
-        votes.index_add_(0, texel[visible], torch.ones(int(visible.sum()), device=device))
+        votes += torch.bincount(texel[visible], minlength=H * W).to(votes)
         stats.seconds["accumulation"] += time.perf_counter() - t
     return votes.reshape(H, W), stats

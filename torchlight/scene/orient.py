@@ -78,11 +78,11 @@ def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", s
     # Rule 2, per object (faces joined by shared corners: a box, a desk): what the rays from the room's side
     # of the decided faces reach, and from which side. A decided side whose rays mostly reach the backs of
     # decided faces is no source: it is inside a solid (a floor cell under a cabinet).
-    obj = _objects(vertices, faces)
     # Only an inside-out export (its shell faces out) is judged further: a mesh whose shell faces the room
     # was written by a tool that knew which way faces face, and its buried faces (boxes inside boxes) are
     # best left alone.
-    for _ in range(ROUNDS if (decided < 0).any() else 0):
+    obj = _objects(vertices, faces) if (decided < 0).any() else None
+    for _ in range(ROUNDS if obj is not None else 0):
         room_side = np.stack([decided > 0, decided < 0], 1)  # [F, 2]: the side of each face that is the room's
         sign = np.where(decided < 0, -1, 1)
         rays, reach_front = hit[room_side], from_front[room_side]  # [K, R]: as the faces are wound

@@ -1,0 +1,196 @@
+"""The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
+matrix products, receivers no light reaches skipped, shadow rays skipped where a light gives next to
+nothing (bounded), the calculation-grid parser, the results kept between calls, the candidate lights
+traced pair by pair, the nearest-rim search and the reach by matrix products."""
+import numpy as np
+import pytest
+import torch
+
+from tests.test_locate import match
+from torchlight.forward import direct
+from torchlight.forward.direct import irradiance, light_sample_points, transfer
+from torchlight.forward.lights import Lights
+from torchlight.intent.targets import SimulatedTarget, _parse_cells, _parse_columns, read_points_csv
+from torchlight.inverse.locate import LocateParams, prepare
+from torchlight.inverse.mounts import nearest_distance
+from torchlight.inverse.residual import ResidualVoting
+from torchlight.inverse.standard_power import choose_power, power_needed
+from torchlight.scene import Scene, scenes
+
+
+@pytest.fixture(scope="module")
+def office():
+    built = scenes.office()
+    return Scene.from_mesh(built.mesh), built.lights
+
+
+def random_receivers(scene, count: int, seed: int):
+    """Points inside the office's box with random unit normals."""
+    g = torch.Generator().manual_seed(seed)
+    lo, hi = (torch.as_tensor(b, dtype=torch.float32) for b in scene.bounds)
+    points = lo + (hi - lo) * torch.rand(count, 3, generator=g)
+    normals = torch.nn.functional.normalize(torch.randn(count, 3, generator=g), dim=1)
+    return points, normals
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_shared_geometry_is_the_difference_vectors_geometry(office, seed):
+    scene, lights = office
+    points, normals = random_receivers(scene, 500, seed)
+    samples, _ = light_sample_points(lights, 3)
+    fast = direct._geometry(points, normals, samples, lights.normal)
+    # The general path (every receiver its own copy of the nodes) forms d = q - p explicitly.
+    plain = direct._geometry(points, normals, samples[None].expand(len(points), -1, -1, -1), lights.normal)
+    for a, b in zip(fast, plain):
+        torch.testing.assert_close(a, b, rtol=1e-4, atol=1e-5)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_receivers_no_light_reaches_are_skipped_exactly(office, monkeypatch, seed):
+    scene, lights = office
+    points, normals = random_receivers(scene, 3000, seed)
+    fast = irradiance(points, normals, lights, scene=scene, per_light=True)
+    monkeypatch.setattr(direct, "_reachable", lambda p, n, l: torch.arange(len(p)))  # everyone traced
+    plain = irradiance(points, normals, lights, scene=scene, per_light=True)
+    torch.testing.assert_close(fast, plain, rtol=0, atol=0)
+    assert int((plain == 0).all(1).sum()) > 100  # the test has receivers that get nothing
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_negligible_light_is_over_counted_by_at_most_the_bound(office, seed):
+    scene, lights = office
+    points, normals = random_receivers(scene, 3000, seed)
+    exact = irradiance(points, normals, lights, scene=scene, per_light=True)
+    bound = 0.05 * float(exact.max())
+    rays = []
+    original = direct.segments_visible
+
+    def counting(raycaster, start, end):
+        rays.append(len(start))
+        return original(raycaster, start, end)
+
+    direct.segments_visible = counting
+    try:
+        skipped = irradiance(points, normals, lights, scene=scene, per_light=True, negligible=bound)
+        traced_skipping = sum(rays)
+        rays.clear()
+        irradiance(points, normals, lights, scene=scene, per_light=True)
+        traced_all = sum(rays)
+    finally:
+        direct.segments_visible = original
+    extra = skipped - exact
+    assert float(extra.min()) >= -1e-6 * float(exact.max())  # only shadows skipped: never less light
+    assert float(extra.max()) <= bound * (1 + 1e-5)
+    assert traced_skipping < 0.9 * traced_all
+
+
+ROWS = """x,y,z,nx,ny,nz,E,E_min,note,weight
+0,0,0,0,0,1,10,,a,
+1.5,2,0.25,0,0,1,,5,b,2
+-3e-1,1,2,1,0,0,nan,,c,0.5
+2,2,2,0,1,0,7.25,1,d,
+"""
+
+
+@pytest.mark.parametrize("ending", ["\n", "\r\n"])
+def test_grid_parser_reads_as_the_cell_by_cell_reader(tmp_path, ending):
+    header, body = ROWS.split("\n", 1)
+    names = [h.strip() for h in header.split(",")]
+    columns = [c for c in ("x", "y", "z", "nx", "ny", "nz", "E", "E_min", "E_max", "weight") if c in names]
+    index = [names.index(c) for c in columns]
+    body = body.replace("\n", ending)
+    fast = _parse_columns(body, index)
+    plain = _parse_cells("grid.csv", body, columns, index, {"E", "E_min", "E_max", "weight"})
+    np.testing.assert_array_equal(np.isnan(fast), np.isnan(plain))
+    np.testing.assert_array_equal(np.nan_to_num(fast, nan=-1), np.nan_to_num(plain, nan=-1))
+    path = tmp_path / "grid.csv"
+    path.write_bytes((header + ending + body).encode())
+    read = read_points_csv(str(path))
+    assert read["irradiance"][0] == 10 and np.isnan(read["irradiance"][1]) and read["weight"][1] == 2
+    assert read["irradiance_min"][1] == 5 and np.isnan(read["irradiance_min"][0])
+
+
+def test_grid_parser_hands_bad_cells_to_the_reader_that_names_them(tmp_path):
+    path = tmp_path / "grid.csv"
+    path.write_text("x,y,z,nx,ny,nz,E\n0,0,0,0,0,1,1\n0,0,0,0,0,1,lots\n")
+    assert _parse_columns("0,0,0,0,0,1,lots\n", list(range(7))) is None
+    with pytest.raises(Exception, match=r"line 3, column E = 'lots'; expected a number"):
+        read_points_csv(str(path))
+    path.write_text("x,y,z,nx,ny,nz,E\n0,0,,0,0,1,1\n")
+    with pytest.raises(Exception, match=r"line 2, column z = ''; expected a number"):
+        read_points_csv(str(path))
+
+
+def test_simulated_target_keeps_what_it_simulated(office):
+    scene, lights = office
+    target = SimulatedTarget(scene, lights)
+    points, normals = random_receivers(scene, 400, 0)
+    first = target.at(points, normals)
+    first[:] = -1  # a copy: the caller may change it
+    again = target.at(points, normals)
+    torch.testing.assert_close(again, irradiance(points, normals, lights, scene=scene), rtol=0, atol=0)
+    other, other_normals = random_receivers(scene, 400, 1)
+    torch.testing.assert_close(target.at(other, other_normals), irradiance(other, other_normals, lights, scene=scene))
+
+
+def test_light_of_is_the_forward_model_and_kept_for_the_same_lights(office):
+    scene, lights = office
+    problem = prepare(scene, SimulatedTarget(scene, lights))
+    fit = problem.fit
+    each = fit.light_of(scene, lights)
+    torch.testing.assert_close(each, irradiance(fit.position, fit.normal, lights, scene=scene, per_light=True))
+    assert fit.light_of(scene, lights) is each
+    moved = Lights(lights.position + torch.tensor([0.1, 0.0, 0.0]), lights.normal, lights.power, lights.size)
+    torch.testing.assert_close(fit.light_of(scene, moved),
+                               irradiance(fit.position, fit.normal, moved, scene=scene, per_light=True))
+
+
+def test_candidate_lights_traced_pair_by_pair_are_the_forward_model(office):
+    scene, lights = office
+    problem = prepare(scene, SimulatedTarget(scene, lights))
+    run = ResidualVoting(scene, problem.votes, LocateParams(power=100.0), problem.mount, False)
+    plane = scene.planes.normal[:, 2].argsort()[:3]  # three planes facing down most
+    position = scene.planes.origin[plane] + 0.5 * scene.planes.u[plane] + 0.5 * scene.planes.v[plane]
+    for (near, light), k in zip(run.candidate_lights(position, plane), range(len(plane))):
+        pts = problem.votes
+        within = torch.nonzero(torch.cdist(position[k:k + 1], pts.position)[0] < run.reach)[:, 0]
+        torch.testing.assert_close(near, within)
+        plain = irradiance(pts.position[within], pts.normal[within], run.light(position[k:k + 1], plane[k:k + 1]),
+                           scene=scene, samples_per_side=1)
+        torch.testing.assert_close(light, plain)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_nearest_distance_is_the_nearest_of_all(seed):
+    g = torch.Generator().manual_seed(seed)
+    points, to = 10 * torch.rand(300, 3, generator=g), 10 * torch.rand(2000, 3, generator=g)
+    exact = (points.double()[:, None] - to.double()[None]).norm(dim=-1).min(1).values
+    torch.testing.assert_close(nearest_distance(points, to).double(), exact, rtol=1e-5, atol=1e-6)
+
+
+def test_reach_by_matrix_products_is_eq2_at_every_mount_texel(office):
+    scene, lights = office
+    problem = prepare(scene, SimulatedTarget(scene, lights))
+    points = problem.votes.subset(problem.votes.irradiance > 0)
+    needed = power_needed(scene, points, problem.mount)
+    centres, normals = scene.atlas.centre[problem.mount.texels], scene.atlas.normal[problem.mount.texels]
+    step = -(-len(centres) // 4096)  # power_needed's every k-th texel
+    centres, normals = centres[::step].double(), normals[::step].double()
+    best = torch.cat([transfer(centres[None] - points.position[a:a + 64, None].double(),
+                               points.normal[a:a + 64, None].double(), normals[None]).amax(1)
+                      for a in range(0, len(points), 64)])
+    torch.testing.assert_close(needed.double(), points.irradiance.double() / best, rtol=2e-3, atol=0)
+
+
+def test_unknown_power_in_a_building_of_many_rooms():
+    # The teaser's six rooms receive 6 lights' flux, far more than one light needs for most points: the sweep
+    # starts at two reaches, not at one light of all the flux (which finds no light at all there).
+    built = scenes.teaser()
+    scene = Scene.from_mesh(built.mesh)
+    choice = choose_power(scene, SimulatedTarget(scene, built.lights), progress=False)
+    recall, precision, errors = match(built.lights, choice.result.lights)
+    assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
+    assert abs(choice.power / 100.0 - 1) <= 0.05
+    assert choice.received > 4 * choice.reach and choice.start == pytest.approx(2 * choice.reach)
+    assert choice.sweep[0]["power"] == pytest.approx(choice.start)
+    assert choice.result.forward_error <= 0.004
