@@ -1,7 +1,7 @@
 """The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
-matrix products, receivers no light reaches skipped, shadow rays skipped where a light gives next to
-nothing (bounded), the calculation-grid parser, the results kept between calls, the candidate lights
-traced pair by pair, the nearest-rim search and the reach by matrix products."""
+matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
+between calls, the candidate lights traced pair by pair, the nearest-rim search and the reach by matrix
+products; and the power sweep's start in a building of many rooms."""
 import numpy as np
 import pytest
 import torch
@@ -54,34 +54,6 @@ def test_receivers_no_light_reaches_are_skipped_exactly(office, monkeypatch, see
     plain = irradiance(points, normals, lights, scene=scene, per_light=True)
     torch.testing.assert_close(fast, plain, rtol=0, atol=0)
     assert int((plain == 0).all(1).sum()) > 100  # the test has receivers that get nothing
-
-
-@pytest.mark.parametrize("seed", range(3))
-def test_negligible_light_is_over_counted_by_at_most_the_bound(office, seed):
-    scene, lights = office
-    points, normals = random_receivers(scene, 3000, seed)
-    exact = irradiance(points, normals, lights, scene=scene, per_light=True)
-    bound = 0.05 * float(exact.max())
-    rays = []
-    original = direct.segments_visible
-
-    def counting(raycaster, start, end):
-        rays.append(len(start))
-        return original(raycaster, start, end)
-
-    direct.segments_visible = counting
-    try:
-        skipped = irradiance(points, normals, lights, scene=scene, per_light=True, negligible=bound)
-        traced_skipping = sum(rays)
-        rays.clear()
-        irradiance(points, normals, lights, scene=scene, per_light=True)
-        traced_all = sum(rays)
-    finally:
-        direct.segments_visible = original
-    extra = skipped - exact
-    assert float(extra.min()) >= -1e-6 * float(exact.max())  # only shadows skipped: never less light
-    assert float(extra.max()) <= bound * (1 + 1e-5)
-    assert traced_skipping < 0.9 * traced_all
 
 
 ROWS = """x,y,z,nx,ny,nz,E,E_min,note,weight

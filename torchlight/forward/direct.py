@@ -88,16 +88,12 @@ def _shared_geometry(points, normals, samples, light_normal):
 
 
 def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, samples_per_side: int = 3,
-               progress: bool | None = None, negligible: float | None = None) -> torch.Tensor:
+               progress: bool | None = None) -> torch.Tensor:
     """Which light nodes each receiver sees: ``[N, L, K]`` bool (False also where no light can arrive).
 
     Args:
         scene: a :class:`torchlight.Scene` (its occluders block; mid-air planes do not).
         points, normals: ``[N, 3]`` receivers (metres, unit normals).
-        negligible: W/m²; a node is taken as seen without a ray where the whole light, unshadowed and
-            placed at that node, would give the receiver less than this: far from a light, where it gives
-            next to nothing, a shadow changes next to nothing (the light's irradiance there is at most
-            ``negligible`` too high). None: every node is traced.
     """
     samples, _ = light_sample_points(lights, samples_per_side)
     samples, light_normal = samples.detach(), lights.normal.detach()
@@ -108,12 +104,9 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
     show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
     for a, b in tqdm(chunks, desc="shadow rays", unit="chunk", disable=not show, leave=False):
         p, n = points[a:b].detach(), normals[a:b].detach()
-        cos_s, cos_c, r2 = _geometry(p, n, samples, light_normal)
+        cos_s, cos_c, _ = _geometry(p, n, samples, light_normal)
         lit = (cos_s > 0) & (cos_c > 0)  # only these need a ray
-        block = lit.clone()
-        if negligible is not None:
-            light = cos_s * cos_c / (math.pi * r2 * r2) * lights.power.detach()[None, :, None]  # the whole light, at this node
-            lit = lit & (light >= negligible)
+        block = torch.zeros_like(lit)
         flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (receiver, light node) pairs, flattened
         start = (p + SURFACE_OFFSET * n).index_select(0, torch.div(flat, per, rounding_mode="floor"))
         end = lifted.index_select(0, flat % per)
@@ -154,7 +147,7 @@ def node_irradiance(points, normals, samples, weights, lights: Lights, visible=N
 
 def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, scene=None,
                visible: torch.Tensor | None = None, samples_per_side: int = 3, penumbra_samples_per_side: int = 16,
-               progress: bool | None = None, per_light: bool = False, negligible: float | None = None) -> torch.Tensor:
+               progress: bool | None = None, per_light: bool = False) -> torch.Tensor:
     """Direct irradiance at receivers.
 
     Args:
@@ -166,8 +159,6 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         penumbra_samples_per_side: where ``scene`` casts shadows and a receiver sees only part of a light
             (penumbra), that light is integrated again with this many nodes per edge (0 = never).
         per_light: return ``[N, L]`` contributions instead of their sum.
-        negligible: W/m²; light nodes giving a receiver less than this unshadowed are not traced
-            (see :func:`visibility`). None: every node is.
 
     Returns:
         ``[N]`` (or ``[N, L]``) irradiance in W/m² (power unit per m²).
@@ -187,14 +178,12 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         rows = _reachable(points, normals, lights)
         if len(rows) < 0.9 * points.shape[0]:  # the rest face away from every light, or lie behind it
             e = irradiance(points[rows], normals[rows], lights, scene=scene, samples_per_side=samples_per_side,
-                           penumbra_samples_per_side=penumbra_samples_per_side, progress=progress, per_light=True,
-                           negligible=negligible)
+                           penumbra_samples_per_side=penumbra_samples_per_side, progress=progress, per_light=True)
             out = e.new_zeros((points.shape[0], len(lights))).index_copy(0, rows, e)
             return out if per_light else out.sum(-1)
     refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
     if visible is None and scene is not None:
-        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress,
-                             negligible=negligible)
+        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)
     samples, weights = light_sample_points(lights, samples_per_side)
     out = []
     for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
@@ -209,7 +198,7 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
             rows = torch.nonzero(partial[:, k])[:, 0]
             one = Lights(lights.position[k:k + 1], lights.normal[k:k + 1], lights.power[k:k + 1], lights.size[k:k + 1])
             fine = irradiance(points[rows], normals[rows], one, scene=scene, samples_per_side=penumbra_samples_per_side,
-                              penumbra_samples_per_side=0, progress=False, negligible=negligible)
+                              penumbra_samples_per_side=0, progress=False)
             e = e.index_put((rows, torch.full_like(rows, k)), fine)
     return e if per_light else e.sum(-1)
 

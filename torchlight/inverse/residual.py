@@ -29,10 +29,6 @@ from torchlight.progress import checkpoint
 
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
-# Shadow rays are skipped where a candidate light gives a point less than this share of the brightest
-# target even unshadowed: its light there is then at most that much too high, far below the forward
-# model's accuracy (0.2 %), and most points of a building are that far from any one light.
-NEGLIGIBLE = 1e-4
 
 
 class ResidualVoting:
@@ -71,8 +67,7 @@ class ResidualVoting:
     def simulate(self, position, plane) -> torch.Tensor:
         """``[S]`` irradiance of one standard light at the vote points (area form, shadows)."""
         return irradiance(self.points.position, self.points.normal, self.light(position[None], plane[None]),
-                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False,
-                          negligible=NEGLIGIBLE * float(self.target.max()))
+                          scene=self.scene, samples_per_side=self.p.samples_per_side, progress=False)
 
     def model(self) -> torch.Tensor:
         return self.set.model()

@@ -149,6 +149,15 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
                      "powers": [round(float(w), 1) for w in result.lights.power] if result else []})
         return result
 
+    def explained(r: dict) -> bool:
+        return r["result"] is not None and len(r["result"].lights) > 0 and r["forward_error"] <= EXPLAINED
+
+    def median_of(r: dict) -> float:
+        return float(r["result"].lights.power.median())
+
+    def tried(power: float, within: float = 0.1) -> bool:
+        return any(abs(r["power"] / power - 1) < within for r in runs)
+
     power = start
     smallest = received / defaults.max_lights
     stalled = 0
@@ -163,34 +172,28 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         # A run that does not improve on the best ends the sweep once the error has fallen well below the
         # first run's (or to the noise), or when it needed more lights than the best for it (past the
         # right power: a painted intent's plateau); otherwise (too large a power can stall on the same
-        # few merged lights) only a second such run in a row does.
+        # few merged lights) only a second such run in a row does, and not while no run explains a target
+        # made by known lights (its lights are still being found as merged ones).
         settled = before < max(settle * runs[0]["forward_error"], 2 * noise)
-        # (A target made by known lights that no run explains yet is not on a plateau: its lights are
-        # still being found as merged ones.)
         more = best_so_far is not None and runs[-1]["lights"] > best_so_far["lights"] \
             and (not problem.exact or before <= EXPLAINED)
-        if stalled == 2 or (stalled and (settled or more)):
+        unexplained = problem.exact and min(before, runs[-1]["forward_error"]) > EXPLAINED
+        if (stalled == 2 and not unexplained) or (stalled and (settled or more)):
             break
         # Lights that meet the target up to the forward model's accuracy leave nothing a smaller power could
         # improve (it would only find each light as several dim ones): their powers say the rest (below).
         if runs[-1]["forward_error"] <= 2 * noise:
             break
         # Lights that explain the target roughly have fitted their own powers: their median is where the
-        # standard power most likely is, a better next step than the factor (unless a run was near it).
+        # standard power most likely is, tried before the next step (which the sweep takes unless it meets
+        # the target there).
         last = runs[-1]
-        if last["result"] is not None and len(last["result"].lights) and last["forward_error"] <= EXPLAINED:
-            median = float(last["result"].lights.power.median())
-            if not any(abs(r["power"] / median - 1) < 0.1 for r in runs) and smallest <= median <= runs[0]["power"]:
-                power = median
-                continue
+        if explained(last) and not tried(median_of(last)) and smallest <= median_of(last) <= runs[0]["power"]:
+            run(median_of(last))
+            if runs[-1]["forward_error"] <= 2 * noise:
+                break
         power /= factor
     best = _best(runs, tie, noise)
-
-    def explained(r: dict) -> bool:
-        return r["result"] is not None and len(r["result"].lights) > 0 and r["forward_error"] <= EXPLAINED
-
-    def median_of(r: dict) -> float:
-        return float(r["result"].lights.power.median())
 
     # The sweep's powers are a factor apart: between the best and the next larger run (worse: lights merged)
     # a power can find the same lights as fewer, brighter ones (a light of the right power found as two dim
@@ -198,7 +201,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     if explained(best) and abs(median_of(best) / best["power"] - 1) <= 0.05 \
             and _close_pair(best["result"].lights, defaults.min_separation):
         between = best["power"] * math.sqrt(factor)
-        if not any(abs(r["power"] / between - 1) < 0.1 for r in runs) and between <= runs[0]["power"] * (1 + 1e-9):
+        if not tried(between) and between <= runs[0]["power"] * (1 + 1e-9):
             run(between)
             best = _best(runs, tie, noise)
     chosen = best["power"]
@@ -211,7 +214,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             chosen = median_of(best)
         else:
             median = median_of(best)
-            run(median)
+            if not tried(median, 0.05):
+                run(median)
             best = _best(runs, tie, noise, prefer=median)
             chosen = best["power"]
     if best["result"] is None or best["lights"] == 0:
