@@ -35,7 +35,6 @@ import torch
 from dataclasses import dataclass, replace
 
 from torchlight.errors import TorchlightError
-from torchlight.forward.direct import transfer
 from torchlight.inverse.locate import LocateParams, LocateResult, Problem, finish, locate, prepare
 from torchlight.inverse.sampling import VotePoints
 from torchlight.progress import checkpoint
@@ -240,10 +239,6 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
     centres, normals = scene.atlas.centre[mount.texels], scene.atlas.normal[mount.texels]
     step = max(1, math.ceil(len(centres) / max_texels))
     centres, normals = centres[::step], normals[::step]
-    if luminaire is not None:
-        from torchlight.forward.luminaire import per_lumen, photometric_frame
-
-        frame = photometric_frame(normals, scene.planes.u[scene.atlas.texel_plane[mount.texels][::step]].to(normals))
     best = []
     if luminaire is None:  # eq. 2 per unit power through matrix products, about the mount's middle
         middle = centres.mean(0)
@@ -255,9 +250,13 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
             cos_s = (ns @ c.T - (ns * p).sum(1)[:, None]).clamp_min(0)
             cos_c = (p @ nc.T - cn[None]).clamp_min(0)
             best.append((cos_s * cos_c / (math.pi * r2 * r2)).amax(1))
-    for a in range(0, len(points), chunk) if luminaire is not None else ():
-        d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
-        best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
+    else:
+        from torchlight.forward.luminaire import per_lumen, photometric_frame
+
+        frame = photometric_frame(normals, scene.planes.u[scene.atlas.texel_plane[mount.texels][::step]].to(normals))
+        for a in range(0, len(points), chunk):
+            d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
+            best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
     return points.irradiance / torch.cat(best).clamp_min(1e-30) if best else points.irradiance
 
 
