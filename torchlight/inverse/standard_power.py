@@ -154,8 +154,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     def median_of(r: dict) -> float:
         return float(r["result"].lights.power.median())
 
-    def tried(power: float, within: float = 0.1) -> bool:
-        return any(abs(r["power"] / power - 1) < within for r in runs)
+    def tried(power: float) -> bool:
+        return any(abs(r["power"] / power - 1) < 0.1 for r in runs)
 
     power = start
     smallest = received / defaults.max_lights
@@ -213,9 +213,10 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             chosen = median_of(best)
         else:
             median = median_of(best)
-            if not tried(median, 0.05):
+            near = [r["power"] for r in runs if abs(r["power"] / median - 1) < 0.05]  # tried already
+            if not near:
                 run(median)
-            best = _best(runs, tie, noise, prefer=median)
+            best = _best(runs, tie, noise, prefer=near[0] if near else median)
             chosen = best["power"]
     if best["result"] is None or best["lights"] == 0:
         raise TorchlightError(f"no standard power between {smallest:.4g} and {received:.4g} W finds a light "
