@@ -9,8 +9,8 @@ several dim ones, merged again). Lights fit their own powers
 (:mod:`torchlight.inverse.powers`), so every power near the right one gives the right lights, and by
 scale invariance (a light at power P that fits at s·P votes as a standard light of s·P) their powers
 say where the standard power is: after a run whose lights explain the target roughly (under 15 %
-error) the sweep goes straight to their median fitted power, and a run whose lights meet the target
-to the forward model's accuracy ends it. The chosen standard power is the median fitted power of the
+error) the sweep tries their median fitted power before its next step, and a run whose lights meet
+the target to the forward model's accuracy ends it. The chosen standard power is the median fitted power of the
 best run; its lights are the answer where they meet the target to that accuracy, else it is located
 once more at the median. Where the best run's lights fit its own power and two stand close, the power
 between it and the next larger run is tried first (a light of the right power can be found as two
