@@ -174,13 +174,22 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         return luminaire_irradiance(points, normals, lights.position.to(points), lights.normal.to(points),
                                     lights.aims().to(points), lights.power.to(points), lights.luminaire, scene=scene,
                                     per_light=per_light)
+    options = dict(scene=scene, samples_per_side=samples_per_side, penumbra_samples_per_side=penumbra_samples_per_side,
+                   progress=progress)
+    e = None
     if visible is None and len(lights) and points.shape[0]:
         rows = _reachable(points, normals, lights)
         if len(rows) < 0.9 * points.shape[0]:  # the rest face away from every light, or lie behind it
-            e = irradiance(points[rows], normals[rows], lights, scene=scene, samples_per_side=samples_per_side,
-                           penumbra_samples_per_side=penumbra_samples_per_side, progress=progress, per_light=True)
-            out = e.new_zeros((points.shape[0], len(lights))).index_copy(0, rows, e)
-            return out if per_light else out.sum(-1)
+            e = _lambertian_irradiance(points[rows], normals[rows], lights, **options)
+            e = e.new_zeros((points.shape[0], len(lights))).index_copy(0, rows, e)
+    if e is None:
+        e = _lambertian_irradiance(points, normals, lights, visible=visible, **options)
+    return e if per_light else e.sum(-1)
+
+
+def _lambertian_irradiance(points, normals, lights: Lights, *, scene, samples_per_side: int,
+                           penumbra_samples_per_side: int, progress, visible=None) -> torch.Tensor:
+    """:func:`irradiance` of Lambertian squares, per light: ``[N, L]``."""
     refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
     if visible is None and scene is not None:
         visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)
@@ -190,17 +199,18 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights,
                                    None if visible is None else visible[a:b]))
     if not out:
-        return points.new_zeros((0, len(lights)) if per_light else (0,))
+        return points.new_zeros((0, len(lights)))
     e = torch.cat(out)
     if refine:  # a shadow edge crosses the light as seen from here: integrate that light more finely
         partial = visible.any(-1) & ~visible.all(-1)
         for k in torch.nonzero(partial.any(0))[:, 0].tolist():
             rows = torch.nonzero(partial[:, k])[:, 0]
             one = Lights(lights.position[k:k + 1], lights.normal[k:k + 1], lights.power[k:k + 1], lights.size[k:k + 1])
-            fine = irradiance(points[rows], normals[rows], one, scene=scene, samples_per_side=penumbra_samples_per_side,
-                              penumbra_samples_per_side=0, progress=False)
+            fine = _lambertian_irradiance(points[rows], normals[rows], one, scene=scene,
+                                          samples_per_side=penumbra_samples_per_side, penumbra_samples_per_side=0,
+                                          progress=False)[:, 0]
             e = e.index_put((rows, torch.full_like(rows, k)), fine)
-    return e if per_light else e.sum(-1)
+    return e
 
 
 def paired_visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *,
