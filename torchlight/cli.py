@@ -111,9 +111,9 @@ def _device(name: str) -> torch.device:
 
 def mesh_source(mesh_arg: str):
     """``(mesh path or trimesh, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
-    from torchlight.scene import scenes
-
     if mesh_arg.startswith("builtin:"):
+        from torchlight.scene import scenes  # (builds with trimesh: not imported for a file)
+
         builtin = scenes.get(mesh_arg[len("builtin:"):])
         return builtin.mesh, builtin.lights
     return mesh_arg, None

@@ -23,12 +23,15 @@ from torchlight.forward.lights import Lights
 from torchlight.scene.mesh import face_normals_and_areas
 from torchlight.scene.planes import tangent_frame
 from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
+from torchlight.forward.walls import walled_off
 
 # Light squares are oriented by tangent_frame(normal, world z) whatever the scene's up axis, so the
 # sample points (and any visibility computed for them) depend on the lights alone.
 _LIGHT_FRAME_UP = torch.tensor([0.0, 0.0, 1.0])
 # Work per chunk, in (receiver, light sample) pairs: bounds memory at a few hundred MB.
 CHUNK_PAIRS = 1 << 22
+# (receiver, light) pairs from which visibility first looks for walls that hide whole lights.
+WALL_TEST_PAIRS = 1 << 14
 
 
 @functools.lru_cache(maxsize=None)
@@ -96,34 +99,56 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
         points, normals: ``[N, 3]`` receivers (metres, unit normals).
     """
     samples, _ = light_sample_points(lights, samples_per_side)
-    samples, light_normal = samples.detach(), lights.normal.detach()
-    count, per = points.shape[0], samples.shape[0] * samples.shape[1]
-    lifted = (samples + SURFACE_OFFSET * light_normal[:, None]).reshape(-1, 3)  # [L K, 3] rays end off the light
-    out = torch.zeros((count, samples.shape[0], samples.shape[1]), dtype=torch.bool, device=points.device)
-    chunks = _chunks(count, per)
-    show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
-    for a, b in tqdm(chunks, desc="shadow rays", unit="chunk", disable=not show, leave=False):
-        p, n = points[a:b].detach(), normals[a:b].detach()
-        cos_s, cos_c, _ = _geometry(p, n, samples, light_normal)
-        lit = (cos_s > 0) & (cos_c > 0)  # only these need a ray
-        block = torch.zeros_like(lit)
-        flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (receiver, light node) pairs, flattened
-        start = (p + SURFACE_OFFSET * n).index_select(0, torch.div(flat, per, rounding_mode="floor"))
-        end = lifted.index_select(0, flat % per)
-        block.view(-1)[flat] = segments_visible(scene.raycaster, start, end)
-        out[a:b] = block
+    out = torch.zeros((points.shape[0],) + samples.shape[:2], dtype=torch.bool, device=points.device)
+    for a, b, _, visible in _traced(scene, points.detach(), normals.detach(), lights, samples.detach(), progress):
+        out[a:b] = visible
     return out
 
 
-def _reachable(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
-    """``[M]`` indices of the receivers some light can reach: those facing some node of its square and
-    in front of it. A node lies within ``size / sqrt(2)`` of the light's centre, in its plane, so a
-    receiver whose normal keeps the centre more than that behind it, or that lies behind the light's
-    plane, gets nothing from it (the test is exact, not a cut-off)."""
+def _traced(scene, points, normals, lights: Lights, samples, progress):
+    """Shadow rays chunk by chunk: yields ``(a, b, geometry, visible)`` for receivers ``a:b``, their
+    :func:`_geometry` (``[n, L, K]`` each, differentiable where the inputs are) and which nodes they see
+    (``[n, L, K]`` bool). ``samples [L, K, 3]``: the lights' nodes."""
+    light_normal = lights.normal
+    count, per = points.shape[0], samples.shape[0] * samples.shape[1]
+    lifted = samples.detach() + SURFACE_OFFSET * light_normal.detach()[:, None]  # [L, K, 3] rays end off the light
+    side, nodes = math.isqrt(samples.shape[1]), samples.shape[1]
+    corners = lifted[:, [0, side - 1, nodes - side, nodes - 1]]  # the nodes' square
+    # Pairs a solid wall hides from the whole light need no ray (exact; see torchlight.forward.walls).
+    # Below WALL_TEST_PAIRS the test costs about what it saves.
+    if count * len(lights) >= WALL_TEST_PAIRS:
+        walled = walled_off(scene, points.detach() + SURFACE_OFFSET * normals.detach(), corners, lifted.mean(1),
+                            wanted=_facing(points, normals, lights))
+    else:
+        walled = torch.zeros((count, len(lights)), dtype=torch.bool, device=points.device)
+    lifted = lifted.reshape(-1, 3)
+    show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
+    for a, b in tqdm(_chunks(count, per), desc="shadow rays", unit="chunk", disable=not show, leave=False):
+        p, n = points[a:b], normals[a:b]
+        geometry = _geometry(p, n, samples, light_normal)
+        cos_s, cos_c = geometry[0].detach(), geometry[1].detach()
+        lit = (cos_s > 0) & (cos_c > 0) & ~walled[a:b, :, None]  # only these need a ray
+        visible = torch.zeros_like(lit)
+        flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (receiver, light node) pairs, flattened
+        start = (p.detach() + SURFACE_OFFSET * n.detach()).index_select(0, torch.div(flat, per, rounding_mode="floor"))
+        end = lifted.index_select(0, flat % per)
+        visible.view(-1)[flat] = segments_visible(scene.raycaster, start, end)
+        yield a, b, geometry, visible
+
+
+def _facing(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
+    """``[N, L]`` bool: the receiver may see some node of the light's square. A node lies within
+    ``size / sqrt(2)`` of the light's centre, in its plane, so a receiver whose normal keeps the centre
+    more than that behind it, or that lies behind the light's plane, gets nothing from it (the test is
+    exact, not a cut-off)."""
     d = lights.position.detach()[None] - points.detach()[:, None]  # [N, L, 3] receiver -> light centre
     facing = (d * normals.detach()[:, None]).sum(-1) > -math.sqrt(0.5) * lights.size.detach()[None]
-    in_front = (d * lights.normal.detach()[None]).sum(-1) < 0
-    return torch.nonzero((facing & in_front).any(1))[:, 0]
+    return facing & ((d * lights.normal.detach()[None]).sum(-1) < 0)
+
+
+def _reachable(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
+    """``[M]`` indices of the receivers some light can reach (:func:`_facing`)."""
+    return torch.nonzero(_facing(points, normals, lights).any(1))[:, 0]
 
 
 def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Tensor:
@@ -135,10 +160,11 @@ def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Ten
     return cos_s * cos_c.clamp_min(0) / (math.pi * r2 * r2)
 
 
-def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None) -> torch.Tensor:
+def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None, geometry=None) -> torch.Tensor:
     """``[n, L]`` irradiance at receivers ``[n, 3]`` from each light, its nodes ``samples`` (``[L, K, 3]``
-    or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``."""
-    cos_s, cos_c, r2 = _geometry(points, normals, samples, lights.normal)
+    or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``;
+    ``geometry``: their :func:`_geometry` if already computed."""
+    cos_s, cos_c, r2 = geometry if geometry is not None else _geometry(points, normals, samples, lights.normal)
     e = cos_s * cos_c / (math.pi * r2 * r2) * weights
     if visible is not None:
         e = e * visible
@@ -191,13 +217,17 @@ def _lambertian_irradiance(points, normals, lights: Lights, *, scene, samples_pe
                            penumbra_samples_per_side: int, progress, visible=None) -> torch.Tensor:
     """:func:`irradiance` of Lambertian squares, per light: ``[N, L]``."""
     refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
-    if visible is None and scene is not None:
-        visible = visibility(scene, points, normals, lights, samples_per_side=samples_per_side, progress=progress)
     samples, weights = light_sample_points(lights, samples_per_side)
     out = []
-    for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
-        out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights,
-                                   None if visible is None else visible[a:b]))
+    if visible is None and scene is not None:  # trace the shadows, chunk by chunk, on the geometry they share
+        visible = torch.zeros((points.shape[0],) + samples.shape[:2], dtype=torch.bool, device=points.device)
+        for a, b, geometry, seen in _traced(scene, points, normals, lights, samples, progress):
+            visible[a:b] = seen
+            out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights, seen, geometry))
+    else:
+        for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
+            out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights,
+                                       None if visible is None else visible[a:b]))
     if not out:
         return points.new_zeros((0, len(lights)))
     e = torch.cat(out)

@@ -4,14 +4,19 @@ from __future__ import annotations
 
 import os
 import re
+import sys
 import warnings
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from torchlight.errors import TorchlightError
+from torchlight.scene.ply import read_simple_ply
 from torchlight.units import metres_per
+
+if TYPE_CHECKING:
+    import trimesh
 
 SUPPORTED_SUFFIXES = (".obj", ".ply", ".stl", ".off", ".gltf", ".glb")
 
@@ -62,6 +67,12 @@ def face_normals_and_areas(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.
     return normals, 0.5 * twice_area
 
 
+def _column(values) -> np.ndarray:
+    """A PLY property as a 1-D array (trimesh reads an ASCII PLY's scalar properties as ``[N, 1]``)."""
+    values = np.asarray(values)
+    return values[:, 0] if values.ndim == 2 and values.shape[1] == 1 else values
+
+
 def _ply_vertex_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.ndarray]:
     raw = (mesh.metadata or {}).get("_ply_raw", {}).get("vertex", {}).get("data")
     props: dict[str, np.ndarray] = {}
@@ -69,7 +80,7 @@ def _ply_vertex_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.nd
         raw = {name: raw[name] for name in raw.dtype.names}
     if isinstance(raw, dict):  # ASCII PLY: a dict of columns
         for name, values in raw.items():
-            values = np.asarray(values)
+            values = _column(values)
             if name not in ("x", "y", "z") and values.ndim == 1 and len(values) == count and values.dtype.kind in "fiu":
                 props[name] = values.astype(np.float64)
     for name, values in getattr(mesh, "vertex_attributes", {}).items():
@@ -84,7 +95,7 @@ def _ply_face_properties(mesh: trimesh.Trimesh, count: int) -> dict[str, np.ndar
     names = raw.dtype.names if isinstance(raw, np.ndarray) and raw.dtype.names else (list(raw) if isinstance(raw, dict) else [])
     props = {}
     for name in names:
-        values = np.asarray(raw[name])
+        values = _column(raw[name])
         if values.ndim == 1 and len(values) == count and values.dtype.kind in "fiu":
             props[name] = values.astype(np.float64)
     return props
@@ -106,7 +117,7 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     if isinstance(source, MeshData):
         return source
     input_parts: dict[str, np.ndarray] = {}
-    if isinstance(source, trimesh.Trimesh):
+    if _is_trimesh(source):
         mesh, name = source, "<trimesh>"
         # Named parts of a mesh built in code (torchlight.scene.scenes.MeshBuilder): name -> [F] bool.
         input_parts = {k: np.asarray(v, dtype=bool) for k, v in (mesh.metadata or {}).get("parts", {}).items()
@@ -119,6 +130,13 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
         if suffix not in SUPPORTED_SUFFIXES:
             raise TorchlightError(f"{name}: unsupported mesh format {suffix!r}; expected one of "
                                   + ", ".join(SUPPORTED_SUFFIXES))
+        if suffix == ".ply":  # the common kind without importing trimesh (half a second)
+            simple = read_simple_ply(name)
+            if simple is not None:
+                return _mesh_data(name, simple.vertices * scale, simple.faces, simple.vertex_properties,
+                                  simple.face_properties, simple.colours, {}, min_area, unit)
+        import trimesh
+
         try:
             if suffix == ".obj":
                 mesh, input_parts = read_obj(name)
@@ -135,6 +153,21 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
 
     vertices = np.asarray(mesh.vertices, dtype=np.float64).reshape(-1, 3) * scale
     faces = np.asarray(mesh.faces, dtype=np.int64).reshape(-1, 3)
+    colours = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
+    if getattr(mesh.visual, "kind", None) != "vertex" or colours is None or len(colours) != len(vertices):
+        colours = None
+    return _mesh_data(name, vertices, faces, _ply_vertex_properties(mesh, len(vertices)),
+                      _ply_face_properties(mesh, len(faces)), colours, input_parts, min_area, unit)
+
+
+def _is_trimesh(source) -> bool:
+    trimesh = sys.modules.get("trimesh")  # not imported: nothing can be one
+    return trimesh is not None and isinstance(source, trimesh.Trimesh)
+
+
+def _mesh_data(name, vertices, faces, props, face_props, colours, input_parts, min_area, unit) -> MeshData:
+    """Validates a mesh as read (``vertices [V, 3]`` m, ``faces [F, 3]``, vertex colours ``[V, 3|4]``
+    0..255 or None) and drops its degenerate faces."""
     if len(faces) == 0 or len(vertices) == 0:
         raise TorchlightError(f"{name}: the mesh is empty (no triangles)")
     bad = ~np.isfinite(vertices).all(axis=1)
@@ -149,17 +182,15 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     if not keep.any():
         raise TorchlightError(f"{name}: every face is degenerate (area <= {min_area} m²)")
     if not keep.all():
-        warnings.warn(f"{name}: dropped {int((~keep).sum())} degenerate face(s) (area <= {min_area} m²)", stacklevel=2)
+        warnings.warn(f"{name}: dropped {int((~keep).sum())} degenerate face(s) (area <= {min_area} m²)", stacklevel=3)
 
-    props = _ply_vertex_properties(mesh, len(vertices))
-    colors = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
-    if getattr(mesh.visual, "kind", None) == "vertex" and colors is not None and len(colors) == len(vertices):
-        colors = np.asarray(colors, dtype=np.float64)
-        props["rgb"] = colors[:, :3] / 255.0
-        if colors.shape[1] == 4:  # alpha 0 marks an unpainted vertex (VertexTarget.from_colors)
-            props["alpha"] = colors[:, 3] / 255.0
+    if colours is not None:
+        colours = np.asarray(colours, dtype=np.float64)
+        props["rgb"] = colours[:, :3] / 255.0
+        # alpha 0 marks an unpainted vertex (VertexTarget.from_colors); none given is opaque
+        props["alpha"] = colours[:, 3] / 255.0 if colours.shape[1] == 4 else np.ones(len(colours))
     return MeshData(vertices=vertices, faces=faces[keep], face_index=np.nonzero(keep)[0].astype(np.int64),
-                    input_faces=faces, vertex_properties=props, face_properties=_ply_face_properties(mesh, len(faces)),
+                    input_faces=faces, vertex_properties=props, face_properties=face_props,
                     parts={k: v[keep] for k, v in input_parts.items()}, source=name, unit=unit)
 
 
@@ -197,6 +228,8 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
     vertices, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise TorchlightError(f"{path}: a face refers to a vertex outside 1..{len(vertices)}")
+    import trimesh
+
     mesh = trimesh.Trimesh(vertices, faces, process=False)
     if colours and len(colours) == len(vertices):
         rgba = np.concatenate([np.clip(np.asarray(colours), 0, 1) * 255, np.full((len(vertices), 1), 255)], 1)
@@ -212,6 +245,8 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
 def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
     """A glTF/GLB scene's meshes placed by their nodes and joined, and its parts: each node name and
     each mesh name (with trimesh's de-duplicating ``_N`` suffix also without it) -> ``[F]`` bool."""
+    import trimesh
+
     scene = trimesh.load(path, force="scene")
     pieces = [m for m in scene.dump() if isinstance(m, trimesh.Trimesh)]
     if not pieces:

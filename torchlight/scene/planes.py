@@ -5,7 +5,6 @@ from dataclasses import dataclass
 
 import numpy as np
 import torch
-import trimesh
 
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
@@ -126,6 +125,19 @@ def _edge_neighbours(faces: np.ndarray, most: int = 8) -> np.ndarray:
     return pairs[pairs[:, 0] != pairs[:, 1]]
 
 
+def _normals_and_areas(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit normals ``[F', 3]`` of the non-degenerate triangles ``[F, 3, 3]`` and every area ``[F]``,
+    computed as trimesh.triangles.normals and area do (the same floats, without importing trimesh)."""
+    triangles = np.asarray(triangles, dtype=np.float64)
+    vectors = triangles[:, 1:, :] - triangles[:, :2, :]
+    crosses = np.cross(vectors[:, 0], vectors[:, 1])
+    norm = np.sqrt(np.dot(crosses * crosses, [1.0, 1.0, 1.0]))
+    valid = norm > np.finfo(np.float64).resolution * 100
+    norm[valid] **= -1
+    unit = crosses * norm.reshape((-1, 1))
+    return unit[valid], np.sqrt((crosses ** 2).sum(axis=1)) / 2.0
+
+
 def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float = 1.0,
                 distance_tol: float = 1e-3) -> np.ndarray:
     """Groups faces into planes: connected through shared edges, normals within ``angle_tol_deg``, and
@@ -137,8 +149,7 @@ def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float
     Returns:
         ``[F]`` int64 plane index per face, numbered by first face (deterministic).
     """
-    normals = trimesh.triangles.normals(vertices[faces])[0]
-    areas = trimesh.triangles.area(vertices[faces])
+    normals, areas = _normals_and_areas(vertices[faces])
     centroids = vertices[faces].mean(axis=1)
     # Shared edges are found on positions, not indices: STL and many OBJ files repeat vertices per face.
     _, merged = np.unique(np.round(vertices / (0.1 * distance_tol)), axis=0, return_inverse=True)
@@ -181,7 +192,7 @@ def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float
 def plane_frames(vertices: np.ndarray, faces: np.ndarray, face_plane: np.ndarray, up: np.ndarray) -> Planes:
     """Frame and bounding rectangle of every plane from its faces (area-weighted normal)."""
     count = int(face_plane.max()) + 1
-    normals, areas = trimesh.triangles.normals(vertices[faces])[0], trimesh.triangles.area(vertices[faces])
+    normals, areas = _normals_and_areas(vertices[faces])
     normal = np.zeros((count, 3))
     np.add.at(normal, face_plane, normals * areas[:, None])
     normal /= np.linalg.norm(normal, axis=1, keepdims=True)
