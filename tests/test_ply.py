@@ -132,14 +132,23 @@ def test_written_results_and_built_in_scenes_read_the_same(tmp_path, monkeypatch
     assert_same(*both_readers(tmp_path / "result.ply", monkeypatch))
 
 
-def test_a_truncated_ply_is_an_error_not_garbage(tmp_path):
+@pytest.mark.parametrize("damage", ["truncated", "negative count", "text in binary"])
+def test_a_broken_ply_is_one_clear_error_not_garbage(tmp_path, damage):
+    from torchlight.errors import TorchlightError
+
     vertices, faces, _ = box(6)
-    path = tmp_path / "cut.ply"
+    path = tmp_path / "broken.ply"
     write(path, "binary_little_endian", vertices, faces)
     data = path.read_bytes()
-    path.write_bytes(data[:-20])
+    if damage == "truncated":
+        data = data[:-20]
+    elif damage == "negative count":
+        data = data.replace(b"element vertex 8", b"element vertex -8")
+    else:
+        data = data.replace(b"end_header\n", b"end_header\n1 2 3\n")[:-40]
+    path.write_bytes(data)
     assert read_simple_ply(str(path)) is None
-    with pytest.raises(Exception):
+    with pytest.raises(TorchlightError, match="broken.ply"):
         load_mesh(str(path))
 
 

@@ -28,9 +28,17 @@ class PlyTriangles:
 
 
 def read_simple_ply(path: str) -> PlyTriangles | None:
-    """The PLY at ``path`` if it is the simple kind (see the module), else None."""
+    """The PLY at ``path`` if it is the simple kind (see the module), else None (also for a malformed
+    one: trimesh then reads it, and names what is wrong)."""
     with open(path, "rb") as f:
         data = f.read()
+    try:
+        return _read(data)
+    except (ValueError, IndexError, TypeError, OverflowError):
+        return None
+
+
+def _read(data: bytes) -> PlyTriangles | None:
     end = data.find(b"end_header")
     if not data.startswith(b"ply") or end < 0:
         return None
@@ -60,6 +68,8 @@ def read_simple_ply(path: str) -> PlyTriangles | None:
                          or any(types[n] != "u1" for n in colour_names)):
         return None
     V, F = vertex[1], face[1]
+    if V < 0 or F < 0:
+        return None
     count_type, index_type = lists[0][1]
     if fmt == "ascii":
         parsed = _ascii(data[body_start:], V, F, len(vprops), len(fscalar), lists, fprops)
