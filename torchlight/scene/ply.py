@@ -7,6 +7,8 @@ both readers give the same :class:`torchlight.scene.mesh.MeshData` fields (``tes
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 _TYPES = {"char": "i1", "int8": "i1", "uchar": "u1", "uint8": "u1", "short": "i2", "int16": "i2",
@@ -17,14 +19,17 @@ _TEXTURE = {"texture_u", "texture_v", "u", "v", "s", "t", "texcoord"}
 _INDEX_NAMES = ("vertex_indices", "vertex_index")
 
 
+@dataclass
 class PlyTriangles:
     """What :func:`read_simple_ply` found: ``vertices [V, 3]`` float64, ``faces [F, 3]`` int64, the scalar
     ``vertex_properties`` and ``face_properties`` (name -> float64 array; x, y, z left out) and the vertex
     colours ``colours [V, 3|4]`` uint8 (or None)."""
 
-    def __init__(self, vertices, faces, vertex_properties, face_properties, colours):
-        self.vertices, self.faces = vertices, faces
-        self.vertex_properties, self.face_properties, self.colours = vertex_properties, face_properties, colours
+    vertices: np.ndarray
+    faces: np.ndarray
+    vertex_properties: dict
+    face_properties: dict
+    colours: np.ndarray | None
 
 
 def read_simple_ply(path: str) -> PlyTriangles | None:
