@@ -23,8 +23,13 @@ __all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irra
 __version__ = "0.1.0"
 
 from torchlight import _moved
+from torchlight._open3d import defer_viewers
 
 _moved.install()
+try:
+    defer_viewers()  # open3d without dash and plotly, until its viewers are used
+except ImportError:
+    pass  # no open3d: see below
 
 try:
     from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility

@@ -22,6 +22,8 @@ import numpy as np
 import open3d as o3d
 import torch
 
+from torchlight.scene.rows import unique_rows
+
 # Receivers are grouped into cubes of this edge (metres): smaller tiles settle more pairs near doors,
 # larger ones cost fewer tests.
 TILE = 0.5
@@ -104,7 +106,7 @@ def solid_texels(scene) -> SolidTexels:
     # Boundary edges (used by one face of their plane): the texels they pass through, and their
     # neighbours, are not solid. Samples every quarter texel find every texel within an eighth of one.
     # Corners at the same place are one vertex here (an STL repeats them per face).
-    _, welded = np.unique(np.round(np.asarray(scene.mesh.vertices) / 1e-7), axis=0, return_inverse=True)
+    _, welded = unique_rows(np.round(np.asarray(scene.mesh.vertices) / 1e-7))
     welded = torch.from_numpy(welded.reshape(-1).astype(np.int64))[faces]
     edges = torch.cat([welded[:, [0, 1]], welded[:, [1, 2]], welded[:, [2, 0]]])
     edge_plane = face_plane.repeat(3)
@@ -158,20 +160,8 @@ def walled_off(scene, starts: torch.Tensor, corners: torch.Tensor, centres: torc
         return torch.zeros((N, L), dtype=torch.bool, device=starts.device)
     solid = solid_texels(scene)
     s = starts.detach().cpu().double()
-    cell = torch.floor(s / TILE).long()
-    cell -= cell.amin(0)
-    span = cell.amax(0) + 1
-    key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
-    cells = int(span.prod())
-    if cells <= max(1 << 20, 4 * N):  # a building's cells: numbered through a dense table, no sort
-        present = torch.zeros(cells, dtype=torch.bool)
-        present[key] = True
-        tile = (torch.cumsum(present, 0) - 1)[key]
-    else:
-        _, tile = torch.unique(key, return_inverse=True)
-    T = int(tile.max()) + 1
-    lo = torch.full((T, 3), math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amin")
-    hi = torch.full((T, 3), -math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amax")
+    tile, lo, hi = _tiles(scene, s)
+    T = len(lo)
     corners, centres = corners.detach().cpu().double(), centres.detach().cpu().double()
 
     # One ray each way between every tile's middle and every light's centre names the candidate planes.
@@ -200,6 +190,31 @@ def walled_off(scene, starts: torch.Tensor, corners: torch.Tensor, centres: torc
     walled = torch.zeros((T, L), dtype=torch.bool)
     walled[ti, li] = settled
     return walled[tile].to(starts.device)
+
+
+def _tiles(scene, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The ``TILE`` cells of ray starts ``s [N, 3]`` (float64): each start's tile ``[N]`` and the tiles'
+    boxes ``lo``, ``hi`` ``[T, 3]``. The last point set's tiles are kept on the scene: the residual passes
+    ask about the same vote points once per light they try."""
+    cached = getattr(scene, "_wall_tiles", None)
+    if cached is not None and cached[0].shape == s.shape and torch.equal(cached[0], s):
+        return cached[1]
+    cell = torch.floor(s / TILE).long()
+    cell -= cell.amin(0)
+    span = cell.amax(0) + 1
+    key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
+    cells = int(span.prod())
+    if cells <= max(1 << 20, 4 * len(s)):  # a building's cells: numbered through a dense table, no sort
+        present = torch.zeros(cells, dtype=torch.bool)
+        present[key] = True
+        tile = (torch.cumsum(present, 0) - 1)[key]
+    else:
+        _, tile = torch.unique(key, return_inverse=True)
+    T = int(tile.max()) + 1
+    lo = torch.full((T, 3), math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amin")
+    hi = torch.full((T, 3), -math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amax")
+    scene._wall_tiles = (s.clone(), (tile, lo, hi))
+    return tile, lo, hi
 
 
 def _blocks(solid: SolidTexels, plane, lo, hi, square) -> torch.Tensor:

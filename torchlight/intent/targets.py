@@ -324,12 +324,15 @@ class SampleTarget(Target):
         basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),
                              (offset * v[:, None].double()).sum(-1)], -1)  # [N, K, 3]
 
+        nan = torch.full((len(p),), float("nan"))
+
         def interpolate(field: torch.Tensor) -> torch.Tensor:
+            if bool(torch.isnan(field).all()):  # a field no sample gives (a grid of levels has no bounds)
+                return nan
             values = field[idx]  # [N, K]
             usable = agree & painted_near & ~torch.isnan(values)
             return _moving_least_squares(values, usable, weight, d2, basis)
 
-        nan = torch.full((len(p),), float("nan"))
         level, lower, upper = (torch.where(painted, interpolate(f), nan) for f in
                                (self.intent.level, self.intent.lower, self.intent.upper))
         w_painted = weight * painted_near

@@ -26,6 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import open3d as o3d
 
+from torchlight.scene.rows import unique_rows
+
 OUTSIDE = 0.9  # a side whose rays escape this often sees the outside (a box side facing an opening sees less)
 ESCAPE_MARGIN = 0.5  # and the other side's escape this much less often: the first faces out
 MAJORITY = 3  # rays from the room reach one side of a face this many times as often as the other
@@ -111,7 +113,7 @@ def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", s
 def _objects(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     """``[F]`` int64 label of each face's object: faces joined through corners at the same place."""
     diagonal = float(np.linalg.norm(vertices.max(0) - vertices.min(0)))
-    _, vertex = np.unique(np.round(vertices / max(1e-9, 1e-7 * diagonal)), axis=0, return_inverse=True)
+    _, vertex = unique_rows(np.round(vertices / max(1e-9, 1e-7 * diagonal)))
     corner = vertex.reshape(-1)[faces]  # [F, 3] merged vertex ids
     label = np.arange(len(faces))
     while True:  # each face takes the smallest label among the faces sharing a corner with it
@@ -134,8 +136,7 @@ def back_to_back(corners: np.ndarray, normal: np.ndarray, tolerance: float = 1e-
     canonical = normal * sign[:, None]
     offset = (centre * canonical).sum(1)
     key = np.concatenate([np.round(canonical / 0.01), np.round(offset / (10 * tolerance))[:, None]], 1)
-    _, group = np.unique(key, axis=0, return_inverse=True)
-    group = group.reshape(-1)
+    _, group = unique_rows(key)
     out = _same_corners_reversed(corners, tolerance)
     order = np.argsort(group, kind="stable")
     bounds = np.nonzero(np.diff(group[order]))[0] + 1
@@ -167,8 +168,7 @@ def _same_corners_reversed(corners: np.ndarray, tolerance: float) -> np.ndarray:
         return np.take_along_axis(k, order[..., None], 1).reshape(len(k), 9)
 
     own, back = rotation_free(key, rank), rotation_free(key[:, ::-1], rank[:, ::-1])
-    _, ids = np.unique(np.concatenate([own, back]), axis=0, return_inverse=True)
-    ids = ids.reshape(-1)
+    _, ids = unique_rows(np.concatenate([own, back]))
     return np.isin(ids[len(own):], ids[:len(own)])
 
 

@@ -6,6 +6,8 @@ from dataclasses import dataclass
 import numpy as np
 import torch
 
+from torchlight.scene.rows import unique_rows
+
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
@@ -107,8 +109,7 @@ def _edge_neighbours(faces: np.ndarray, most: int = 8) -> np.ndarray:
     written with both its sides: four faces on each edge; trimesh's face adjacency skips those)."""
     edges = np.sort(faces[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 3, 2), axis=2).reshape(-1, 2)
     owner = np.repeat(np.arange(len(faces)), 3)
-    _, group = np.unique(edges, axis=0, return_inverse=True)
-    group = group.reshape(-1)
+    _, group = unique_rows(edges)
     order = np.argsort(group, kind="stable")
     group, owner = group[order], owner[order]
     starts = np.r_[0, np.nonzero(np.diff(group))[0] + 1]
@@ -152,7 +153,7 @@ def group_faces(vertices: np.ndarray, faces: np.ndarray, *, angle_tol_deg: float
     normals, areas = _normals_and_areas(vertices[faces])
     centroids = vertices[faces].mean(axis=1)
     # Shared edges are found on positions, not indices: STL and many OBJ files repeat vertices per face.
-    _, merged = np.unique(np.round(vertices / (0.1 * distance_tol)), axis=0, return_inverse=True)
+    _, merged = unique_rows(np.round(vertices / (0.1 * distance_tol)))
     merged_faces = merged.reshape(-1)[faces]
     pairs = _edge_neighbours(merged_faces)
     cos_tol = np.cos(np.radians(angle_tol_deg))

@@ -13,6 +13,7 @@ from torchlight.scene.mesh import MeshData, load_mesh
 from torchlight.scene.orient import NORMAL_MODES, face_the_room
 from torchlight.units import metres_per, scale_hint
 from torchlight.scene.planes import Planes, group_faces, plane_frames, up_vector
+from torchlight.scene.rows import unique_rows
 
 
 class Scene:
@@ -217,7 +218,7 @@ class Scene:
         plane = self.face_plane.numpy()[parent]
         # One vertex per (vertex, plane): the first plane's keeps the vertex's index, the others get new ones.
         corner_vertex, corner_plane = faces.reshape(-1), np.repeat(plane, 3)
-        pairs, pair_of_corner = np.unique(np.stack([corner_vertex, corner_plane], 1), axis=0, return_inverse=True)
+        pairs, pair_of_corner = unique_rows(np.stack([corner_vertex, corner_plane], 1))
         first = np.r_[True, pairs[1:, 0] != pairs[:-1, 0]]  # pairs are sorted by vertex, then plane
         index = np.where(first, pairs[:, 0], len(vertices) + np.cumsum(~first) - 1)
         vertices = np.concatenate([np.asarray(vertices), np.asarray(vertices)[pairs[~first, 0]]])

@@ -1,0 +1,38 @@
+"""What start-up and the scene build skip or do faster gives the same answers: open3d's viewers load
+only when used (torchlight._open3d), and rows group as np.unique groups them (torchlight.scene.rows)."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from torchlight.scene.rows import unique_rows
+
+
+def test_import_leaves_the_viewers_until_they_are_used():
+    code = ("import sys, torchlight\n"
+            "from torchlight.forward.visibility import segments_visible\n"
+            "print('dash' in sys.modules, 'plotly' in sys.modules)\n"
+            "import open3d as o3d\n"
+            "print(callable(o3d.visualization.draw_geometries), 'dash' in sys.modules)\n"
+            "from open3d.visualization import draw_plotly\n"
+            "import open3d.visualization as v\n"
+            "print(callable(draw_plotly), v is o3d.visualization)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["False", "False", "True", "True", "True", "True"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_unique_rows_is_numpys_unique_over_rows(seed):
+    rng = np.random.default_rng(seed)
+    cases = [rng.integers(-3, 4, (2000, 3)),  # many repeats
+             np.round(rng.normal(size=(1500, 9)) * 2) * rng.choice([-1.0, 1.0], (1500, 9)),  # floats, -0.0
+             rng.integers(0, 1 << 40, (1000, 9)),  # ranks that would overflow one int64 key
+             rng.integers(0, 5, (1, 4)), np.zeros((0, 2), dtype=np.int64)]
+    cases[2][500:] = cases[2][:500]
+    for rows in cases:
+        want, want_inverse = np.unique(rows, axis=0, return_inverse=True)
+        got, inverse = unique_rows(rows)
+        np.testing.assert_array_equal(got, want)
+        np.testing.assert_array_equal(inverse, want_inverse.reshape(-1))

@@ -1,0 +1,59 @@
+"""open3d without its viewers at start-up.
+
+torchlight uses open3d's raycasting, k-d trees and tensors, never its viewers, but ``import open3d``
+also imports ``open3d.visualization``, which loads dash and plotly for its web viewer: about 0.3 s of
+every command's start-up. :func:`defer_viewers` puts a stand-in for that subpackage in ``sys.modules``
+before open3d is first imported; the stand-in runs the real subpackage, in place, the first time any
+of its names is used, so ``open3d.visualization.draw_geometries`` and ``import open3d.visualization.gui``
+work as before for whoever asks.
+"""
+from __future__ import annotations
+
+import importlib.util
+import os
+import sys
+import types
+
+SUBPACKAGE = "open3d.visualization"
+
+
+class _Deferred(types.ModuleType):
+    """``open3d.visualization`` until one of its names is asked for."""
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") and name.endswith("__"):  # the import system's probes load nothing
+            raise AttributeError(name)
+        self.__class__ = types.ModuleType  # from now on a plain module: run the real one in it
+        self.__spec__.loader.exec_module(self)
+        return getattr(self, name)
+
+
+def defer_viewers() -> None:
+    """Install the stand-in, then import open3d. Does nothing if open3d is already imported or missing,
+    or inside a Jupyter kernel (open3d's own start-up uses its web viewer there)."""
+    if "open3d" in sys.modules or SUBPACKAGE in sys.modules or "ipykernel" in sys.modules:
+        return
+    try:
+        found = importlib.util.find_spec("open3d")
+    except (ImportError, ValueError):
+        return
+    if found is None or not found.submodule_search_locations:
+        return
+    folder = os.path.join(next(iter(found.submodule_search_locations)), "visualization")
+    spec = importlib.util.spec_from_file_location(SUBPACKAGE, os.path.join(folder, "__init__.py"),
+                                                  submodule_search_locations=[folder])
+    if spec is None or spec.loader is None or not os.path.isfile(spec.origin):
+        return
+    stand_in = _Deferred(SUBPACKAGE)
+    stand_in.__spec__, stand_in.__loader__, stand_in.__file__ = spec, spec.loader, spec.origin
+    stand_in.__path__, stand_in.__package__ = [folder], SUBPACKAGE
+    sys.modules[SUBPACKAGE] = stand_in
+    try:
+        import torch  # noqa: F401, PLC0415  (loaded first, as torchlight always has: the two share native libraries)
+        import open3d  # noqa: PLC0415
+    except BaseException:
+        if sys.modules.get(SUBPACKAGE) is stand_in:
+            del sys.modules[SUBPACKAGE]
+        raise
+    # A submodule found in sys.modules is not bound on its parent by the import system.
+    open3d.visualization = sys.modules[SUBPACKAGE]
