@@ -50,7 +50,8 @@ def test_receivers_no_light_reaches_are_skipped_exactly(office, monkeypatch, see
     scene, lights = office
     points, normals = random_receivers(scene, 3000, seed)
     fast = irradiance(points, normals, lights, scene=scene, per_light=True)
-    monkeypatch.setattr(direct, "_reachable", lambda p, n, l: torch.arange(len(p)))  # everyone traced
+    # Every receiver-light pair traced, even those no node of the light can reach.
+    monkeypatch.setattr(direct, "_facing", lambda p, n, l: torch.ones((len(p), len(l)), dtype=torch.bool))
     plain = irradiance(points, normals, lights, scene=scene, per_light=True)
     torch.testing.assert_close(fast, plain, rtol=0, atol=0)
     assert int((plain == 0).all(1).sum()) > 100  # the test has receivers that get nothing

@@ -45,6 +45,15 @@ def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Te
     Returns:
         points ``[L, K, 3]`` (metres, K = samples_per_side²) and weights ``[K]`` summing to 1.
     """
+    gx, gy, weights, u, v = _node_frame(lights, samples_per_side)
+    offsets = gx.reshape(1, -1, 1) * u[:, None] + gy.reshape(1, -1, 1) * v[:, None]  # [L, K, 3] per unit size
+    return lights.position[:, None, :] + lights.size[:, None, None] * offsets, weights
+
+
+def _node_frame(lights: Lights, samples_per_side: int):
+    """The nodes of :func:`light_sample_points` in each light's frame: node k of light l lies at
+    ``position[l] + size[l] · (gx[k] · u[l] + gy[k] · v[l])``. Returns ``gx [K]``, ``gy [K]`` (in units of
+    the size), weights ``[K]`` and the in-plane axes ``u``, ``v`` ``[L, 3]``."""
     if samples_per_side < 1:
         raise ValueError(f"samples_per_side must be >= 1, got {samples_per_side}")
     x, w = _gauss_legendre(samples_per_side)
@@ -54,8 +63,7 @@ def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Te
     gx, gy = torch.meshgrid(x, x, indexing="ij")
     weights = (w[:, None] * w[None, :]).reshape(-1)
     u, v = tangent_frame(lights.normal.detach(), _LIGHT_FRAME_UP.to(dev, dt))
-    offsets = gx.reshape(1, -1, 1) * u[:, None] + gy.reshape(1, -1, 1) * v[:, None]  # [L, K, 3] per unit size
-    return lights.position[:, None, :] + lights.size[:, None, None] * offsets, weights
+    return gx.reshape(-1), gy.reshape(-1), weights, u, v
 
 
 def _chunks(count: int, per_item: int):
@@ -99,41 +107,68 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
         points, normals: ``[N, 3]`` receivers (metres, unit normals).
     """
     samples, _ = light_sample_points(lights, samples_per_side)
+    points, normals = points.detach(), normals.detach()
     out = torch.zeros((points.shape[0],) + samples.shape[:2], dtype=torch.bool, device=points.device)
-    for a, b, _, visible in _traced(scene, points.detach(), normals.detach(), lights, samples.detach(), progress):
-        out[a:b] = visible
+    row, col = _open_pairs(scene, points, normals, lights, samples)
+    for a, b, _, seen in _traced_pairs(scene, points, normals, lights, samples_per_side, row, col, progress):
+        out[row[a:b], col[a:b]] = seen
     return out
 
 
-def _traced(scene, points, normals, lights: Lights, samples, progress):
-    """Shadow rays chunk by chunk: yields ``(a, b, geometry, visible)`` for receivers ``a:b``, their
-    :func:`_geometry` (``[n, L, K]`` each, differentiable where the inputs are) and which nodes they see
-    (``[n, L, K]`` bool). ``samples [L, K, 3]``: the lights' nodes."""
-    light_normal = lights.normal
-    count, per = points.shape[0], samples.shape[0] * samples.shape[1]
-    lifted = samples.detach() + SURFACE_OFFSET * light_normal.detach()[:, None]  # [L, K, 3] rays end off the light
-    side, nodes = math.isqrt(samples.shape[1]), samples.shape[1]
-    corners = lifted[:, [0, side - 1, nodes - side, nodes - 1]]  # the nodes' square
-    # Pairs a solid wall hides from the whole light need no ray (exact; see torchlight.forward.walls).
-    # Below WALL_TEST_PAIRS the test costs about what it saves.
-    if count * len(lights) >= WALL_TEST_PAIRS:
-        walled = walled_off(scene, points.detach() + SURFACE_OFFSET * normals.detach(), corners, lifted.mean(1),
-                            wanted=_facing(points, normals, lights))
-    else:
-        walled = torch.zeros((count, len(lights)), dtype=torch.bool, device=points.device)
-    lifted = lifted.reshape(-1, 3)
-    show = progress if progress is not None else count * per > 8 * CHUNK_PAIRS
-    for a, b in tqdm(_chunks(count, per), desc="shadow rays", unit="chunk", disable=not show, leave=False):
-        p, n = points[a:b], normals[a:b]
-        geometry = _geometry(p, n, samples, light_normal)
-        cos_s, cos_c = geometry[0].detach(), geometry[1].detach()
-        lit = (cos_s > 0) & (cos_c > 0) & ~walled[a:b, :, None]  # only these need a ray
+def _open_pairs(scene, points, normals, lights: Lights, samples) -> tuple[torch.Tensor, torch.Tensor]:
+    """The (receiver, light) pairs some light may reach: receiver indices ``[P]`` and light indices ``[P]``,
+    receiver by receiver. A pair is left out only where no node can give light (:func:`_facing`) or a
+    solid wall hides the whole light (:func:`torchlight.forward.walls.walled_off`): both exact."""
+    reach = _facing(points, normals, lights)
+    # Below WALL_TEST_PAIRS the wall test costs about what it saves.
+    if points.shape[0] * len(lights) >= WALL_TEST_PAIRS and bool(reach.any()):
+        lifted = _lifted(samples, lights)
+        side, nodes = math.isqrt(samples.shape[1]), samples.shape[1]
+        corners = lifted[:, [0, side - 1, nodes - side, nodes - 1]]  # the nodes' square
+        reach &= ~walled_off(scene, points.detach() + SURFACE_OFFSET * normals.detach(), corners, lifted.mean(1),
+                             wanted=reach)
+    row, col = torch.nonzero(reach, as_tuple=True)
+    return row, col
+
+
+def _lifted(samples, lights: Lights) -> torch.Tensor:
+    """``[L, K, 3]`` where shadow rays end: the nodes, off the light's surface."""
+    return samples.detach() + SURFACE_OFFSET * lights.normal.detach()[:, None]
+
+
+def _traced_pairs(scene, points, normals, lights: Lights, samples_per_side: int, row, col, progress):
+    """Shadow rays for receiver-light pairs (``row [P]``, ``col [P]``) on ``samples_per_side²`` nodes per
+    light, chunk by chunk: yields ``(a, b, geometry, visible)`` for pairs ``a:b``, their cosines and
+    squared distances (``[n, K]`` each, differentiable where the inputs are) and which nodes they see
+    (``[n, K]`` bool).
+
+    Relative to the light's centre c, a receiver p' = p - c and a node q' = q - c = size (gx u + gy v)
+    (in the light's plane, so q'·n_c = 0) give d = q' - p', |d|² = |p'|² - 2 p'·q' + |q'|² (no
+    cancellation: |q'| is the square's size), d·n_s = n_s·q' - n_s·p' and -d·n_c = p'·n_c; the dot
+    products with q' come from those with u and v, so no ``[n, K, 3]`` array is formed."""
+    samples, _ = light_sample_points(lights, samples_per_side)
+    gx, gy, _, u, v = _node_frame(lights, samples_per_side)
+    nodes = samples.shape[1]
+    lifted = _lifted(samples, lights).reshape(-1, 3)
+    size = lights.size
+    qq = size[:, None] ** 2 * (gx * gx + gy * gy)[None]  # [L, K] |q'|² (u, v orthonormal)
+    starts = points.detach() + SURFACE_OFFSET * normals.detach()
+    show = progress if progress is not None else len(row) * nodes > 8 * CHUNK_PAIRS
+    for a, b in tqdm(_chunks(len(row), nodes), desc="shadow rays", unit="chunk", disable=not show, leave=False):
+        i, l = row[a:b], col[a:b]
+        p, n, ul, vl, sl = points[i] - lights.position[l], normals[i], u[l], v[l], size[l, None]  # [n, 3], [n, 1]
+        pq = sl * ((p * ul).sum(-1, keepdim=True) * gx + (p * vl).sum(-1, keepdim=True) * gy)  # [n, K]
+        nq = sl * ((n * ul).sum(-1, keepdim=True) * gx + (n * vl).sum(-1, keepdim=True) * gy)
+        r2 = ((p * p).sum(-1, keepdim=True) - 2 * pq + qq[l]).clamp_min(1e-12)
+        cos_s = (nq - (n * p).sum(-1, keepdim=True)).clamp_min(0)
+        cos_c = (p * lights.normal[l]).sum(-1, keepdim=True).clamp_min(0).expand_as(r2)
+        lit = (cos_s.detach() > 0) & (cos_c.detach() > 0)  # only these need a ray
         visible = torch.zeros_like(lit)
-        flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (receiver, light node) pairs, flattened
-        start = (p.detach() + SURFACE_OFFSET * n.detach()).index_select(0, torch.div(flat, per, rounding_mode="floor"))
-        end = lifted.index_select(0, flat % per)
-        visible.view(-1)[flat] = segments_visible(scene.raycaster, start, end)
-        yield a, b, geometry, visible
+        flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (pair, node), flattened
+        pair = torch.div(flat, nodes, rounding_mode="floor")
+        visible.view(-1)[flat] = segments_visible(scene.raycaster, starts.index_select(0, i.index_select(0, pair)),
+                                                  lifted.index_select(0, l.index_select(0, pair) * nodes + flat % nodes))
+        yield a, b, (cos_s, cos_c, r2), visible
 
 
 def _facing(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
@@ -160,11 +195,10 @@ def transfer(d: torch.Tensor, n_s: torch.Tensor, n_c: torch.Tensor) -> torch.Ten
     return cos_s * cos_c.clamp_min(0) / (math.pi * r2 * r2)
 
 
-def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None, geometry=None) -> torch.Tensor:
+def node_irradiance(points, normals, samples, weights, lights: Lights, visible=None) -> torch.Tensor:
     """``[n, L]`` irradiance at receivers ``[n, 3]`` from each light, its nodes ``samples`` (``[L, K, 3]``
-    or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``;
-    ``geometry``: their :func:`_geometry` if already computed."""
-    cos_s, cos_c, r2 = geometry if geometry is not None else _geometry(points, normals, samples, lights.normal)
+    or per receiver ``[n, L, K, 3]``) carrying ``weights`` ``[K]`` of its power; ``visible`` ``[n, L, K]``."""
+    cos_s, cos_c, r2 = _geometry(points, normals, samples, lights.normal)
     e = cos_s * cos_c / (math.pi * r2 * r2) * weights
     if visible is not None:
         e = e * visible
@@ -200,47 +234,59 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         return luminaire_irradiance(points, normals, lights.position.to(points), lights.normal.to(points),
                                     lights.aims().to(points), lights.power.to(points), lights.luminaire, scene=scene,
                                     per_light=per_light)
-    options = dict(scene=scene, samples_per_side=samples_per_side, penumbra_samples_per_side=penumbra_samples_per_side,
-                   progress=progress)
+    if scene is not None and visible is None:
+        e = _shadowed_irradiance(points, normals, lights, scene, samples_per_side, penumbra_samples_per_side, progress)
+        return e if per_light else e.sum(-1)
     e = None
     if visible is None and len(lights) and points.shape[0]:
         rows = _reachable(points, normals, lights)
         if len(rows) < 0.9 * points.shape[0]:  # the rest face away from every light, or lie behind it
-            e = _lambertian_irradiance(points[rows], normals[rows], lights, **options)
+            e = _unshadowed_irradiance(points[rows], normals[rows], lights, samples_per_side)
             e = e.new_zeros((points.shape[0], len(lights))).index_copy(0, rows, e)
     if e is None:
-        e = _lambertian_irradiance(points, normals, lights, visible=visible, **options)
+        e = _unshadowed_irradiance(points, normals, lights, samples_per_side, visible)
     return e if per_light else e.sum(-1)
 
 
-def _lambertian_irradiance(points, normals, lights: Lights, *, scene, samples_per_side: int,
-                           penumbra_samples_per_side: int, progress, visible=None) -> torch.Tensor:
-    """:func:`irradiance` of Lambertian squares, per light: ``[N, L]``."""
-    refine = visible is None and scene is not None and penumbra_samples_per_side > samples_per_side
+def _unshadowed_irradiance(points, normals, lights: Lights, samples_per_side: int, visible=None) -> torch.Tensor:
+    """:func:`irradiance` of Lambertian squares without shadow rays (none, or ``visible [N, L, K]`` held
+    fixed), per light: ``[N, L]``."""
     samples, weights = light_sample_points(lights, samples_per_side)
-    out = []
-    if visible is None and scene is not None:  # trace the shadows, chunk by chunk, on the geometry they share
-        visible = torch.zeros((points.shape[0],) + samples.shape[:2], dtype=torch.bool, device=points.device)
-        for a, b, geometry, seen in _traced(scene, points, normals, lights, samples, progress):
-            visible[a:b] = seen
-            out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights, seen, geometry))
-    else:
-        for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1]):
-            out.append(node_irradiance(points[a:b], normals[a:b], samples, weights, lights,
-                                       None if visible is None else visible[a:b]))
+    out = [node_irradiance(points[a:b], normals[a:b], samples, weights, lights, None if visible is None else visible[a:b])
+           for a, b in _chunks(points.shape[0], samples.shape[0] * samples.shape[1])]
+    return torch.cat(out) if out else points.new_zeros((0, len(lights)))
+
+
+def _shadowed_irradiance(points, normals, lights: Lights, scene, samples_per_side: int,
+                         penumbra_samples_per_side: int, progress) -> torch.Tensor:
+    """:func:`irradiance` of Lambertian squares with shadow rays, per light: ``[N, L]``. Only the pairs
+    some node may light are traced (:func:`_open_pairs`); the others are exactly 0."""
+    samples, _ = light_sample_points(lights, samples_per_side)
+    row, col = _open_pairs(scene, points, normals, lights, samples)
+    e, partial = _pair_irradiance(scene, points, normals, lights, samples_per_side, row, col, progress)
+    if penumbra_samples_per_side > samples_per_side and bool(partial.any()):
+        # A shadow edge crosses the light as seen from here: integrate that pair more finely.
+        which = torch.nonzero(partial)[:, 0]
+        fine, _ = _pair_irradiance(scene, points, normals, lights, penumbra_samples_per_side, row[which], col[which],
+                                   False)
+        e = e.index_put((which,), fine)
+    return e.new_zeros((points.shape[0], len(lights))).index_put((row, col), e)
+
+
+def _pair_irradiance(scene, points, normals, lights: Lights, samples_per_side: int, row, col, progress):
+    """For receiver-light pairs (``row [P]``, ``col [P]``): ``[P]`` irradiance of the light on
+    ``samples_per_side²`` nodes with shadows, and ``[P]`` bool where the receiver sees some of its nodes
+    but not all (penumbra, or the light crossing its horizon)."""
+    weights = _node_frame(lights, samples_per_side)[2]
+    out, partial = [], []
+    for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, lights, samples_per_side, row, col,
+                                                        progress):
+        e = cos_s * cos_c / (math.pi * r2 * r2) * weights * seen
+        out.append(e.sum(-1) * lights.power[col[a:b]])
+        partial.append(seen.any(-1) & ~seen.all(-1))
     if not out:
-        return points.new_zeros((0, len(lights)))
-    e = torch.cat(out)
-    if refine:  # a shadow edge crosses the light as seen from here: integrate that light more finely
-        partial = visible.any(-1) & ~visible.all(-1)
-        for k in torch.nonzero(partial.any(0))[:, 0].tolist():
-            rows = torch.nonzero(partial[:, k])[:, 0]
-            one = Lights(lights.position[k:k + 1], lights.normal[k:k + 1], lights.power[k:k + 1], lights.size[k:k + 1])
-            fine = _lambertian_irradiance(points[rows], normals[rows], one, scene=scene,
-                                          samples_per_side=penumbra_samples_per_side, penumbra_samples_per_side=0,
-                                          progress=False)[:, 0]
-            e = e.index_put((rows, torch.full_like(rows, k)), fine)
-    return e
+        return points.new_zeros(0), torch.zeros(0, dtype=torch.bool, device=points.device)
+    return torch.cat(out), torch.cat(partial)
 
 
 def paired_visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Lights, *,
