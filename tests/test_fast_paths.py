@@ -10,7 +10,8 @@ from tests.test_locate import match
 from torchlight.forward import direct
 from torchlight.forward.direct import irradiance, light_sample_points, transfer
 from torchlight.forward.lights import Lights
-from torchlight.intent.targets import SimulatedTarget, _parse_cells, _parse_columns, read_points_csv
+from torchlight.intent.targets import (_EMPTY_CELL, SimulatedTarget, _may_have_empty_cells, _parse_cells, _parse_columns,
+                                      read_points_csv)
 from torchlight.inverse.locate import LocateParams, prepare
 from torchlight.inverse.mounts import nearest_distance
 from torchlight.inverse.residual import ResidualVoting
@@ -81,6 +82,23 @@ def test_grid_parser_reads_as_the_cell_by_cell_reader(tmp_path, ending):
     read = read_points_csv(str(path))
     assert read["irradiance"][0] == 10 and np.isnan(read["irradiance"][1]) and read["weight"][1] == 2
     assert read["irradiance_min"][1] == 5 and np.isnan(read["irradiance_min"][0])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_empty_cell_precheck_misses_no_empty_cell(seed):
+    # Cells of numbers, blanks and tabs, empty cells, CRLF and LF endings: wherever the regular
+    # expression finds an empty cell, the precheck says there may be one.
+    rng = np.random.default_rng(seed)
+    pieces = ["1", "2.5", "-3e-1", "", " ", "\t", " 4 ", "\t5"]
+    said = 0
+    for _ in range(2000):
+        rows = [",".join(rng.choice(pieces, rng.integers(1, 5))) for _ in range(rng.integers(1, 4))]
+        body = rng.choice(["\n", "\r\n"]).join(rows) + rng.choice(["", "\n", "\r\n"])
+        found = _EMPTY_CELL.search(body) is not None
+        assert _may_have_empty_cells(body) or not found, repr(body)
+        said += found
+    assert said > 100  # the bodies had empty cells to find
+    assert not _may_have_empty_cells("0,0,0,0,0,1,10\r\n1, 2 ,3,\t0,0,1,7.25\n")
 
 
 def test_grid_parser_hands_bad_cells_to_the_reader_that_names_them(tmp_path):

@@ -165,11 +165,24 @@ def _parse_columns(body: str, index: list[int]) -> np.ndarray | None:
         return np.empty((0, len(index)))
     if '"' in body:
         return None
+    if _may_have_empty_cells(body):
+        body = _EMPTY_CELL.sub("nan", body)
     try:
-        return np.loadtxt(io.StringIO(_EMPTY_CELL.sub("nan", body)), delimiter=",", usecols=index, ndmin=2,
-                          dtype=np.float64, comments=None)
+        return np.loadtxt(io.StringIO(body), delimiter=",", usecols=index, ndmin=2, dtype=np.float64, comments=None)
     except ValueError:
         return None
+
+
+def _may_have_empty_cells(body: str) -> bool:
+    """False only where no cell of ``body`` is empty (the common file: a number in every cell), told
+    without the regular expression, which takes a fifth of a second on a building's grid: with blanks
+    and tabs removed, an empty cell leaves two commas together or a comma at a line's start or end."""
+    bare = body.translate(_BLANKS)
+    return (",," in bare or ",\n" in bare or ",\r" in bare or "\n," in bare or bare.startswith(",")
+            or bare.endswith(","))
+
+
+_BLANKS = str.maketrans("", "", " \t")
 
 
 def _parse_cells(path: str, body: str, columns: list[str], index: list[int], optional: set) -> np.ndarray:
