@@ -24,9 +24,10 @@ import torch
 
 from torchlight.scene.rows import unique_rows
 
-# Receivers are grouped into cubes of this edge (metres): smaller tiles settle more pairs near doors,
-# larger ones cost fewer tests.
-TILE = 0.5
+# Receivers are grouped into cubes of these edges (metres), coarse first: smaller tiles settle more
+# pairs near doors, larger ones cost fewer tests, so a room's worth of receivers behind a wall is
+# settled by a few 2 m tiles and only the rest is tested again in half-metre tiles.
+TILES = (2.0, 0.5)
 # Segments must cross the plane at least this steeply (cosine to its normal): a grazing ray's crossing
 # moves far along the plane for the faces' small deviation from it.
 MIN_COSINE = 0.2
@@ -156,24 +157,33 @@ def walled_off(scene, starts: torch.Tensor, corners: torch.Tensor, centres: torc
         wanted: ``[N, L]`` bool, the pairs whose answer is needed (others may come out False).
     """
     N, L = starts.shape[0], corners.shape[0]
+    walled = torch.zeros((N, L), dtype=torch.bool)
     if N == 0 or L == 0:
-        return torch.zeros((N, L), dtype=torch.bool, device=starts.device)
-    solid = solid_texels(scene)
+        return walled.to(starts.device)
     s = starts.detach().cpu().double()
-    tile, lo, hi = _tiles(scene, s)
-    T = len(lo)
     corners, centres = corners.detach().cpu().double(), centres.detach().cpu().double()
+    open_ = torch.ones((N, L), dtype=torch.bool) if wanted is None else wanted.detach().cpu().clone()
+    for size in TILES:  # each tile size asks only about the pairs the larger ones left open
+        found = _walled_in_tiles(scene, s, size, corners, centres, open_)
+        walled |= found
+        open_ &= ~found
+    return walled.to(starts.device)
 
-    # One ray each way between every tile's middle and every light's centre names the candidate planes.
-    middle = 0.5 * (lo + hi)
-    if wanted is None:
-        wanted = torch.ones((N, L), dtype=torch.bool)
-    per_tile = torch.zeros((T, L)).index_add_(0, tile, wanted.detach().cpu().float())
+
+def _walled_in_tiles(scene, s, size: float, corners, centres, wanted) -> torch.Tensor:
+    """:func:`walled_off` for receivers grouped into tiles of edge ``size``: ``[N, L]`` bool (CPU, float64
+    inputs), the pairs in ``wanted`` that a wall hides from their whole tile."""
+    N, L = wanted.shape
+    tile, lo, hi = _tiles(scene, s, size)
+    T = len(lo)
+    per_tile = torch.zeros((T, L)).index_add_(0, tile, wanted.float())
     ti, li = torch.nonzero(per_tile > 0).unbind(1)
     if len(ti) == 0 or float(per_tile.sum()) < MIN_PAIRS_PER_TEST * len(ti):
         # Receivers too sparse for their tiles (a coarse lattice, a few probes): tracing their rays costs less.
-        return torch.zeros((N, L), dtype=torch.bool, device=starts.device)
-    a, b = middle[ti], centres[li]
+        return torch.zeros((N, L), dtype=torch.bool)
+    # One ray each way between every tile's middle and every light's centre names the candidate planes.
+    solid = solid_texels(scene)
+    a, b = 0.5 * (lo + hi)[ti], centres[li]
     face_plane = scene.face_plane.cpu()
     settled = torch.zeros(len(ti), dtype=torch.bool)
     for first, second in ((a, b), (b, a)):  # the second only for the pairs the first did not settle
@@ -189,17 +199,19 @@ def walled_off(scene, starts: torch.Tensor, corners: torch.Tensor, centres: torc
             settled[r] = _blocks(solid, face_plane[i], lo[ti[r]], hi[ti[r]], corners[li[r]])
     walled = torch.zeros((T, L), dtype=torch.bool)
     walled[ti, li] = settled
-    return walled[tile].to(starts.device)
+    return walled[tile] & wanted
 
 
-def _tiles(scene, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-    """The ``TILE`` cells of ray starts ``s [N, 3]`` (float64): each start's tile ``[N]`` and the tiles'
-    boxes ``lo``, ``hi`` ``[T, 3]``. The last point set's tiles are kept on the scene: the residual passes
-    ask about the same vote points once per light they try."""
-    cached = getattr(scene, "_wall_tiles", None)
-    if cached is not None and cached[0].shape == s.shape and torch.equal(cached[0], s):
-        return cached[1]
-    cell = torch.floor(s / TILE).long()
+def _tiles(scene, s: torch.Tensor, size: float) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """The cubes of edge ``size`` (m) that hold ray starts ``s [N, 3]`` (float64): each start's tile
+    ``[N]`` and the tiles' boxes ``lo``, ``hi`` ``[T, 3]``. The last point set's tiles are kept on the
+    scene: the residual passes ask about the same vote points once per light they try."""
+    cache = getattr(scene, "_wall_tiles", None)
+    if cache is None or cache[0].shape != s.shape or not torch.equal(cache[0], s):
+        cache = scene._wall_tiles = (s.clone(), {})
+    if size in cache[1]:
+        return cache[1][size]
+    cell = torch.floor(s / size).long()
     cell -= cell.amin(0)
     span = cell.amax(0) + 1
     key = (cell[:, 0] * span[1] + cell[:, 1]) * span[2] + cell[:, 2]
@@ -213,7 +225,7 @@ def _tiles(scene, s: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Te
     T = int(tile.max()) + 1
     lo = torch.full((T, 3), math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amin")
     hi = torch.full((T, 3), -math.inf, dtype=torch.float64).scatter_reduce(0, tile[:, None].expand(-1, 3), s, "amax")
-    scene._wall_tiles = (s.clone(), (tile, lo, hi))
+    cache[1][size] = (tile, lo, hi)
     return tile, lo, hi
 
 
