@@ -14,7 +14,7 @@ def test_import_leaves_the_viewers_until_they_are_used():
             "from torchlight.forward.visibility import segments_visible\n"
             "print('dash' in sys.modules, 'plotly' in sys.modules)\n"
             "import open3d as o3d\n"
-            "print(callable(o3d.visualization.draw_geometries), 'dash' in sys.modules)\n"
+            "print(callable(o3d.visualization.draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n"
             "from open3d.visualization import draw_plotly\n"
             "import open3d.visualization as v\n"
             "print(callable(draw_plotly), v is o3d.visualization)\n")
@@ -29,7 +29,8 @@ def test_unique_rows_is_numpys_unique_over_rows(seed):
     cases = [rng.integers(-3, 4, (2000, 3)),  # many repeats
              np.round(rng.normal(size=(1500, 9)) * 2) * rng.choice([-1.0, 1.0], (1500, 9)),  # floats, -0.0
              rng.integers(0, 1 << 40, (1000, 9)),  # ranks that would overflow one int64 key
-             rng.integers(0, 5, (1, 4)), np.zeros((0, 2), dtype=np.int64)]
+             rng.integers(0, 5, (1, 4)), np.zeros((0, 2), dtype=np.int64),
+             np.array([[1.0, np.nan], [1.0, np.nan], [0.0, 2.0]])]
     cases[2][500:] = cases[2][:500]
     for rows in cases:
         want, want_inverse = np.unique(rows, axis=0, return_inverse=True)

@@ -12,9 +12,13 @@ from __future__ import annotations
 import importlib.util
 import os
 import sys
+import threading
 import types
 
 SUBPACKAGE = "open3d.visualization"
+
+
+_LOADING = threading.RLock()
 
 
 class _Deferred(types.ModuleType):
@@ -23,8 +27,16 @@ class _Deferred(types.ModuleType):
     def __getattr__(self, name: str):
         if name.startswith("__") and name.endswith("__"):  # the import system's probes load nothing
             raise AttributeError(name)
-        self.__class__ = types.ModuleType  # from now on a plain module: run the real one in it
-        self.__spec__.loader.exec_module(self)
+        with _LOADING:  # one thread runs the real module; the others wait for it
+            if self.__dict__.get("_running"):  # the module's own code asks for a name it has not defined yet
+                raise AttributeError(name)
+            if type(self) is _Deferred:
+                self.__dict__["_running"] = True
+                try:
+                    self.__spec__.loader.exec_module(self)  # the real subpackage, run in this module
+                finally:
+                    del self.__dict__["_running"]
+                    self.__class__ = types.ModuleType  # from now on a plain module
         return getattr(self, name)
 
 

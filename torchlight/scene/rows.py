@@ -15,7 +15,8 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The distinct rows of ``rows [N, C]`` in lexicographic order ``[U, C]`` and each row's index among
     them ``[N]``: what ``np.unique(rows, axis=0, return_inverse=True)`` returns."""
     rows = np.asarray(rows)
-    if rows.ndim != 2 or len(rows) == 0 or rows.dtype.kind not in "iuf":
+    if rows.ndim != 2 or len(rows) == 0 or rows.dtype.kind not in "iuf" \
+            or (rows.dtype.kind == "f" and bool(np.isnan(rows).any())):  # NaN rows: as NumPy orders them
         unique, inverse = np.unique(rows, axis=0, return_inverse=True)
         return unique, inverse.reshape(-1)
     key = np.zeros(len(rows), dtype=np.int64)
