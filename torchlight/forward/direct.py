@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -45,15 +46,33 @@ def light_sample_points(lights: Lights, samples_per_side: int) -> tuple[torch.Te
     Returns:
         points ``[L, K, 3]`` (metres, K = samples_per_side²) and weights ``[K]`` summing to 1.
     """
-    gx, gy, weights, u, v = _node_frame(lights, samples_per_side)
-    offsets = gx.reshape(1, -1, 1) * u[:, None] + gy.reshape(1, -1, 1) * v[:, None]  # [L, K, 3] per unit size
-    return lights.position[:, None, :] + lights.size[:, None, None] * offsets, weights
+    nodes = _nodes(lights, samples_per_side)
+    return nodes.samples, nodes.weights
 
 
-def _node_frame(lights: Lights, samples_per_side: int):
-    """The nodes of :func:`light_sample_points` in each light's frame: node k of light l lies at
-    ``position[l] + size[l] · (gx[k] · u[l] + gy[k] · v[l])``. Returns ``gx [K]``, ``gy [K]`` (in units of
-    the size), weights ``[K]`` and the in-plane axes ``u``, ``v`` ``[L, 3]``."""
+@dataclass
+class _Nodes:
+    """The quadrature nodes of :func:`light_sample_points` and their frame: node k of light l lies at
+    ``samples[l, k] = position[l] + size[l] · (gx[k] · u[l] + gy[k] · v[l])``.
+
+    Attributes:
+        gx, gy: ``[K]`` node coordinates in units of the size; weights: ``[K]``, summing to 1.
+        u, v: ``[L, 3]`` each light's in-plane axes; samples: ``[L, K, 3]`` metres.
+    """
+
+    gx: torch.Tensor
+    gy: torch.Tensor
+    weights: torch.Tensor
+    u: torch.Tensor
+    v: torch.Tensor
+    samples: torch.Tensor
+
+    def lifted(self, lights: Lights) -> torch.Tensor:
+        """``[L, K, 3]`` where shadow rays end: the nodes, off the light's surface."""
+        return self.samples.detach() + SURFACE_OFFSET * lights.normal.detach()[:, None]
+
+
+def _nodes(lights: Lights, samples_per_side: int) -> _Nodes:
     if samples_per_side < 1:
         raise ValueError(f"samples_per_side must be >= 1, got {samples_per_side}")
     x, w = _gauss_legendre(samples_per_side)
@@ -63,7 +82,9 @@ def _node_frame(lights: Lights, samples_per_side: int):
     gx, gy = torch.meshgrid(x, x, indexing="ij")
     weights = (w[:, None] * w[None, :]).reshape(-1)
     u, v = tangent_frame(lights.normal.detach(), _LIGHT_FRAME_UP.to(dev, dt))
-    return gx.reshape(-1), gy.reshape(-1), weights, u, v
+    offsets = gx.reshape(1, -1, 1) * u[:, None] + gy.reshape(1, -1, 1) * v[:, None]  # [L, K, 3] per unit size
+    samples = lights.position[:, None, :] + lights.size[:, None, None] * offsets
+    return _Nodes(gx.reshape(-1), gy.reshape(-1), weights, u, v, samples)
 
 
 def _chunks(count: int, per_item: int):
@@ -106,55 +127,50 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
         scene: a :class:`torchlight.Scene` (its occluders block; mid-air planes do not).
         points, normals: ``[N, 3]`` receivers (metres, unit normals).
     """
-    samples, _ = light_sample_points(lights, samples_per_side)
     points, normals = points.detach(), normals.detach()
-    out = torch.zeros((points.shape[0],) + samples.shape[:2], dtype=torch.bool, device=points.device)
-    row, col = _open_pairs(scene, points, normals, lights, samples)
-    for a, b, _, seen in _traced_pairs(scene, points, normals, lights, samples_per_side, row, col, progress):
+    nodes = _nodes(lights, samples_per_side)
+    starts = points + SURFACE_OFFSET * normals
+    out = torch.zeros((points.shape[0],) + nodes.samples.shape[:2], dtype=torch.bool, device=points.device)
+    row, col = _open_pairs(scene, points, normals, starts, lights, nodes)
+    for a, b, _, seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col, progress):
         out[row[a:b], col[a:b]] = seen
     return out
 
 
-def _open_pairs(scene, points, normals, lights: Lights, samples) -> tuple[torch.Tensor, torch.Tensor]:
+def _open_pairs(scene, points, normals, starts, lights: Lights, nodes: _Nodes) -> tuple[torch.Tensor, torch.Tensor]:
     """The (receiver, light) pairs some light may reach: receiver indices ``[P]`` and light indices ``[P]``,
     receiver by receiver. A pair is left out only where no node can give light (:func:`_facing`) or a
-    solid wall hides the whole light (:func:`torchlight.forward.walls.walled_off`): both exact."""
+    solid wall hides the whole light (:func:`torchlight.forward.walls.walled_off`): both exact.
+    ``starts [N, 3]``: the receivers' ray starts."""
     reach = _facing(points, normals, lights)
     # Below WALL_TEST_PAIRS the wall test costs about what it saves.
     if points.shape[0] * len(lights) >= WALL_TEST_PAIRS and bool(reach.any()):
-        lifted = _lifted(samples, lights)
-        side, nodes = math.isqrt(samples.shape[1]), samples.shape[1]
-        corners = lifted[:, [0, side - 1, nodes - side, nodes - 1]]  # the nodes' square
-        reach &= ~walled_off(scene, points.detach() + SURFACE_OFFSET * normals.detach(), corners, lifted.mean(1),
-                             wanted=reach)
+        lifted = nodes.lifted(lights)
+        side, count = math.isqrt(lifted.shape[1]), lifted.shape[1]
+        corners = lifted[:, [0, side - 1, count - side, count - 1]]  # the nodes' square
+        reach &= ~walled_off(scene, starts, corners, lifted.mean(1), wanted=reach)
     row, col = torch.nonzero(reach, as_tuple=True)
     return row, col
 
 
-def _lifted(samples, lights: Lights) -> torch.Tensor:
-    """``[L, K, 3]`` where shadow rays end: the nodes, off the light's surface."""
-    return samples.detach() + SURFACE_OFFSET * lights.normal.detach()[:, None]
-
-
-def _traced_pairs(scene, points, normals, lights: Lights, samples_per_side: int, row, col, progress):
-    """Shadow rays for receiver-light pairs (``row [P]``, ``col [P]``) on ``samples_per_side²`` nodes per
-    light, chunk by chunk: yields ``(a, b, geometry, visible)`` for pairs ``a:b``, their cosines and
-    squared distances (``[n, K]`` each, differentiable where the inputs are) and which nodes they see
-    (``[n, K]`` bool).
+def _traced_pairs(scene, points, normals, starts, lights: Lights, nodes: _Nodes, row, col, progress):
+    """Shadow rays for receiver-light pairs (``row [P]``, ``col [P]``) on the lights' ``nodes``, from the
+    ray ``starts [N, 3]``, chunk by chunk: yields ``(a, b, geometry, visible)`` for pairs ``a:b``, their
+    cosines and squared distances (``[n, K]`` each, differentiable where the inputs are) and which nodes
+    they see (``[n, K]`` bool).
 
     Relative to the light's centre c, a receiver p' = p - c and a node q' = q - c = size (gx u + gy v)
     (in the light's plane, so q'·n_c = 0) give d = q' - p', |d|² = |p'|² - 2 p'·q' + |q'|² (no
     cancellation: |q'| is the square's size), d·n_s = n_s·q' - n_s·p' and -d·n_c = p'·n_c; the dot
     products with q' come from those with u and v, so no ``[n, K, 3]`` array is formed."""
-    samples, _ = light_sample_points(lights, samples_per_side)
-    gx, gy, _, u, v = _node_frame(lights, samples_per_side)
-    nodes = samples.shape[1]
-    lifted = _lifted(samples, lights).reshape(-1, 3)
+    gx, gy, u, v = nodes.gx, nodes.gy, nodes.u, nodes.v
+    count = len(gx)
+    lifted = nodes.lifted(lights).reshape(-1, 3)
     size = lights.size
     qq = size[:, None] ** 2 * (gx * gx + gy * gy)[None]  # [L, K] |q'|² (u, v orthonormal)
-    starts = points.detach() + SURFACE_OFFSET * normals.detach()
-    show = progress if progress is not None else len(row) * nodes > 8 * CHUNK_PAIRS
-    for a, b in tqdm(_chunks(len(row), nodes), desc="shadow rays", unit="chunk", disable=not show, leave=False):
+    starts = starts.detach()
+    show = progress if progress is not None else len(row) * count > 8 * CHUNK_PAIRS
+    for a, b in tqdm(_chunks(len(row), count), desc="shadow rays", unit="chunk", disable=not show, leave=False):
         i, l = row[a:b], col[a:b]
         p, n, ul, vl, sl = points[i] - lights.position[l], normals[i], u[l], v[l], size[l, None]  # [n, 3], [n, 1]
         pq = sl * ((p * ul).sum(-1, keepdim=True) * gx + (p * vl).sum(-1, keepdim=True) * gy)  # [n, K]
@@ -165,9 +181,9 @@ def _traced_pairs(scene, points, normals, lights: Lights, samples_per_side: int,
         lit = (cos_s.detach() > 0) & (cos_c.detach() > 0)  # only these need a ray
         visible = torch.zeros_like(lit)
         flat = torch.nonzero(lit.reshape(-1))[:, 0]  # (pair, node), flattened
-        pair = torch.div(flat, nodes, rounding_mode="floor")
+        pair = torch.div(flat, count, rounding_mode="floor")
         visible.view(-1)[flat] = segments_visible(scene.raycaster, starts.index_select(0, i.index_select(0, pair)),
-                                                  lifted.index_select(0, l.index_select(0, pair) * nodes + flat % nodes))
+                                                  lifted.index_select(0, l.index_select(0, pair) * count + flat % count))
         yield a, b, (cos_s, cos_c, r2), visible
 
 
@@ -261,27 +277,27 @@ def _shadowed_irradiance(points, normals, lights: Lights, scene, samples_per_sid
                          penumbra_samples_per_side: int, progress) -> torch.Tensor:
     """:func:`irradiance` of Lambertian squares with shadow rays, per light: ``[N, L]``. Only the pairs
     some node may light are traced (:func:`_open_pairs`); the others are exactly 0."""
-    samples, _ = light_sample_points(lights, samples_per_side)
-    row, col = _open_pairs(scene, points, normals, lights, samples)
-    e, partial = _pair_irradiance(scene, points, normals, lights, samples_per_side, row, col, progress)
+    nodes = _nodes(lights, samples_per_side)
+    starts = points.detach() + SURFACE_OFFSET * normals.detach()
+    row, col = _open_pairs(scene, points, normals, starts, lights, nodes)
+    e, partial = _pair_irradiance(scene, points, normals, starts, lights, nodes, row, col, progress)
     if penumbra_samples_per_side > samples_per_side and bool(partial.any()):
         # A shadow edge crosses the light as seen from here: integrate that pair more finely.
         which = torch.nonzero(partial)[:, 0]
-        fine, _ = _pair_irradiance(scene, points, normals, lights, penumbra_samples_per_side, row[which], col[which],
-                                   False)
+        fine, _ = _pair_irradiance(scene, points, normals, starts, lights, _nodes(lights, penumbra_samples_per_side),
+                                   row[which], col[which], False)
         e = e.index_put((which,), fine)
     return e.new_zeros((points.shape[0], len(lights))).index_put((row, col), e)
 
 
-def _pair_irradiance(scene, points, normals, lights: Lights, samples_per_side: int, row, col, progress):
-    """For receiver-light pairs (``row [P]``, ``col [P]``): ``[P]`` irradiance of the light on
-    ``samples_per_side²`` nodes with shadows, and ``[P]`` bool where the receiver sees some of its nodes
-    but not all (penumbra, or the light crossing its horizon)."""
-    weights = _node_frame(lights, samples_per_side)[2]
+def _pair_irradiance(scene, points, normals, starts, lights: Lights, nodes: _Nodes, row, col, progress):
+    """For receiver-light pairs (``row [P]``, ``col [P]``): ``[P]`` irradiance of the light on its
+    ``nodes`` with shadows, and ``[P]`` bool where the receiver sees some of its nodes but not all
+    (penumbra, or the light crossing its horizon)."""
     out, partial = [], []
-    for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, lights, samples_per_side, row, col,
+    for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col,
                                                         progress):
-        e = cos_s * cos_c / (math.pi * r2 * r2) * weights * seen
+        e = cos_s * cos_c / (math.pi * r2 * r2) * nodes.weights * seen
         out.append(e.sum(-1) * lights.power[col[a:b]])
         partial.append(seen.any(-1) & ~seen.all(-1))
     if not out:
