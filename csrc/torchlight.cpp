@@ -51,4 +51,10 @@ TORCH_LIBRARY(torchlight, m) {
   //   outside it are fitted)
   //   returns [N, 4] float64 (a, b, d, y_m), units of the vote point's height
   m.def("deformed_ellipses(Tensor alpha, Tensor ratio, str method) -> Tensor");
+
+  // Dart throwing (CPU only: sampling runs on the host). Candidates are taken in the given order, and each is
+  // kept unless an already kept point of its own plane lies closer than the radius (float32 d² < r²).
+  //   position [N, 3] float32 (metres), plane [N] int64 >= 0, order [N] int64 a permutation of 0..N-1
+  //   returns kept [N] bool
+  m.def("poisson_disc(Tensor position, Tensor plane, Tensor order, float radius) -> Tensor");
 }

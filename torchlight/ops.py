@@ -139,3 +139,30 @@ def has_kernel(op: str, device: torch.device) -> bool:
 def _deformed_ellipses_fake(alpha, ratio, method):
     torch._check(alpha.dim() == 1 and ratio.dim() == 1)
     return alpha.new_empty((alpha.shape[0], 4), dtype=torch.float64)
+
+
+@torch.library.register_fake("torchlight::poisson_disc")
+def _poisson_disc_fake(position, plane, order, radius):
+    torch._check(position.dim() == 2 and position.shape[1] == 3)
+    return plane.new_empty(plane.shape, dtype=torch.bool)
+
+
+def poisson_disc(position: torch.Tensor, plane: torch.Tensor, order: torch.Tensor, radius: float) -> torch.Tensor:
+    """Dart throwing: the candidates taken in ``order``, each kept unless an already kept point of its
+    own plane lies closer than ``radius`` (squared distance in float32, ``(dx² + dy²) + dz² < r²``).
+
+    Args:
+        position: ``[N, 3]`` candidate points (metres).
+        plane: ``[N]`` int64 plane of each (>= 0); points of different planes never exclude each other.
+        order: ``[N]`` int64, a permutation of ``0..N-1``: the order the darts land in.
+        radius: the disc radius (m).
+
+    Returns:
+        ``[N]`` bool on the CPU, the kept points (no two of a plane closer than ``radius``, and every
+        dropped point within ``radius`` of a kept one that came earlier).
+    """
+    if position.dim() != 2 or position.shape[1] != 3:
+        raise ValueError(f"poisson_disc: position must have shape [N, 3], got {tuple(position.shape)}")
+    cpu = torch.device("cpu")
+    return torch.ops.torchlight.poisson_disc(position.to(cpu, torch.float32).contiguous(), plane.to(cpu, torch.int64),
+                                             order.to(cpu, torch.int64), float(radius))

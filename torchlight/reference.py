@@ -202,3 +202,34 @@ def luminaire_contour_candidates_reference(vote_pos, vote_normal, vote_irradianc
     return _contour_reference(
         lambda s, n_s, c, n_c, u, v: luminaire_irradiance_reference(s, n_s, c, n_c, u, v, power, c_grid, gamma_grid, table),
         vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid, texel_mask, texel, plane_allowed)
+
+
+def poisson_disc_reference(position: torch.Tensor, plane: torch.Tensor, order: torch.Tensor, radius: float) -> torch.Tensor:
+    """:func:`torchlight.ops.poisson_disc` by another route: every pair of a plane closer than ``radius``
+    (the same float32 ``(dx² + dy²) + dz² < r²``), then parallel rounds (Luby) that keep each undecided
+    point no undecided neighbour precedes in ``order`` and drop the neighbours of kept ones, which ends
+    where one dart after another would. ``[N]`` bool."""
+    position, count = position.float(), len(position)
+    rank = torch.empty(count, dtype=torch.int64)
+    rank[order] = torch.arange(count)
+    src, dst = [], []
+    for p in torch.unique(plane).tolist():
+        own = torch.nonzero(plane == p)[:, 0]
+        d = position[own][:, None, :] - position[own][None, :, :]
+        near = (d[..., 0] * d[..., 0] + d[..., 1] * d[..., 1]) + d[..., 2] * d[..., 2] < torch.tensor(radius, dtype=torch.float32) ** 2
+        near.fill_diagonal_(False)
+        i, j = torch.nonzero(near, as_tuple=True)
+        src.append(own[i])
+        dst.append(own[j])
+    src, dst = torch.cat(src) if src else torch.zeros(0, dtype=torch.int64), torch.cat(dst) if dst else torch.zeros(0, dtype=torch.int64)
+    state = torch.zeros(count, dtype=torch.int8)  # 0 undecided, 1 kept, -1 dropped
+    while bool((state == 0).any()):
+        undecided = state == 0
+        live = undecided[src] & undecided[dst]
+        first = torch.full((count,), count, dtype=torch.int64).scatter_reduce(0, src[live], rank[dst[live]], reduce="amin")
+        keep = undecided & (rank < first)
+        state[keep] = 1
+        near_kept = torch.zeros(count, dtype=torch.bool)
+        near_kept[src[keep[dst]]] = True
+        state[undecided & ~keep & near_kept] = -1
+    return state == 1

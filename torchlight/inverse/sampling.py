@@ -7,9 +7,9 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import open3d as o3d
 import torch
 
+from torchlight import ops
 from torchlight.errors import TorchlightError
 from torchlight.fingerprint import fingerprint
 from torchlight.intent.intent import Intent
@@ -105,42 +105,15 @@ def _area_uniform(scene, count: int, generator: torch.Generator):
     return points, face
 
 
-def _disc_elimination(points: torch.Tensor, plane: torch.Tensor, radius: float, generator: torch.Generator,
-                      max_neighbours: int = 32) -> torch.Tensor:
-    """Keeps a Poisson-disc subset: the result of dart throwing in a random order (each point kept unless
-    an earlier kept point of the same plane lies within ``radius``), computed in parallel rounds (Luby).
+def _disc_elimination(points: torch.Tensor, plane: torch.Tensor, radius: float, generator: torch.Generator) -> torch.Tensor:
+    """Keeps a Poisson-disc subset: dart throwing in a random order (each point kept unless an earlier
+    kept point of the same plane lies within ``radius``; :func:`torchlight.ops.poisson_disc`).
 
     Returns:
         ``[count]`` bool, the kept points.
     """
-    count = points.shape[0]
-    # Discs are per plane: a 4th coordinate puts planes 1 m (> radius) apart, so furniture that
-    # overlaps in space does not crowd the neighbour lists.
-    keyed = torch.cat([points.float(), plane.float()[:, None] * max(1.0, 2 * radius)], 1).numpy()
-    keyed = o3d.core.Tensor(np.ascontiguousarray(keyed))
-    index = o3d.core.nns.NearestNeighborSearch(keyed)
-    index.hybrid_index(radius)
-    nbr = torch.from_numpy(index.hybrid_search(keyed, radius, max_neighbours)[0].numpy()).long()
-    src = torch.arange(count)[:, None].expand_as(nbr)
-    edge = (nbr >= 0) & (nbr != src)
-    src, dst = src[edge], nbr[edge]
-    # Conflicts both ways, so a neighbour list cut at max_neighbours on one side still counts.
-    a, b = torch.cat([src, dst]), torch.cat([dst, src])
-    priority = torch.randperm(count, generator=generator)
-    state = torch.zeros(count, dtype=torch.int8)  # 0 undecided, 1 kept, -1 removed
-    while True:
-        undecided = state == 0
-        if not undecided.any():
-            return state == 1
-        live = undecided[b]
-        # Kept: no undecided neighbour comes earlier in the dart order.
-        first = torch.full((count,), count, dtype=priority.dtype).scatter_reduce(
-            0, a[live], priority[b[live]], reduce="amin")
-        keep = undecided & (priority < first)
-        state[keep] = 1
-        near_kept = torch.zeros(count, dtype=torch.bool)
-        near_kept[a[keep[b]]] = True
-        state[undecided & ~keep & near_kept] = -1
+    priority = torch.randperm(points.shape[0], generator=generator)  # the dart order's rank of each point
+    return ops.poisson_disc(points.float(), plane, torch.argsort(priority), radius)
 
 
 def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
