@@ -57,4 +57,15 @@ TORCH_LIBRARY(torchlight, m) {
   //   position [N, 3] float32 (metres), plane [N] int64 >= 0, order [N] int64 a permutation of 0..N-1
   //   returns kept [N] bool
   m.def("poisson_disc(Tensor position, Tensor plane, Tensor order, float radius) -> Tensor");
+
+  // The wall test's core (CPU only: the test runs on the host; torchlight/forward/walls.py): whether plane
+  // plane[m] blocks every segment from the box lo[m]..hi[m] to the convex hull of square[m], crossing it
+  // steeper than min_cosine within texels that are all solid, both ends clear of it by twice its deviation.
+  //   plane [M] int64; lo, hi [M, 3], square [M, 4, 3] float64 metres
+  //   origin [P, 3], axes [P, 3, 3] (u, v, n), deviation [P] float64 (inf: blocks nothing)
+  //   holes [H + 1, W + 1] int64 summed-area table of texels that are not solid
+  //   offset, shape [P, 2] int64 the planes' atlas blocks; texel (m)
+  //   returns blocked [M] bool
+  m.def("wall_blocks(Tensor plane, Tensor lo, Tensor hi, Tensor square, Tensor origin, Tensor axes, Tensor deviation, "
+        "Tensor holes, Tensor offset, Tensor shape, float texel, float min_cosine) -> Tensor");
 }

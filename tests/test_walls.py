@@ -118,3 +118,31 @@ def test_duplicated_faces_make_no_texel_solid():
     points, normals = floor_receivers(1.0, 2.0)
     assert not bool(shortcut(scene, points, normals, light_at(4.5, 2.0)).any())
     assert not bool(visibility(scene, points, normals, light_at(4.5, 2.0)).any())  # the rays still find it
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_the_wall_op_matches_its_reference(building, seed, monkeypatch):
+    # The rows a wall test in the building asks (the tiles' boxes and the lights' squares on their candidate
+    # planes), jittered so some fall either side of each of the op's tests, against the float64 torch reference.
+    from torchlight import ops
+    from torchlight.forward import walls
+    from torchlight.reference import wall_blocks_reference
+
+    scene, lights = building
+    asked = []
+    monkeypatch.setattr(walls, "_blocks", lambda solid, *row: asked.append(row) or ops.wall_blocks(
+        *row, origin=solid.origin, axes=solid.axes, deviation=solid.deviation, holes=solid.holes, offset=solid.offset,
+        shape=solid.shape, texel=solid.atlas.texel, min_cosine=walls.MIN_COSINE))
+    _, centre, normal = scene.texel_points()
+    shortcut(scene, centre, normal, lights)
+    plane, lo, hi, square = (torch.cat(t) for t in zip(*asked))
+    g = torch.Generator().manual_seed(seed)
+    jitter = lambda t, s: t + s * torch.randn(t.shape, generator=g, dtype=t.dtype)  # noqa: E731
+    lo, square = jitter(lo, 0.2), jitter(square, 0.3)
+    hi = torch.maximum(lo, jitter(hi, 0.2))
+    solid = solid_texels(scene)
+    options = dict(origin=solid.origin, axes=solid.axes, deviation=solid.deviation, holes=solid.holes,
+                   offset=solid.offset, shape=solid.shape, texel=solid.atlas.texel, min_cosine=walls.MIN_COSINE)
+    got = ops.wall_blocks(plane, lo, hi, square, **options)
+    assert torch.equal(got, wall_blocks_reference(plane, lo, hi, square, **options))
+    assert 0.05 * len(got) < int(got.sum()) < 0.95 * len(got)

@@ -166,3 +166,34 @@ def poisson_disc(position: torch.Tensor, plane: torch.Tensor, order: torch.Tenso
     cpu = torch.device("cpu")
     return torch.ops.torchlight.poisson_disc(position.to(cpu, torch.float32).contiguous(), plane.to(cpu, torch.int64),
                                              order.to(cpu, torch.int64), float(radius))
+
+
+@torch.library.register_fake("torchlight::wall_blocks")
+def _wall_blocks_fake(plane, lo, hi, square, origin, axes, deviation, holes, offset, shape, texel, min_cosine):
+    return plane.new_empty(plane.shape, dtype=torch.bool)
+
+
+def wall_blocks(plane: torch.Tensor, lo: torch.Tensor, hi: torch.Tensor, square: torch.Tensor, *, origin: torch.Tensor,
+                axes: torch.Tensor, deviation: torch.Tensor, holes: torch.Tensor, offset: torch.Tensor,
+                shape: torch.Tensor, texel: float, min_cosine: float) -> torch.Tensor:
+    """Whether plane ``plane[m]`` blocks every segment from the box ``lo[m]..hi[m]`` to the convex hull of
+    ``square[m]`` (the wall test of :mod:`torchlight.forward.walls`): both ends of every segment clear the
+    plane by twice its ``deviation`` on opposite sides, the corner-to-corner segments cross it at a cosine
+    of at least ``min_cosine``, and every texel under their crossings (widened by what the deviation can
+    shift them) is solid.
+
+    Args:
+        plane: ``[M]`` int64; lo, hi: ``[M, 3]`` and square: ``[M, 4, 3]`` metres.
+        origin: ``[P, 3]``; axes: ``[P, 3, 3]`` (u, v, n); deviation: ``[P]`` metres (inf: blocks nothing).
+        holes: ``[H + 1, W + 1]`` int64 summed-area table of texels that are not solid.
+        offset, shape: ``[P, 2]`` int64 the planes' atlas blocks (row, column); texel: metres.
+
+    Returns:
+        ``[M]`` bool on the CPU.
+    """
+    cpu = torch.device("cpu")
+    f64 = lambda t: t.to(cpu, torch.float64).contiguous()  # noqa: E731
+    i64 = lambda t: t.to(cpu, torch.int64).contiguous()  # noqa: E731
+    return torch.ops.torchlight.wall_blocks(i64(plane), f64(lo), f64(hi), f64(square), f64(origin), f64(axes),
+                                            f64(deviation), i64(holes), i64(offset), i64(shape), float(texel),
+                                            float(min_cosine))

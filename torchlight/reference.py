@@ -233,3 +233,32 @@ def poisson_disc_reference(position: torch.Tensor, plane: torch.Tensor, order: t
         near_kept[src[keep[dst]]] = True
         state[undecided & ~keep & near_kept] = -1
     return state == 1
+
+
+def wall_blocks_reference(plane, lo, hi, square, *, origin, axes, deviation, holes, offset, shape, texel, min_cosine):
+    """:func:`torchlight.ops.wall_blocks` in float64 torch, row by row as tensors. ``[M]`` bool."""
+    bits = torch.tensor([[(k >> d) & 1 for d in range(3)] for k in range(8)], dtype=torch.float64)  # [8, 3]
+    o, ax, dev = origin[plane], axes[plane], deviation[plane]  # [M, 3], [M, 3, 3], [M]
+    corner = lo[:, None] + bits[None] * (hi - lo)[:, None]  # [M, 8, 3]
+    box = torch.einsum("mkc,mac->mak", corner - o[:, None], ax)  # [M, 3, 8]
+    far = torch.einsum("mjc,mac->maj", square - o[:, None], ax)  # [M, 3, 4]
+    clear = 2 * dev + 2e-4
+    sa, sb = box[:, 2], far[:, 2]
+    apart = (((sa > clear[:, None]).all(1) & (sb < -clear[:, None]).all(1))
+             | ((sa < -clear[:, None]).all(1) & (sb > clear[:, None]).all(1))) & torch.isfinite(dev)
+    dx, dy = far[:, 0, None, :] - box[:, 0, :, None], far[:, 1, None, :] - box[:, 1, :, None]  # [M, 8, 4]
+    ds = sb[:, None, :] - sa[:, :, None]
+    cosine = ds.abs().amin((1, 2)) / (dx * dx + dy * dy + ds * ds).amax((1, 2)).sqrt().clamp_min(1e-12)
+    frac = sa[:, :, None] / -ds
+    px, py = (box[:, 0, :, None] + frac * dx).flatten(1), (box[:, 1, :, None] + frac * dy).flatten(1)
+    tangent = torch.sqrt((1 - cosine.clamp(max=1) ** 2).clamp_min(0)) / cosine.clamp_min(min_cosine)
+    margin = (clear * tangent + 1e-4) / texel
+    c0, r0 = torch.floor(px.amin(1) / texel - margin).long(), torch.floor(py.amin(1) / texel - margin).long()
+    c1, r1 = torch.floor(px.amax(1) / texel + margin).long(), torch.floor(py.amax(1) / texel + margin).long()
+    rows, cols = shape[plane, 0], shape[plane, 1]
+    inside = (c0 >= 0) & (r0 >= 0) & (c1 < cols) & (r1 < rows)
+    R0, C0 = (r0 + offset[plane, 0]).clamp(0, holes.shape[0] - 1), (c0 + offset[plane, 1]).clamp(0, holes.shape[1] - 1)
+    R1 = (r1 + offset[plane, 0] + 1).clamp(0, holes.shape[0] - 1)
+    C1 = (c1 + offset[plane, 1] + 1).clamp(0, holes.shape[1] - 1)
+    count = holes[R1, C1] - holes[R0, C1] - holes[R1, C0] + holes[R0, C0]
+    return apart & (cosine >= min_cosine) & inside & (count == 0)

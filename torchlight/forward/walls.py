@@ -22,6 +22,7 @@ import numpy as np
 import open3d as o3d
 import torch
 
+from torchlight import ops
 from torchlight.scene.rows import unique_rows
 
 # Receivers are grouped into cubes of these edges (metres), coarse first: smaller tiles settle more
@@ -231,34 +232,7 @@ def _tiles(scene, s: torch.Tensor, size: float) -> tuple[torch.Tensor, torch.Ten
 
 def _blocks(solid: SolidTexels, plane, lo, hi, square) -> torch.Tensor:
     """``[M]`` bool: every segment from box ``lo..hi [M, 3]`` to the convex hull of ``square [M, 4, 3]``
-    crosses ``plane [M]`` within its solid texels, both ends clear of it."""
-    origin, axes, dev = solid.origin[plane], solid.axes[plane], solid.deviation[plane]  # axes [M, 3 (u, v, n), 3]
-    # Along u, along v and height above the plane, of the box's 8 corners [M, 3, 8] and the square's [M, 3, 4].
-    box = torch.einsum("mc,mac->ma", lo - origin, axes)[:, :, None] \
-        + torch.einsum("mac,kc->mak", axes * (hi - lo)[:, None], _BOX_CORNERS.double())
-    far = torch.einsum("mkc,mac->mak", square - origin[:, None], axes)
-    clear = 2 * dev + 2e-4
-    sa, sb = box[:, 2], far[:, 2]
-    apart = (((sa > clear[:, None]).all(1) & (sb < -clear[:, None]).all(1))
-             | ((sa < -clear[:, None]).all(1) & (sb > clear[:, None]).all(1))) & torch.isfinite(dev)
-    out = torch.zeros(len(plane), dtype=torch.bool)
-    rows = torch.nonzero(apart)[:, 0]
-    if len(rows) == 0:
-        return out
-    # Per corner pair [m, 8, 4], in float32 (plane coordinates of a building are well within its precision).
-    (xa, ya, sa), (xb, yb, sb) = box[rows].float().unbind(1), far[rows].float().unbind(1)
-    dx, dy, ds = xb[:, None] - xa[:, :, None], yb[:, None] - ya[:, :, None], sb[:, None] - sa[:, :, None]
-    cosine = ds.abs().amin((1, 2)) / (dx * dx + dy * dy + ds * ds).amax((1, 2)).sqrt().clamp_min(1e-12)
-    frac = sa[:, :, None] / -ds  # where each segment meets the plane, in (0, 1): its ends are apart
-    px, py = (xa[:, :, None] + frac * dx).flatten(1), (ya[:, :, None] + frac * dy).flatten(1)
-    tan = torch.sqrt((1 - cosine.clamp(max=1) ** 2).clamp_min(0)) / cosine.clamp_min(MIN_COSINE)
-    texel = solid.atlas.texel
-    margin = (clear[rows] * tan.double() + 1e-4) / texel
-    box_lo = torch.stack([px.amin(1), py.amin(1)], 1).double() / texel - margin[:, None]
-    box_hi = torch.stack([px.amax(1), py.amax(1)], 1).double() / texel + margin[:, None]
-    out[rows] = (cosine >= MIN_COSINE) & solid.all_solid(plane[rows], box_lo, box_hi)
-    return out
-
-
-# The 8 corners of a box, as which of (x, y, z) take the upper bound.
-_BOX_CORNERS = torch.tensor([[(k >> d) & 1 for d in range(3)] for k in range(8)], dtype=torch.bool)
+    crosses ``plane [M]`` within its solid texels, both ends clear of it (:func:`torchlight.ops.wall_blocks`)."""
+    return ops.wall_blocks(plane, lo, hi, square, origin=solid.origin, axes=solid.axes, deviation=solid.deviation,
+                           holes=solid.holes, offset=solid.offset, shape=solid.shape, texel=solid.atlas.texel,
+                           min_cosine=MIN_COSINE)
