@@ -1,7 +1,7 @@
 """The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
 matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
-between calls, the candidate lights traced pair by pair, the nearest-rim search and the reach by matrix
-products; and the power sweep's start in a building of many rooms."""
+between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach by matrix products and the
+mount's projection looking near each light first; and the power sweep's start in a building of many rooms."""
 import numpy as np
 import pytest
 import torch
@@ -13,7 +13,7 @@ from torchlight.forward.lights import Lights
 from torchlight.intent.targets import (_EMPTY_CELL, SimulatedTarget, _may_have_empty_cells, _parse_cells, _parse_columns,
                                       read_points_csv)
 from torchlight.inverse.locate import LocateParams, prepare
-from torchlight.inverse.mounts import nearest_distance
+from torchlight.inverse.mounts import Region, nearest_distance
 from torchlight.inverse.residual import ResidualVoting
 from torchlight.inverse.standard_power import choose_power, power_needed
 from torchlight.scene import Scene, scenes
@@ -185,3 +185,33 @@ def test_unknown_power_in_a_building_of_many_rooms():
     assert choice.received > 4 * choice.reach and choice.start == pytest.approx(2 * choice.reach)
     assert choice.sweep[0]["power"] == pytest.approx(choice.start)
     assert choice.result.forward_error <= 0.004
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_projection_onto_a_region_is_the_search_over_all_its_texels(office, seed):
+    # Lights on, near and far off an eroded region (texels on a 0.1 m lattice, some a rounding away from
+    # a texel's edge), each plane's whole region searched as the plain reference.
+    scene, _ = office
+    region = Region(scene, scene.atlas.mask, margin=0.25)
+    planes = scene.planes
+    g = torch.Generator().manual_seed(seed)
+    plane = torch.tensor(sorted(region.centres))[torch.randint(0, len(region.centres), (300,), generator=g)]
+    centres = torch.cat([region.centres[int(p)][torch.randint(0, len(region.centres[int(p)]), (1,), generator=g)]
+                         for p in plane])
+    shift = (torch.rand(300, 2, generator=g) - 0.5) * torch.where(torch.rand(300, 1, generator=g) < 0.5, 0.1, 4.0)
+    shift[:40] = 0.05 * torch.sign(shift[:40])  # on texel edges
+    position = centres + shift[:, :1] * planes.u[plane] + shift[:, 1:] * planes.v[plane]
+
+    def plain(position, p):
+        offset = region.centres[p] - position
+        du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
+        if bool(((du <= 0.5 * region.texel + 1e-6) & (dv <= 0.5 * region.texel + 1e-6)).any()):
+            return position
+        nearest = offset[int((du.pow(2) + dv.pow(2)).argmin())]
+        return position + nearest - (nearest @ planes.normal[p]) * planes.normal[p]
+
+    want = torch.stack([plain(position[k], int(plane[k])) for k in range(300)])
+    got = region.project(position, plane)
+    assert torch.equal(got, want)
+    moved = (got != position).any(1)
+    assert 30 < int(moved.sum()) < 270  # both kinds occur

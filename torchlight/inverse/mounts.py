@@ -79,6 +79,7 @@ class Region:
             for p in (p for p in lost if p not in kept):
                 inner |= texels & (atlas.texel_plane == p)
             texels = inner
+        self.texels = texels
         self.centres: dict[int, torch.Tensor] = {}
         plane_of, centre = atlas.texel_plane[texels], atlas.centre[texels]
         order = torch.argsort(plane_of, stable=True)
@@ -94,16 +95,38 @@ class Region:
         for k in range(len(position)):
             p = int(plane[k])
             centres = self.centres.get(p)
-            if centres is None:
+            if centres is None or self._on_region(position[k], p, self._near(position[k], p)):
+                continue  # on a region texel (most lights are: only the few texels around it are looked at)
+            if self._on_region(position[k], p, centres):
                 continue
             offset = centres - position[k]
             du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
-            if bool(((du <= 0.5 * self.texel + 1e-6) & (dv <= 0.5 * self.texel + 1e-6)).any()):
-                continue  # on a region texel
             nearest = offset[int((du.pow(2) + dv.pow(2)).argmin())]
             n = planes.normal[p]
             out[k] = position[k] + nearest - (nearest @ n) * n
         return out
+
+    def _near(self, position: torch.Tensor, p: int) -> torch.Tensor:
+        """The region texel centres ``[n, 3]`` of plane ``p`` within two texels of the one under ``position``
+        (every centre within half a texel of it along u and v is among them)."""
+        atlas, planes = self.scene.atlas, self.scene.planes
+        rel = position.double() - planes.origin[p].double()
+        col = math.floor(float(rel @ planes.u[p].double()) / self.texel)
+        row = math.floor(float(rel @ planes.v[p].double()) / self.texel)
+        rows, cols = (int(x) for x in atlas.shape[p])
+        r0, c0 = (int(x) for x in atlas.offset[p])
+        lo_r, hi_r, lo_c, hi_c = max(row - 2, 0), min(row + 3, rows), max(col - 2, 0), min(col + 3, cols)
+        if lo_r >= hi_r or lo_c >= hi_c:
+            return atlas.centre.new_zeros((0, 3))
+        window = (slice(r0 + lo_r, r0 + hi_r), slice(c0 + lo_c, c0 + hi_c))
+        return atlas.centre[window][self.texels[window]]
+
+    def _on_region(self, position: torch.Tensor, p: int, centres: torch.Tensor) -> bool:
+        """Whether ``position`` lies on one of ``centres``' texels (within half a texel along u and v)."""
+        planes = self.scene.planes
+        offset = centres - position
+        du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
+        return bool(((du <= 0.5 * self.texel + 1e-6) & (dv <= 0.5 * self.texel + 1e-6)).any())
 
 
 def texel_heights(scene) -> torch.Tensor:
