@@ -107,6 +107,7 @@ at::Tensor wall_blocks_cpu(const at::Tensor& plane_in, const at::Tensor& lo_in, 
       }
       const double cosine = steepest / std::max(std::sqrt(longest), 1e-12);
       if (!(cosine >= min_cosine)) continue;  // grazing: the faces' deviation moves the crossing too far
+      if (!(std::isfinite(x0) && std::isfinite(x1) && std::isfinite(y0) && std::isfinite(y1))) continue;
       // Widened by what the faces' deviation from the plane can shift a crossing at that slant.
       const double tangent = std::sqrt(std::max(0.0, 1 - std::min(cosine, 1.0) * std::min(cosine, 1.0))) / cosine;
       const double margin = (clear * tangent + 1e-4) / texel;

@@ -97,8 +97,6 @@ class Region:
             centres = self.centres.get(p)
             if centres is None or self._on_region(position[k], p, self._near(position[k], p)):
                 continue  # on a region texel (most lights are: only the few texels around it are looked at)
-            if self._on_region(position[k], p, centres):
-                continue
             offset = centres - position[k]
             du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
             nearest = offset[int((du.pow(2) + dv.pow(2)).argmin())]
