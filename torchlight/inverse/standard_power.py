@@ -247,10 +247,12 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
         cc, cn = (c * c).sum(1), (c * nc).sum(1)  # [C]
         for a in range(0, len(points), chunk):
             p, ns = points.position[a:a + chunk] - middle, points.normal[a:a + chunk]
-            r2 = ((p * p).sum(1)[:, None] - 2 * p @ c.T + cc[None]).clamp_min(1e-12)
-            cos_s = (ns @ c.T - (ns * p).sum(1)[:, None]).clamp_min(0)
-            cos_c = (p @ nc.T - cn[None]).clamp_min(0)
-            best.append((cos_s * cos_c / (math.pi * r2 * r2)).amax(1))
+            # In place, element by element as (pp - 2 p·c + cc), (ns·c - ns·p), (p·nc - cn), cos_s cos_c / (π r2 · r2):
+            # the same floats with a third of the [n, C] arrays (a building's sweep spent 0.5 s here).
+            r2 = (p @ c.T).mul_(-2).add_((p * p).sum(1)[:, None]).add_(cc[None]).clamp_min_(1e-12)
+            cos_s = (ns @ c.T).sub_((ns * p).sum(1)[:, None]).clamp_min_(0)
+            cos_c = (p @ nc.T).sub_(cn[None]).clamp_min_(0)
+            best.append(cos_s.mul_(cos_c).div_((r2 * math.pi).mul_(r2)).amax(1))
     else:
         from torchlight.forward.luminaire import per_lumen, photometric_frame
 
