@@ -17,10 +17,16 @@ namespace torchlight {
 
 namespace {
 
+// A candidate in key order, with its cell (the darts land in random order: one record, one cache line).
+struct Point {
+  float x, y, z;
+  int32_t cell;
+};
+
 // Squared distance as the neighbour search it replaced summed it, (dx² + dy²) + dz² in float32, so a
 // pair on the boundary falls on the same side (x86-64's baseline has no FMA: nothing is contracted).
-inline float squared_distance(const float* a, const float* b) {
-  const float dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+inline float squared_distance(const Point& a, const Point& b) {
+  const float dx = a.x - b.x, dy = a.y - b.y, dz = a.z - b.z;
   const float xy = dx * dx + dy * dy;
   return xy + dz * dz;
 }
@@ -92,11 +98,7 @@ at::Tensor poisson_disc_cpu(const at::Tensor& position_in, const at::Tensor& pla
   const at::Tensor sorted_index = std::get<1>(at::sort(key_tensor, /*stable=*/std::optional<bool>(true), /*dim=*/0));
   const int64_t* by_key = sorted_index.data_ptr<int64_t>();
 
-  // Points in key order, each with its cell (the darts land in random order: one record, one cache line).
-  struct Point {
-    float x, y, z;
-    int32_t cell;
-  };
+  // Points in key order, each with its cell.
   TORCH_CHECK(count < (int64_t{1} << 31) - 1, "poisson_disc: more than 2^31 candidates");
   std::vector<Point> point(count);
   std::vector<int32_t> rank(count);
@@ -146,7 +148,7 @@ at::Tensor poisson_disc_cpu(const at::Tensor& position_in, const at::Tensor& pla
     bool free = true;
     for (int r = 0; r < 9 && free; ++r) {
       for (int32_t t = near.begin[r]; t < near.end[r]; ++t) {
-        if (taken[t] && squared_distance(&p.x, &point[t].x) < limit) {
+        if (taken[t] && squared_distance(p, point[t]) < limit) {
           free = false;
           break;
         }
