@@ -1,21 +1,25 @@
 """The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
 matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
 between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach by matrix products and the
-mount's projection looking near each light first; and the power sweep's start in a building of many rooms."""
+mount's projection looking near each light first, the report's three panels traced once; and the power sweep's start in a building of many rooms."""
 import numpy as np
 import pytest
 import torch
+from PIL import Image
 
 from tests.test_locate import match
 from torchlight.forward import direct
 from torchlight.forward.direct import irradiance, light_sample_points, transfer
 from torchlight.forward.lights import Lights
+from torchlight.intent.intent import Intent
+from torchlight.intent.report import make_report
 from torchlight.intent.targets import (_EMPTY_CELL, SimulatedTarget, _may_have_empty_cells, _parse_cells, _parse_columns,
                                       read_points_csv)
 from torchlight.inverse.locate import LocateParams, prepare
 from torchlight.inverse.mounts import Region, nearest_distance
 from torchlight.inverse.residual import ResidualVoting
 from torchlight.inverse.standard_power import choose_power, power_needed
+from torchlight.io import render
 from torchlight.scene import Scene, scenes
 
 
@@ -215,3 +219,33 @@ def test_projection_onto_a_region_is_the_search_over_all_its_texels(office, seed
     assert torch.equal(got, want)
     moved = (got != position).any(1)
     assert 30 < int(moved.sum()) < 270  # both kinds occur
+
+
+
+def test_report_panels_traced_once_are_the_pictures_render_scene_draws(office, tmp_path, monkeypatch):
+    """render_report traces its camera once for its three panels; each panel must be the picture that
+    render_scene, tracing on its own, draws of the same values."""
+    scene, lights = office
+    values = direct.texel_irradiance(scene, lights)
+    values[:, : values.shape[1] // 3] = float("nan")  # unpainted texels are drawn grey
+    shared = render._view(scene, None, 720, 480, 50.0)
+    for options in ({}, {"markers": [(lights, (255, 255, 255))]}, {"colours": render.diverging, "symmetric": True}):
+        alone = render.render_scene(scene, values, None, width=720, height=480, vmax=5.0, title="t", **options)
+        once = render._render_view(scene, shared, values, None, vmax=5.0, title="t", **options)
+        assert np.array_equal(np.asarray(alone), np.asarray(once))
+
+    traced, real = [], render._front_hits
+    monkeypatch.setattr(render, "_front_hits", lambda *a, **k: traced.append(1) or real(*a, **k))
+    rc, _, _ = scene.texel_points()
+    model = values[rc[:, 0], rc[:, 1]].nan_to_num(0.0)
+    report = make_report(Intent.exact(torch.full_like(model, 2.0)), model, torch.ones_like(model), lights)
+    painted = torch.where(torch.isnan(values), values, torch.full_like(values, 2.0))
+    achieved = values.nan_to_num(0.0)
+    render.render_report(scene, report, painted, achieved, str(tmp_path / "report.png"), lights=lights)
+    assert len(traced) == 1
+    mask = scene.atlas.mask & ~torch.isnan(painted)
+    top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995))
+    panel = render.render_scene(scene, painted, None, title="(a) painted (grey: unpainted)", label="E (lx)", vmax=top,
+                                width=720, height=480)
+    picture = np.asarray(Image.open(tmp_path / "report.png").convert("RGB"))
+    assert np.array_equal(picture[36:36 + panel.height, :panel.width], np.asarray(panel))

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import textwrap
+from dataclasses import dataclass
 
 import numpy as np
 import open3d as o3d
@@ -104,6 +105,27 @@ def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, he
     draw.text((x0 - 10, y0 - 28), label, fill=(230, 230, 230), font=font)
 
 
+@dataclass
+class _View:
+    """What a camera sees of a scene, for pictures that colour it differently: per pixel the ray
+    direction ``dirs [R, 3]``, the front face hit ``prim [R]`` (-1: none) and where ``point [R, 3]``;
+    ``project`` maps world points to pixels (x, y, depth)."""
+
+    width: int
+    height: int
+    dirs: np.ndarray
+    project: object
+    prim: np.ndarray
+    point: np.ndarray
+
+
+def _view(scene, camera, width: int, height: int, fov_deg: float) -> _View:
+    eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
+    dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
+    prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
+    return _View(width, height, dirs, project, prim, point)
+
+
 def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, lights=None, title: str = "",
                  label: str = "E (lx)", vmax: float | None = None, width: int = 960, height: int = 640,
                  camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0,
@@ -126,9 +148,16 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     Returns:
         the picture.
     """
-    eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
-    dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
-    prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
+    return _render_view(scene, _view(scene, camera, width, height, fov_deg), texel_values, path, lights=lights,
+                        title=title, label=label, vmax=vmax, markers=markers, colours=colours, symmetric=symmetric)
+
+
+def _render_view(scene, view: _View, texel_values, path, *, lights=None, title: str = "", label: str = "E (lx)",
+                 vmax: float | None = None, markers: list | None = None, colours=turbo,
+                 symmetric: bool = False) -> Image.Image:
+    """:func:`render_scene` through a camera's ``view`` already traced (several pictures of one view
+    trace it once)."""
+    dirs, project, prim, point, width, height = view.dirs, view.project, view.prim, view.point, view.width, view.height
     hit = prim >= 0
     normals = scene.mesh.face_normals[prim[hit]]
     shade = 0.7 + 0.3 * np.abs((normals * dirs[hit]).sum(1))
@@ -237,16 +266,15 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
     unit = unit_names(report.units)["illuminance"]
     mask = scene.atlas.mask & ~torch.isnan(painted)
     top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995)) if bool(mask.any()) else 1.0
-    width, height = 720, 480
-    a = render_scene(scene, painted, None, title="(a) painted (grey: unpainted)", label=f"E ({unit})", vmax=top,
-                     width=width, height=height)
-    b = render_scene(scene, torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved), None,
-                     markers=[(lights, (255, 255, 255))] if lights is not None else None,
+    view = _view(scene, None, 720, 480, 50.0)  # the three panels show one view: traced once
+    a = _render_view(scene, view, painted, None, title="(a) painted (grey: unpainted)", label=f"E ({unit})", vmax=top)
+    b = _render_view(scene, view, torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved),
+                     None, markers=[(lights, (255, 255, 255))] if lights is not None else None,
                      title=f"(b) achieved on the painted area, {len(report.lights)} lights", label=f"E ({unit})",
-                     vmax=top, width=width, height=height)
+                     vmax=top)
     difference = torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved - painted)
-    c = render_scene(scene, difference, None, title="(c) achieved - painted (blue: too dark, red: too bright)",
-                     label=f"± {unit}", vmax=top / 2, width=width, height=height, colours=diverging, symmetric=True)
+    c = _render_view(scene, view, difference, None, title="(c) achieved - painted (blue: too dark, red: too bright)",
+                     label=f"± {unit}", vmax=top / 2, colours=diverging, symmetric=True)
     d = _bars(report, a.width, a.height, unit)
     canvas = Image.new("RGB", (2 * a.width, 2 * a.height + 36), (31, 31, 31))
     for k, panel in enumerate((a, b, c, d)):
