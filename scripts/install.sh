@@ -19,5 +19,25 @@ fi
 if ! python -c "import torch" 2>/dev/null; then
   python -m pip install -q "torch==2.13.0"
 fi
-python -m pip install -q --no-build-isolation -e ".[test]"
+# The build (about 3 minutes on two cores) is skipped when this checkout is already installed, editable,
+# from the same sources against the same torch and Python: CI runs this script twice (its own install,
+# then the README's test command), and a second build of unchanged sources would only cost time.
+stamp="build/install-stamp"
+sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version__, torch.version.cuda)' &&
+             cat setup.py && find csrc -type f | LC_ALL=C sort | xargs cat) | sha256sum | cut -d' ' -f1)"
+# (Checked from another folder, so that Python finds the installed torchlight, not this one.)
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sources" ] && (cd / && python - "$PWD" <<'CHECK') 2>/dev/null
+import os, sys
+import torchlight, torchlight._C  # noqa: F401  (the op library, built)
+import pytest, xdist, scipy, pyradiance, httpx, playwright, hypothesis  # noqa: F401  (the test extra)
+here = os.path.realpath(sys.argv[1])
+sys.exit(0 if os.path.realpath(torchlight.__file__).startswith(here + os.sep) else 1)
+CHECK
+then
+  echo "install: torchlight is installed from these sources already (build skipped; rm $stamp to force it)"
+else
+  rm -f "$stamp"
+  python -m pip install -q --no-build-isolation -e ".[test]"
+  mkdir -p build && echo "$sources" > "$stamp"
+fi
 python -c "import torchlight, torch; print('torchlight', torchlight.__version__, 'with torch', torch.__version__)"

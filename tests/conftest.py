@@ -1,10 +1,17 @@
 from __future__ import annotations
 
+import os
 from typing import TYPE_CHECKING
 
 import numpy as np
 import pytest
 import torch
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # One worker per core (README: -n 2): each runs torch on one thread, and so do the commands it starts;
+    # two workers of two threads each on two cores wait on each other's spinning threads.
+    os.environ["OMP_NUM_THREADS"] = "1"
+    torch.set_num_threads(1)
 
 if TYPE_CHECKING:
     import trimesh
