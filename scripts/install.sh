@@ -26,7 +26,8 @@ stamp="build/install-stamp"
 sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version__, torch.version.cuda)' &&
              cat setup.py && find csrc -type f | LC_ALL=C sort | xargs cat) | sha256sum | cut -d' ' -f1)"
 # (Checked from another folder, so that Python finds the installed torchlight, not this one.)
-if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sources" ] && (cd / && python - "$PWD" <<'CHECK') 2>/dev/null
+here="$PWD"
+if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sources" ] && (cd / && python - "$here" <<'CHECK') 2>/dev/null
 import os, sys
 import torchlight, torchlight._C  # noqa: F401  (the op library, built)
 import pytest, xdist, scipy, pyradiance, httpx, playwright, hypothesis  # noqa: F401  (the test extra)
