@@ -8,8 +8,8 @@ import pytest
 import torch
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
-    # One worker per core (README: -n 2): each runs torch on one thread, and so do the commands it starts;
-    # two workers of two threads each on two cores wait on each other's spinning threads.
+    # One worker per core (README: -n 2): each runs torch on one thread, and so do the commands it starts
+    # (on the 2-core CI machine the suite took 9 min so; with two threads per worker it was on course for 14).
     os.environ["OMP_NUM_THREADS"] = "1"
     torch.set_num_threads(1)
 

@@ -221,7 +221,6 @@ def test_projection_onto_a_region_is_the_search_over_all_its_texels(office, seed
     assert 30 < int(moved.sum()) < 270  # both kinds occur
 
 
-
 def test_report_panels_traced_once_are_the_pictures_render_scene_draws(office, tmp_path, monkeypatch):
     """render_report traces its camera once for its three panels; each panel must be the picture that
     render_scene, tracing on its own, draws of the same values."""

@@ -120,6 +120,8 @@ class _View:
 
 
 def _view(scene, camera, width: int, height: int, fov_deg: float) -> _View:
+    """The scene through ``camera`` (``(eye, target)``, None: :func:`default_camera`), a picture of
+    ``width`` x ``height`` pixels and ``fov_deg`` vertical field of view."""
     eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
     dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
     prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
