@@ -1,8 +1,10 @@
 """The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
 matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
 between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach by matrix products and the
-mount's projection looking near each light first, the report's three panels traced once; and the power sweep's start in a building of many rooms."""
+mount's projection looking near each light first, the report's three panels traced once, the surface
+plane of a point told from the planes facing its way; and the power sweep's start in a building of many rooms."""
 import numpy as np
+import open3d.core as o3c
 import pytest
 import torch
 from PIL import Image
@@ -248,3 +250,44 @@ def test_report_panels_traced_once_are_the_pictures_render_scene_draws(office, t
                                 width=720, height=480)
     picture = np.asarray(Image.open(tmp_path / "report.png").convert("RGB"))
     assert np.array_equal(picture[36:36 + panel.height, :panel.width], np.asarray(panel))
+
+
+
+def _surface_plane_dense(scene, points, normals, tolerance=2e-3):
+    """:func:`surface_plane` by its plane test over every (point, plane) pair at once; where no plane
+    holds a point, the plane of the nearest face."""
+    planes = scene.planes
+    origin, u, v, n = (t.double() for t in (planes.origin, planes.u, planes.v, planes.normal))
+    extent = planes.extent.double()
+    p, pn = points.double(), normals.double()
+    rel = p[:, None] - origin[None]
+    x, y, h = (rel * u).sum(-1), (rel * v).sum(-1), (rel * n).sum(-1)
+    fits = ((pn @ n.T) > 0.99) & (h.abs() < tolerance) & ~planes.midair[None] \
+        & (x > -tolerance) & (y > -tolerance) & (x < extent[:, 0] + tolerance) & (y < extent[:, 1] + tolerance)
+    best = torch.where(fits, h.abs(), torch.full_like(h, float("inf"))).min(1)
+    nearest_face = scene.raycaster.compute_closest_points(o3c.Tensor(points.float().numpy()))["primitive_ids"]
+    nearest = scene.face_plane[torch.from_numpy(nearest_face.numpy().astype(np.int64))]
+    return torch.where(torch.isfinite(best.values), best.indices, nearest), torch.isfinite(best.values)
+
+
+@pytest.mark.parametrize("name", ["office", "teaser"])
+def test_surface_plane_by_facing_pairs_is_the_search_over_all_planes(name):
+    """surface_plane measures only the planes facing a point's way; it must pick what the search over
+    every plane picks (the nearest, the first of equals, else the nearest face's plane), at texel
+    centres, a few millimetres off them (across the tolerance) and with normals tilted by up to 10
+    degrees (across the 8 degrees a plane's normal may differ by)."""
+    from torchlight.forward.visibility import surface_plane
+
+    scene = Scene.from_mesh(scenes.get(name).mesh)
+    _, centre, normal = scene.texel_points()
+    g = torch.Generator().manual_seed(0)
+    pick = torch.randperm(len(centre), generator=g)[:6000]
+    centre, normal = centre[pick], normal[pick]
+    tilted = torch.nn.functional.normalize(normal + 0.18 * torch.rand(len(normal), 1, generator=g)
+                                           * torch.nn.functional.normalize(torch.randn(normal.shape, generator=g), dim=1), dim=1)
+    jittered = centre + 3e-3 * torch.randn(centre.shape, generator=g)
+    for points, normals, both_kinds in ((centre, normal, False), (jittered, normal, True), (centre, tilted, True)):
+        want, held = _surface_plane_dense(scene, points, normals)
+        if both_kinds:  # some held by a plane, some left to the nearest face
+            assert len(points) // 3 < int(held.sum()) < len(points)
+        assert torch.equal(surface_plane(scene, points, normals), want)

@@ -49,13 +49,18 @@ def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance:
     p, pn = points.detach().cpu().double(), normals.detach().cpu().double()
     out = torch.full((len(p),), -1, dtype=torch.int64)
     for a in range(0, len(p), chunk):
-        rel = p[a:a + chunk, None] - origin[None]  # [n, P, 3]
-        x, y, h = (rel * u).sum(-1), (rel * v).sum(-1), (rel * n).sum(-1)
-        fits = ((pn[a:a + chunk] @ n.T) > 0.99) & (h.abs() < tolerance) & solid[None] \
-            & (x > -tolerance) & (y > -tolerance) & (x < extent[:, 0] + tolerance) & (y < extent[:, 1] + tolerance)
-        score = torch.where(fits, h.abs(), torch.full_like(h, float("inf")))
-        best = score.min(1)
-        out[a:a + chunk] = torch.where(torch.isfinite(best.values), best.indices, torch.full_like(best.indices, -1))
+        # Only the planes facing the point's way can hold it: in a room most face elsewhere, so the
+        # distances are taken for those (point, plane) pairs alone.
+        i, k = torch.nonzero(((pn[a:a + chunk] @ n.T) > 0.99) & solid[None], as_tuple=True)  # by point, then plane
+        rel = p[a + i] - origin[k]
+        x, y, h = (rel * u[k]).sum(-1), (rel * v[k]).sum(-1), (rel * n[k]).sum(-1)
+        fits = (h.abs() < tolerance) & (x > -tolerance) & (y > -tolerance) & (x < extent[k, 0] + tolerance) \
+            & (y < extent[k, 1] + tolerance)
+        i, k, score = i[fits], k[fits], h.abs()[fits]
+        # Per point the nearest such plane; of planes equally near, the first.
+        nearest = torch.full((len(pn[a:a + chunk]),), float("inf"), dtype=score.dtype).scatter_reduce(0, i, score, "amin")
+        first = i.new_full(nearest.shape, len(n)).scatter_reduce(0, i[score == nearest[i]], k[score == nearest[i]], "amin")
+        out[a:a + chunk] = torch.where(first < len(n), first, torch.full_like(first, -1))
     missing = out < 0
     if bool(missing.any()):
         hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(p[missing].float().numpy()))
