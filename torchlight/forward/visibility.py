@@ -58,8 +58,9 @@ def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance:
             & (y < extent[k, 1] + tolerance)
         i, k, score = i[fits], k[fits], h.abs()[fits]
         # Per point the nearest such plane; of planes equally near, the first.
-        nearest = torch.full((len(pn[a:a + chunk]),), float("inf"), dtype=score.dtype).scatter_reduce(0, i, score, "amin")
-        first = i.new_full(nearest.shape, len(n)).scatter_reduce(0, i[score == nearest[i]], k[score == nearest[i]], "amin")
+        nearest = score.new_full((len(p[a:a + chunk]),), float("inf")).scatter_reduce(0, i, score, "amin")
+        tie = score == nearest[i]
+        first = i.new_full(nearest.shape, len(n)).scatter_reduce(0, i[tie], k[tie], "amin")
         out[a:a + chunk] = torch.where(first < len(n), first, torch.full_like(first, -1))
     missing = out < 0
     if bool(missing.any()):
