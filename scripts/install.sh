@@ -20,7 +20,7 @@ if ! python -c "import torch" 2>/dev/null; then
   python -m pip install -q "torch==2.13.0"
 fi
 # The build (about 3 minutes on two cores) is skipped when this checkout is already installed, editable,
-# from the same sources against the same torch and Python: CI runs this script twice (its own install,
+# from the same sources (setup.py, with its dependencies, and csrc/) against the same torch and Python: CI runs this script twice (its own install,
 # then the README's test command), and a second build of unchanged sources would only cost time.
 stamp="build/install-stamp"
 sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version__, torch.version.cuda)' &&
@@ -29,8 +29,7 @@ sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version
 here="$PWD"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sources" ] && (cd / && python - "$here" <<'CHECK') 2>/dev/null
 import os, sys
-import torchlight, torchlight._C  # noqa: F401  (the op library, built)
-import pytest, xdist, scipy, pyradiance, httpx, playwright, hypothesis  # noqa: F401  (the test extra)
+import torchlight, torchlight._C  # noqa: F401  (the op library, built; the stamp covers setup.py's packages)
 here = os.path.realpath(sys.argv[1])
 sys.exit(0 if os.path.realpath(torchlight.__file__).startswith(here + os.sep) else 1)
 CHECK

@@ -225,14 +225,15 @@ def test_projection_onto_a_region_is_the_search_over_all_its_texels(office, seed
 
 def test_report_panels_traced_once_are_the_pictures_render_scene_draws(office, tmp_path, monkeypatch):
     """render_report traces its camera once for its three panels; each panel must be the picture that
-    render_scene, tracing on its own, draws of the same values."""
+    render_scene, tracing on its own, draws of the same values (a view traced once, as the demo's four
+    panels share one too)."""
     scene, lights = office
     values = direct.texel_irradiance(scene, lights)
     values[:, : values.shape[1] // 3] = float("nan")  # unpainted texels are drawn grey
-    shared = render._view(scene, None, 720, 480, 50.0)
+    shared = render.camera_view(scene, width=720, height=480)
     for options in ({}, {"markers": [(lights, (255, 255, 255))]}, {"colours": render.diverging, "symmetric": True}):
         alone = render.render_scene(scene, values, None, width=720, height=480, vmax=5.0, title="t", **options)
-        once = render._render_view(scene, shared, values, None, vmax=5.0, title="t", **options)
+        once = render.render_scene(scene, values, None, vmax=5.0, title="t", view=shared, **options)
         assert np.array_equal(np.asarray(alone), np.asarray(once))
 
     traced, real = [], render._front_hits

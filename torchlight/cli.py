@@ -601,7 +601,7 @@ def cmd_demo(args) -> None:
     from torchlight.intent.examples import SPECS
     from torchlight.intent.targets import SimulatedTarget, load_target
     from torchlight.inverse.locate import locate
-    from torchlight.io.render import render_scene
+    from torchlight.io.render import camera_view, render_scene
     from torchlight.scene import Scene, scenes
 
     built = scenes.get(args.scene)
@@ -652,11 +652,12 @@ def cmd_demo(args) -> None:
         E_found = texel_irradiance(scene, found)
         vmax = float(E_target[scene.atlas.mask].quantile(0.995))
         rel = float((E_found - E_target)[scene.atlas.mask].norm() / E_target[scene.atlas.mask].norm())
+        view = camera_view(scene)  # the four panels show one view: traced once
         panels = [
-            render_scene(scene, None, None, lights=truth, title="(a) scene and true lights"),
-            render_scene(scene, E_target, None, title="(b) target irradiance", vmax=vmax),
-            render_scene(scene, None, None, markers=[(found, (230, 40, 40))], title="(c) found lights (red)"),
-            render_scene(scene, E_found, None, markers=[(found, (230, 40, 40))], vmax=vmax,
+            render_scene(scene, None, None, lights=truth, title="(a) scene and true lights", view=view),
+            render_scene(scene, E_target, None, title="(b) target irradiance", vmax=vmax, view=view),
+            render_scene(scene, None, None, markers=[(found, (230, 40, 40))], title="(c) found lights (red)", view=view),
+            render_scene(scene, E_found, None, markers=[(found, (230, 40, 40))], vmax=vmax, view=view,
                          title=f"(d) found lights simulated: {100 * rel:.2f} % RMSE"),
         ]
         names = ["scene.png", "target.png", "found.png", "simulated.png"]

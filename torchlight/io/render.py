@@ -106,7 +106,7 @@ def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, he
 
 
 @dataclass
-class _View:
+class View:
     """What a camera sees of a scene, for pictures that colour it differently: per pixel the ray
     direction ``dirs [R, 3]``, the front face hit ``prim [R]`` (-1: none) and where ``point [R, 3]``;
     ``project`` maps world points to pixels (x, y, depth)."""
@@ -119,19 +119,22 @@ class _View:
     point: np.ndarray
 
 
-def _view(scene, camera, width: int, height: int, fov_deg: float) -> _View:
+def camera_view(scene, camera: tuple[np.ndarray, np.ndarray] | None = None, width: int = 960, height: int = 640,
+                fov_deg: float = 50.0) -> View:
     """The scene through ``camera`` (``(eye, target)``, None: :func:`default_camera`), a picture of
-    ``width`` x ``height`` pixels and ``fov_deg`` vertical field of view."""
+    ``width`` x ``height`` pixels and ``fov_deg`` vertical field of view: traced once for every
+    :func:`render_scene` given it."""
     eye, target = camera if camera is not None else default_camera(scene.bounds, scene.up)
     dirs, project = _camera_rays(np.asarray(eye, float), np.asarray(target, float), scene.up, width, height, fov_deg)
     prim, point = _front_hits(scene.raycaster, np.asarray(eye, float), dirs)
-    return _View(width, height, dirs, project, prim, point)
+    return View(width, height, dirs, project, prim, point)
 
 
 def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, lights=None, title: str = "",
                  label: str = "E (lx)", vmax: float | None = None, width: int = 960, height: int = 640,
                  camera: tuple[np.ndarray, np.ndarray] | None = None, fov_deg: float = 50.0,
-                 markers: list | None = None, colours=turbo, symmetric: bool = False) -> Image.Image:
+                 markers: list | None = None, colours=turbo, symmetric: bool = False,
+                 view: View | None = None) -> Image.Image:
     """Renders the scene coloured by an atlas-shaped map (e.g. irradiance) to a PNG with a colour bar.
 
     Args:
@@ -144,21 +147,15 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
         markers: more ``(Lights, (r, g, b))`` to draw as dots of that colour.
         colours: the colour map, ``[...]`` in [0, 1] (or [-1, 1] with ``symmetric``) -> ``[..., 3]``.
         symmetric: values run from ``-vmax`` to ``vmax`` (a difference).
+        view: a :func:`camera_view` already traced (pictures of one view trace it once); it stands for
+            ``camera``, ``width``, ``height`` and ``fov_deg``.
 
     NaN texels (unpainted) are drawn grey.
 
     Returns:
         the picture.
     """
-    return _render_view(scene, _view(scene, camera, width, height, fov_deg), texel_values, path, lights=lights,
-                        title=title, label=label, vmax=vmax, markers=markers, colours=colours, symmetric=symmetric)
-
-
-def _render_view(scene, view: _View, texel_values, path, *, lights=None, title: str = "", label: str = "E (lx)",
-                 vmax: float | None = None, markers: list | None = None, colours=turbo,
-                 symmetric: bool = False) -> Image.Image:
-    """:func:`render_scene` through a camera's ``view`` already traced (several pictures of one view
-    trace it once)."""
+    view = view if view is not None else camera_view(scene, camera, width, height, fov_deg)
     dirs, project, prim, point, width, height = view.dirs, view.project, view.prim, view.point, view.width, view.height
     hit = prim >= 0
     normals = scene.mesh.face_normals[prim[hit]]
@@ -268,15 +265,16 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
     unit = unit_names(report.units)["illuminance"]
     mask = scene.atlas.mask & ~torch.isnan(painted)
     top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995)) if bool(mask.any()) else 1.0
-    view = _view(scene, None, 720, 480, 50.0)  # the three panels show one view: traced once
-    a = _render_view(scene, view, painted, None, title="(a) painted (grey: unpainted)", label=f"E ({unit})", vmax=top)
-    b = _render_view(scene, view, torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved),
-                     None, markers=[(lights, (255, 255, 255))] if lights is not None else None,
+    view = camera_view(scene, width=720, height=480)  # the three panels show one view: traced once
+    a = render_scene(scene, painted, None, title="(a) painted (grey: unpainted)", label=f"E ({unit})", vmax=top,
+                     view=view)
+    b = render_scene(scene, torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved), None,
+                     markers=[(lights, (255, 255, 255))] if lights is not None else None,
                      title=f"(b) achieved on the painted area, {len(report.lights)} lights", label=f"E ({unit})",
-                     vmax=top)
+                     vmax=top, view=view)
     difference = torch.where(torch.isnan(painted), torch.full_like(achieved, float("nan")), achieved - painted)
-    c = _render_view(scene, view, difference, None, title="(c) achieved - painted (blue: too dark, red: too bright)",
-                     label=f"± {unit}", vmax=top / 2, colours=diverging, symmetric=True)
+    c = render_scene(scene, difference, None, title="(c) achieved - painted (blue: too dark, red: too bright)",
+                     label=f"± {unit}", vmax=top / 2, colours=diverging, symmetric=True, view=view)
     d = _bars(report, a.width, a.height, unit)
     canvas = Image.new("RGB", (2 * a.width, 2 * a.height + 36), (31, 31, 31))
     for k, panel in enumerate((a, b, c, d)):
