@@ -11,12 +11,15 @@ The known lights' light at the vote points is the test's input: it is simulated 
 and the best run is timed without it. Prints a table on stdout and writes the same figures as JSON.
 Timings are the best of --repeat runs.
 
-    python scripts/bench_locate.py --whole-command [--scene teaser|floor] [--power W|auto] [--repeat 3]
+    python scripts/bench_locate.py --whole-command [--scene teaser|floor] [--power W|auto] [--repeat 3] [--variants 3]
 
 times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
 from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
 direct light at every covered 10 cm texel (``samples.csv`` as ``torchlight simulate`` writes it), with
-the stages the command reports and the start-up (``import torchlight.cli``) timed alone.
+the stages the command reports and the start-up (``import torchlight.cli``) timed alone. With
+``--variants N`` one command is also given the grid N times (``--target`` repeated, as a designer's
+variants of one room), alternated with the single one, and what each variant after the first adds is
+printed: the turnaround once the process and the scene are there.
 """
 import argparse
 import math
@@ -24,6 +27,7 @@ import os
 import platform
 import re
 import resource
+import shutil
 import subprocess
 import sys
 import tempfile
@@ -56,6 +60,9 @@ def main():
     parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
     parser.add_argument("--whole-command", action="store_true",
                         help="time `python -m torchlight locate` from process start to exit on a calculation grid")
+    parser.add_argument("--variants", type=int, default=1,
+                        help="with --whole-command: also time one command given the grid as this many --target "
+                             "variants, and print what each variant after the first adds")
     args = parser.parse_args()
     if args.whole_command:
         return whole_command(args)
@@ -165,7 +172,16 @@ def whole_command(args) -> int:
         command = [sys.executable, "-m", "torchlight", "locate", mesh, "--target", grid, "--out", os.path.join(tmp, "out"),
                    "--quiet", "--device", args.device] + ([] if power == "auto" else ["--power", power])
         startup = min(_wall([sys.executable, "-c", "import torchlight.cli"]) for _ in range(args.repeat))
-        runs = [_wall(command, keep=True) for _ in range(args.repeat)]
+        runs, batches = [], []
+        if args.variants > 1:  # the same grid under other names, one subfolder of the output each
+            copies = [os.path.join(tmp, f"variant{k}.csv") for k in range(args.variants)]
+            for copy in copies:
+                shutil.copyfile(grid, copy)
+            batch = command[:5] + [a for c in copies for a in ("--target", c)] + command[7:]
+        for _ in range(args.repeat):  # alternated: the machine's speed drifts within minutes
+            runs.append(_wall(command, keep=True))
+            if args.variants > 1:
+                batches.append(_wall(batch))
     wall, out = min(runs)
     stages = dict(re.findall(r"([a-z +]+) ([0-9.]+) s", out.split("time: ", 1)[1].splitlines()[0])) if "time: " in out else {}
     stages = {k.strip(): float(v) for k, v in stages.items()}
@@ -182,6 +198,11 @@ def whole_command(args) -> int:
     for k, v in stages.items():
         print(f"{'  locate: ' + k:<26}{v:>10.3f}")
     print(f"{'whole command':<26}{wall:>10.3f}")
+    if batches:
+        each = (min(batches) - wall) / (args.variants - 1)
+        report.update(variants=args.variants, variants_wall_seconds=min(batches), each_further_variant_seconds=each)
+        print(f"{f'{args.variants} variants, one command':<26}{min(batches):>10.3f}")
+        print(f"{'  each after the first':<26}{each:>10.3f}")
     paper = PAPER_SECONDS.get(args.scene)
     if paper is not None:
         report["paper_seconds"] = paper

@@ -417,3 +417,47 @@ def test_one_progress_bar_on_a_terminal(tmp_path, command, bar):
     assert os.waitstatus_to_exitcode(status) == 0, text
     bars = {line.split(":")[0].split("(")[0].strip() for line in text.replace("\r", "\n").splitlines() if "%|" in line}
     assert bars == {bar}, bars  # only the run's bar: no voting, shadow-ray or gather bars
+
+
+def test_locate_variants_in_one_run_write_what_each_run_alone_writes(room_files, tmp_path, capsys):
+    # A designer's variants of one room (two paint specs and a simulated target), located in one run with the
+    # scene built once: each subfolder holds byte for byte what the variant's own run writes.
+    sim = tmp_path / "sim"
+    assert main(["simulate", "builtin:room", "--lights", str(room_files / "lights.json"), "--quiet",
+                 "--out", str(sim)]) == 0
+    targets = ["builtin:accent", "builtin:contradictory", str(sim / "samples.csv")]
+    capsys.readouterr()
+    assert main(["locate", "builtin:room", *[a for t in targets for a in ("--target", t)],
+                 "--out", str(tmp_path / "all"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("variant ") == 3 and f"variant 3 of 3: {targets[2]}" in out
+    assert sorted(os.listdir(tmp_path / "all")) == ["accent", "contradictory", "samples"]
+    for k, (target, name) in enumerate(zip(targets, ["accent", "contradictory", "samples"])):
+        alone = tmp_path / f"alone{k}"
+        assert main(["locate", "builtin:room", "--target", target, "--out", str(alone), "--quiet"]) == 0
+        for file in ("lights.json", "report.json", "report.png", "votes.png"):
+            assert (tmp_path / "all" / name / file).read_bytes() == (alone / file).read_bytes(), (name, file)
+    # Run again into the same folder: the variants' files are replaced.
+    assert main(["locate", "builtin:room", *[a for t in targets[:2] for a in ("--target", t)],
+                 "--out", str(tmp_path / "all"), "--quiet"]) == 0
+    assert sorted(os.listdir(tmp_path / "all" / "accent")) == sorted(os.listdir(tmp_path / "alone0"))
+
+
+def test_locate_variants_are_all_read_before_any_is_located(room_files, tmp_path, capsys):
+    sim = tmp_path / "sim"
+    assert main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--quiet",
+                 "--out", str(sim)]) == 0
+    (tmp_path / "other").mkdir()
+    (tmp_path / "other" / "samples.csv").write_bytes((sim / "samples.csv").read_bytes())
+    (tmp_path / "bad.csv").write_text("x,y,z,nx,ny,nz,E\n1,2,3,0,0,1,oops\n")
+    cases = [([str(sim / "samples.csv"), str(tmp_path / "other" / "samples.csv")], "writes to the same folder (samples)"),
+             ([str(sim / "samples.csv"), str(tmp_path / "bad.csv")], "bad.csv"),
+             ([str(sim / "samples.csv"), str(tmp_path / "missing.csv")], "missing.csv: samples file not found")]
+    for targets, message in cases:
+        capsys.readouterr()
+        code = main(["locate", str(room_files / "room.ply"), *[a for t in targets for a in ("--target", t)],
+                     "--power", "100", "--out", str(tmp_path / "o"), "--quiet"])
+        assert code == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1, err
+        assert not (tmp_path / "o").exists()  # not even the good variant's files

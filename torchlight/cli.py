@@ -28,6 +28,7 @@ import dataclasses
 import json
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -62,13 +63,23 @@ def output_dir(path: str):
     ok = False
     try:
         yield staging
-        for name in sorted(os.listdir(staging)):
-            os.replace(os.path.join(staging, name), os.path.join(path, name))
+        _move_into(staging, path)
         ok = True
     finally:
         shutil.rmtree(staging, ignore_errors=True)
         if created and not ok and not os.listdir(path):
             os.rmdir(path)
+
+
+def _move_into(source: str, destination: str) -> None:
+    """Moves the entries of folder ``source`` into ``destination``: files replace files of their name, a
+    folder goes into one of its name entry by entry (a variant's folder from an earlier run)."""
+    for name in sorted(os.listdir(source)):
+        src, dst = os.path.join(source, name), os.path.join(destination, name)
+        if os.path.isdir(src) and os.path.isdir(dst):
+            _move_into(src, dst)
+        else:
+            os.replace(src, dst)
 
 
 def check_out(path: str) -> None:
@@ -505,11 +516,33 @@ def _print_completion(result) -> None:
               "(about the best any number of these lights can do)")
 
 
+def variant_names(targets: list[str]) -> list[str] | None:
+    """The output subfolder of each ``--target`` when several are given (None for one): the file's name
+    without its extension, or what follows ``builtin:`` / ``vertex:``; two targets may not share one."""
+    if len(targets) == 1:
+        return None
+    names = []
+    for spec in targets:
+        if spec.startswith(("builtin:", "vertex:")):
+            name = spec.split(":", 1)[1]
+        else:
+            name = os.path.splitext(os.path.basename(spec))[0]
+        name = re.sub(r"[^A-Za-z0-9._-]+", "_", name).strip("._") or "target"
+        if name in names:
+            other = targets[names.index(name)]
+            raise TorchlightError(f"--target {spec}: {other} writes to the same folder ({name}); give the variants "
+                                  "different names")
+        names.append(name)
+    return names
+
+
 def cmd_locate(args) -> None:
-    from torchlight.inverse.locate import locate
     from torchlight.intent.targets import load_target
 
     device = _device(args.device)
+    names = variant_names(args.target)
+    for name in names or []:  # before any work, as for --out itself
+        check_out(os.path.join(args.out, name))
     scene = load_scene(args.mesh, args, device)
     # A target given with an albedo is what one sees, total light: interreflections unless --bounces says.
     bounces = args.bounces if args.bounces is not None else (ALL_BOUNCES if args.albedo is not None else 0)
@@ -517,7 +550,8 @@ def cmd_locate(args) -> None:
         raise TorchlightError(f"--bounces must be >= 0, got {bounces}")
     add_midair(scene, args.midair)
     albedo = albedo_argument(args.albedo if args.albedo is not None else DEFAULT_ALBEDO, scene)
-    target = load_target(args.target, scene, albedo=albedo)
+    # Every variant is read before any is located: a bad one stops the run before minutes of work.
+    targets = [load_target(spec, scene, albedo=albedo) for spec in args.target]
     if bounces == 0:
         why = "--bounces 0" if args.bounces == 0 else "no --albedo"
         print(f"target read as direct light only ({why}; give --albedo R for total light with interreflections)")
@@ -525,6 +559,26 @@ def cmd_locate(args) -> None:
         why = f"--bounces {bounces}" if args.bounces is not None else "--albedo given; --bounces 0 reads it as direct light"
         print(f"target read as total light: direct and {bounces} interreflected bounces at albedo {args.albedo or DEFAULT_ALBEDO} "
               f"({why})")
+    print(f"scene: {scene}")
+    located = []
+    for k, (spec, target) in enumerate(zip(args.target, targets)):
+        if names is not None:
+            print(f"variant {k + 1} of {len(targets)}: {spec} -> {os.path.join(args.out, names[k])}")
+        located.append(_locate_one(scene, target, args, albedo, bounces))
+    with output_dir(args.out) as tmp:
+        for k, (result, outer, report, painted, achieved) in enumerate(located):
+            folder = tmp if names is None else os.path.join(tmp, names[k])
+            os.makedirs(folder, exist_ok=True)
+            _write_locate_outputs(folder, scene, result, outer, report, painted, achieved, mesh=args.mesh)
+    where = args.out if names is None else os.path.join(args.out, "{" + ",".join(names) + "}")
+    print(f"wrote {os.path.join(where, 'lights.json')}, votes.png, locate.json, report.json, report.png")
+
+
+def _locate_one(scene, target, args, albedo, bounces: int):
+    """One target's locate (and its interreflection loop), printed: ``(result, outer, report, painted,
+    achieved)`` for :func:`_write_locate_outputs`."""
+    from torchlight.inverse.locate import locate
+
     outer = None
     if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
@@ -538,10 +592,7 @@ def cmd_locate(args) -> None:
             result = locate(scene, target, args.power, progress=False, **_locate_options(args))
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
-    with output_dir(args.out) as tmp:
-        _write_locate_outputs(tmp, scene, result, outer, report, painted, achieved, mesh=args.mesh)
     unit = report.power_unit
-    print(f"scene: {scene}")
     print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
           f"{int(result.mount.planes.sum())} planes)")
     if choice is not None:
@@ -562,7 +613,7 @@ def cmd_locate(args) -> None:
                   f"{before} before, {100 * p['error_after']:.2f} % after")
     for line in report.summary():
         print(line)
-    print(f"wrote {os.path.join(args.out, 'lights.json')}, votes.png, locate.json, report.json, report.png")
+    return result, outer, report, painted, achieved
 
 
 def cmd_diagnose(args) -> None:
@@ -854,7 +905,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     loc = sub.add_parser("locate", help="find standard lights that produce a target: lights.json, votes.png")
     loc.add_argument("mesh", help="mesh file (OBJ, PLY, STL, OFF, glTF/GLB) or builtin:NAME")
-    loc.add_argument("--target", required=True, help=TARGET_HELP)
+    loc.add_argument("--target", required=True, action="append",
+                     help=TARGET_HELP + "; repeat it for variants of one scene, located in one run (the scene is "
+                          "built once), each written to a subfolder of --out named after it")
     loc.add_argument("--out", required=True, help="output folder")
     loc.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     loc.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
