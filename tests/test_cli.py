@@ -437,6 +437,8 @@ def test_locate_variants_in_one_run_write_what_each_run_alone_writes(room_files,
         assert main(["locate", "builtin:room", "--target", target, "--out", str(alone), "--quiet"]) == 0
         for file in ("lights.json", "report.json", "report.png", "votes.png"):
             assert (tmp_path / "all" / name / file).read_bytes() == (alone / file).read_bytes(), (name, file)
+        said = json.loads((tmp_path / "all" / name / "locate.json").read_text())["target"]
+        assert said == (target if target.startswith("builtin:") else os.path.abspath(target))
     # Run again into the same folder: the variants' files are replaced.
     assert main(["locate", "builtin:room", *[a for t in targets[:2] for a in ("--target", t)],
                  "--out", str(tmp_path / "all"), "--quiet"]) == 0

@@ -448,7 +448,7 @@ def _print_result(result) -> None:
 
 
 def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None,
-                          mesh: str | None = None) -> None:
+                          mesh: str | None = None, target: str | None = None) -> None:
     from torchlight.io.render import render_report, render_votes
 
     result.lights.to_json(os.path.join(folder, "lights.json"))
@@ -457,8 +457,8 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
     completion = result.completion
     params = dataclasses.asdict(dataclasses.replace(result.params, luminaire=None))
     params["luminaire"] = None if result.params.luminaire is None else os.path.abspath(result.params.luminaire.name)
-    summary = {"mesh": mesh if mesh is None or mesh.startswith("builtin:") else os.path.abspath(mesh),
-               "params": params, "timings": result.timings,
+    where = lambda spec: spec if spec is None or spec.startswith(("builtin:", "vertex:")) else os.path.abspath(spec)  # noqa: E731
+    summary = {"mesh": where(mesh), "target": where(target), "params": params, "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
                "mount": list(result.mount.rules) if result.mount is not None else None,
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
@@ -569,7 +569,8 @@ def cmd_locate(args) -> None:
         for k, (result, outer, report, painted, achieved) in enumerate(located):
             folder = tmp if names is None else os.path.join(tmp, names[k])
             os.makedirs(folder, exist_ok=True)
-            _write_locate_outputs(folder, scene, result, outer, report, painted, achieved, mesh=args.mesh)
+            _write_locate_outputs(folder, scene, result, outer, report, painted, achieved, mesh=args.mesh,
+                                  target=args.target[k])
     where = args.out if names is None else os.path.join(args.out, "{" + ",".join(names) + "}")
     print(f"wrote {os.path.join(where, 'lights.json')}, votes.png, locate.json, report.json, report.png")
 
