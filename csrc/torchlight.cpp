@@ -68,4 +68,10 @@ TORCH_LIBRARY(torchlight, m) {
   //   returns blocked [M] bool
   m.def("wall_blocks(Tensor plane, Tensor lo, Tensor hi, Tensor square, Tensor origin, Tensor axes, Tensor deviation, "
         "Tensor holes, Tensor offset, Tensor shape, float texel, float min_cosine) -> Tensor");
+
+  // The numbers of columns `columns` of a plain CSV body (CPU only; torchlight/intent/targets.py): rows of
+  // `width` cells, each a decimal number, "nan" or empty (NaN); empty lines skipped.
+  //   text [N] uint8 (UTF-8, no header); returns values [R, len(columns)] float64 and ok (bool scalar):
+  //   false where the body is not of that plain form (then values is empty and the caller reads it otherwise)
+  m.def("csv_numbers(Tensor text, int[] columns, int width) -> (Tensor, Tensor)");
 }

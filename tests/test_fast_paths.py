@@ -10,6 +10,7 @@ import torch
 from PIL import Image
 
 from tests.test_locate import match
+from torchlight import ops
 from torchlight.forward import direct
 from torchlight.forward.direct import irradiance, light_sample_points, transfer
 from torchlight.forward.lights import Lights
@@ -72,14 +73,15 @@ ROWS = """x,y,z,nx,ny,nz,E,E_min,note,weight
 """
 
 
+@pytest.mark.parametrize("width", [None, 10])  # numpy's parser, and the one-pass reader of plain rows
 @pytest.mark.parametrize("ending", ["\n", "\r\n"])
-def test_grid_parser_reads_as_the_cell_by_cell_reader(tmp_path, ending):
+def test_grid_parser_reads_as_the_cell_by_cell_reader(tmp_path, ending, width):
     header, body = ROWS.split("\n", 1)
     names = [h.strip() for h in header.split(",")]
     columns = [c for c in ("x", "y", "z", "nx", "ny", "nz", "E", "E_min", "E_max", "weight") if c in names]
     index = [names.index(c) for c in columns]
     body = body.replace("\n", ending)
-    fast = _parse_columns(body, index)
+    fast = _parse_columns(body, index, width)
     plain = _parse_cells("grid.csv", body, columns, index, {"E", "E_min", "E_max", "weight"})
     np.testing.assert_array_equal(np.isnan(fast), np.isnan(plain))
     np.testing.assert_array_equal(np.nan_to_num(fast, nan=-1), np.nan_to_num(plain, nan=-1))
@@ -105,6 +107,33 @@ def test_the_empty_cell_precheck_misses_no_empty_cell(seed):
         said += found
     assert said > 100  # the bodies had empty cells to find
     assert not _may_have_empty_cells("0,0,0,0,0,1,10\r\n1, 2 ,3,\t0,0,1,7.25\n")
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_one_pass_grid_reader_gives_numpys_doubles_or_says_it_cannot(seed):
+    # Plain rows of numbers in many spellings, empty and nan cells, blanks, CRLF, empty lines: the one-pass
+    # reader gives numpy's doubles bit for bit; anything else it leaves to numpy (None), never a guess.
+    rng = np.random.default_rng(seed)
+    spell = [repr, lambda v: f"{v:.7g}", lambda v: f"{v:.3e}", lambda v: f"{v:.2E}", lambda v: str(int(v)),
+             lambda v: f" {v:.4f}\t", lambda v: "", lambda v: "nan", lambda v: f"{v:.1f}".rstrip("0")]
+    for _ in range(300):
+        width, rows = int(rng.integers(1, 9)), int(rng.integers(1, 30))
+        lines = []
+        for _ in range(rows):
+            cells = [spell[int(rng.integers(len(spell)))](float(rng.normal() * 10.0 ** rng.integers(-6, 7)))
+                     for _ in range(width)]
+            lines.append(",".join(cells))
+            if rng.random() < 0.05:
+                lines.append("")  # an empty line, skipped
+        body = str(rng.choice(["\n", "\r\n"])).join(lines) + str(rng.choice(["", "\n"]))
+        index = sorted(rng.choice(width, int(rng.integers(1, width + 1)), replace=False).tolist())
+        fast = ops.csv_numbers(body, index, width)
+        plain = _parse_columns(body, index)  # numpy's reader
+        assert fast is not None and plain is not None, repr(body)
+        assert fast.shape == plain.shape and np.array_equal(np.isnan(fast), np.isnan(plain)), repr(body)
+        assert np.array_equal(np.nan_to_num(fast, nan=0.0).view(np.int64), np.nan_to_num(plain, nan=0.0).view(np.int64))
+    for body in ['1,2\n"3",4\n', "1,2\n+3,4\n", "1,inf\n", "1,2\n3\n", "1,2,3\n", "1,0x10\n", "1,2 3\n", "1,-\n"]:
+        assert ops.csv_numbers(body, [0, 1], 2) is None, body
 
 
 def test_grid_parser_hands_bad_cells_to_the_reader_that_names_them(tmp_path):

@@ -5,6 +5,7 @@ device of the inputs. Pure-torch references of the same functions are in :mod:`t
 """
 from __future__ import annotations
 
+import numpy as np
 import torch
 
 try:
@@ -197,3 +198,19 @@ def wall_blocks(plane: torch.Tensor, lo: torch.Tensor, hi: torch.Tensor, square:
     return torch.ops.torchlight.wall_blocks(i64(plane), f64(lo), f64(hi), f64(square), f64(origin), f64(axes),
                                             f64(deviation), i64(holes), i64(offset), i64(shape), float(texel),
                                             float(min_cosine))
+
+
+@torch.library.register_fake("torchlight::csv_numbers")
+def _csv_numbers_fake(text, columns, width):
+    rows = torch.library.get_ctx().new_dynamic_size()
+    return text.new_empty((rows, len(columns)), dtype=torch.float64), text.new_empty((), dtype=torch.bool)
+
+
+def csv_numbers(body: str, columns: list[int], width: int) -> np.ndarray | None:
+    """``[R, len(columns)]`` float64: cells ``columns`` of the rows of a plain CSV ``body`` (no header), rows
+    of ``width`` cells each a decimal number, ``nan`` or empty (NaN), empty lines skipped; None where the
+    body is not of that plain form (quotes, a leading ``+``, other text, rows of other lengths: read it
+    another way). The same doubles as numpy's reader (both round correctly), in one pass."""
+    text = torch.frombuffer(bytearray(body.encode("utf-8")), dtype=torch.uint8) if body else torch.zeros(0, dtype=torch.uint8)
+    values, ok = torch.ops.torchlight.csv_numbers(text, [int(c) for c in columns], int(width))
+    return values.numpy() if bool(ok) else None

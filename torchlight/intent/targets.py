@@ -141,7 +141,7 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
     columns = [c for c in SAMPLE_COLUMNS + BOUND_COLUMNS if c in header]
     optional = set(SAMPLE_COLUMNS[6:] + BOUND_COLUMNS)  # may be empty: not given
     index = [header.index(c) for c in columns]
-    data = _parse_columns(body, index)
+    data = _parse_columns(body, index, width=len(header))
     if data is None or np.isnan(data[:, :6]).any():  # something to point at: cell by cell, for the message
         data = _parse_cells(path, body, columns, index, optional)
     if len(data) == 0:
@@ -158,13 +158,20 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
 _EMPTY_CELL = re.compile(r"(?<=,)[ \t]*(?=,|\r?$)|^[ \t]*(?=,)", re.MULTILINE)
 
 
-def _parse_columns(body: str, index: list[int]) -> np.ndarray | None:
-    """``[N, len(index)]`` the columns ``index`` of a CSV body, by numpy's C parser (empty cells read as
-    NaN, blank lines skipped); None where it cannot (a cell not a number, a row too short, quoting)."""
+def _parse_columns(body: str, index: list[int], width: int | None = None) -> np.ndarray | None:
+    """``[N, len(index)]`` the columns ``index`` of a CSV body (empty cells read as NaN, blank lines
+    skipped): rows of ``width`` plain numbers in one pass (:func:`torchlight.ops.csv_numbers`), else by
+    numpy's C parser; None where neither can (a cell not a number, a row too short, quoting)."""
     if not body.strip():
         return np.empty((0, len(index)))
     if '"' in body:
         return None
+    if width is not None:
+        from torchlight.ops import csv_numbers  # noqa: PLC0415  (the op library, loaded when a grid is read)
+
+        plain = csv_numbers(body, index, width)
+        if plain is not None:
+            return plain
     if _may_have_empty_cells(body):
         body = _EMPTY_CELL.sub("nan", body)
     try:
