@@ -27,7 +27,7 @@ import time
 
 import torch
 
-from _report import write_json
+from _report import best_of, write_json
 from torchlight.forward.direct import irradiance
 from torchlight.intent.examples import SPECS
 from torchlight.intent.paint import PaintSpec
@@ -67,18 +67,6 @@ def on_mount(scene, mount, lights) -> bool:
         if float((centres - position).norm(dim=1).min()) > atlas.texel:
             return False
     return True
-
-
-def best_of(repeat: int, work):
-    """``(seconds, result)`` of the fastest of ``repeat`` runs of ``work()`` (results are deterministic)."""
-    best = None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        result = work()
-        seconds = time.perf_counter() - t
-        if best is None or seconds < best[0]:
-            best = (seconds, result)
-    return best
 
 
 def run_intent(name: str, seeds: list[int], repeat: int) -> dict:

@@ -35,7 +35,7 @@ import time
 
 import torch
 
-from _report import write_json
+from _report import write_json, write_known_lights_grid
 from torchlight.scene import scenes
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
@@ -158,26 +158,26 @@ def main():
 
 def whole_command(args) -> int:
     """``python -m torchlight locate`` on the scene as PLY and a 10 cm calculation grid, start to exit."""
-    from torchlight.intent.targets import write_samples_csv
-
     built = scenes.get(args.scene)
-    scene = Scene.from_mesh(built.mesh, texel=args.texel)
-    _, centre, normal = scene.texel_points()
-    level = SimulatedTarget(scene, built.lights).at(centre, normal)
     power = "auto" if args.power == "auto" else f"{float(args.power or built.lights.power[0]):g}"
     with tempfile.TemporaryDirectory() as tmp:
         mesh, grid = os.path.join(tmp, f"{args.scene}.ply"), os.path.join(tmp, "grid.csv")
         built.mesh.export(mesh)
-        write_samples_csv(grid, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy())
-        command = [sys.executable, "-m", "torchlight", "locate", mesh, "--target", grid, "--out", os.path.join(tmp, "out"),
-                   "--quiet", "--device", args.device] + ([] if power == "auto" else ["--power", power])
+        samples = write_known_lights_grid(built, grid, args.texel)
+
+        def locate_command(grids):
+            return ([sys.executable, "-m", "torchlight", "locate", mesh] + [a for g in grids for a in ("--target", g)]
+                    + ["--out", os.path.join(tmp, "out"), "--quiet", "--device", args.device]
+                    + ([] if power == "auto" else ["--power", power]))
+
+        command = locate_command([grid])
         startup = min(_wall([sys.executable, "-c", "import torchlight.cli"]) for _ in range(args.repeat))
         runs, batches = [], []
         if args.variants > 1:  # the same grid under other names, one subfolder of the output each
             copies = [os.path.join(tmp, f"variant{k}.csv") for k in range(args.variants)]
             for copy in copies:
                 shutil.copyfile(grid, copy)
-            batch = command[:5] + [a for c in copies for a in ("--target", c)] + command[7:]
+            batch = locate_command(copies)
         for _ in range(args.repeat):  # alternated: the machine's speed drifts within minutes
             runs.append(_wall(command, keep=True))
             if args.variants > 1:
@@ -185,13 +185,13 @@ def whole_command(args) -> int:
     wall, out = min(runs)
     stages = dict(re.findall(r"([a-z +]+) ([0-9.]+) s", out.split("time: ", 1)[1].splitlines()[0])) if "time: " in out else {}
     stages = {k.strip(): float(v) for k, v in stages.items()}
-    report = {"scene": args.scene, "mode": "whole command", "grid_samples": len(centre), "power": power,
+    report = {"scene": args.scene, "mode": "whole command", "grid_samples": samples, "power": power,
               "command": " ".join(["python -m torchlight locate", f"{args.scene}.ply", "--target grid.csv",
                                    "--quiet"] + ([] if power == "auto" else ["--power", power])),
               "wall_seconds": wall, "startup_seconds": startup, "locate_stages": stages,
               "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
               "date": time.strftime("%Y-%m-%d"), "repeat": args.repeat}
-    print(f"whole command on '{args.scene}' ({len(centre)} grid samples, power {power}), start to exit, "
+    print(f"whole command on '{args.scene}' ({samples} grid samples, power {power}), start to exit, "
           f"best of {args.repeat}:")
     print(f"{'part':<26}{'seconds':>10}")
     print(f"{'start-up (import)':<26}{startup:>10.3f}")

@@ -16,7 +16,7 @@ import platform
 import sys
 import time
 
-from _report import write_json
+from _report import best_of, write_json
 from torchlight.cli import add_midair
 from torchlight.intent.examples import SPECS
 from torchlight.intent.targets import load_target
@@ -42,11 +42,7 @@ def main() -> int:
         add_midair(scene, [spec["midair"]] if "midair" in spec else [])
         target = load_target(f"builtin:{name}", scene)
         _, centre, normal = scene.texel_points()
-        best = float("inf")
-        for _ in range(args.repeat):
-            t = time.perf_counter()
-            intent = target.intent_at(centre, normal)
-            best = min(best, time.perf_counter() - t)
+        best, intent = best_of(args.repeat, lambda: target.intent_at(centre, normal))
         painted, level = int(intent.painted.sum()), float(intent.level.nan_to_num(0.0).double().sum())
         rows.append({"spec": name, "scene": spec["scene"], "points": len(centre), "painted": painted,
                      "level_sum": level, "seconds": best})

@@ -19,18 +19,9 @@ import time
 
 import numpy as np
 
-from _report import write_json
-from torchlight.intent.targets import SimulatedTarget, _parse_columns, read_points_csv, write_samples_csv
-from torchlight.scene import Scene, scenes
-
-
-def best_of(repeat: int, run):
-    best, value = float("inf"), None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        value = run()
-        best = min(best, time.perf_counter() - t)
-    return best, value
+from _report import best_of, write_known_lights_grid, write_json
+from torchlight.intent.targets import _parse_columns, read_points_csv
+from torchlight.scene import scenes
 
 
 def main() -> int:
@@ -49,12 +40,8 @@ def main() -> int:
     print(f"{'scene':<10}{'samples':>9}{'MB':>7}{'read_points_csv s':>19}{'numpy reader s':>16}{'same':>6}")
     with tempfile.TemporaryDirectory() as tmp:
         for name in names:
-            built = scenes.get(name)
-            scene = Scene.from_mesh(built.mesh, texel=0.1)
-            _, centre, normal = scene.texel_points()
-            level = SimulatedTarget(scene, built.lights).at(centre, normal)
             path = os.path.join(tmp, f"{name}.csv")
-            write_samples_csv(path, centre.numpy(), normal.numpy(), level.numpy())
+            write_known_lights_grid(scenes.get(name), path)
             with open(path, encoding="utf-8") as f:
                 body = f.read().partition("\n")[2]
             seconds, read = best_of(args.repeat, lambda: read_points_csv(path))

@@ -20,8 +20,9 @@ if ! python -c "import torch" 2>/dev/null; then
   python -m pip install -q "torch==2.13.0"
 fi
 # The build (about 3 minutes on two cores) is skipped when this checkout is already installed, editable,
-# from the same sources (setup.py, with its dependencies, and csrc/) against the same torch and Python: CI runs this script twice (its own install,
-# then the README's test command), and a second build of unchanged sources would only cost time.
+# from the same sources (setup.py, with its dependencies, and csrc/) against the same torch and Python:
+# CI runs this script twice (its own install, then the README's test command), and a second build of
+# unchanged sources would only cost time.
 stamp="build/install-stamp"
 sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version__, torch.version.cuda)' &&
              cat setup.py && find csrc -type f | LC_ALL=C sort | xargs cat) | sha256sum | cut -d' ' -f1)"
