@@ -84,5 +84,5 @@ setup(
                              "playwright>=1.40", "hypothesis>=6.100"]},
     ext_modules=[_extension()],
     cmdclass={"build_ext": BuildExtension},
-    entry_points={"console_scripts": ["torchlight=torchlight.cli:main"]},
+    entry_points={"console_scripts": ["torchlight=torchlight.cli:run"]},
 )

@@ -16,7 +16,7 @@ Timings are the best of --repeat runs.
 times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
 from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
 direct light at every covered 10 cm texel (``samples.csv`` as ``torchlight simulate`` writes it), with
-the stages the command reports and the start-up (``import torchlight.cli``) timed alone. With
+the stages the command reports and the start-up (``import torchlight.cli`` and the command's exit) timed alone. With
 ``--variants N`` one command is also given the grid N times (``--target`` repeated, as a designer's
 variants of one room), alternated with the single one, and what each variant after the first adds is
 printed: the turnaround once the process and the scene are there.
@@ -44,6 +44,8 @@ from torchlight.inverse.voting import plane_tables
 
 # The paper's figures (Table 1, GTX 480): one vote distribution, seconds.
 PAPER_SECONDS = {"teaser": 1.138, "floor": 15.489}
+# Start-up: the command's imports, and its exit (which skips the interpreter's teardown, torchlight.cli.run).
+STARTUP = "import os, torchlight.cli; os._exit(0)"
 STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
 
@@ -171,7 +173,7 @@ def whole_command(args) -> int:
                     + ([] if power == "auto" else ["--power", power]))
 
         command = locate_command([grid])
-        startup = min(_wall([sys.executable, "-c", "import torchlight.cli"]) for _ in range(args.repeat))
+        startup = min(_wall([sys.executable, "-c", STARTUP]) for _ in range(args.repeat))
         runs, batches = [], []
         if args.variants > 1:  # the same grid under other names, one subfolder of the output each
             copies = [os.path.join(tmp, f"variant{k}.csv") for k in range(args.variants)]

@@ -1,8 +1,6 @@
 #!/usr/bin/env python
 """The ``torchlight`` command as a script: ``python scripts/torchlight_cli.py simulate ...``."""
-import sys
-
-from torchlight.cli import main
+from torchlight.cli import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

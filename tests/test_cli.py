@@ -463,3 +463,26 @@ def test_locate_variants_are_all_read_before_any_is_located(room_files, tmp_path
         err = capsys.readouterr().err
         assert message in err and err.count("\n") == 1, err
         assert not (tmp_path / "o").exists()  # not even the good variant's files
+
+
+@pytest.mark.parametrize("thread", [False, True])
+def test_the_command_ends_with_its_output_flushed_its_exit_handlers_run_and_its_status(tmp_path, thread):
+    # torchlight.cli.run ends the process without the interpreter's teardown: everything printed (more
+    # than a pipe's buffer) must still arrive, exit handlers run, the status be main's; with a non-daemon
+    # thread still running it exits normally and waits for it.
+    marker = tmp_path / "thread.txt"
+    code = ("import atexit, sys, threading, time\n"
+            "import torchlight.cli as cli\n"
+            "def main():\n"
+            "    print('x' * 200000)\n"
+            f"    if {thread}:\n"
+            "        threading.Thread(target=lambda: (time.sleep(0.5), open(sys.argv[1], 'w').write('done'))).start()\n"
+            "    return 3\n"
+            "cli.main = main\n"
+            "atexit.register(lambda: print('exit handlers ran'))\n"
+            "cli.run()\n")
+    done = subprocess.run([sys.executable, "-c", code, str(marker)], capture_output=True, text=True, timeout=120)
+    assert done.returncode == 3, done.stderr[-2000:]
+    assert done.stdout == "x" * 200000 + "\nexit handlers ran\n"
+    assert done.stderr == ""
+    assert marker.exists() == thread and (not thread or marker.read_text() == "done")

@@ -22,30 +22,39 @@ __all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irra
            "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target", "Intent", "PaintSpec"]
 __version__ = "0.1.0"
 
-from torchlight import _moved
-from torchlight._open3d import defer_viewers
+import gc as _gc
 
-_moved.install()
+# torch's and open3d's imports make about a million objects that live as long as the process; with the
+# cyclic collector paused while they are made it does not walk them again and again (0.17 s of 1.4 s).
+_collecting = _gc.isenabled()
+_gc.disable()
 try:
-    defer_viewers()  # open3d without dash and plotly, until its viewers are used
-except ImportError:
-    pass  # no open3d: see below
+    from torchlight import _moved
+    from torchlight._open3d import defer_viewers
 
-try:
-    from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
-    from torchlight.errors import TorchlightError
-    from torchlight.forward.lights import Lights
-    from torchlight.forward.radiosity import Simulation, simulate
-    from torchlight.scene import Scene
-    from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
-    from torchlight.intent.intent import Intent
-    from torchlight.intent.paint import PaintSpec
-except ModuleNotFoundError as _missing:  # the scene stack (open3d, trimesh, kornia) is not installed:
-    # the op library (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a
-    # GPU machine that lacks open3d (scripts/gpu_check.sh); the rest says what is missing when used.
-    _reason = f"{_missing.name} is not installed ({_missing})"
+    _moved.install()
+    try:
+        defer_viewers()  # open3d without dash and plotly, until its viewers are used
+    except ImportError:
+        pass  # no open3d: see below
+    try:
+        from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
+        from torchlight.errors import TorchlightError
+        from torchlight.forward.lights import Lights
+        from torchlight.forward.radiosity import Simulation, simulate
+        from torchlight.scene import Scene
+        from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
+        from torchlight.intent.intent import Intent
+        from torchlight.intent.paint import PaintSpec
+    except ModuleNotFoundError as _missing:  # the scene stack (open3d, trimesh, kornia) is not installed:
+        # the op library (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a
+        # GPU machine that lacks open3d (scripts/gpu_check.sh); the rest says what is missing when used.
+        _reason = f"{_missing.name} is not installed ({_missing})"
 
-    def __getattr__(name: str):
-        if name in __all__:
-            raise ImportError(f"torchlight.{name} needs the scene stack: {_reason}")
-        raise AttributeError(f"module 'torchlight' has no attribute {name!r}")
+        def __getattr__(name: str):
+            if name in __all__:
+                raise ImportError(f"torchlight.{name} needs the scene stack: {_reason}")
+            raise AttributeError(f"module 'torchlight' has no attribute {name!r}")
+finally:
+    if _collecting:
+        _gc.enable()

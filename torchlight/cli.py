@@ -23,6 +23,7 @@ lm. The geometry is the same as for W/m² and W (``torchlight.units``): give wat
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import dataclasses
 import json
@@ -32,6 +33,7 @@ import re
 import shutil
 import sys
 import tempfile
+import threading
 import time
 
 import numpy as np
@@ -1000,5 +1002,23 @@ def main(argv=None) -> int:
     return 0
 
 
+def run() -> None:
+    """The ``torchlight`` command and ``python -m torchlight``: :func:`main`, then the process ends
+    without the interpreter's teardown of torch's and open3d's modules (0.5-0.7 s of every command
+    here, after the outputs are written). What a normal exit does that matters still happens: the
+    exit handlers run and the streams are flushed. While another non-daemon thread is running (none
+    does in the commands; a caller's might) it exits normally and waits for it."""
+    status = main()
+    if any(not t.daemon and t is not threading.main_thread() for t in threading.enumerate()):
+        sys.exit(status)
+    atexit._run_exitfuncs()  # logging's shutdown, temporary folders' cleanup, ...
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (`| head`) or stream: nothing more can reach it
+            pass
+    os._exit(status)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    run()
