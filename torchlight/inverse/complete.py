@@ -38,7 +38,7 @@ import torch
 from torchlight.forward.direct import irradiance
 from torchlight.forward.lights import Lights
 from torchlight.inverse.baseline import grid_candidates
-from torchlight.inverse.extract import find_peaks, merge_peaks, smooth_votes
+from torchlight.inverse.extract import merge_peaks, vote_peaks
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.refine import refine
@@ -322,7 +322,7 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
                          power=params.power, contour=params.contour, allowed_planes=mount.planes, texel_mask=texel_mask,
                          progress=progress, luminaire=params.luminaire)
     stats.add(s)
-    peaks = merge_peaks(find_peaks(scene, smooth_votes(cast, texel_mask), threshold=1e-6), params.merge_radius)
+    peaks = merge_peaks(vote_peaks(scene, cast, texel_mask, threshold=1e-6), params.merge_radius)
     peaks = peaks.subset(_far_from(peaks.position, lights, params.merge_radius))
     take = torch.arange(min(VOTED_PROPOSALS, len(peaks)))
     return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take],

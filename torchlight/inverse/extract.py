@@ -17,6 +17,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import kornia
+import numpy as np
 import torch
 
 
@@ -60,44 +61,77 @@ def _quadratic_offset(left, centre, right):
     return offset.clamp(-0.5, 0.5)
 
 
-def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5, volume: bool = True) -> Peaks:
+def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5, volume: bool = True,
+               origin: tuple[int, int] = (0, 0)) -> Peaks:
     """Local maxima of the smoothed vote atlas at or above ``threshold`` (votes), strongest first.
 
     Positions are refined below the texel by a parabola through each peak and its neighbours on the
     same plane, then mapped to 3D on the peak's plane; the light normal is the plane normal.
+    ``smoothed`` may be a window of the atlas (``[h, w]`` from row, column ``origin``) that holds every
+    texel with votes and ``nms_size // 2`` texels around them (:func:`vote_peaks`); mid-air stacks are
+    then not searched as volumes.
     """
     atlas, planes = scene.atlas, scene.planes
+    r0, c0 = origin
     # kornia's nms2d keeps no maximum within half a window of the map's border: pad so the atlas's
     # outer planes are searched like the others.
     half = nms_size // 2
     # nms2d keeps strict maxima only, so a plateau of equal votes (common: votes are counts) would vanish;
-    # a ramp far below any real difference breaks such ties, deterministically.
-    H, W = smoothed.shape
-    ramp = torch.arange(H * W, device=smoothed.device, dtype=torch.float64).reshape(H, W) / (H * W)
+    # a ramp far below any real difference breaks such ties, deterministically (by atlas texel, so a
+    # window breaks them as the whole atlas does).
+    H, W = atlas.size
+    h, w = smoothed.shape
+    rows = torch.arange(r0, r0 + h, device=smoothed.device)
+    cols = torch.arange(c0, c0 + w, device=smoothed.device)
+    ramp = (rows[:, None] * W + cols[None, :]).double() / (H * W)
     untied = smoothed.double() + ramp * (1e-4 * float(smoothed.max()))
     padded = torch.nn.functional.pad(untied[None, None], (half, half, half, half))
     maxima = kornia.geometry.subpix.nms2d(padded, (nms_size, nms_size), mask_only=True)[0, 0, half:-half, half:-half]
-    for stack in scene.midair_stacks if volume else []:
+    stacks = scene.midair_stacks if volume and (h, w) == (H, W) else []
+    for stack in stacks:
         _stack_maxima(atlas, untied, maxima, stack, nms_size)
     row, col = torch.nonzero(maxima & (smoothed >= threshold) & (smoothed > 0), as_tuple=True)
     strength = smoothed[row, col]
     order = torch.argsort(strength, descending=True, stable=True)
-    row, col, strength = row[order], col[order], strength[order]
+    row, col, strength = row[order] + r0, col[order] + c0, strength[order]  # atlas texels
     plane = atlas.texel_plane[row, col]
 
     def neighbour(dr, dc):
         r, c = (row + dr).clamp(0, H - 1), (col + dc).clamp(0, W - 1)
         same = (atlas.texel_plane[r, c] == plane) & atlas.mask[r, c]
-        return torch.where(same, smoothed[r, c], strength)  # off the plane: flat, no shift that way
+        # (a peak lies half an NMS window inside the window, so its neighbours are in it)
+        return torch.where(same, smoothed[(r - r0).clamp(0, h - 1), (c - c0).clamp(0, w - 1)], strength)
 
     dx = _quadratic_offset(neighbour(0, -1), strength, neighbour(0, 1))
     dy = _quadratic_offset(neighbour(-1, 0), strength, neighbour(1, 0))
     j = (row - atlas.offset[plane, 0]).to(smoothed.dtype) + 0.5 + dy
     i = (col - atlas.offset[plane, 1]).to(smoothed.dtype) + 0.5 + dx
     position = planes.origin[plane] + (i * atlas.texel)[:, None] * planes.u[plane] + (j * atlas.texel)[:, None] * planes.v[plane]
-    for stack in scene.midair_stacks if volume else []:  # heights between the slices of a stack
+    for stack in stacks:  # heights between the slices of a stack
         position = _stack_heights(atlas, planes, smoothed, stack, row, col, plane, strength, position)
     return Peaks(strength, row, col, plane, position, planes.normal[plane])
+
+
+def vote_peaks(scene, votes: torch.Tensor, mask: torch.Tensor, *, threshold: float, volume: bool = True,
+               sigma: float = 1.0, nms_size: int = 5) -> Peaks:
+    """``find_peaks(scene, smooth_votes(votes, mask, sigma), ...)``, the maxima searched on the window of
+    the atlas that holds the smoothed votes: the same peaks, bit for bit (the search compares values and
+    breaks ties by texel), at the cost of the window. A light's refit votes on its own plane: a few
+    thousand texels of the floor's 358k, whose search took 8 ms a refit. The smoothing stays on the whole
+    atlas: a convolution's last bits depend on the image's shape."""
+    smoothed = smooth_votes(votes, mask, sigma)
+    voted = smoothed != 0
+    rows, cols = torch.nonzero(voted.any(1))[:, 0], torch.nonzero(voted.any(0))[:, 0]
+    if (volume and len(scene.midair_stacks) > 0) or len(rows) == 0:  # a stack is searched as one volume
+        return find_peaks(scene, smoothed, threshold=threshold, nms_size=nms_size, volume=volume)
+    # A maximum is judged over half an NMS window around it: beyond that the window's zero border is what
+    # the atlas holds.
+    margin = nms_size // 2
+    H, W = smoothed.shape
+    r0, r1 = max(0, int(rows[0]) - margin), min(H, int(rows[-1]) + 1 + margin)
+    c0, c1 = max(0, int(cols[0]) - margin), min(W, int(cols[-1]) + 1 + margin)
+    return find_peaks(scene, smoothed[r0:r1, c0:c1], threshold=threshold, nms_size=nms_size, volume=volume,
+                      origin=(r0, c0))
 
 
 def _stack_region(atlas, stack):
@@ -141,12 +175,11 @@ def _stack_heights(atlas, planes, smoothed, stack, row, col, plane, strength, po
 def merge_peaks(peaks: Peaks, radius: float) -> Peaks:
     """Keeps the strongest of peaks closer than ``radius`` metres (a light near a corner shows on both
     planes). ``peaks`` must be strongest first."""
-    keep = torch.ones(len(peaks), dtype=torch.bool, device=peaks.strength.device)
+    keep = np.ones(len(peaks), dtype=bool)
     if len(peaks) > 1:
-        close = torch.cdist(peaks.position, peaks.position) < radius
+        # On the CPU in numpy: a refit's window has a few hundred peaks, one small step each.
+        close = (torch.cdist(peaks.position, peaks.position) < radius).cpu().numpy()
         for k in range(len(peaks)):
             if keep[k]:
-                later = close[k].clone()
-                later[: k + 1] = False
-                keep &= ~later
-    return peaks.subset(keep)
+                keep[k + 1:] &= ~close[k, k + 1:]
+    return peaks.subset(torch.from_numpy(keep).to(peaks.strength.device))

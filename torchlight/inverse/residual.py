@@ -21,7 +21,7 @@ import time
 import torch
 
 from torchlight.forward.direct import irradiance, paired_irradiance
-from torchlight.inverse.extract import Peaks, find_peaks, merge_peaks, smooth_votes
+from torchlight.inverse.extract import Peaks, merge_peaks, vote_peaks
 from torchlight.inverse.lightset import LightSet, peak_intensity, standard_lights
 from torchlight.inverse.powers import intent_powers, power_cost
 from torchlight.inverse.voting import VoteStats, cast_votes
@@ -137,7 +137,7 @@ class ResidualVoting:
 
     def peaks(self, votes, threshold, volume: bool = True) -> Peaks:
         t = time.perf_counter()
-        found = find_peaks(self.scene, smooth_votes(votes, self.texel_mask), threshold=threshold, volume=volume)
+        found = vote_peaks(self.scene, votes, self.texel_mask, threshold=threshold, volume=volume)
         peaks = merge_peaks(found, self.p.merge_radius) if volume else found
         self.timings["extraction"] += time.perf_counter() - t
         return peaks
