@@ -69,6 +69,20 @@ TORCH_LIBRARY(torchlight, m) {
   m.def("wall_blocks(Tensor plane, Tensor lo, Tensor hi, Tensor square, Tensor origin, Tensor axes, Tensor deviation, "
         "Tensor holes, Tensor offset, Tensor shape, float texel, float min_cosine) -> Tensor");
 
+  // Shadow rays of the forward model (CPU only: rays are traced on the host; torchlight/forward/direct.py):
+  // for receiver-light pairs (receiver row[p], light col[p]), each light node's unshadowed share of the
+  // irradiance per unit power, and a ray for every node the cosines let light through.
+  //   points, normals, starts [N, 3] float32: receivers, their unit normals and their lifted ray starts
+  //   light_position, light_normal, u, v [L, 3], size [L] float32: the lights' squares (centre, frame, edge)
+  //   gx, gy, weights [K] float32: node coordinates (units of the edge) and quadrature weights
+  //   ends [L * K, 3] float32: where node k of light l's rays end (lifted off the light), row l * K + k
+  //   row, col [P] int64
+  //   returns term [P, K] float32 (w_k cos_s cos_c / (pi r^4), 0 where unlit), rays [R, 6] float32 (start,
+  //   end - start) and ray_index [R] int64 (p * K + k), pair by pair, node by node
+  m.def("shadow_rays(Tensor points, Tensor normals, Tensor starts, Tensor light_position, Tensor light_normal, "
+        "Tensor u, Tensor v, Tensor size, Tensor gx, Tensor gy, Tensor weights, Tensor ends, Tensor row, Tensor col) "
+        "-> (Tensor, Tensor, Tensor)");
+
   // The numbers of columns `columns` of a plain CSV body (CPU only; torchlight/intent/targets.py): rows of
   // `width` cells, each a decimal number, "nan" or empty (NaN); empty lines skipped.
   //   text [N] uint8 (UTF-8, no header); returns values [R, len(columns)] float64 and ok (bool scalar):

@@ -188,3 +188,54 @@ def test_visibility_mask_shape_and_open_sky():
     vis = visibility(scene, pts, torch.tensor([[0.0, 0, 1]]), lights, samples_per_side=2)
     assert vis.shape == (1, 2, 4)
     assert vis[0, 0].all() and not vis[0, 1].any()  # the second light is behind the receiver
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_shadow_rays_in_the_op_library_give_the_torch_models_light(seed, monkeypatch):
+    # The shadowed model runs its (pair, node) geometry and rays in one op (torchlight::shadow_rays) where
+    # no gradient is asked of the geometry; the torch expressions it replaces are the reference: the same
+    # visibility node for node, the same irradiance (float32 in the same order: to the last bit here;
+    # asserted within float32's rounding), penumbrae included, on a furnished room with lights of several
+    # sizes, tilts and powers, receivers on every surface and in the air facing anywhere.
+    import torchlight.forward.direct as direct
+    from torchlight.scene import scenes
+
+    scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
+    g = torch.Generator().manual_seed(seed)
+    _, centre, normal = scene.texel_points()
+    pick = torch.randperm(len(centre), generator=g)[:6000]
+    free = torch.rand(1000, 3, generator=g) * torch.tensor([8.0, 6.0, 3.0])
+    facing = torch.nn.functional.normalize(torch.randn(1000, 3, generator=g), dim=1)
+    points, normals = torch.cat([centre[pick], free]), torch.cat([normal[pick], facing])
+    tilt = torch.nn.functional.normalize(torch.randn(7, 3, generator=g) * 0.3 + torch.tensor([0.0, 0, -1]), dim=1)
+    lights = Lights(torch.rand(7, 3, generator=g) * torch.tensor([8.0, 6.0, 0.5]) + torch.tensor([0.0, 0, 2.45]), tilt,
+                    50 + 100 * torch.rand(7, generator=g), 0.05 + 0.5 * torch.rand(7, generator=g))
+    assert direct._plain(points, normals, lights)
+    fast = irradiance(points, normals, lights, scene=scene, per_light=True)
+    seen = visibility(scene, points, normals, lights, samples_per_side=4)
+    monkeypatch.setattr(direct, "_plain", lambda *args: False)
+    want = irradiance(points, normals, lights, scene=scene, per_light=True)
+    assert torch.equal(seen, visibility(scene, points, normals, lights, samples_per_side=4))
+    shadowed = (want > 0) & (want < irradiance(points, normals, lights, per_light=True) * 0.999)
+    assert want.count_nonzero() > 5000 and shadowed.sum() > 500 and 0 < int(seen.sum()) < seen.numel()
+    torch.testing.assert_close(fast, want, rtol=1e-6, atol=1e-9)
+
+
+def test_the_shadowed_model_keeps_its_gradients_in_the_geometry():
+    # Where a gradient is asked of the lights' positions the torch expressions run (the op has none).
+    import torchlight.forward.direct as direct
+
+    scene = Scene.from_mesh(box_room())
+    pts = torch.tensor([[1.0, 1.0, 0.0], [3.0, 2.0, 0.0], [5.0, 3.0, 0.0]])
+    nrm = torch.tensor([[0.0, 0, 1]]).expand(3, 3)
+    pos = torch.tensor([[2.0, 2.0, 2.9]], requires_grad=True)
+    lights = Lights(pos, torch.tensor([[0.0, 0, -1]]), torch.tensor([100.0]), torch.tensor([0.3]))
+    assert not direct._plain(pts, nrm, lights)
+    (grad,) = torch.autograd.grad(irradiance(pts, nrm, lights, scene=scene).sum(), pos)
+    with torch.no_grad():
+        assert direct._plain(pts, nrm, lights)
+        step = 1e-3
+        moved = [irradiance(pts, nrm, Lights(pos + step * e, lights.normal, lights.power, lights.size), scene=scene).sum()
+                 - irradiance(pts, nrm, Lights(pos - step * e, lights.normal, lights.power, lights.size), scene=scene).sum()
+                 for e in torch.eye(3)]
+    torch.testing.assert_close(grad[0], torch.stack(moved) / (2 * step), rtol=2e-2, atol=1e-3)

@@ -200,6 +200,32 @@ def wall_blocks(plane: torch.Tensor, lo: torch.Tensor, hi: torch.Tensor, square:
                                             float(min_cosine))
 
 
+@torch.library.register_fake("torchlight::shadow_rays")
+def _shadow_rays_fake(points, normals, starts, light_position, light_normal, u, v, size, gx, gy, weights, ends, row, col):
+    rays = torch.library.get_ctx().new_dynamic_size()
+    return (points.new_empty((row.shape[0], gx.shape[0])), points.new_empty((rays, 6)), row.new_empty((rays,)))
+
+
+def shadow_rays(points, normals, starts, light_position, light_normal, u, v, size, gx, gy, weights, ends, row, col):
+    """For receiver-light pairs (receiver ``row[p]``, light ``col[p]``, ``[P]`` int64): each of the light's
+    ``K`` quadrature nodes' unshadowed share of its irradiance per unit power, ``term [P, K]``
+    (w_k cos_s cos_c / (pi r^4), 0 where the cosines let no light through), and a shadow ray for every
+    node that does: ``rays [R, 6]`` (start, end - start, float32) and ``ray_index [R]`` (p * K + k), pair by
+    pair. Float32 on the CPU, in the order of :func:`torchlight.forward.direct._traced_pairs`' torch.
+
+    Args:
+        points, normals, starts: ``[N, 3]`` receivers, unit normals, lifted ray starts (metres).
+        light_position, light_normal, u, v: ``[L, 3]``; size: ``[L]``: the lights' squares.
+        gx, gy, weights: ``[K]`` node coordinates (units of the edge) and weights.
+        ends: ``[L * K, 3]`` the nodes lifted off their lights, where the rays end.
+    """
+    cpu = torch.device("cpu")
+    f32 = lambda t: t.detach().to(cpu, torch.float32).contiguous()  # noqa: E731
+    i64 = lambda t: t.to(cpu, torch.int64).contiguous()  # noqa: E731
+    return torch.ops.torchlight.shadow_rays(*(f32(t) for t in (points, normals, starts, light_position, light_normal, u,
+                                                                 v, size, gx, gy, weights, ends)), i64(row), i64(col))
+
+
 @torch.library.register_fake("torchlight::csv_numbers")
 def _csv_numbers_fake(text, columns, width):
     rows = torch.library.get_ctx().new_dynamic_size()

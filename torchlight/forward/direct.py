@@ -23,7 +23,8 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.scene.mesh import face_normals_and_areas
 from torchlight.scene.planes import tangent_frame
-from torchlight.forward.visibility import SURFACE_OFFSET, segments_visible
+from torchlight import ops
+from torchlight.forward.visibility import SURFACE_OFFSET, rays_visible, segments_visible
 from torchlight.forward.walls import walled_off
 
 # Light squares are oriented by tangent_frame(normal, world z) whatever the scene's up axis, so the
@@ -132,8 +133,9 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
     starts = points + SURFACE_OFFSET * normals
     out = torch.zeros((points.shape[0],) + nodes.samples.shape[:2], dtype=torch.bool, device=points.device)
     row, col = _open_pairs(scene, points, normals, starts, lights, nodes)
-    for a, b, _, seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col, progress):
-        out[row[a:b], col[a:b]] = seen
+    traced = _shadow_terms if _plain(points, normals, lights) else _traced_pairs
+    for a, b, _, seen in traced(scene, points, normals, starts, lights, nodes, row, col, progress):
+        out[row[a:b], col[a:b]] = seen.to(out.device)
     return out
 
 
@@ -185,6 +187,29 @@ def _traced_pairs(scene, points, normals, starts, lights: Lights, nodes: _Nodes,
         visible.view(-1)[flat] = segments_visible(scene.raycaster, starts.index_select(0, i.index_select(0, pair)),
                                                   lifted.index_select(0, l.index_select(0, pair) * count + flat % count))
         yield a, b, (cos_s, cos_c, r2), visible
+
+
+def _plain(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> bool:
+    """Whether the shadowed model may run in the op library (:func:`_shadow_terms`): float32 on the CPU,
+    and no gradient asked in the geometry (one in the powers still flows: they scale the result)."""
+    geometry = (points, normals, lights.position, lights.normal, lights.size)
+    return (all(t.dtype == torch.float32 and t.device.type == "cpu" for t in geometry)
+            and not (torch.is_grad_enabled() and any(t.requires_grad for t in geometry)))
+
+
+def _shadow_terms(scene, points, normals, starts, lights: Lights, nodes: _Nodes, row, col, progress):
+    """:func:`_traced_pairs` in the op library (:func:`torchlight.ops.shadow_rays`), for
+    :func:`_plain` inputs: yields ``(a, b, term, visible)`` for pairs ``a:b``, each node's unshadowed
+    irradiance per unit power ``[n, K]`` (quadrature weight included) and which nodes they see."""
+    count = len(nodes.gx)
+    lifted = nodes.lifted(lights).reshape(-1, 3)
+    show = progress if progress is not None else len(row) * count > 8 * CHUNK_PAIRS
+    for a, b in tqdm(_chunks(len(row), count), desc="shadow rays", unit="chunk", disable=not show, leave=False):
+        term, rays, index = ops.shadow_rays(points, normals, starts, lights.position, lights.normal, nodes.u, nodes.v,
+                                            lights.size, nodes.gx, nodes.gy, nodes.weights, lifted, row[a:b], col[a:b])
+        visible = torch.zeros(term.shape, dtype=torch.bool)
+        visible.view(-1)[index] = rays_visible(scene.raycaster, rays)
+        yield a, b, term, visible
 
 
 def _facing(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
@@ -295,11 +320,16 @@ def _pair_irradiance(scene, points, normals, starts, lights: Lights, nodes: _Nod
     ``nodes`` with shadows, and ``[P]`` bool where the receiver sees some of its nodes but not all
     (penumbra, or the light crossing its horizon)."""
     out, partial = [], []
-    for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col,
-                                                        progress):
-        e = cos_s * cos_c / (math.pi * r2 * r2) * nodes.weights * seen
-        out.append(e.sum(-1) * lights.power[col[a:b]])
-        partial.append(seen.any(-1) & ~seen.all(-1))
+    if _plain(points, normals, lights):
+        for a, b, term, seen in _shadow_terms(scene, points, normals, starts, lights, nodes, row, col, progress):
+            out.append((term * seen).sum(-1) * lights.power[col[a:b]])
+            partial.append(seen.any(-1) & ~seen.all(-1))
+    else:
+        for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col,
+                                                            progress):
+            e = cos_s * cos_c / (math.pi * r2 * r2) * nodes.weights * seen
+            out.append(e.sum(-1) * lights.power[col[a:b]])
+            partial.append(seen.any(-1) & ~seen.all(-1))
     if not out:
         return points.new_zeros(0), torch.zeros(0, dtype=torch.bool, device=points.device)
     return torch.cat(out), torch.cat(partial)

@@ -21,19 +21,24 @@ def segments_visible(raycaster: o3d.t.geometry.RaycastingScene, start: torch.Ten
     Returns:
         ``[N]`` bool on ``start``'s device, True where nothing blocks the open segment.
     """
-    count = start.shape[0]
-    out = torch.empty(count, dtype=torch.bool)
     s = start.detach().float().cpu()
-    e = end.detach().float().cpu()
+    rays = torch.empty((s.shape[0], 6))
+    rays[:, :3] = s
+    # Directions are not normalised, so t in [0, 1] spans exactly the segment.
+    torch.sub(end.detach().float().cpu(), s, out=rays[:, 3:])
+    return rays_visible(raycaster, rays).to(start.device)
+
+
+def rays_visible(raycaster: o3d.t.geometry.RaycastingScene, rays: torch.Tensor) -> torch.Tensor:
+    """Whether each ray ``[R, 6]`` (float32 on the CPU: start, end - start) is free of occluders between
+    its start and its end: ``[R]`` bool on the CPU."""
+    count = rays.shape[0]
+    out = torch.empty(count, dtype=torch.bool)
     for a in range(0, count, CHUNK_RAYS):
         b = min(count, a + CHUNK_RAYS)
-        rays = torch.empty((b - a, 6))
-        rays[:, :3] = s[a:b]
-        torch.sub(e[a:b], s[a:b], out=rays[:, 3:])
-        # Directions are not normalised, so t in [0, 1] spans exactly the segment.
-        occluded = raycaster.test_occlusions(o3d.core.Tensor.from_numpy(rays.numpy()), tnear=0.0, tfar=1.0).numpy()
-        out[a:b] = torch.from_numpy(~occluded)
-    return out.to(start.device)
+        chunk = o3d.core.Tensor.from_numpy(rays[a:b].contiguous().numpy())
+        out[a:b] = torch.from_numpy(~raycaster.test_occlusions(chunk, tnear=0.0, tfar=1.0).numpy())
+    return out
 
 
 def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance: float = 2e-3,
