@@ -83,6 +83,12 @@ TORCH_LIBRARY(torchlight, m) {
         "Tensor u, Tensor v, Tensor size, Tensor gx, Tensor gy, Tensor weights, Tensor ends, Tensor row, Tensor col) "
         "-> (Tensor, Tensor, Tensor)");
 
+  // The k nearest samples of every query by squared Euclidean distance over all D coordinates (CPU only;
+  // torchlight/intent/targets.py), searched in cubes of edge `cell` over the first three; ties by index.
+  //   samples [M, D], queries [N, D] float32 (D >= 3, finite); 1 <= k <= M
+  //   returns index [N, k] int64 and squared distance [N, k] float32, nearest first
+  m.def("nearest_samples(Tensor samples, Tensor queries, int k, float cell) -> (Tensor, Tensor)");
+
   // The numbers of columns `columns` of a plain CSV body (CPU only; torchlight/intent/targets.py): rows of
   // `width` cells, each a decimal number, "nan" or empty (NaN); empty lines skipped.
   //   text [N] uint8 (UTF-8, no header); returns values [R, len(columns)] float64 and ok (bool scalar):

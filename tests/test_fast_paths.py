@@ -321,3 +321,45 @@ def test_surface_plane_by_facing_pairs_is_the_search_over_all_planes(name):
         if both_kinds:  # some held by a plane, some left to the nearest face
             assert len(points) // 3 < int(held.sum()) < len(points)
         assert torch.equal(surface_plane(scene, points, normals), want)
+
+
+def _brute_nearest(samples, queries, k):
+    """Every distance, summed in the op's order (groups of four coordinates, then one by one), sorted with
+    ties by index: the answer nearest_samples must give."""
+    d = queries[:, None, :] - samples[None]
+    D = samples.shape[1]
+    total = torch.zeros(d.shape[:2])
+    for a in range(0, D - D % 4, 4):
+        total = total + (((d[..., a] * d[..., a] + d[..., a + 1] * d[..., a + 1]) + d[..., a + 2] * d[..., a + 2])
+                         + d[..., a + 3] * d[..., a + 3])
+    for a in range(D - D % 4, D):
+        total = total + d[..., a] * d[..., a]
+    distance, index = torch.sort(total, dim=1, stable=True)
+    return index[:, :k], distance[:, :k]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_nearest_samples_are_the_brute_force_neighbours_ties_by_index(seed):
+    g = torch.Generator().manual_seed(seed)
+    # A 10 cm calculation grid on three walls of a room (position and normal: 6-D, many exact ties),
+    # scattered points in space, a flat sheet, a few duplicates; queries on, between and far off them.
+    u = torch.arange(0, 3.0, 0.1)
+    grid = torch.cartesian_prod(u, u)
+    walls = [torch.stack([grid[:, 0], grid[:, 1], torch.zeros(len(grid))], 1),
+             torch.stack([grid[:, 0], torch.zeros(len(grid)), grid[:, 1]], 1),
+             torch.stack([torch.zeros(len(grid)), grid[:, 0], grid[:, 1]], 1)]
+    normals = [torch.tensor([0.0, 0, 1]), torch.tensor([0.0, 1, 0]), torch.tensor([1.0, 0, 0])]
+    room = torch.cat([torch.cat([w, n.expand(len(w), 3)], 1) for w, n in zip(walls, normals)])
+    cloud = torch.rand(3000, 3, generator=g) * torch.tensor([5.0, 2.0, 0.5])
+    sheet = torch.cat([torch.rand(2000, 2, generator=g) * 4, torch.zeros(2000, 1)], 1)
+    for samples in (room, cloud, sheet, torch.cat([cloud[:50], cloud[:50], cloud[:3]])):
+        queries = torch.cat([samples[torch.randperm(len(samples), generator=g)[:300]],
+                             samples[:300] + 0.05 * torch.randn(min(300, len(samples)), samples.shape[1], generator=g),
+                             samples[:20] * 3 + 10])  # outside the samples' box
+        for k in (1, 4, min(9, len(samples))):
+            want_index, want_distance = _brute_nearest(samples, queries, k)
+            for cell in (ops.sample_cell(samples), 0.037, 1.3):  # any cube edge gives the same answer
+                index, distance = ops.nearest_samples(samples, queries, k, cell)
+                assert torch.equal(distance, want_distance) and torch.equal(index, want_index), (k, cell)
+    few = torch.rand(3, 3, generator=g)
+    assert torch.equal(ops.nearest_samples(few, few, 3, ops.sample_cell(few))[0], _brute_nearest(few, few, 3)[0])
