@@ -239,3 +239,30 @@ def test_the_shadowed_model_keeps_its_gradients_in_the_geometry():
                  - irradiance(pts, nrm, Lights(pos - step * e, lights.normal, lights.power, lights.size), scene=scene).sum()
                  for e in torch.eye(3)]
     torch.testing.assert_close(grad[0], torch.stack(moved) / (2 * step), rtol=2e-2, atol=1e-3)
+
+
+@pytest.mark.parametrize("samples_per_side", [1, 16])
+def test_paired_rays_in_the_op_library_see_what_the_torch_rays_see(samples_per_side, monkeypatch):
+    # paired_visibility (each pair with its own light: candidate lights, penumbrae) builds its rays in one
+    # op (torchlight::paired_rays) from float32 CPU inputs; its torch expressions are the reference: the
+    # same nodes seen, node for node, receivers on every surface and in the air, lights tilted and sized.
+    import torchlight.forward.direct as direct
+    from torchlight.forward.direct import paired_visibility
+    from torchlight.scene import scenes
+
+    scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
+    g = torch.Generator().manual_seed(samples_per_side)
+    _, centre, normal = scene.texel_points()
+    pick = torch.randperm(len(centre), generator=g)[:3000]
+    free = torch.rand(500, 3, generator=g) * torch.tensor([8.0, 6.0, 3.0])
+    points = torch.cat([centre[pick], free])
+    normals = torch.cat([normal[pick], torch.nn.functional.normalize(torch.randn(500, 3, generator=g), dim=1)])
+    P = len(points)
+    tilt = torch.nn.functional.normalize(torch.randn(P, 3, generator=g) * 0.3 + torch.tensor([0.0, 0, -1]), dim=1)
+    lights = Lights(torch.rand(P, 3, generator=g) * torch.tensor([8.0, 6.0, 0.5]) + torch.tensor([0.0, 0, 2.45]), tilt,
+                    torch.full((P,), 100.0), 0.05 + 0.5 * torch.rand(P, generator=g))
+    assert direct._plain_tensors(points, normals, lights.position, lights.normal)
+    _, _, fast = paired_visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
+    monkeypatch.setattr(direct, "_plain_tensors", lambda *tensors: False)
+    _, _, want = paired_visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
+    assert 0 < int(want.sum()) < want.numel() and torch.equal(fast, want)

@@ -228,6 +228,24 @@ def shadow_rays(points, normals, starts, light_position, light_normal, u, v, siz
                                                                  v, size, gx, gy, weights, ends)), i64(row), i64(col))
 
 
+@torch.library.register_fake("torchlight::paired_rays")
+def _paired_rays_fake(points, normals, samples, light_normal, surface_offset):
+    rays = torch.library.get_ctx().new_dynamic_size()
+    return points.new_empty((rays, 6)), points.new_empty((rays,), dtype=torch.int64)
+
+
+def paired_rays(points, normals, samples, light_normal, surface_offset: float) -> tuple[torch.Tensor, torch.Tensor]:
+    """Shadow rays of ``P`` receiver-light pairs that each have their own nodes ``samples [P, K, 3]``
+    (receivers ``points``, unit ``normals``, the lights' ``light_normal``, ``[P, 3]``): a ray for every
+    node whose transfer (:func:`torchlight.forward.direct.transfer`) is positive, both ends lifted by
+    ``surface_offset`` m along their normals: ``rays [R, 6]`` (start, end - start, float32)
+    and ``ray_index [R]`` (p * K + k), as :func:`torchlight.forward.direct.paired_visibility`'s torch
+    computed them, on the CPU."""
+    f32 = lambda t: t.detach().to("cpu", torch.float32).contiguous()  # noqa: E731
+    return torch.ops.torchlight.paired_rays(f32(points), f32(normals), f32(samples), f32(light_normal),
+                                            float(surface_offset))
+
+
 @torch.library.register_fake("torchlight::nearest_samples")
 def _nearest_samples_fake(samples, queries, k, cell):
     return queries.new_empty((queries.shape[0], k), dtype=torch.int64), queries.new_empty((queries.shape[0], k))

@@ -1,6 +1,7 @@
-// CPU kernel of torchlight::shadow_rays: for (receiver, light) pairs, each light's quadrature nodes'
+// CPU kernels of torchlight::shadow_rays: for (receiver, light) pairs, each light's quadrature nodes'
 // share of its irradiance at the receiver (unshadowed), and the shadow rays of the nodes that can light
-// it (torchlight/forward/direct.py, _traced_pairs, explains the geometry).
+// it (torchlight/forward/direct.py, _traced_pairs, explains the geometry); and of torchlight::paired_rays,
+// the same rays for pairs that each have their own light's nodes (direct.py's paired_visibility).
 //
 // The forward model asks this of millions of (pair, node) rows per locate and report; in torch it was
 // some twenty [pairs, nodes] tensors and two gathers of ray ends per chunk, costing more than tracing.
@@ -20,11 +21,11 @@ namespace {
 inline float dot3(const float* a, const float* b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
 
 void check_float(const at::Tensor& t, const char* name, std::initializer_list<int64_t> shape) {
-  TORCH_CHECK(t.scalar_type() == at::kFloat && t.device().is_cpu(), "shadow_rays: ", name, " must be float32 on the CPU");
-  TORCH_CHECK(t.dim() == (int64_t)shape.size(), "shadow_rays: ", name, " has the wrong number of dimensions");
+  TORCH_CHECK(t.scalar_type() == at::kFloat && t.device().is_cpu(), "shadow rays: ", name, " must be float32 on the CPU");
+  TORCH_CHECK(t.dim() == (int64_t)shape.size(), "shadow rays: ", name, " has the wrong number of dimensions");
   int64_t d = 0;
   for (int64_t size : shape) {
-    TORCH_CHECK(size < 0 || t.size(d) == size, "shadow_rays: ", name, " has size ", t.size(d), " in dimension ", d,
+    TORCH_CHECK(size < 0 || t.size(d) == size, "shadow rays: ", name, " has size ", t.size(d), " in dimension ", d,
                 ", expected ", size);
     ++d;
   }
@@ -133,6 +134,68 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> shadow_rays_cpu(
   return {term, rays, ray_index};
 }
 
-TORCH_LIBRARY_IMPL(torchlight, CPU, m) { m.impl("shadow_rays", &shadow_rays_cpu); }
+std::tuple<at::Tensor, at::Tensor> paired_rays_cpu(const at::Tensor& points_in, const at::Tensor& normals_in,
+                                                   const at::Tensor& samples_in, const at::Tensor& light_normal_in,
+                                                   double surface_offset) {
+  const int64_t P = points_in.size(0), K = samples_in.size(1);
+  check_float(points_in, "points", {-1, 3});
+  check_float(normals_in, "normals", {P, 3});
+  check_float(samples_in, "samples", {P, -1, 3});
+  check_float(light_normal_in, "light_normal", {P, 3});
+  const at::Tensor points_c = points_in.contiguous(), normals_c = normals_in.contiguous(),
+                   samples_c = samples_in.contiguous(), light_normal_c = light_normal_in.contiguous();
+  const float *points = points_c.data_ptr<float>(), *normals = normals_c.data_ptr<float>(),
+              *samples = samples_c.data_ptr<float>(), *light_normal = light_normal_c.data_ptr<float>();
+  const float pi = (float)M_PI, offset = (float)surface_offset;
+  std::vector<uint8_t> on(P * K);
+  std::vector<int64_t> first(P + 1, 0);
+  at::parallel_for(0, P, 1024, [&](int64_t begin, int64_t end) {
+    for (int64_t q = begin; q < end; ++q) {
+      const float *p = points + 3 * q, *n = normals + 3 * q, *c = light_normal + 3 * q;
+      int64_t count = 0;
+      for (int64_t k = 0; k < K; ++k) {
+        // transfer(sample - p, n, light normal) > 0, as torch evaluates it.
+        const float* s = samples + 3 * (q * K + k);
+        const float d[3] = {s[0] - p[0], s[1] - p[1], s[2] - p[2]};
+        const float r2 = std::max(dot3(d, d), 1e-12f);
+        const float cos_s = std::max(dot3(d, n), 0.0f);
+        const float cos_c = std::max(-dot3(d, c), 0.0f);
+        const bool lit = cos_s * cos_c / (pi * r2 * r2) > 0.0f;
+        on[q * K + k] = lit;
+        count += lit;
+      }
+      first[q + 1] = count;
+    }
+  });
+  for (int64_t q = 0; q < P; ++q) first[q + 1] += first[q];
+  const int64_t R = first[P];
+  at::Tensor rays = at::empty({R, 6}, points_c.options());
+  at::Tensor ray_index = at::empty({R}, points_c.options().dtype(at::kLong));
+  float* ray = rays.data_ptr<float>();
+  int64_t* index = ray_index.data_ptr<int64_t>();
+  at::parallel_for(0, P, 1024, [&](int64_t begin, int64_t end) {
+    for (int64_t q = begin; q < end; ++q) {
+      const float *p = points + 3 * q, *n = normals + 3 * q, *c = light_normal + 3 * q;
+      // Both ends lifted off their surfaces (start p + offset n, end the node + offset times the light's normal).
+      const float a[3] = {p[0] + offset * n[0], p[1] + offset * n[1], p[2] + offset * n[2]};
+      int64_t r = first[q];
+      for (int64_t k = 0; k < K; ++k) {
+        if (!on[q * K + k]) continue;
+        const float* s = samples + 3 * (q * K + k);
+        const float e[3] = {s[0] + offset * c[0], s[1] + offset * c[1], s[2] + offset * c[2]};
+        float* out = ray + 6 * r;
+        out[0] = a[0], out[1] = a[1], out[2] = a[2];
+        out[3] = e[0] - a[0], out[4] = e[1] - a[1], out[5] = e[2] - a[2];
+        index[r++] = q * K + k;
+      }
+    }
+  });
+  return {rays, ray_index};
+}
+
+TORCH_LIBRARY_IMPL(torchlight, CPU, m) {
+  m.impl("shadow_rays", &shadow_rays_cpu);
+  m.impl("paired_rays", &paired_rays_cpu);
+}
 
 }  // namespace torchlight

@@ -189,12 +189,16 @@ def _traced_pairs(scene, points, normals, starts, lights: Lights, nodes: _Nodes,
         yield a, b, (cos_s, cos_c, r2), visible
 
 
+def _plain_tensors(*tensors: torch.Tensor) -> bool:
+    """Whether the op library's shadow rays take these as they are: float32 on the CPU."""
+    return all(t.dtype == torch.float32 and t.device.type == "cpu" for t in tensors)
+
+
 def _plain(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> bool:
     """Whether the shadowed model may run in the op library (:func:`_shadow_terms`): float32 on the CPU,
     and no gradient asked in the geometry (one in the powers still flows: they scale the result)."""
     geometry = (points, normals, lights.position, lights.normal, lights.size)
-    return (all(t.dtype == torch.float32 and t.device.type == "cpu" for t in geometry)
-            and not (torch.is_grad_enabled() and any(t.requires_grad for t in geometry)))
+    return _plain_tensors(*geometry) and not (torch.is_grad_enabled() and any(t.requires_grad for t in geometry))
 
 
 def _shadow_terms(scene, points, normals, starts, lights: Lights, nodes: _Nodes, row, col, progress):
@@ -344,9 +348,14 @@ def paired_visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights
     samples, normal = samples.detach(), lights.normal.detach()
     visible = torch.zeros(samples.shape[:2], dtype=torch.bool, device=points.device)
     step = max(1, CHUNK_PAIRS // max(1, samples.shape[1]))
+    plain = _plain_tensors(points, normals, samples, normal)
     for a in range(0, len(points), step):
         b = min(len(points), a + step)
         p, n = points[a:b].detach(), normals[a:b].detach()
+        if plain:  # in the op library: the same rays, without [n, K] tensors
+            rays, index = ops.paired_rays(p, n, samples[a:b], normal[a:b], SURFACE_OFFSET)
+            visible.view(-1)[a * samples.shape[1] + index] = rays_visible(scene.raycaster, rays)
+            continue
         lit = torch.nonzero(transfer(samples[a:b] - p[:, None], n[:, None], normal[a:b, None]) > 0)
         if len(lit):
             start = p[lit[:, 0]] + SURFACE_OFFSET * n[lit[:, 0]]
