@@ -92,6 +92,11 @@ TORCH_LIBRARY(torchlight, m) {
   m.def("paired_rays(Tensor points, Tensor normals, Tensor samples, Tensor light_normal, float surface_offset) -> "
         "(Tensor, Tensor)");
 
+  // The most irradiance per unit power a Lambertian light (eq. 2, no shadows) gives each receiver from any
+  // of C places (CPU only; torchlight/inverse/standard_power.py's reach), searching only places near enough.
+  //   points, normals [S, 3], places, place_normals [C, 3] float64; returns [S] float64 (0: none lights it)
+  m.def("best_transfer(Tensor points, Tensor normals, Tensor places, Tensor place_normals) -> Tensor");
+
   // The k nearest samples of every query by squared Euclidean distance over all D coordinates (CPU only;
   // torchlight/intent/targets.py), searched in cubes of edge `cell` over the first three; ties by index.
   //   samples [M, D], queries [N, D] float32 (D >= 3, finite); 1 <= k <= M

@@ -1,6 +1,6 @@
 """The shortcuts taken for speed give the plain computation's answers: the forward model's geometry by
 matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
-between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach by matrix products and the
+between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach searched near each receiver and the
 mount's projection looking near each light first, the report's three panels traced once, the surface
 plane of a point told from the planes facing its way; and the power sweep's start in a building of many rooms."""
 import numpy as np
@@ -194,18 +194,30 @@ def test_nearest_distance_is_the_nearest_of_all(seed):
     torch.testing.assert_close(nearest_distance(points, to).double(), exact, rtol=1e-5, atol=1e-6)
 
 
-def test_reach_by_matrix_products_is_eq2_at_every_mount_texel(office):
-    scene, lights = office
-    problem = prepare(scene, SimulatedTarget(scene, lights))
-    points = problem.votes.subset(problem.votes.irradiance > 0)
-    needed = power_needed(scene, points, problem.mount)
+@pytest.mark.parametrize("name", ["office", "floor"])
+def test_reach_is_eq2_at_every_mount_texel(name):
+    # power_needed searches only the mount texels near enough to beat a first estimate
+    # (torchlight::best_transfer, float64): the best of eq. 2 over every texel, bit for bit, in a room and
+    # in a building of rooms (where the pruning skips most of them), receivers facing away included.
+    built = scenes.get(name)
+    scene = Scene.from_mesh(built.mesh)
+    problem = prepare(scene, SimulatedTarget(scene, built.lights))
+    points = problem.votes
     centres, normals = scene.atlas.centre[problem.mount.texels], scene.atlas.normal[problem.mount.texels]
     step = -(-len(centres) // 4096)  # power_needed's every k-th texel
     centres, normals = centres[::step].double(), normals[::step].double()
-    best = torch.cat([transfer(centres[None] - points.position[a:a + 64, None].double(),
-                               points.normal[a:a + 64, None].double(), normals[None]).amax(1)
-                      for a in range(0, len(points), 64)])
-    torch.testing.assert_close(needed.double(), points.irradiance.double() / best, rtol=2e-3, atol=0)
+    g = torch.Generator().manual_seed(0)
+    sub = torch.randperm(len(points), generator=g)[:4000]
+    position = torch.cat([points.position[sub], points.position[sub[:500]]]).double()
+    normal = torch.cat([points.normal[sub], -points.normal[sub[:500]]]).double()  # some facing away
+    best = torch.cat([transfer(centres[None] - position[a:a + 64, None], normal[a:a + 64, None], normals[None]).amax(1)
+                      for a in range(0, len(position), 64)])
+    got = ops.best_transfer(position, normal, centres, normals)
+    assert torch.equal(got, best) and (best == 0).any() and (best > 0).sum() > 3000
+    lit = points.subset(points.irradiance > 0)
+    needed = power_needed(scene, lit, problem.mount)
+    best = ops.best_transfer(lit.position, lit.normal, centres, normals).float()
+    assert torch.equal(needed, lit.irradiance / best.clamp_min(1e-30))
 
 
 def test_unknown_power_in_a_building_of_many_rooms():

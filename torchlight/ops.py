@@ -246,6 +246,20 @@ def paired_rays(points, normals, samples, light_normal, surface_offset: float) -
                                             float(surface_offset))
 
 
+@torch.library.register_fake("torchlight::best_transfer")
+def _best_transfer_fake(points, normals, places, place_normals):
+    return points.new_empty((points.shape[0],))
+
+
+def best_transfer(points, normals, places, place_normals) -> torch.Tensor:
+    """``[S]`` float64: the most irradiance per unit power a Lambertian light (eq. 2, no shadows) at any of
+    ``places [C, 3]`` (facing ``place_normals``) gives each receiver ``points [S, 3]`` (unit ``normals``);
+    0 where none does. Places too far to beat a first estimate are not evaluated (eq. 2 is at most
+    1 / (pi r^2)): the same maximum in a fraction of the [S, C] work. On the CPU."""
+    f64 = lambda t: t.detach().to("cpu", torch.float64).contiguous()  # noqa: E731
+    return torch.ops.torchlight.best_transfer(f64(points), f64(normals), f64(places), f64(place_normals))
+
+
 @torch.library.register_fake("torchlight::nearest_samples")
 def _nearest_samples_fake(samples, queries, k, cell):
     return queries.new_empty((queries.shape[0], k), dtype=torch.int64), queries.new_empty((queries.shape[0], k))

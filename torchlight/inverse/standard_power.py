@@ -34,6 +34,7 @@ import time
 import torch
 from dataclasses import dataclass, replace
 
+from torchlight import ops
 from torchlight.errors import TorchlightError
 from torchlight.inverse.locate import LocateParams, LocateResult, Problem, finish, locate, prepare
 from torchlight.inverse.sampling import VotePoints
@@ -241,18 +242,8 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
     step = max(1, math.ceil(len(centres) / max_texels))
     centres, normals = centres[::step], normals[::step]
     best = []
-    if luminaire is None:  # eq. 2 per unit power through matrix products, about the mount's middle
-        middle = centres.mean(0)
-        c, nc = centres - middle, normals
-        cc, cn = (c * c).sum(1), (c * nc).sum(1)  # [C]
-        for a in range(0, len(points), chunk):
-            p, ns = points.position[a:a + chunk] - middle, points.normal[a:a + chunk]
-            # In place, element by element as (pp - 2 p·c + cc), (ns·c - ns·p), (p·nc - cn), cos_s cos_c / (π r2 · r2):
-            # the same floats with a third of the [n, C] arrays (a building's sweep spent 0.5 s here).
-            r2 = (p @ c.T).mul_(-2).add_((p * p).sum(1)[:, None]).add_(cc[None]).clamp_min_(1e-12)
-            cos_s = (ns @ c.T).sub_((ns * p).sum(1)[:, None]).clamp_min_(0)
-            cos_c = (p @ nc.T).sub_(cn[None]).clamp_min_(0)
-            best.append(cos_s.mul_(cos_c).div_((r2 * math.pi).mul_(r2)).amax(1))
+    if luminaire is None:  # eq. 2 per unit power, in double, at the places near enough to be the best
+        best.append(ops.best_transfer(points.position, points.normal, centres, normals).to(points.irradiance))
     else:
         from torchlight.forward.luminaire import per_lumen, photometric_frame
 
@@ -260,7 +251,7 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
         for a in range(0, len(points), chunk):
             d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
             best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
-    return points.irradiance / torch.cat(best).clamp_min(1e-30) if best else points.irradiance
+    return points.irradiance / torch.cat(best).clamp_min(1e-30) if len(points) else points.irradiance
 
 
 def _close_pair(lights, distance: float) -> bool:
