@@ -97,12 +97,6 @@ TORCH_LIBRARY(torchlight, m) {
   //   points, normals [S, 3], places, place_normals [C, 3] float64; returns [S] float64 (0: none lights it)
   m.def("best_transfer(Tensor points, Tensor normals, Tensor places, Tensor place_normals) -> Tensor");
 
-  // The k nearest samples of every query by squared Euclidean distance over all D coordinates (CPU only;
-  // torchlight/intent/targets.py), searched in cubes of edge `cell` over the first three; ties by index.
-  //   samples [M, D], queries [N, D] float32 (D >= 3, finite); 1 <= k <= M
-  //   returns index [N, k] int64 and squared distance [N, k] float32, nearest first
-  m.def("nearest_samples(Tensor samples, Tensor queries, int k, float cell) -> (Tensor, Tensor)");
-
   // The numbers of columns `columns` of a plain CSV body (CPU only; torchlight/intent/targets.py): rows of
   // `width` cells, each a decimal number, "nan" or empty (NaN); empty lines skipped.
   //   text [N] uint8 (UTF-8, no header); returns values [R, len(columns)] float64 and ok (bool scalar):

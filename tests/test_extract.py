@@ -71,9 +71,9 @@ def _assert_same_peaks(got, want):
 
 @pytest.mark.parametrize("seed", range(6))
 def test_peaks_of_the_votes_window_are_the_whole_atlas_peaks(seed):
-    # vote_peaks smooths and searches only the window of the atlas that holds the votes (a refit's votes
-    # fall on one plane): its peaks must be the whole atlas's, bit for bit, wherever the votes are (planes
-    # at the atlas's border included), however sparse, with plateaus of equal counts.
+    # vote_peaks searches only the window of the atlas that holds the smoothed votes (a refit's votes fall
+    # on one plane): its peaks must be the whole atlas's, bit for bit, wherever the votes are (planes at
+    # the atlas's border included), however sparse, with plateaus of equal counts.
     from torchlight.scene import scenes
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)

@@ -1004,7 +1004,7 @@ def main(argv=None) -> int:
 
 def run() -> None:
     """The ``torchlight`` command and ``python -m torchlight``: :func:`main`, then the process ends
-    without the interpreter's teardown of torch's and open3d's modules (0.5-0.7 s of every command
+    without the interpreter's teardown of torch's and open3d's modules (0.55-0.9 s of every command
     here, after the outputs are written). What a normal exit does that matters still happens: the
     exit handlers run and the streams are flushed. While another non-daemon thread is running (none
     does in the commands; a caller's might) it exits normally and waits for it."""

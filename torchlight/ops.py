@@ -5,8 +5,6 @@ device of the inputs. Pure-torch references of the same functions are in :mod:`t
 """
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch
 
@@ -258,45 +256,6 @@ def best_transfer(points, normals, places, place_normals) -> torch.Tensor:
     1 / (pi r^2)): the same maximum in a fraction of the [S, C] work. On the CPU."""
     f64 = lambda t: t.detach().to("cpu", torch.float64).contiguous()  # noqa: E731
     return torch.ops.torchlight.best_transfer(f64(points), f64(normals), f64(places), f64(place_normals))
-
-
-@torch.library.register_fake("torchlight::nearest_samples")
-def _nearest_samples_fake(samples, queries, k, cell):
-    return queries.new_empty((queries.shape[0], k), dtype=torch.int64), queries.new_empty((queries.shape[0], k))
-
-
-def nearest_samples(samples: torch.Tensor, queries: torch.Tensor, k: int, cell: float) -> tuple[torch.Tensor, torch.Tensor]:
-    """The ``k`` nearest of ``samples [M, D]`` to each of ``queries [N, D]`` (squared Euclidean distance
-    over all ``D >= 3`` coordinates, float32), found in a grid of cubes of edge ``cell`` over the first
-    three: ``index [N, k]`` int64 and squared distance ``[N, k]``, nearest first, ties by sample index.
-    Any ``cell`` gives the same answer; one holding a few samples is fastest."""
-    f32 = lambda t: torch.as_tensor(t).detach().to("cpu", torch.float32).contiguous()  # noqa: E731
-    return torch.ops.torchlight.nearest_samples(f32(samples), f32(queries), int(k), float(cell))
-
-
-def sample_cell(samples: torch.Tensor, probes: int = 256) -> float:
-    """A cube edge for :func:`nearest_samples` over ``samples [M, D]`` (positions first): one and a half
-    times their typical spacing (the median distance to the nearest other sample, of ``probes`` spread
-    through them), with at most 4M cubes over their box. Any edge gives the same answer; this one the
-    fastest (on a 10 cm grid of 231,703 samples 0.08 s, against 0.36 s at half the edge, 0.33 s at twice)."""
-    positions = samples[:, :3].double()
-    e = torch.sort((positions.max(0).values - positions.min(0).values).clamp_min(0), descending=True).values.tolist()
-
-    def capped(cell: float) -> float:
-        while math.prod(int(x / cell) + 1 for x in e) > 1 << 22:
-            cell *= 1.5
-        return cell
-
-    m = samples.shape[0]
-    # A first edge from the box alone (a cube's share of its volume, or of its largest face for flat sets):
-    # right, and fast enough for a few probes.
-    guess = capped(max((e[0] * e[1] * e[2] / m) ** (1 / 3), 0.5 * (e[0] * e[1] / m) ** 0.5, e[0] / m, 1e-9 * max(e[0], 1.0)))
-    if m < 2:
-        return guess
-    probe = samples[torch.linspace(0, m - 1, min(probes, m)).long()]
-    _, d2 = nearest_samples(samples, probe, 2, guess)
-    spacing = float(d2[:, 1].double().sqrt().median())
-    return capped(1.5 * spacing) if spacing > 0 else guess
 
 
 @torch.library.register_fake("torchlight::csv_numbers")

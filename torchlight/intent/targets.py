@@ -23,7 +23,6 @@ import numpy as np
 import open3d as o3d
 import torch
 
-from torchlight import ops
 from torchlight.errors import TorchlightError
 from torchlight.fingerprint import fingerprint
 from torchlight.intent.intent import Intent, check_intent
@@ -305,8 +304,9 @@ class SampleTarget(Target):
         self.intent = Intent(as_field(irradiance, nan), as_field(lower, nan), as_field(upper, nan),
                              as_field(weight, torch.ones_like(nan)))
         self.neighbours, self.normal_weight = min(neighbours, len(self.points)), normal_weight
-        self._features = torch.cat([self.points, normal_weight * self.normals], 1).contiguous()  # [M, 6]
-        self._cell = ops.sample_cell(self._features)
+        features = torch.cat([self.points, normal_weight * self.normals], 1).numpy()
+        self._index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.ascontiguousarray(features)))
+        self._index.knn_index()
 
     @property
     def irradiance(self) -> torch.Tensor:
@@ -332,7 +332,8 @@ class SampleTarget(Target):
 
         p, n = points.detach().float().cpu(), normals.detach().float().cpu()
         q = torch.cat([p, self.normal_weight * n], 1)
-        idx, d2 = ops.nearest_samples(self._features, q, self.neighbours, self._cell)
+        idx, d2 = self._index.knn_search(o3d.core.Tensor(np.ascontiguousarray(q.numpy())), self.neighbours)
+        idx, d2 = torch.from_numpy(idx.numpy().astype(np.int64)), torch.from_numpy(d2.numpy())
         agree = (self.normals[idx] * n[:, None]).sum(-1) > 0.5
         agree[~agree.any(1), 0] = True  # no neighbour faces the same way: the nearest one speaks
         weight = agree / (d2 + 1e-6)

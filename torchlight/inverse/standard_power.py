@@ -237,7 +237,7 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
     """``[S]`` lm: the power a standard light (a Lambertian square, or ``luminaire`` aimed as
     :func:`torchlight.inverse.lightset.standard_lights` aims it) needs to give each point its vote level
     from the best place on the mount (visibility ignored; the mount's texel centres, every k-th where
-    there are more than ``max_texels``)."""
+    there are more than ``max_texels``; ``chunk`` points at a time for a luminaire)."""
     centres, normals = scene.atlas.centre[mount.texels], scene.atlas.normal[mount.texels]
     step = max(1, math.ceil(len(centres) / max_texels))
     centres, normals = centres[::step], normals[::step]
