@@ -333,3 +333,16 @@ def test_surface_plane_by_facing_pairs_is_the_search_over_all_planes(name):
         if both_kinds:  # some held by a plane, some left to the nearest face
             assert len(points) // 3 < int(held.sum()) < len(points)
         assert torch.equal(surface_plane(scene, points, normals), want)
+
+
+@pytest.mark.parametrize("scale", [1.0, 1e3, 1e12])
+def test_best_transfer_is_eq2_at_every_place_however_far(scale):
+    # Places metres to a billion kilometres away (the reach of a faint best grows without bound): the
+    # search still finds eq. 2's best over every place, bit for bit.
+    g = torch.Generator().manual_seed(0)
+    places = torch.rand(500, 3, generator=g, dtype=torch.float64) * 10 * scale
+    facing = torch.nn.functional.normalize(torch.randn(500, 3, generator=g, dtype=torch.float64), dim=1)
+    points = torch.rand(300, 3, generator=g, dtype=torch.float64) * 10
+    normals = torch.nn.functional.normalize(torch.randn(300, 3, generator=g, dtype=torch.float64), dim=1)
+    want = transfer(places[None] - points[:, None], normals[:, None], facing[None]).amax(1)
+    assert (want > 0).sum() > 250 and torch.equal(ops.best_transfer(points, normals, places, facing), want)

@@ -33,7 +33,7 @@ at::Tensor best_transfer_cpu(const at::Tensor& points_in, const at::Tensor& norm
   double* best = out.data_ptr<double>();
   if (S == 0 || C == 0) return out;
 
-  // Cubes over the places: about 16 places to a cube, at most 64 along an axis.
+  // Cubes over the places: the longest axis cut into 4 cbrt(C / 16) (25 for 4,096 places), at most 64.
   double lo[3], hi[3];
   for (int a = 0; a < 3; ++a) {
     lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
@@ -84,9 +84,10 @@ at::Tensor best_transfer_cpu(const at::Tensor& points_in, const at::Tensor& norm
       // come nearer are searched.
       const double reach2 = 1.0001 / (pi * b), reach = std::sqrt(reach2);
       int64_t from[3], to[3];
-      for (int a = 0; a < 3; ++a) {
-        from[a] = std::max<int64_t>(0, (int64_t)std::floor((p[a] - reach - lo[a]) / cell));
-        to[a] = std::min<int64_t>(dims[a] - 1, (int64_t)std::floor((p[a] + reach - lo[a]) / cell));
+      for (int a = 0; a < 3; ++a) {  // clamped as doubles: a faint b makes the reach astronomically large
+        const double top = (double)(dims[a] - 1);
+        from[a] = (int64_t)std::min(top, std::max(0.0, std::floor((p[a] - reach - lo[a]) / cell)));
+        to[a] = (int64_t)std::max(-1.0, std::min(top, std::floor((p[a] + reach - lo[a]) / cell)));
       }
       auto gap = [&](int a, int64_t i) {  // distance along axis a from p to cube i's slab
         return std::max({lo[a] + i * cell - p[a], p[a] - (lo[a] + (i + 1) * cell), 0.0});
