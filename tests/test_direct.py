@@ -190,6 +190,24 @@ def test_visibility_mask_shape_and_open_sky():
     assert vis[0, 0].all() and not vis[0, 1].any()  # the second light is behind the receiver
 
 
+def _office_receivers(scene, g, on_surfaces: int, in_air: int):
+    """Receivers ``[N, 3]`` and unit normals: random covered texel centres of ``scene`` and points in the
+    office's air facing anywhere."""
+    _, centre, normal = scene.texel_points()
+    pick = torch.randperm(len(centre), generator=g)[:on_surfaces]
+    free = torch.rand(in_air, 3, generator=g) * torch.tensor([8.0, 6.0, 3.0])
+    facing = torch.nn.functional.normalize(torch.randn(in_air, 3, generator=g), dim=1)
+    return torch.cat([centre[pick], free]), torch.cat([normal[pick], facing])
+
+
+def _tilted_lights(g, count: int, power: float | None = None) -> Lights:
+    """``count`` lights under the office's ceiling, tilted, of random sizes and (``power`` None) powers."""
+    tilt = torch.nn.functional.normalize(torch.randn(count, 3, generator=g) * 0.3 + torch.tensor([0.0, 0, -1]), dim=1)
+    position = torch.rand(count, 3, generator=g) * torch.tensor([8.0, 6.0, 0.5]) + torch.tensor([0.0, 0, 2.45])
+    watts = 50 + 100 * torch.rand(count, generator=g) if power is None else torch.full((count,), power)
+    return Lights(position, tilt, watts, 0.05 + 0.5 * torch.rand(count, generator=g))
+
+
 @pytest.mark.parametrize("seed", range(3))
 def test_shadow_rays_in_the_op_library_give_the_torch_models_light(seed, monkeypatch):
     # The shadowed model runs its (pair, node) geometry and rays in one op (torchlight::shadow_rays) where
@@ -202,14 +220,8 @@ def test_shadow_rays_in_the_op_library_give_the_torch_models_light(seed, monkeyp
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
     g = torch.Generator().manual_seed(seed)
-    _, centre, normal = scene.texel_points()
-    pick = torch.randperm(len(centre), generator=g)[:6000]
-    free = torch.rand(1000, 3, generator=g) * torch.tensor([8.0, 6.0, 3.0])
-    facing = torch.nn.functional.normalize(torch.randn(1000, 3, generator=g), dim=1)
-    points, normals = torch.cat([centre[pick], free]), torch.cat([normal[pick], facing])
-    tilt = torch.nn.functional.normalize(torch.randn(7, 3, generator=g) * 0.3 + torch.tensor([0.0, 0, -1]), dim=1)
-    lights = Lights(torch.rand(7, 3, generator=g) * torch.tensor([8.0, 6.0, 0.5]) + torch.tensor([0.0, 0, 2.45]), tilt,
-                    50 + 100 * torch.rand(7, generator=g), 0.05 + 0.5 * torch.rand(7, generator=g))
+    points, normals = _office_receivers(scene, g, 6000, 1000)
+    lights = _tilted_lights(g, 7)
     assert direct._plain(points, normals, lights)
     fast = irradiance(points, normals, lights, scene=scene, per_light=True)
     seen = visibility(scene, points, normals, lights, samples_per_side=4)
@@ -252,15 +264,8 @@ def test_paired_rays_in_the_op_library_see_what_the_torch_rays_see(samples_per_s
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
     g = torch.Generator().manual_seed(samples_per_side)
-    _, centre, normal = scene.texel_points()
-    pick = torch.randperm(len(centre), generator=g)[:3000]
-    free = torch.rand(500, 3, generator=g) * torch.tensor([8.0, 6.0, 3.0])
-    points = torch.cat([centre[pick], free])
-    normals = torch.cat([normal[pick], torch.nn.functional.normalize(torch.randn(500, 3, generator=g), dim=1)])
-    P = len(points)
-    tilt = torch.nn.functional.normalize(torch.randn(P, 3, generator=g) * 0.3 + torch.tensor([0.0, 0, -1]), dim=1)
-    lights = Lights(torch.rand(P, 3, generator=g) * torch.tensor([8.0, 6.0, 0.5]) + torch.tensor([0.0, 0, 2.45]), tilt,
-                    torch.full((P,), 100.0), 0.05 + 0.5 * torch.rand(P, generator=g))
+    points, normals = _office_receivers(scene, g, 3000, 500)
+    lights = _tilted_lights(g, len(points), power=100.0)  # light p for receiver p
     assert direct._plain_tensors(points, normals, lights.position, lights.normal)
     _, _, fast = paired_visibility(scene, points, normals, lights, samples_per_side=samples_per_side)
     monkeypatch.setattr(direct, "_plain_tensors", lambda *tensors: False)

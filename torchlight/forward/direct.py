@@ -133,8 +133,7 @@ def visibility(scene, points: torch.Tensor, normals: torch.Tensor, lights: Light
     starts = points + SURFACE_OFFSET * normals
     out = torch.zeros((points.shape[0],) + nodes.samples.shape[:2], dtype=torch.bool, device=points.device)
     row, col = _open_pairs(scene, points, normals, starts, lights, nodes)
-    traced = _shadow_terms if _plain(points, normals, lights) else _traced_pairs
-    for a, b, _, seen in traced(scene, points, normals, starts, lights, nodes, row, col, progress):
+    for a, b, _, seen in _node_terms(scene, points, normals, starts, lights, nodes, row, col, progress):
         out[row[a:b], col[a:b]] = seen.to(out.device)
     return out
 
@@ -214,6 +213,17 @@ def _shadow_terms(scene, points, normals, starts, lights: Lights, nodes: _Nodes,
         visible = torch.zeros(term.shape, dtype=torch.bool)
         visible.view(-1)[index] = rays_visible(scene.raycaster, rays)
         yield a, b, term, visible
+
+
+def _node_terms(scene, points, normals, starts, lights: Lights, nodes: _Nodes, row, col, progress):
+    """Per chunk of pairs ``a:b``: each node's unshadowed irradiance per unit power ``[n, K]`` (quadrature
+    weight included; differentiable where the inputs are) and which nodes the receivers see, from the op
+    library where the inputs allow (:func:`_shadow_terms`), else from the torch expressions."""
+    if _plain(points, normals, lights):
+        yield from _shadow_terms(scene, points, normals, starts, lights, nodes, row, col, progress)
+        return
+    for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col, progress):
+        yield a, b, cos_s * cos_c / (math.pi * r2 * r2) * nodes.weights, seen
 
 
 def _facing(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
@@ -324,16 +334,9 @@ def _pair_irradiance(scene, points, normals, starts, lights: Lights, nodes: _Nod
     ``nodes`` with shadows, and ``[P]`` bool where the receiver sees some of its nodes but not all
     (penumbra, or the light crossing its horizon)."""
     out, partial = [], []
-    if _plain(points, normals, lights):
-        for a, b, term, seen in _shadow_terms(scene, points, normals, starts, lights, nodes, row, col, progress):
-            out.append((term * seen).sum(-1) * lights.power[col[a:b]])
-            partial.append(seen.any(-1) & ~seen.all(-1))
-    else:
-        for a, b, (cos_s, cos_c, r2), seen in _traced_pairs(scene, points, normals, starts, lights, nodes, row, col,
-                                                            progress):
-            e = cos_s * cos_c / (math.pi * r2 * r2) * nodes.weights * seen
-            out.append(e.sum(-1) * lights.power[col[a:b]])
-            partial.append(seen.any(-1) & ~seen.all(-1))
+    for a, b, term, seen in _node_terms(scene, points, normals, starts, lights, nodes, row, col, progress):
+        out.append((term * seen).sum(-1) * lights.power[col[a:b]])
+        partial.append(seen.any(-1) & ~seen.all(-1))
     if not out:
         return points.new_zeros(0), torch.zeros(0, dtype=torch.bool, device=points.device)
     return torch.cat(out), torch.cat(partial)
