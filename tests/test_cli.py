@@ -465,6 +465,20 @@ def test_locate_variants_are_all_read_before_any_is_located(room_files, tmp_path
         assert not (tmp_path / "o").exists()  # not even the good variant's files
 
 
+def test_an_output_name_taken_by_a_folder_stops_the_run_before_anything_moves(room_files, tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "render.png").mkdir(parents=True)  # a folder where simulate writes a file
+    (out / "samples.csv").write_text("from an earlier run")
+    code = main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--quiet",
+                 "--out", str(out)])
+    assert code == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{out / 'render.png'} is a folder, where this run writes a file" in err, err
+    # Nothing moved: the earlier file is as it was, no new file is there, no staging folder is left.
+    assert sorted(os.listdir(out)) == ["render.png", "samples.csv"]
+    assert (out / "samples.csv").read_text() == "from an earlier run" and os.listdir(out / "render.png") == []
+
+
 @pytest.mark.parametrize("thread", [False, True])
 def test_the_command_ends_with_its_output_flushed_its_exit_handlers_run_and_its_status(tmp_path, thread):
     # torchlight.cli.run ends the process without the interpreter's teardown: everything printed (more

@@ -65,6 +65,12 @@ def output_dir(path: str):
     ok = False
     try:
         yield staging
+        clash = _clash(staging, path)
+        if clash is not None:  # found before anything moves: the run leaves the folder as it was
+            kind = "a folder" if os.path.isdir(clash[1]) else "a file"
+            raise TorchlightError(f"--out {path}: {clash[1]} is {kind}, where this run writes "
+                                  f"{'a folder' if os.path.isdir(clash[0]) else 'a file'} of that name; move it "
+                                  "or give another --out")
         _move_into(staging, path)
         ok = True
     finally:
@@ -82,6 +88,20 @@ def _move_into(source: str, destination: str) -> None:
             _move_into(src, dst)
         else:
             os.replace(src, dst)
+
+
+def _clash(source: str, destination: str) -> tuple[str, str] | None:
+    """The first ``(entry of source, entry of destination)`` that :func:`_move_into` cannot move: a
+    file where a folder of its name is, or a folder where a file is; None if all can move."""
+    for name in sorted(os.listdir(source)):
+        src, dst = os.path.join(source, name), os.path.join(destination, name)
+        if os.path.isdir(src) and os.path.isdir(dst):
+            clash = _clash(src, dst)
+            if clash is not None:
+                return clash
+        elif os.path.lexists(dst) and (os.path.isdir(src) or (os.path.isdir(dst) and not os.path.islink(dst))):
+            return src, dst
+    return None
 
 
 def check_out(path: str) -> None:
