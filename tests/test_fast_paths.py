@@ -2,7 +2,8 @@
 matrix products, receivers no light reaches skipped, the calculation-grid parser, the results kept
 between calls, the candidate lights traced pair by pair, the nearest-rim search, the reach searched near each receiver and the
 mount's projection looking near each light first, the report's three panels traced once, the surface
-plane of a point told from the planes facing its way; and the power sweep's start in a building of many rooms."""
+plane of a point told from the planes facing its way, the completion's ranking of grid places; and the power
+sweep's start in a building of many rooms."""
 import numpy as np
 import open3d.core as o3c
 import pytest
@@ -346,3 +347,55 @@ def test_best_transfer_is_eq2_at_every_place_however_far(scale):
     normals = torch.nn.functional.normalize(torch.randn(300, 3, generator=g, dtype=torch.float64), dim=1)
     want = transfer(places[None] - points[:, None], normals[:, None], facing[None]).amax(1)
     assert (want > 0).sum() > 250 and torch.equal(ops.best_transfer(points, normals, places, facing), want)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_proposals_rank_as_the_weighted_columns_projected_off_the_others(seed):
+    # The completion ranks thousands of grid places with the weights folded into small factors (no weighted
+    # copy of their columns): the shortlist must be the one the weighted columns themselves give, each
+    # candidate's least-squares gain with the others' light projected out by a least-squares solve.
+    from torchlight.inverse import complete
+    from torchlight.inverse.sampling import VotePoints
+
+    g = torch.Generator().manual_seed(seed)
+    count, lights_count = 400, 5
+    level = 100 * torch.rand(count, generator=g)
+    nan = torch.full((count,), float("nan"))
+    lower = torch.where(torch.rand(count, generator=g) < 0.2, 60 * torch.rand(count, generator=g), nan)
+    level = torch.where(~torch.isnan(lower) & (torch.rand(count, generator=g) < 0.5), nan, level)
+    intent = Intent(level, lower, nan.clone(), 0.5 + torch.rand(count, generator=g))
+    points = VotePoints(torch.rand(count, 3, generator=g), torch.tensor([[0.0, 0.0, 1.0]]).expand(count, 3),
+                        torch.zeros(count, dtype=torch.long), intent, 0.01 + 0.02 * torch.rand(count, generator=g))
+
+    def lights(n):
+        return Lights.create(20 * torch.rand(n, 3, generator=g), torch.tensor([0.0, 0.0, -1.0]).expand(n, 3), 1.0,
+                             plane=torch.zeros(n, dtype=torch.long), midair=torch.zeros(n, dtype=torch.bool),
+                             votes=torch.zeros(n))
+
+    placed = lights(lights_count)
+    state = complete._Set(points, placed, torch.rand(count, lights_count, generator=g) ** 4,
+                          LocateParams(power=1.0))
+    grid, voted = lights(300), lights(3)
+    grid_columns = torch.rand(count, len(grid), generator=g, dtype=torch.float64) ** 4
+    voted_columns = torch.rand(count, len(voted), generator=g) ** 4
+    ranked = complete._GridColumns.of(grid_columns)
+    for base, with_voted in ((torch.ones(len(state.lights), dtype=torch.bool), True),
+                             (torch.arange(len(state.lights)) != 2, False)):
+        got, got_columns = complete._proposals(state, base, voted if with_voted else None,
+                                               voted_columns if with_voted else None, grid, ranked)
+        # The reference: the weighted columns, projected off the others' weighted columns by lstsq.
+        model = state.columns[:, base] @ state.watts[base]
+        goal, omega = points.intent.linearised(model)
+        w = (omega * points.area).double().sqrt()
+        pool = complete._cat(voted, grid) if with_voted else grid
+        block = torch.cat([voted_columns.double(), grid_columns], 1) if with_voted else grid_columns
+        a, b = block * w[:, None], state.columns[:, base].double() * w[:, None]
+        residual = a - b @ torch.linalg.lstsq(b, a).solution
+        buys = ((a.T @ (w * (goal - model).double()) - 0.5 * state.cost).clamp_min(0).pow(2)
+                / residual.pow(2).sum(0))
+        buys = torch.where(complete._far_from(pool.position, state.lights.subset(base), state.p.merge_radius), buys, 0.0)
+        take = torch.argsort(buys, descending=True)[:complete.SHORTLIST]
+        take = take[buys[take] > 0]
+        assert len(take) == complete.SHORTLIST
+        assert torch.equal(got.position, pool.position[take])
+        torch.testing.assert_close(got_columns, block[:, take].float(), rtol=0, atol=0)

@@ -82,6 +82,20 @@ class Completion:
     stats: VoteStats = field(default_factory=VoteStats)
 
 
+@dataclass
+class _GridColumns:
+    """The grid places' light per watt at the decision points, ``values [D, C]`` in float64, and their
+    ``squares``: every proposal ranks all places by them, so both are made once."""
+
+    values: torch.Tensor
+    squares: torch.Tensor
+
+    @classmethod
+    def of(cls, columns: torch.Tensor) -> "_GridColumns":
+        values = columns.double()
+        return cls(values, values.pow(2))
+
+
 class _Set:
     """Lights with their light per watt at some points (``[N, L]`` columns) and their powers there.
 
@@ -204,7 +218,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     decide = decision_points(scene, fit, DECISION_POINTS)
     grid = grid_candidates(scene, mount, GRID, params.light_size, luminaire=params.luminaire)
     grid_columns = columns(decide, replace(grid, size=torch.zeros_like(grid.size)), 1)  # [D, C] per W, point form
-    grid_columns64 = grid_columns.double()  # every proposal ranks them in float64: converted once
+    ranked = _GridColumns.of(grid_columns)
 
     def reachable() -> float:
         """What the whole grid lit at once does (the dense baseline, at the decision points), once."""
@@ -219,7 +233,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
         checkpoint("completion", len(report.added))
         voted = _voted(scene, votes, state.aux_model(), state.lights, params, mount, texel_mask, report.stats, progress)
         proposals, candidates = _proposals(state, torch.ones(len(state.lights), dtype=torch.bool), voted,
-                                           columns(decide, voted), grid, grid_columns64)
+                                           columns(decide, voted), grid, ranked)
         best = state.best_with(candidates, torch.ones(len(state.lights), dtype=torch.bool)) if len(proposals) else None
         if best is None or best[1] >= state.score:
             break
@@ -248,7 +262,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
         state.set(_cat(state.lights, added), trial, watts, torch.cat([state.aux, columns(votes, added)], 1))
         report.added.append({"position": [round(float(x), 4) for x in added.position[0]], "plane": int(added.plane[0]),
                              "error": state.error})
-    _exchange(state, grid, grid_columns64, columns, votes, report)  # 3
+    _exchange(state, grid, ranked, columns, votes, report)  # 3
 
     # 4: lights the others now make redundant go first (fewer to polish), by the rule of the end; then a
     # polish (the places are chosen: millimetres buy nothing here).
@@ -263,7 +277,7 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     return at_fit.lights, report
 
 
-def _exchange(state: _Set, grid: Lights, grid_columns, columns, votes, report, passes: int = 2) -> None:
+def _exchange(state: _Set, grid: Lights, grid_columns: _GridColumns, columns, votes, report, passes: int = 2) -> None:
     """Moves lights, the least useful first, to the grid place that serves best what the others leave
     missing, where the set then scores clearly better."""
     for _ in range(passes):
@@ -329,46 +343,53 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
                            luminaire=params.luminaire)
 
 
-def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights, grid_columns,
-               shortlist: int = SHORTLIST):
+def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_columns, grid: Lights,
+               grid_columns: _GridColumns, shortlist: int = SHORTLIST):
     """The voted proposals and the grid places (columns ``[D, K]`` per watt at the state's points; the
-    grid's may come in float64, converted once by the caller) that would lower the score most if added
+    grid's as :class:`_GridColumns`) that would lower the score most if added
     to the lights of ``base`` (``[L]`` bool), away from them, ranked by what each buys with the others'
     powers refitted (least squares on the intent linearised at the lights' model, projected off their
     columns), the light's price counted: the ``shortlist`` best, as ``(Lights, columns)``."""
     points = state.points
     model = state.columns[:, base] @ state.watts[base] if bool(base.any()) else state.columns.new_zeros(len(points))
     goal, omega = points.intent.linearised(model)
-    w = (omega * points.area).sqrt().double()
+    w2 = (omega * points.area).double()  # the squared weights: a candidate's weighted column is sqrt(w2)·column
     pool = grid if voted is None else _cat(voted, grid)
     if len(pool) == 0:
-        return pool, grid_columns[:, :0].float()
-    r = w * (goal - model).double()
+        return pool, grid_columns.values[:, :0].float()
+    wr = w2 * (goal - model).double()  # sqrt(w2) times the weighted residual
     if bool(base.any()):  # what of a candidate's light the others can already give does not count
-        b = state.columns[:, base].double() * w[:, None]  # [D, L]
-        gram = b.T @ b
+        base_columns = state.columns[:, base].double()  # [D, L]
+        bw = base_columns * w2[:, None]
+        gram = base_columns.T @ bw
         gram = gram + 1e-9 * gram.diagonal().mean() * torch.eye(len(gram), dtype=gram.dtype)
 
-    def gains_of(block: torch.Tensor) -> torch.Tensor:  # [D, K] columns -> [K] what each would buy
-        a = block.double() * w[:, None]  # weighted
-        numerator = (a.T @ r - 0.5 * state.cost).clamp_min(0)
-        denominator = a.pow(2).sum(0)
+    # The weights are folded into the small factors, never into a [D, K] copy of the candidates' columns:
+    # the grid's thousands of columns are only read (two products with vectors, one with the L lights').
+    def gains_of(block: torch.Tensor, squares: torch.Tensor) -> torch.Tensor:  # [D, K] float64 -> [K] buys
+        numerator = (block.T @ wr - 0.5 * state.cost).clamp_min(0)
+        denominator = squares.T @ w2
         if bool(base.any()):
-            cross = b.T @ a  # [L, K]
+            cross = bw.T @ block  # [L, K]
             denominator = denominator - (cross * torch.linalg.solve(gram, cross)).sum(0)
         return numerator.pow(2) / denominator.clamp_min(1e-30)
 
-    gain = gains_of(grid_columns) if voted is None else torch.cat([gains_of(voted_columns), gains_of(grid_columns)])
+    grid_gain = gains_of(grid_columns.values, grid_columns.squares)
+    if voted is None:
+        gain = grid_gain
+    else:
+        voted64 = voted_columns.double()
+        gain = torch.cat([gains_of(voted64, voted64.pow(2)), grid_gain])
     lights = state.lights.subset(base)
     gain = torch.where(_far_from(pool.position, lights, state.p.merge_radius), gain, torch.zeros_like(gain))
     take = torch.argsort(gain, descending=True)[:shortlist]
     take = take[gain[take] > 0]
     if voted is None:
-        return pool.subset(take), grid_columns[:, take].float()
-    columns = torch.empty(len(points), len(take), dtype=torch.float32, device=grid_columns.device)
+        return pool.subset(take), grid_columns.values[:, take].float()
+    columns = torch.empty(len(points), len(take), dtype=torch.float32, device=grid_columns.values.device)
     from_voted = take < len(voted)
     columns[:, from_voted] = voted_columns[:, take[from_voted]].float()
-    columns[:, ~from_voted] = grid_columns[:, take[~from_voted] - len(voted)].float()
+    columns[:, ~from_voted] = grid_columns.values[:, take[~from_voted] - len(voted)].float()
     return pool.subset(take), columns
 
 
