@@ -397,9 +397,29 @@ def test_no_progress_bars_into_a_log(tmp_path):
 ])
 def test_one_progress_bar_on_a_terminal(tmp_path, command, bar):
     # On a terminal (a pseudo-terminal here): one bar for the whole run, not one per inner loop.
+    text = on_a_terminal([*command, "--out", str(tmp_path / "out")])
+    bars = {line.split(":")[0].split("(")[0].strip() for line in text.replace("\r", "\n").splitlines() if "%|" in line}
+    assert bars == {bar}, bars  # only the run's bar: no voting, shadow-ray or gather bars
+
+
+def test_variants_share_one_progress_bar_and_print_after_it(tmp_path):
+    # Two variants in one run: one bar that never goes back (not a bar per variant, each from 0 %), naming
+    # the variant it is on; what the variants print comes once the bar is gone, not through it.
+    text = on_a_terminal(["locate", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory",
+                          "--out", str(tmp_path / "out")])
+    lines = [line for line in text.replace("\r", "\n").splitlines() if "%|" in line]
+    percent = [int(re.search(r"(\d+)%\|", line).group(1)) for line in lines]
+    assert percent == sorted(percent) and percent[-1] == 100, percent
+    named = {re.search(r"\((\w+): ", line).group(1) for line in lines if re.search(r"\((\w+): ", line)}
+    assert named and named <= {"accent", "contradictory"}, lines
+    assert text.rindex("%|") < text.index("variant 1 of 2") < text.index("variant 2 of 2") < text.rindex("found "), text
+
+
+def on_a_terminal(arguments: list[str]) -> str:
+    """What ``torchlight ARGUMENTS`` writes to a pseudo-terminal (its stdout and stderr), having exited 0."""
     import pty
 
-    command = [sys.executable, "-m", "torchlight.cli", *command, "--out", str(tmp_path / "out")]
+    command = [sys.executable, "-m", "torchlight.cli", *arguments]
     pid, fd = pty.fork()
     if pid == 0:  # the child: its stdout and stderr are the terminal
         os.execv(sys.executable, command)
@@ -415,8 +435,7 @@ def test_one_progress_bar_on_a_terminal(tmp_path, command, bar):
     _, status = os.waitpid(pid, 0)
     text = output.decode(errors="replace")
     assert os.waitstatus_to_exitcode(status) == 0, text
-    bars = {line.split(":")[0].split("(")[0].strip() for line in text.replace("\r", "\n").splitlines() if "%|" in line}
-    assert bars == {bar}, bars  # only the run's bar: no voting, shadow-ray or gather bars
+    return text
 
 
 def test_locate_variants_in_one_run_write_what_each_run_alone_writes(room_files, tmp_path, capsys):

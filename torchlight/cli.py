@@ -26,6 +26,7 @@ import argparse
 import atexit
 import contextlib
 import dataclasses
+import io
 import json
 import math
 import os
@@ -583,10 +584,19 @@ def cmd_locate(args) -> None:
               f"({why})")
     print(f"scene: {scene}")
     located = []
-    for k, (spec, target) in enumerate(zip(args.target, targets)):
-        if names is not None:
-            print(f"variant {k + 1} of {len(targets)}: {spec} -> {os.path.join(args.out, names[k])}")
-        located.append(_locate_one(scene, target, args, albedo, bounces))
+    bars = _bars(args)
+    # One bar for every variant; what they print waits until it is gone (the bar and the lines share the
+    # terminal), and goes out as it comes where there is no bar (a log).
+    printed = io.StringIO() if bars else None
+    with one_bar(bars) as job, contextlib.redirect_stdout(printed) if bars else contextlib.nullcontext():
+        for k, (spec, target) in enumerate(zip(args.target, targets)):
+            if names is not None:
+                if job is not None:
+                    job.begin_part(k, len(targets), names[k])
+                print(f"variant {k + 1} of {len(targets)}: {spec} -> {os.path.join(args.out, names[k])}")
+            located.append(_locate_one(scene, target, args, albedo, bounces))
+    if printed is not None:
+        sys.stdout.write(printed.getvalue())
     with output_dir(args.out) as tmp:
         for k, (result, outer, report, painted, achieved) in enumerate(located):
             folder = tmp if names is None else os.path.join(tmp, names[k])
@@ -599,20 +609,18 @@ def cmd_locate(args) -> None:
 
 def _locate_one(scene, target, args, albedo, bounces: int):
     """One target's locate (and its interreflection loop), printed: ``(result, outer, report, painted,
-    achieved)`` for :func:`_write_locate_outputs`."""
+    achieved)`` for :func:`_write_locate_outputs` (under the caller's progress bar)."""
     from torchlight.inverse.locate import locate
 
     outer = None
     if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
-        with one_bar(_bars(args)):
-            outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=bounces,
-                                          progress=False, **_locate_options(args))
+        outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=bounces,
+                                      progress=False, **_locate_options(args))
         result, choice = outer.result, outer.power_choice
     else:
-        with one_bar(_bars(args)):
-            result = locate(scene, target, args.power, progress=False, **_locate_options(args))
+        result = locate(scene, target, args.power, progress=False, **_locate_options(args))
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
     unit = report.power_unit

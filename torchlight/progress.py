@@ -37,6 +37,8 @@ class Job:
         self._lock = threading.Lock()
         self.stage, self.fraction = "queued", 0.0
         self.started = time.perf_counter()
+        # The part of the work being done (one variant of several: its stages fill its share of the bar).
+        self._part, self._parts, self._label, self._within = 0, 1, "", 0.0
 
     def cancel(self) -> None:
         self._cancelled.set()
@@ -45,12 +47,20 @@ class Job:
     def cancelled(self) -> bool:
         return self._cancelled.is_set()
 
+    def begin_part(self, index: int, count: int, label: str = "") -> None:
+        """The work from here on is part ``index`` of ``count`` (a variant of several, named ``label``):
+        its stages fill that share of the bar, one bar for all the parts."""
+        with self._lock:
+            self._part, self._parts, self._label, self._within = index, count, label, 0.0
+            self.fraction = max(self.fraction, index / count)
+
     def report(self, stage: str, done: float | None = None, fraction: float | None = None) -> None:
-        start, end = STAGES.get(stage, (self.fraction, self.fraction))
         within = fraction if fraction is not None else 0.0 if done is None else done / (done + 2.0)
         with self._lock:
-            self.stage = stage
-            self.fraction = max(self.fraction, start + (end - start) * within)
+            start, end = STAGES.get(stage, (self._within, self._within))
+            self._within = max(self._within, start + (end - start) * within)
+            self.stage = f"{self._label}: {stage}" if self._label else stage
+            self.fraction = max(self.fraction, (self._part + self._within) / self._parts)
 
     def snapshot(self) -> dict:
         with self._lock:
@@ -71,9 +81,10 @@ class Job:
 def one_bar(enabled: bool, desc: str = "locate"):
     """One progress bar on stderr for the long work inside (a locate on the CLI), drawn from its
     checkpoints by a watcher thread: its stage and fraction done, instead of a bar per inner loop.
-    Disabled (no bar, no thread): nothing but the work."""
+    Yields the :class:`Job` it draws (work in several parts tells it :meth:`Job.begin_part`).
+    Disabled (no bar, no thread): nothing but the work, and None."""
     if not enabled:
-        yield
+        yield None
         return
     import shutil
 
@@ -98,7 +109,7 @@ def one_bar(enabled: bool, desc: str = "locate"):
     watcher.start()
     try:
         with job.running():
-            yield
+            yield job
         draw(1.0, "done")
     finally:
         stop.set()
