@@ -86,9 +86,8 @@ TORCH_LIBRARY(torchlight, m) {
   // The shadow rays of P receiver-light pairs that each have their own nodes (CPU only; paired_visibility):
   // a ray for every node the transfer (eq. 2, direct.py's transfer) lets light through.
   //   points, normals [P, 3], samples [P, K, 3] (the nodes), light_normal [P, 3] float32
-  //   returns rays [R, 6] float32 (start and end lifted surface_offset m off their surfaces; start, end -
-  //   start) and
-  //   ray_index [R] int64 (p * K + k), pair by pair, node by node
+  //   returns rays [R, 6] float32 (start and end lifted surface_offset m off their surfaces; start,
+  //   end - start) and ray_index [R] int64 (p * K + k), pair by pair, node by node
   m.def("paired_rays(Tensor points, Tensor normals, Tensor samples, Tensor light_normal, float surface_offset) -> "
         "(Tensor, Tensor)");
 

@@ -68,10 +68,10 @@ def output_dir(path: str):
         yield staging
         clash = _clash(staging, path)
         if clash is not None:  # found before anything moves: the run leaves the folder as it was
-            kind = "a folder" if os.path.isdir(clash[1]) else "a file"
-            raise TorchlightError(f"--out {path}: {clash[1]} is {kind}, where this run writes "
-                                  f"{'a folder' if os.path.isdir(clash[0]) else 'a file'} of that name; move it "
-                                  "or give another --out")
+            written, there = clash
+            kind = lambda entry: "a folder" if os.path.isdir(entry) else "a file"  # noqa: E731
+            raise TorchlightError(f"--out {path}: {there} is {kind(there)}, where this run writes {kind(written)} "
+                                  "of that name; move it or give another --out")
         _move_into(staging, path)
         ok = True
     finally:

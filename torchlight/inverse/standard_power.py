@@ -241,17 +241,18 @@ def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk
     centres, normals = scene.atlas.centre[mount.texels], scene.atlas.normal[mount.texels]
     step = max(1, math.ceil(len(centres) / max_texels))
     centres, normals = centres[::step], normals[::step]
-    best = []
     if luminaire is None:  # eq. 2 per unit power, in double, at the places near enough to be the best
-        best.append(ops.best_transfer(points.position, points.normal, centres, normals).to(points.irradiance))
+        best = ops.best_transfer(points.position, points.normal, centres, normals).to(points.irradiance)
     else:
         from torchlight.forward.luminaire import per_lumen, photometric_frame
 
         frame = photometric_frame(normals, scene.planes.u[scene.atlas.texel_plane[mount.texels][::step]].to(normals))
+        parts = []
         for a in range(0, len(points), chunk):
             d = centres[None] - points.position[a:a + chunk, None]  # [n, C, 3] receiver -> light
-            best.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
-    return points.irradiance / torch.cat(best).clamp_min(1e-30) if len(points) else points.irradiance
+            parts.append(per_lumen(-d, points.normal[a:a + chunk, None], *(f[None] for f in frame), luminaire).amax(1))
+        best = torch.cat(parts) if parts else points.irradiance.new_zeros(0)
+    return points.irradiance / best.clamp_min(1e-30)
 
 
 def _close_pair(lights, distance: float) -> bool:
