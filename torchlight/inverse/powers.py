@@ -81,10 +81,24 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
             x[~passive] = 0.0
         return x
 
+    # The gradient reads only the rows of the (symmetric) Gram where x is not 0, kept in one block as
+    # they join: on a grid of thousands of places a few hundred are lit, and every step would read the
+    # whole Gram (or copy the support's rows) again.
+    rows, order, slot = np.empty((count, count)), np.empty(count, dtype=np.int64), np.full(count, -1)
+    kept = 0
+
+    def gradient_at(x):
+        """-(d/dα) of half the squared error."""
+        nonlocal kept
+        for i in np.flatnonzero((x != 0) & (slot < 0)):
+            slot[i], order[kept], rows[kept] = kept, i, gram[i]
+            kept += 1
+        return rhs - x[order[:kept]] @ rows[:kept]
+
     if passive.any():  # a guess: first the optimum on its support
         x = solve_passive(x)
     for _ in range(3 * count + 1):
-        gradient = rhs - gram @ x  # -(d/dα) of half the squared error
+        gradient = gradient_at(x)
         free = ~passive & (gradient > tolerance)
         if not free.any():
             break
