@@ -268,14 +268,17 @@ def test_projection_onto_a_region_is_the_search_over_all_its_texels(office, seed
 def test_report_panels_traced_once_are_the_pictures_render_scene_draws(office, tmp_path, monkeypatch):
     """render_report traces its camera once for its three panels; each panel must be the picture that
     render_scene, tracing on its own, draws of the same values (a view traced once, as the demo's four
-    panels share one too)."""
+    panels share one too, and the texels its points read found once for maps that differ)."""
     scene, lights = office
     values = direct.texel_irradiance(scene, lights)
     values[:, : values.shape[1] // 3] = float("nan")  # unpainted texels are drawn grey
     shared = render.camera_view(scene, width=720, height=480)
-    for options in ({}, {"markers": [(lights, (255, 255, 255))]}, {"colours": render.diverging, "symmetric": True}):
-        alone = render.render_scene(scene, values, None, width=720, height=480, vmax=5.0, title="t", **options)
-        once = render.render_scene(scene, values, None, vmax=5.0, title="t", view=shared, **options)
+    for k, options in enumerate(({}, {"markers": [(lights, (255, 255, 255))]},
+                                 {"colours": render.diverging, "symmetric": True})):
+        shown = values * (1 + k)
+        shown[: (k + 1) * values.shape[0] // 4] = float("nan")  # another painted part each time
+        alone = render.render_scene(scene, shown, None, width=720, height=480, vmax=5.0, title="t", **options)
+        once = render.render_scene(scene, shown, None, vmax=5.0, title="t", view=shared, **options)
         assert np.array_equal(np.asarray(alone), np.asarray(once))
 
     traced, real = [], render._front_hits

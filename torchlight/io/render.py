@@ -3,14 +3,14 @@ from __future__ import annotations
 
 import math
 import textwrap
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import open3d as o3d
 import torch
 from PIL import Image, ImageDraw, ImageFont
 
-from torchlight.scene.atlas import plane_bilinear
+from torchlight.scene.atlas import BilinearTaps
 from torchlight.units import unit_names
 
 
@@ -117,6 +117,14 @@ class View:
     project: object
     prim: np.ndarray
     point: np.ndarray
+    _taps: BilinearTaps | None = field(default=None, repr=False)
+
+    def taps(self, scene) -> BilinearTaps:
+        """The atlas texels the hit points read, for every picture of this view (found once)."""
+        if self._taps is None:
+            hit = self.prim >= 0
+            self._taps = BilinearTaps.of(scene, scene.face_plane.numpy()[self.prim[hit]], self.point[hit])
+        return self._taps
 
 
 def camera_view(scene, camera: tuple[np.ndarray, np.ndarray] | None = None, width: int = 960, height: int = 640,
@@ -156,17 +164,16 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
         the picture.
     """
     view = view if view is not None else camera_view(scene, camera, width, height, fov_deg)
-    dirs, project, prim, point, width, height = view.dirs, view.project, view.prim, view.point, view.width, view.height
+    dirs, project, prim, width, height = view.dirs, view.project, view.prim, view.width, view.height
     hit = prim >= 0
     normals = scene.mesh.face_normals[prim[hit]]
     shade = 0.7 + 0.3 * np.abs((normals * dirs[hit]).sum(1))
     rgb = np.full((len(dirs), 3), 0.12)
     if texel_values is not None:
         values = np.zeros(len(dirs))
-        plane = scene.face_plane.numpy()[prim[hit]]
-        known = ~torch.isnan(texel_values)
-        weight = plane_bilinear(scene, known.float(), plane, point[hit])  # how much of the lookup is painted
-        values[hit] = plane_bilinear(scene, texel_values.nan_to_num(0.0), plane, point[hit]) / np.maximum(weight, 1e-9)
+        taps = view.taps(scene)
+        weight = taps.lookup((~torch.isnan(texel_values)).float())  # how much of the lookup is painted
+        values[hit] = taps.lookup(texel_values.nan_to_num(0.0)) / np.maximum(weight, 1e-9)
         shown = np.zeros(len(dirs), dtype=bool)
         shown[hit] = weight > 0.5
         if vmax is None:

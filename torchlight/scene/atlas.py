@@ -134,24 +134,45 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
 def plane_bilinear(scene, texel_values: torch.Tensor, plane: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Bilinear lookup of an atlas-shaped ``[H, W]`` map at world points ``[N, 3]`` on planes ``[N]``,
     using only covered texels of each point's own plane."""
-    atlas = scene.atlas
-    values = texel_values.detach().float().cpu().numpy()
-    mask = atlas.mask.cpu().numpy()
-    origin, u, v = (x.cpu().numpy().astype(np.float64)[plane] for x in (scene.planes.origin, scene.planes.u, scene.planes.v))
-    offset, shape = atlas.offset.cpu().numpy()[plane], atlas.shape.cpu().numpy()[plane]
-    x = ((points - origin) * u).sum(1) / atlas.texel - 0.5
-    y = ((points - origin) * v).sum(1) / atlas.texel - 0.5
-    x = np.clip(x, 0, shape[:, 1] - 1)
-    y = np.clip(y, 0, shape[:, 0] - 1)
-    x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
-    total, weight = np.zeros(len(points)), np.zeros(len(points))
-    for dy in (0, 1):
-        for dx in (0, 1):
-            xi = np.minimum(x0 + dx, shape[:, 1] - 1)
-            yi = np.minimum(y0 + dy, shape[:, 0] - 1)
-            w = (1 - np.abs(x - (x0 + dx))) * (1 - np.abs(y - (y0 + dy)))
-            r, c = offset[:, 0] + yi, offset[:, 1] + xi
-            w = w * mask[r, c]
+    return BilinearTaps.of(scene, plane, points).lookup(texel_values)
+
+
+@dataclass
+class BilinearTaps:
+    """The four texels each of ``N`` world points reads in :func:`plane_bilinear` (rows, columns ``[4, N]``)
+    and their weights ``[4, N]`` (0 on texels their plane does not cover): found once for points that
+    look up several maps (the pictures of one view)."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    weights: np.ndarray
+
+    @classmethod
+    def of(cls, scene, plane: np.ndarray, points: np.ndarray) -> "BilinearTaps":
+        atlas = scene.atlas
+        mask = atlas.mask.cpu().numpy()
+        origin, u, v = (x.cpu().numpy().astype(np.float64)[plane] for x in (scene.planes.origin, scene.planes.u, scene.planes.v))
+        offset, shape = atlas.offset.cpu().numpy()[plane], atlas.shape.cpu().numpy()[plane]
+        x = ((points - origin) * u).sum(1) / atlas.texel - 0.5
+        y = ((points - origin) * v).sum(1) / atlas.texel - 0.5
+        x = np.clip(x, 0, shape[:, 1] - 1)
+        y = np.clip(y, 0, shape[:, 0] - 1)
+        x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)
+        rows, cols, weights = [], [], []
+        for dy in (0, 1):
+            for dx in (0, 1):
+                xi = np.minimum(x0 + dx, shape[:, 1] - 1)
+                yi = np.minimum(y0 + dy, shape[:, 0] - 1)
+                w = (1 - np.abs(x - (x0 + dx))) * (1 - np.abs(y - (y0 + dy)))
+                r, c = offset[:, 0] + yi, offset[:, 1] + xi
+                rows.append(r), cols.append(c), weights.append(w * mask[r, c])
+        return cls(np.stack(rows), np.stack(cols), np.stack(weights))
+
+    def lookup(self, texel_values: torch.Tensor) -> np.ndarray:
+        """``[N]`` the map ``[H, W]`` at the points (0 where no tap is covered)."""
+        values = texel_values.detach().float().cpu().numpy()
+        total, weight = np.zeros(self.rows.shape[1]), np.zeros(self.rows.shape[1])
+        for r, c, w in zip(self.rows, self.cols, self.weights):
             total += w * values[r, c]
             weight += w
-    return np.where(weight > 0, total / np.maximum(weight, 1e-12), 0.0)
+        return np.where(weight > 0, total / np.maximum(weight, 1e-12), 0.0)
