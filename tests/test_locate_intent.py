@@ -13,6 +13,7 @@ from torchlight.inverse.locate import locate
 from torchlight.inverse.mounts import make_mount
 from torchlight.inverse.sampling import texel_points
 from torchlight.inverse.snap import module_centres
+from torchlight.inverse.standard_power import choose_power
 from torchlight.scene import Scene, scenes
 
 
@@ -111,3 +112,20 @@ def test_decisions_are_judged_on_a_share_that_stands_for_every_plane(name):
     assert torch.equal(fit.position[kept], decide.position)
     errors = fit.intent.relative_error(model, fit.area), decide.intent.relative_error(model[kept], decide.area)
     assert abs(errors[1] - errors[0]) <= 0.03 * errors[0], errors
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_painted_sweep_ends_at_its_first_run_that_does_not_improve(seed):
+    # The gallery at these seeds: the second run does not improve on the first. A sweep that waits for a
+    # second such run (the rule for targets made by known lights), computed here too, runs a third power
+    # and still chooses the first: the same power, lights and error, one run fewer.
+    scene, target, fit = painted("gallery")
+    choice = choose_power(scene, target, progress=False, seed=seed)
+    patient = choose_power(scene, target, progress=False, seed=seed, painted_patience=2)
+    errors = [r["forward_error"] for r in choice.sweep]
+    for k in range(1, len(errors) - 1):  # every run but the last improves on the best before it
+        assert errors[k] <= 0.8 * min(errors[:k]) - 0.002
+    assert len(choice.sweep) < len(patient.sweep)
+    assert choice.power == patient.power and len(choice.result.lights) == len(patient.result.lights)
+    torch.testing.assert_close(choice.result.lights.position, patient.result.lights.position)
+    assert error_of(scene, fit, choice.result.lights) == pytest.approx(error_of(scene, fit, patient.result.lights))

@@ -79,7 +79,7 @@ class PowerChoice:
 
 def choose_power(scene, target, *, progress: bool | None = None, vote_points: VotePoints | None = None,
                  problem: Problem | None = None, factor: float = 2.0, improvement: float = 0.8, settle: float = 0.2,
-                 tie: float = 1.25, noise: float = 0.002, **options) -> PowerChoice:
+                 tie: float = 1.25, noise: float = 0.002, painted_patience: int = 1, **options) -> PowerChoice:
     """Locates lights at decreasing standard powers and keeps the best (see the module docstring). The
     runs of the sweep stop after the refinement; the completion of a painted intent and the snap to
     modules (:func:`torchlight.inverse.locate.finish`) run once, on the best.
@@ -90,7 +90,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         improvement: a run improves when its forward error is below this times the best before it, less
             ``noise``.
         settle: one run that does not improve ends the sweep once the best error is below this times the
-            first run's (or twice ``noise``); otherwise two in a row do.
+            first run's (or twice ``noise``); otherwise two in a row do (a painted intent: ``painted_patience``).
+        painted_patience: how many runs in a row that do not improve end the sweep of a painted intent.
         tie: runs within this factor (+ ``noise``) of the best forward error count as equally good; of
             those the largest power wins (fewest lights, fastest), or the lights' median power.
         noise: forward error differences below this (relative RMSE) are noise: the forward model's own
@@ -169,16 +170,19 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             power /= factor ** 2
             continue
         stalled = stalled + 1 if runs[-1]["forward_error"] > improvement * before - noise else 0
-        # A run that does not improve on the best ends the sweep once the error has fallen well below the
-        # first run's (or to the noise), or when it needed more lights than the best for it (past the
-        # right power: a painted intent's plateau); otherwise (too large a power can stall on the same
-        # few merged lights) only a second such run in a row does, and not while no run explains a target
-        # made by known lights (its lights are still being found as merged ones).
+        # A run that does not improve on the best ends the sweep of a painted intent: its start is capped
+        # by the reach, so no run is too bright, and below the right power its error only plateaus (on
+        # the built-in specs, seeds 0-4, no run after such a stall was chosen). On a target made by known
+        # lights it ends the sweep once the error has fallen well below the first run's (or to the noise),
+        # or when the run needed more lights than the best for it (past the right power); otherwise (too
+        # large a power can stall on the same few merged lights) only a second such run in a row does,
+        # and not while no run explains the target (its lights are still being found as merged ones).
         settled = before < max(settle * runs[0]["forward_error"], 2 * noise)
         more = best_so_far is not None and runs[-1]["lights"] > best_so_far["lights"] \
             and (not problem.exact or before <= EXPLAINED)
         unexplained = problem.exact and min(before, runs[-1]["forward_error"]) > EXPLAINED
-        if (stalled == 2 and not unexplained) or (stalled and (settled or more)):
+        plateau = not problem.exact and stalled >= painted_patience
+        if plateau or (stalled and (settled or more)) or (stalled == 2 and not unexplained):
             break
         # Lights that meet the target up to the forward model's accuracy leave nothing a smaller power could
         # improve (it would only find each light as several dim ones): their powers say the rest (below).
