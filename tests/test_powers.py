@@ -50,15 +50,18 @@ def test_nnls_from_a_guess_reaches_the_same_optimum(seed):
 @pytest.mark.parametrize("seed", range(3))
 def test_nnls_with_hundreds_of_lights_in_its_support_matches_scipy(seed):
     # The completion's reach: thousands of grid places, hundreds of them lit. The active set's gradient
-    # reads only the rows of lights that have been in the support (some leave it and come back); the
-    # optimum is scipy's, from nothing and from a guess.
+    # reads only the rows of lights that have been in the support (some leave it and come back), and its
+    # solves grow a Cholesky factor (made afresh when lights leave; solved afresh where two lights stand
+    # in one place); the optimum is scipy's, from nothing and from a guess.
     g = torch.Generator().manual_seed(300 + seed)
     columns = torch.rand(600, 400, generator=g, dtype=torch.float64).pow(4)  # each lights some points most
+    columns[:, 1] = columns[:, 0]  # two lights in one place
     truth = 3 * torch.rand(400, generator=g, dtype=torch.float64) * (torch.rand(400, generator=g) > 0.5)
     target = columns @ truth + 0.5 * torch.randn(600, generator=g, dtype=torch.float64)
     theirs, _ = nnls(columns.numpy(), target.numpy(), maxiter=10_000)
     best = np.linalg.norm(columns.numpy() @ theirs - target.numpy())
     guess = truth * (torch.rand(400, generator=g, dtype=torch.float64) > 0.3)
+    guess[:2] = 1.0  # the two in one place start passive together
     for start in (None, guess):
         ours = nonnegative_least_squares(columns, target, start=start).numpy()
         assert (ours >= 0).all() and (ours > 0).sum() > 100

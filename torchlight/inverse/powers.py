@@ -56,6 +56,60 @@ def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(gram, rhs, rcond=None)[0]
 
 
+FACTORED_ABOVE = 48  # lights: a larger fit keeps its passive set's Cholesky factor (_PassiveFactor)
+SINGULAR = 1e-10  # a light whose Gram pivot is below this share of its diagonal adds nothing new to the others
+
+
+class _PassiveFactor:
+    """The Cholesky factor of the Gram on the active set's passive lights, grown by a row when one light
+    joins (two triangular solves, O(p²), where solving afresh is O(p³)) and made afresh when lights
+    leave: on a grid of thousands of places with hundreds lit, the fresh solves were most of the fit.
+    Where the Gram is singular there (two lights in one place), :func:`_solve` solves afresh instead."""
+
+    def __init__(self, gram: np.ndarray):
+        self.gram = gram
+        self.order = np.empty(0, dtype=np.int64)  # the passive lights, in the factor's order
+        self.factor: np.ndarray | None = np.empty((0, 0))  # [p, p] lower triangular; None where singular
+
+    def solve(self, idx: np.ndarray, rhs: np.ndarray) -> np.ndarray:
+        """``gram[idx, idx]⁻¹ rhs[idx]`` for the sorted passive lights ``idx``."""
+        joined = np.setdiff1d(idx, self.order, assume_unique=True)
+        if len(joined) == 1 and len(idx) == len(self.order) + 1 and self.factor is not None:
+            self._grow(int(joined[0]))
+        elif len(joined) or len(idx) != len(self.order):
+            self._make(idx)
+        if self.factor is None:
+            return _solve(self.gram[np.ix_(idx, idx)], rhs[idx])
+        lower = torch.from_numpy(self.factor)
+        y = torch.linalg.solve_triangular(lower, torch.from_numpy(rhs[self.order])[:, None], upper=False)
+        z = torch.linalg.solve_triangular(lower.T, y, upper=True)[:, 0].numpy()
+        out = np.empty(len(idx))
+        out[np.searchsorted(idx, self.order)] = z
+        return out
+
+    def _make(self, idx: np.ndarray) -> None:
+        self.order = idx.copy()
+        try:
+            factor = np.linalg.cholesky(self.gram[np.ix_(idx, idx)])
+        except np.linalg.LinAlgError:
+            factor = None
+        pivots_ok = factor is not None and bool((np.diagonal(factor) ** 2 > SINGULAR * np.diagonal(self.gram)[idx]).all())
+        self.factor = factor if pivots_ok else None
+
+    def _grow(self, j: int) -> None:
+        p = len(self.order)
+        w = torch.linalg.solve_triangular(torch.from_numpy(self.factor), torch.from_numpy(self.gram[self.order, j])[:, None],
+                                          upper=False)[:, 0].numpy()
+        pivot = self.gram[j, j] - w @ w
+        self.order = np.append(self.order, j)
+        if not pivot > SINGULAR * self.gram[j, j]:
+            self.factor = None
+            return
+        factor = np.zeros((p + 1, p + 1))
+        factor[:p, :p], factor[p, :p], factor[p, p] = self.factor, w, np.sqrt(pivot)
+        self.factor = factor
+
+
 def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: np.ndarray | None = None) -> np.ndarray:
     """Lawson–Hanson active set on the normal equations ``gram x = rhs``, x >= 0 (from ``start``)."""
     rhs = rhs - 0.5 * cost  # the cost's gradient is constant: it shifts the right side
@@ -63,6 +117,7 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     x = np.zeros(count) if start is None else start.astype(np.float64).copy()
     passive = x > 0
     tolerance = 1e-12 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
+    factor = _PassiveFactor(gram) if count > FACTORED_ABOVE else None
 
     def solve_passive(x):
         """The least squares on the passive set, stepping back to the boundary (and freeing what reaches
@@ -71,7 +126,7 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
         while passive.any():
             z = np.zeros(count)
             idx = np.flatnonzero(passive)
-            z[idx] = _solve(gram[np.ix_(idx, idx)], rhs[idx])
+            z[idx] = factor.solve(idx, rhs) if factor is not None else _solve(gram[np.ix_(idx, idx)], rhs[idx])
             if (z[idx] > 0).all():
                 return z
             bad = idx[z[idx] <= 0]
