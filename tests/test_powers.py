@@ -9,6 +9,8 @@ from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.inverse.locate import locate, merge_close_lights, refine_positions
+from torchlight.intent.intent import Intent
+from torchlight.inverse import powers
 from torchlight.inverse.powers import nonnegative_least_squares
 from torchlight.scene import Scene
 from torchlight.inverse.standard_power import choose_power
@@ -66,6 +68,31 @@ def test_nnls_with_hundreds_of_lights_in_its_support_matches_scipy(seed):
         ours = nonnegative_least_squares(columns, target, start=start).numpy()
         assert (ours >= 0).all() and (ours > 0).sum() > 100
         assert np.linalg.norm(columns.numpy() @ ours - target.numpy()) == pytest.approx(best, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_a_large_intent_fit_updates_its_normal_equations_to_the_same_powers(seed, monkeypatch):
+    # A painted intent's fit over a grid of places: levels on some points, floors and ceilings on others,
+    # so the bounds that bind change from one linearisation to the next. Its normal equations are formed
+    # from the points that weigh something and then updated where weights change; the same fit solved as
+    # a small one is (from every point, afresh at every linearisation and step) gives the same powers.
+    g = torch.Generator().manual_seed(400 + seed)
+    columns = torch.rand(900, 160, generator=g, dtype=torch.float64).pow(6).float()
+    target = columns.double() @ (torch.rand(160, generator=g, dtype=torch.float64) * (torch.rand(160, generator=g) > 0.7))
+    kind = torch.randint(0, 3, (900,), generator=g)
+    nan = torch.full((900,), float("nan"))
+    intent = Intent(torch.where(kind == 0, target.float(), nan), torch.where(kind == 1, 1.3 * target.float(), nan),
+                    torch.where(kind == 2, 0.6 * target.float(), nan), torch.ones(900))
+    area = torch.rand(900, generator=g, dtype=torch.float64) + 0.5
+    made = []
+    real = powers._normal_equations
+    monkeypatch.setattr(powers, "_normal_equations", lambda *a: made.append(a[3] is not None) or real(*a))
+    large = powers.intent_powers(columns, intent, area)
+    monkeypatch.setattr(powers, "LARGE_FIT", 10 ** 9)
+    small = powers.intent_powers(columns, intent, area)
+    assert sum(made) >= 2  # linearised again, more than once
+    assert int((large > 0).sum()) > 20
+    torch.testing.assert_close(large, small, rtol=1e-5, atol=1e-7 * float(small.max()))
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -34,8 +34,11 @@ def _bounded_normal(gram: np.ndarray, rhs: np.ndarray, upper: float | None, cost
     held = np.zeros(len(rhs), dtype=bool)
     while True:
         free = ~held
-        x[free] = _lawson_hanson(gram[np.ix_(free, free)], rhs[free] - gram[np.ix_(free, held)] @ x[held], cost,
-                                 None if guess is None else guess[free])
+        if held.any():
+            x[free] = _lawson_hanson(gram[np.ix_(free, free)], rhs[free] - gram[np.ix_(free, held)] @ x[held], cost,
+                                     None if guess is None else guess[free])
+        else:  # the whole system, not a copy of it (a grid's Gram is tens of MB)
+            x = _lawson_hanson(gram, rhs, cost, guess)
         over = free & (x > upper) if upper is not None else np.zeros_like(held)
         if not over.any():
             break
@@ -56,7 +59,8 @@ def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
     return np.linalg.lstsq(gram, rhs, rcond=None)[0]
 
 
-FACTORED_ABOVE = 48  # lights: a larger fit keeps its passive set's Cholesky factor (_PassiveFactor)
+LARGE_FIT = 48  # lights: beyond this many, the fit updates its Gram and factors (smaller fits solve afresh)
+UPDATED_SHARE = 0.25  # the Gram is updated where at most this share of the points weigh otherwise
 SINGULAR = 1e-10  # a light whose Gram pivot is below this share of its diagonal adds nothing new to the others
 
 
@@ -117,7 +121,7 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     x = np.zeros(count) if start is None else start.astype(np.float64).copy()
     passive = x > 0
     tolerance = 1e-12 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
-    factor = _PassiveFactor(gram) if count > FACTORED_ABOVE else None
+    factor = _PassiveFactor(gram)
 
     def solve_passive(x):
         """The least squares on the passive set, stepping back to the boundary (and freeing what reaches
@@ -126,7 +130,7 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
         while passive.any():
             z = np.zeros(count)
             idx = np.flatnonzero(passive)
-            z[idx] = factor.solve(idx, rhs) if factor is not None else _solve(gram[np.ix_(idx, idx)], rhs[idx])
+            z[idx] = factor.solve(idx, rhs) if len(idx) > LARGE_FIT else _solve(gram[np.ix_(idx, idx)], rhs[idx])
             if (z[idx] > 0).all():
                 return z
             bad = idx[z[idx] <= 0]
@@ -162,6 +166,26 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     return x
 
 
+def _normal_equations(wide: torch.Tensor, w: torch.Tensor, goal: torch.Tensor, last=None):
+    """``(gram [L, L], rhs [L])`` of the weighted square Σ w·(columns·α - goal)² for columns ``wide [N, L]``,
+    weights ``w [N]`` and goals ``goal [N]`` (float64); ``last``: the previous linearisation's ``(gram,
+    w)``. A fit of more than ``LARGE_FIT`` lights (a grid's thousands of places, where forming the Gram
+    is N·L² work) leaves out the points that weigh nothing (bounds met), and updates the last Gram at
+    the points whose weight changed where those are few."""
+    if wide.shape[1] <= LARGE_FIT:
+        weighted = wide * w[:, None]
+        return weighted.T @ wide, weighted.T @ goal
+    rhs = wide.T @ (w * goal)
+    if last is not None:
+        gram, before = last
+        changed = torch.nonzero(w != before)[:, 0]
+        if len(changed) <= UPDATED_SHARE * len(w):
+            part = wide[changed]
+            return gram + (part * (w - before)[changed, None]).T @ part, rhs
+    part = wide[torch.nonzero(w > 0)[:, 0]]
+    return (part * w[w > 0, None]).T @ part, rhs
+
+
 def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: float | None = None,
                   cost: float = 0.0, rounds: int = 8, start: torch.Tensor | None = None) -> torch.Tensor:
     """``α [L] >= 0`` minimising the area-weighted penalty of ``intent`` (levels squared, bounds as
@@ -179,16 +203,18 @@ def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: floa
     guess = start
     if start is not None and bool((start > 0).any()):  # linearised where the guess puts the model
         model = columns @ start.to(columns).clamp_min(0)
-    active = None
+    active = gram = weights = None
     wide = columns.double()
     for _ in range(rounds):
         goal, omega = intent.linearised(model)
         if active is not None and torch.equal(omega > 0, active):
             break  # the same bounds bind as in the last round: its solution is the answer
         active = omega > 0
-        weighted = wide * (omega.double() * area)[:, None]  # the square's normal equations, formed once
-        gram, rhs = (weighted.T @ wide).cpu().numpy(), (weighted.T @ goal.double()).cpu().numpy()
-        alpha = torch.as_tensor(_bounded_normal(gram, rhs, upper, cost, guess), dtype=columns.dtype, device=columns.device)
+        w = omega.double() * area
+        gram, rhs = _normal_equations(wide, w, goal.double(), None if gram is None else (gram, weights))
+        weights = w
+        alpha = torch.as_tensor(_bounded_normal(gram.cpu().numpy(), rhs.cpu().numpy(), upper, cost, guess),
+                                dtype=columns.dtype, device=columns.device)
         model, guess = columns @ alpha, alpha
     return alpha
 
