@@ -140,15 +140,19 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
             x[~passive] = 0.0
         return x
 
-    # The gradient reads only the rows of the (symmetric) Gram where x is not 0, kept in one block as
-    # they join: on a grid of thousands of places a few hundred are lit, and every step would read the
-    # whole Gram (or copy the support's rows) again.
-    rows, order, slot = np.empty((count, count)), np.empty(count, dtype=np.int64), np.full(count, -1)
+    # A large fit's gradient reads only the rows of the (symmetric) Gram where x is not 0, kept in one
+    # block as they join: on a grid of thousands of places a few hundred are lit, and every step would
+    # read the whole Gram (or copy the support's rows) again.
+    large = count > LARGE_FIT
+    rows = np.empty((count, count)) if large else None
+    order, slot = np.empty(count, dtype=np.int64), np.full(count, -1)
     kept = 0
 
     def gradient_at(x):
         """-(d/dα) of half the squared error."""
         nonlocal kept
+        if not large:
+            return rhs - gram @ x
         for i in np.flatnonzero((x != 0) & (slot < 0)):
             slot[i], order[kept], rows[kept] = kept, i, gram[i]
             kept += 1
