@@ -78,7 +78,8 @@ def test_a_large_intent_fit_updates_its_normal_equations_to_the_same_powers(seed
     # a small one is (from every point, afresh at every linearisation and step) gives the same powers.
     g = torch.Generator().manual_seed(400 + seed)
     columns = torch.rand(900, 160, generator=g, dtype=torch.float64).pow(6).float()
-    target = columns.double() @ (torch.rand(160, generator=g, dtype=torch.float64) * (torch.rand(160, generator=g) > 0.7))
+    made_by = torch.rand(160, generator=g, dtype=torch.float64) * (torch.rand(160, generator=g) > 0.7)
+    target = columns.double() @ made_by
     kind = torch.randint(0, 3, (900,), generator=g)
     nan = torch.full((900,), float("nan"))
     intent = Intent(torch.where(kind == 0, target.float(), nan), torch.where(kind == 1, 1.3 * target.float(), nan),

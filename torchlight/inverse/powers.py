@@ -97,13 +97,13 @@ class _PassiveFactor:
             factor = np.linalg.cholesky(self.gram[np.ix_(idx, idx)])
         except np.linalg.LinAlgError:
             factor = None
-        pivots_ok = factor is not None and bool((np.diagonal(factor) ** 2 > SINGULAR * np.diagonal(self.gram)[idx]).all())
-        self.factor = factor if pivots_ok else None
+        singular = factor is None or bool((np.diagonal(factor) ** 2 <= SINGULAR * np.diagonal(self.gram)[idx]).any())
+        self.factor = None if singular else factor
 
     def _grow(self, j: int) -> None:
         p = len(self.order)
-        w = torch.linalg.solve_triangular(torch.from_numpy(self.factor), torch.from_numpy(self.gram[self.order, j])[:, None],
-                                          upper=False)[:, 0].numpy()
+        column = torch.from_numpy(self.gram[self.order, j])[:, None]
+        w = torch.linalg.solve_triangular(torch.from_numpy(self.factor), column, upper=False)[:, 0].numpy()
         pivot = self.gram[j, j] - w @ w
         self.order = np.append(self.order, j)
         if not pivot > SINGULAR * self.gram[j, j]:
@@ -121,7 +121,8 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     x = np.zeros(count) if start is None else start.astype(np.float64).copy()
     passive = x > 0
     tolerance = 1e-12 * max(1.0, float(np.abs(rhs).max(initial=0.0)))
-    factor = _PassiveFactor(gram)
+    large = count > LARGE_FIT  # a grid's places: the passive set factored as it grows, the gradient on its rows
+    factor = _PassiveFactor(gram) if large else None
 
     def solve_passive(x):
         """The least squares on the passive set, stepping back to the boundary (and freeing what reaches
@@ -130,7 +131,10 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
         while passive.any():
             z = np.zeros(count)
             idx = np.flatnonzero(passive)
-            z[idx] = factor.solve(idx, rhs) if len(idx) > LARGE_FIT else _solve(gram[np.ix_(idx, idx)], rhs[idx])
+            if large and len(idx) > LARGE_FIT:
+                z[idx] = factor.solve(idx, rhs)
+            else:
+                z[idx] = _solve(gram[np.ix_(idx, idx)], rhs[idx])
             if (z[idx] > 0).all():
                 return z
             bad = idx[z[idx] <= 0]
@@ -143,7 +147,6 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     # A large fit's gradient reads only the rows of the (symmetric) Gram where x is not 0, kept in one
     # block as they join: on a grid of thousands of places a few hundred are lit, and every step would
     # read the whole Gram (or copy the support's rows) again.
-    large = count > LARGE_FIT
     rows = np.empty((count, count)) if large else None
     order, slot = np.empty(count, dtype=np.int64), np.full(count, -1)
     kept = 0

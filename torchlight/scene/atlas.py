@@ -131,12 +131,6 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
                  normal=normal, coverage=coverage, mask=coverage > 0)
 
 
-def plane_bilinear(scene, texel_values: torch.Tensor, plane: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """Bilinear lookup of an atlas-shaped ``[H, W]`` map at world points ``[N, 3]`` on planes ``[N]``,
-    using only covered texels of each point's own plane."""
-    return BilinearTaps.of(scene, plane, points).lookup(texel_values)
-
-
 @dataclass
 class BilinearTaps:
     """The four texels each of ``N`` world points reads in :func:`plane_bilinear` (rows, columns ``[4, N]``)
@@ -165,7 +159,9 @@ class BilinearTaps:
                 yi = np.minimum(y0 + dy, shape[:, 0] - 1)
                 w = (1 - np.abs(x - (x0 + dx))) * (1 - np.abs(y - (y0 + dy)))
                 r, c = offset[:, 0] + yi, offset[:, 1] + xi
-                rows.append(r), cols.append(c), weights.append(w * mask[r, c])
+                rows.append(r)
+                cols.append(c)
+                weights.append(w * mask[r, c])
         return cls(np.stack(rows), np.stack(cols), np.stack(weights))
 
     def lookup(self, texel_values: torch.Tensor) -> np.ndarray:
@@ -176,3 +172,9 @@ class BilinearTaps:
             total += w * values[r, c]
             weight += w
         return np.where(weight > 0, total / np.maximum(weight, 1e-12), 0.0)
+
+
+def plane_bilinear(scene, texel_values: torch.Tensor, plane: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Bilinear lookup of an atlas-shaped ``[H, W]`` map at world points ``[N, 3]`` on planes ``[N]``,
+    using only covered texels of each point's own plane."""
+    return BilinearTaps.of(scene, plane, points).lookup(texel_values)
