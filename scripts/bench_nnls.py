@@ -4,13 +4,13 @@ place of the completion's 0.4 m mount grid lit at once, at its decision points (
 what the mount can reach), for every built-in paint spec.
 
     python scripts/bench_nnls.py [--intents teaser,gallery] [--repeat 3] [--json bench_results/nnls.json]
+    PYTHONPATH=OLD_CHECKOUT python scripts/bench_nnls.py ...   # the fit of an older torchlight
 
 Columns: the grid's places, the points, the places the fit lights, the seconds of the fit as `locate`
 makes it (best of --repeat), the same fit solved as fits of up to 48 lights are (afresh: every step of
 the active set, and the normal equations at every linearisation from all the points), and, where scipy
-is installed,
-scipy's NNLS of the same weighted squares (for an intent of levels only, where that is the same fit);
-then the relative errors the fits reach. Table on stdout, JSON on disk.
+is installed, scipy's NNLS of the same weighted squares (for an intent of levels only, where that is
+the same fit); then the relative errors the fits reach. Table on stdout, JSON on disk.
 """
 import argparse
 import math
@@ -53,7 +53,10 @@ def reach_problem(name: str):
 
 
 def afresh(columns, decide):
-    """The fit solved as a small one is: afresh at every active-set step and every linearisation."""
+    """The fit solved as a small one is: afresh at every active-set step and every linearisation (None
+    for a torchlight that solves every fit so, before 2026-12-20: run with its checkout on PYTHONPATH)."""
+    if not hasattr(powers, "LARGE_FIT"):
+        return None
     saved = powers.LARGE_FIT
     powers.LARGE_FIT = math.inf
     try:
@@ -96,6 +99,8 @@ def main() -> int:
         error = lambda watts: decide.intent.relative_error(columns @ watts, decide.area)  # noqa: E731
         seconds, watts = best_of(args.repeat, lambda: powers.intent_powers(columns, decide.intent, decide.area))
         seconds_afresh, watts_afresh = best_of(args.repeat, lambda: afresh(columns, decide))
+        if watts_afresh is None:  # an older torchlight: its own fit is the afresh one
+            seconds_afresh, watts_afresh = seconds, watts
         t = time.perf_counter()
         reference = with_scipy(columns, decide)
         seconds_scipy = time.perf_counter() - t

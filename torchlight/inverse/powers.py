@@ -147,8 +147,8 @@ def _lawson_hanson(gram: np.ndarray, rhs: np.ndarray, cost: float = 0.0, start: 
     # A large fit's gradient reads only the rows of the (symmetric) Gram where x is not 0, kept in one
     # block as they join: on a grid of thousands of places a few hundred are lit, and every step would
     # read the whole Gram (or copy the support's rows) again.
-    rows = np.empty((count, count)) if large else None
-    order, slot = np.empty(count, dtype=np.int64), np.full(count, -1)
+    if large:
+        rows, order, slot = np.empty((count, count)), np.empty(count, dtype=np.int64), np.full(count, -1)
     kept = 0
 
     def gradient_at(x):
@@ -189,8 +189,9 @@ def _normal_equations(wide: torch.Tensor, w: torch.Tensor, goal: torch.Tensor, l
         if len(changed) <= UPDATED_SHARE * len(w):
             part = wide[changed]
             return gram + (part * (w - before)[changed, None]).T @ part, rhs
-    part = wide[torch.nonzero(w > 0)[:, 0]]
-    return (part * w[w > 0, None]).T @ part, rhs
+    weighing = torch.nonzero(w > 0)[:, 0]
+    part = wide[weighing]
+    return (part * w[weighing, None]).T @ part, rhs
 
 
 def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: float | None = None,
