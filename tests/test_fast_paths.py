@@ -402,3 +402,38 @@ def test_proposals_rank_as_the_weighted_columns_projected_off_the_others(seed):
         assert len(take) == complete.SHORTLIST
         assert torch.equal(got.position, pool.position[take])
         torch.testing.assert_close(got_columns, block[:, take].float(), rtol=0, atol=0)
+
+
+@pytest.mark.parametrize("kind", ["samples", "paint"])
+def test_fit_texels_from_the_kept_lookup_at_every_texel_are_a_lookup_of_their_own(office, kind):
+    # The command looks the intent up at every texel once (its report needs them all) before it locates;
+    # the fit texels then take theirs from that lookup, and must be what looking them up alone gives: a
+    # calculation grid (k-NN and moving least squares) and a paint spec, on a thinned lattice and on all.
+    from torchlight.intent.targets import SampleTarget, load_target
+    from torchlight.inverse.sampling import texel_points, uniform_surface_points
+
+    scene, lights = office
+    if kind == "samples":
+        points, normals = uniform_surface_points(scene, 30_000, seed=2)
+        target = SampleTarget(points, normals, SimulatedTarget(scene, lights).at(points, normals))
+    else:
+        target = load_target("builtin:office", scene)
+    for options in ({"max_lookups": 5000, "max_points": 2000, "painted_only": True}, {"painted_only": True}, {}):
+        alone = texel_points(scene, target, **options)
+        assert target.kept_texel_intent(scene) is None
+        everywhere = target.texel_intent(scene)
+        assert target.texel_intent(scene) is everywhere  # kept, not looked up again
+        taken = texel_points(scene, target, **options)
+        del target._texel_intent
+        for name in ("position", "normal", "plane", "area"):
+            assert torch.equal(getattr(alone, name), getattr(taken, name)), name
+        for name in ("level", "lower", "upper", "weight"):
+            torch.testing.assert_close(getattr(alone.intent, name), getattr(taken.intent, name), rtol=0, atol=0,
+                                       equal_nan=True)
+    # A scene whose planes change has a new atlas: what was kept for the old one is not taken.
+    other = Scene.from_mesh(scenes.office().mesh)
+    target = target if kind == "samples" else load_target("builtin:office", other)
+    target.texel_intent(other)
+    assert target.kept_texel_intent(other) is not None
+    other.add_midair_plane(2.5)
+    assert target.kept_texel_intent(other) is None

@@ -504,7 +504,7 @@ def locate_report(scene, target, result, simulation=None):
     from torchlight.intent.report import make_report
 
     rc, centre, normal = scene.texel_points()
-    intent = target.intent_at_texels(scene)
+    intent = target.texel_intent(scene)
     surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
     intent = intent.with_weight(torch.where(surface, intent.weight, torch.zeros_like(intent.weight)))
     lights = result.lights
@@ -613,6 +613,7 @@ def _locate_one(scene, target, args, albedo, bounces: int):
     from torchlight.inverse.locate import locate
 
     outer = None
+    target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
     if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 

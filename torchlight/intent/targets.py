@@ -54,6 +54,22 @@ class Target:
             centre, normal = centre[index], normal[index]
         return self.intent_at(centre, normal).to(centre.device)
 
+    def texel_intent(self, scene) -> Intent:
+        """:meth:`intent_at_texels` at every covered texel, looked up once per scene atlas and kept (a
+        scene's atlas is new when its planes change): a run's fit points (:func:`torchlight.inverse.sampling.texel_points`)
+        then take theirs from it, and its report needs all of them (a 10 cm grid's lookup at the floor's
+        232k texels takes half a second)."""
+        kept = self.kept_texel_intent(scene)
+        if kept is None:
+            kept = self.intent_at_texels(scene)
+            self._texel_intent = (scene.atlas, kept)
+        return kept
+
+    def kept_texel_intent(self, scene) -> Intent | None:
+        """What :meth:`texel_intent` kept for ``scene``'s atlas, or None where it was not asked for."""
+        kept = self.__dict__.get("_texel_intent")
+        return kept[1] if kept is not None and kept[0] is scene.atlas else None
+
     def at_texels(self, scene) -> torch.Tensor:
         """:meth:`at` at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
         rc, centre, _ = scene.texel_points()

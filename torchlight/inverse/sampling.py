@@ -247,7 +247,9 @@ def texel_points(scene, target, *, max_points: int = 16384, max_lookups: int = 6
 
     kept, step = thin(surface, int(surface.sum()), max_lookups, ij, 1)
     index = torch.nonzero(kept)[:, 0]
-    intent = target.intent_at_texels(scene, index).to(centre.device)
+    every = target.kept_texel_intent(scene)  # every texel's, looked up already: the same values, taken
+    intent = (every.subset(index.to(every.level.device)) if every is not None
+              else target.intent_at_texels(scene, index)).to(centre.device)
     if painted_only:
         painted = torch.zeros_like(kept)
         painted[index[intent.painted]] = True

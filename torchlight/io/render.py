@@ -13,6 +13,10 @@ from PIL import Image, ImageDraw, ImageFont
 from torchlight.scene.atlas import BilinearTaps
 from torchlight.units import unit_names
 
+# zlib level of the pictures: Pillow's default (6) takes twice as long to write a report for files about
+# 15 % smaller; the pixels are the same.
+PNG_COMPRESSION = 3
+
 
 def turbo(x: np.ndarray) -> np.ndarray:
     """Turbo colour map (polynomial fit by its authors): ``[...]`` in [0, 1] -> ``[..., 3]`` in [0, 1]."""
@@ -198,7 +202,7 @@ def render_scene(scene, texel_values: torch.Tensor | None, path: str | None, *, 
     if texel_values is not None:
         colour_bar(canvas, vmax, label, width + 30, 60, height - 120, colours=colours, symmetric=symmetric)
     if path is not None:
-        canvas.save(path)
+        canvas.save(path, compress_level=PNG_COMPRESSION)
     return canvas
 
 
@@ -249,7 +253,7 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
     for k, (text, colour) in enumerate(legend):
         draw.text((12, max(h * zoom, 360) + 44 + 16 * k), text, fill=colour, font=_font(13))
     colour_bar(canvas, vmax, "votes", w * zoom + 30, 70, max(h * zoom, 360) - 80)
-    canvas.save(path)
+    canvas.save(path, compress_level=PNG_COMPRESSION)
 
 
 def diverging(x: np.ndarray) -> np.ndarray:
@@ -289,7 +293,7 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
     draw = ImageDraw.Draw(canvas)
     draw.text((12, 8), title or f"painted-area error {100 * report.error:.1f} %, {100 * report.within:.0f} % within ±20 %, "
               f"{report.total_power:.4g} {report.power_unit} in all", fill=(240, 240, 240), font=_font(18))
-    canvas.save(path)
+    canvas.save(path, compress_level=PNG_COMPRESSION)
 
 
 def _bars(report, width: int, height: int, unit: str):
