@@ -179,6 +179,37 @@ def test_midair_stack_bad_input():
             scene.add_midair_stack(*args)
 
 
+def test_later_passes_refit_only_the_lights_near_what_changed(monkeypatch):
+    # On a target made by known lights a pass re-fits only the lights within a candidate's reach of what
+    # the pass before changed (the second pass: all of them). Refitting every light each pass, in the
+    # same test, finds the same lights to a tenth of a millimetre and 0.1 % of their powers.
+    import math
+
+    from torchlight.inverse import residual
+
+    scene = Scene.from_mesh(scenes.office().mesh)
+    truth = scenes.office_light_sets()["6 mixed powers"]
+    target = SimulatedTarget(scene, truth)
+    refit = residual.ResidualVoting.refit
+
+    def run(around):
+        calls = []
+        monkeypatch.setattr(residual, "REFIT_AROUND", around)
+        monkeypatch.setattr(residual.ResidualVoting, "refit", lambda self, k: (calls.append(k), refit(self, k))[1])
+        return locate(scene, target, 100.0, progress=False, seed=0), len(calls)
+
+    near, fewer = run(residual.REFIT_AROUND)
+    every, all_of_them = run(math.inf)
+    assert len(near.passes) >= 3 and fewer < all_of_them
+    recall, precision, _ = match(truth, near.lights)
+    assert recall == 1 and precision == 1
+    assert len(near.lights) == len(every.lights)
+    d = torch.cdist(near.lights.position.double(), every.lights.position.double())
+    rows, cols = linear_sum_assignment(d.numpy())
+    assert float(d[rows, cols].max()) < 1e-4
+    ratio = near.lights.power[rows] / every.lights.power[cols]
+    assert float((ratio - 1).abs().max()) < 1e-3
+
 def test_single_pass_is_available_and_residual_voting_beats_it():
     truth = CASES["4 lights"]
     single, _ = round_trip(truth, passes=1, refine=False)

@@ -5,7 +5,7 @@ One voting pass does not separate several lights: a point lit by several draws i
 too close to itself, mirror images on floors and walls reach 80 % of the true peaks, and where lights
 overlap points are brighter than one light makes them. So: accept the strongest peak whose light is
 consistent with the residual (it must not over-explain it), subtract its simulated light, re-fit earlier
-lights on local votes, vote again on the residual; stop when no peak is strong enough. Two lights close
+lights near what changed on local votes, vote again on the residual; stop when no peak is strong enough. Two lights close
 together vote like one (Fig. 7): a light whose neighbourhood stays under-explained is tried as a pair.
 Lights of different power: a candidate too bright for the standard power is judged at the power that
 fits it, powers are fitted after every pass, a light re-fits on votes cast at its own power.
@@ -29,6 +29,14 @@ from torchlight.progress import checkpoint
 
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
+# On a target made by known lights a pass re-fits the lights within this many candidate reaches
+# (ResidualVoting.reach) of where the pass before added, moved or dropped a light; every light in the
+# second pass (the first added them all). What such a target leaves after a pass is the light of the
+# lights it missed, near them: a light farther away shares little of it, and its refit (a vote and a
+# simulation each) moved it by micrometres (scripts/round_trip_seeds.py prints the same table). A painted
+# intent's residual is everywhere, the paint no lights meet: there every light is re-fitted each pass
+# (without, bench_intent's corridor ends 0.4 points better or worse from seed to seed).
+REFIT_AROUND = 1.0
 
 
 class ResidualVoting:
@@ -330,14 +338,20 @@ class ResidualVoting:
         peaks seen and the lights accepted."""
         params, history, peaks = self.p, [], first
         self.last_votes = None
+        changed = self.set.position[:0]  # where the pass before added, moved or dropped lights: [M, 3]
         for number in range(1, params.passes + 1):
             checkpoint()
             if number > 1:
+                before = self.set.position
                 self.fit_powers(upper=1.0)  # brighter than the standard only where one light explains it best
-                for k in range(len(self.set)):  # re-fit every light on its local votes
-                    self.refit(k)
+                changed = torch.cat([changed, _missing(before, self.set.position)])
+                around = REFIT_AROUND * self.reach if self.exact else math.inf
+                for k in range(len(self.set)):  # re-fit the lights near those changes on their local votes
+                    if bool(((changed - self.set.position[k]).norm(dim=1) <= around).any()):
+                        self.refit(k)
                 self.last_votes = self.vote(self.residual, self.residual > params.residual_floor * self.target)
                 peaks = self.peaks(self.last_votes, threshold=threshold)
+            judged = (self.set.position.clone(), self.set.scale.clone())
             accepted_now = self.judge(peaks, threshold)
             # Before giving up, split lights that explain too little around them: two true lights seen as
             # one. Only where lights made the target; a painted intent's shortfall is the completion's.
@@ -350,5 +364,22 @@ class ResidualVoting:
             history.append({"pass": number, "peaks": len(peaks), "accepted": len(accepted_now)})
             if not accepted_now:
                 break
+            changed = self._changed_since(*judged)
         self.fit_powers()
         return history
+
+    def _changed_since(self, position: torch.Tensor, scale: torch.Tensor) -> torch.Tensor:
+        """``[M, 3]`` where the set differs from lights that stood at ``position [N, 3]`` with ``scale [N]``
+        before judging (which only adds lights and moves or re-powers a split one): the lights added, and
+        those moved or given another power."""
+        n = len(position)
+        now = self.set.position
+        changed = (now[:n] != position).any(1) | (self.set.scale[:n] != scale)
+        return torch.cat([now[:n][changed], now[n:]])
+
+
+def _missing(positions: torch.Tensor, among: torch.Tensor) -> torch.Tensor:
+    """The rows of ``positions [N, 3]`` that are not rows of ``among [M, 3]`` (exactly)."""
+    if len(among) == 0 or len(positions) == 0:
+        return positions
+    return positions[~(positions[:, None] == among[None]).all(-1).any(1)]
