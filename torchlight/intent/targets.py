@@ -56,9 +56,9 @@ class Target:
 
     def texel_intent(self, scene) -> Intent:
         """:meth:`intent_at_texels` at every covered texel, looked up once per scene atlas and kept (a
-        scene's atlas is new when its planes change): a run's fit points (:func:`torchlight.inverse.sampling.texel_points`)
-        then take theirs from it, and its report needs all of them (a 10 cm grid's lookup at the floor's
-        232k texels takes half a second)."""
+        scene's atlas is new when its planes change): a run's fit points
+        (:func:`torchlight.inverse.sampling.texel_points`) then take theirs from it, and its report needs
+        all of them (a 10 cm grid's lookup at the floor's 232k texels takes half a second)."""
         kept = self.kept_texel_intent(scene)
         if kept is None:
             kept = self.intent_at_texels(scene)

@@ -5,8 +5,9 @@ One voting pass does not separate several lights: a point lit by several draws i
 too close to itself, mirror images on floors and walls reach 80 % of the true peaks, and where lights
 overlap points are brighter than one light makes them. So: accept the strongest peak whose light is
 consistent with the residual (it must not over-explain it), subtract its simulated light, re-fit earlier
-lights near what changed on local votes, vote again on the residual; stop when no peak is strong enough. Two lights close
-together vote like one (Fig. 7): a light whose neighbourhood stays under-explained is tried as a pair.
+lights (near what changed) on local votes, vote again on the residual; stop when no peak is strong
+enough. Two lights close together vote like one (Fig. 7): a light whose neighbourhood stays
+under-explained is tried as a pair.
 Lights of different power: a candidate too bright for the standard power is judged at the power that
 fits it, powers are fitted after every pass, a light re-fits on votes cast at its own power.
 
@@ -30,12 +31,13 @@ from torchlight.progress import checkpoint
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
 # On a target made by known lights a pass re-fits the lights within this many candidate reaches
-# (ResidualVoting.reach) of where the pass before added, moved or dropped a light; every light in the
-# second pass (the first added them all). What such a target leaves after a pass is the light of the
-# lights it missed, near them: a light farther away shares little of it, and its refit (a vote and a
-# simulation each) moved it by micrometres (scripts/round_trip_seeds.py prints the same table). A painted
-# intent's residual is everywhere, the paint no lights meet: there every light is re-fitted each pass
-# (without, bench_intent's corridor ends 0.4 points better or worse from seed to seed).
+# (ResidualVoting.reach) of where the pass before added, moved, re-powered or dropped a light: every
+# light in the second pass (the first added them all). What such a target leaves after a pass is the
+# light of the lights it missed, near them; a light farther away shares little of it, and its refit (a
+# vote and a simulation) moved it by micrometres (scripts/round_trip_seeds.py --seeds 0-9: the same
+# table, 119 of 130 runs the same, all but one of the others within 0.03 mm). A painted intent's
+# residual is everywhere (the paint no lights meet), so there every light is re-fitted each pass:
+# without that, bench_intent's corridor ends 0.4 points better or worse from seed to seed.
 REFIT_AROUND = 1.0
 
 
@@ -338,7 +340,7 @@ class ResidualVoting:
         peaks seen and the lights accepted."""
         params, history, peaks = self.p, [], first
         self.last_votes = None
-        changed = self.set.position[:0]  # where the pass before added, moved or dropped lights: [M, 3]
+        changed = self.set.position[:0]  # where the pass before added, moved, re-powered or dropped lights
         for number in range(1, params.passes + 1):
             checkpoint()
             if number > 1:
