@@ -173,7 +173,9 @@ def whole_command(args) -> int:
                     + ([] if power == "auto" else ["--power", power]))
 
         command = locate_command([grid])
-        startup = min(_wall([sys.executable, "-c", STARTUP]) for _ in range(args.repeat))
+        # Run in the temporary folder: `python -m` and `-c` import from the working folder first, so from a
+        # checkout's root they would run that checkout even where PYTHONPATH names another.
+        startup = min(_wall([sys.executable, "-c", STARTUP], tmp) for _ in range(args.repeat))
         runs, batches = [], []
         if args.variants > 1:  # the same grid under other names, one subfolder of the output each
             copies = [os.path.join(tmp, f"variant{k}.csv") for k in range(args.variants)]
@@ -181,9 +183,9 @@ def whole_command(args) -> int:
                 shutil.copyfile(grid, copy)
             batch = locate_command(copies)
         for _ in range(args.repeat):  # alternated: the machine's speed drifts within minutes
-            runs.append(_wall(command, keep=True))
+            runs.append(_wall(command, tmp, keep=True))
             if args.variants > 1:
-                batches.append(_wall(batch))
+                batches.append(_wall(batch, tmp))
     wall, out = min(runs)
     stages = dict(re.findall(r"([a-z +]+) ([0-9.]+) s", out.split("time: ", 1)[1].splitlines()[0])) if "time: " in out else {}
     stages = {k.strip(): float(v) for k, v in stages.items()}
@@ -214,13 +216,13 @@ def whole_command(args) -> int:
     return 0
 
 
-def _wall(command, keep: bool = False):
-    """Seconds from start to exit of ``command`` (and, with ``keep``, its stdout)."""
+def _wall(command, folder: str, keep: bool = False):
+    """Seconds from start to exit of ``command`` run in ``folder`` (and, with ``keep``, its stdout)."""
     # As an installed package runs: with its modules' bytecode cached (this machine's environment turns
     # the cache off, and every start would compile torchlight's modules again).
     env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
     t = time.perf_counter()
-    done = subprocess.run(command, capture_output=True, text=True, env=env)
+    done = subprocess.run(command, capture_output=True, text=True, env=env, cwd=folder)
     wall = time.perf_counter() - t
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(command)} failed ({done.returncode}): {done.stderr.strip()[-2000:]}")
