@@ -57,8 +57,8 @@ class Target:
     def texel_intent(self, scene) -> Intent:
         """:meth:`intent_at_texels` at every covered texel, looked up once per scene atlas and kept (a
         scene's atlas is new when its planes change): a run's fit points
-        (:func:`torchlight.inverse.sampling.texel_points`) then take theirs from it, and its report needs
-        all of them (a 10 cm grid's lookup at the floor's 232k texels takes half a second)."""
+        (:func:`torchlight.inverse.sampling.texel_points`) then take theirs from it, and its report and
+        :meth:`at_texels` (the interreflection loop's first estimate) read all of them."""
         kept = self.kept_texel_intent(scene)
         if kept is None:
             kept = self.intent_at_texels(scene)
@@ -74,7 +74,7 @@ class Target:
         """:meth:`at` at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
         rc, centre, _ = scene.texel_points()
         out = torch.zeros(scene.atlas.size, device=centre.device)
-        out[rc[:, 0], rc[:, 1]] = self.intent_at_texels(scene).vote_level.to(out)
+        out[rc[:, 0], rc[:, 1]] = self.texel_intent(scene).vote_level.to(out)
         return out
 
 

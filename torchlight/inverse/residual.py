@@ -185,16 +185,19 @@ class ResidualVoting:
         self.set.add(position, plane, strength, light_e, scale)
         self.residual = self.residual - scale * light_e
 
-    def fit_powers(self, upper: float | None = None) -> None:
+    def fit_powers(self, upper: float | None = None) -> torch.Tensor:
         """All powers by the intent's least squares at the vote points, each at most ``upper`` times the
-        standard power; drops lights that fit to about zero."""
+        standard power; drops lights that fit to about zero. Returns where those stood: ``[D, 3]``."""
         if not self.p.fit_power or len(self.set) == 0:
-            return
+            return self.set.position[:0]
         # Per unit scale, priced by the misfit before this fit.
         cost = power_cost(self.points.intent, self.points.area, self.p.power_cost, self.set.model()) * self.p.power
         self.set.scale = intent_powers(self.set.contribution, self.points.intent, self.points.area, upper, cost)
-        self.set.keep(self.set.scale >= self.p.drop_power)
+        kept = self.set.scale >= self.p.drop_power
+        dropped = self.set.position[~kept]
+        self.set.keep(kept)
         self.update_residual()
+        return dropped
 
     # -- re-fitting and splitting ---------------------------------------------------------------------------
     def near(self, k: int) -> torch.Tensor:
@@ -344,9 +347,8 @@ class ResidualVoting:
         for number in range(1, params.passes + 1):
             checkpoint()
             if number > 1:
-                before = self.set.position
-                self.fit_powers(upper=1.0)  # brighter than the standard only where one light explains it best
-                changed = torch.cat([changed, _missing(before, self.set.position)])
+                # Brighter than the standard only where one light explains it best.
+                changed = torch.cat([changed, self.fit_powers(upper=1.0)])
                 around = REFIT_AROUND * self.reach if self.exact else math.inf
                 for k in range(len(self.set)):  # re-fit the lights near those changes on their local votes
                     if bool(((changed - self.set.position[k]).norm(dim=1) <= around).any()):
@@ -379,9 +381,3 @@ class ResidualVoting:
         changed = (now[:n] != position).any(1) | (self.set.scale[:n] != scale)
         return torch.cat([now[:n][changed], now[n:]])
 
-
-def _missing(positions: torch.Tensor, among: torch.Tensor) -> torch.Tensor:
-    """The rows of ``positions [N, 3]`` that are not rows of ``among [M, 3]`` (exactly)."""
-    if len(among) == 0 or len(positions) == 0:
-        return positions
-    return positions[~(positions[:, None] == among[None]).all(-1).any(1)]
