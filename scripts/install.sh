@@ -41,4 +41,8 @@ else
   python -m pip install -q --no-build-isolation -e ".[test]"
   mkdir -p build && echo "$sources" > "$stamp"
 fi
+# An editable install leaves the package's modules uncompiled, and where PYTHONDONTWRITEBYTECODE is set
+# (as on CI machines) Python never writes their bytecode: every command would compile them again (about
+# 0.13 s of each start-up). compileall writes it regardless, and skips what is up to date.
+python -m compileall -q torchlight
 python -c "import torchlight, torch; print('torchlight', torchlight.__version__, 'with torch', torch.__version__)"

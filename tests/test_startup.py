@@ -18,9 +18,15 @@ def test_import_leaves_the_viewers_until_they_are_used():
             "from open3d.visualization import draw_plotly\n"
             "import open3d.visualization as v\n"
             "print(callable(draw_plotly), v is o3d.visualization)\n")
+    star = ("import sys, torchlight\n"
+            "from open3d.visualization import *\n"
+            "print(callable(draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["False", "False", "True", "True", "True", "True"]
+    out = subprocess.run([sys.executable, "-c", star], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True"]
 
 
 @pytest.mark.parametrize("seed", range(4))

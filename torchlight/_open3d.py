@@ -25,7 +25,8 @@ class _Deferred(types.ModuleType):
     """``open3d.visualization`` until one of its names is asked for."""
 
     def __getattr__(self, name: str):
-        if name.startswith("__") and name.endswith("__"):  # the import system's probes load nothing
+        # The import system's probes load nothing; ``from open3d.visualization import *`` asks for __all__.
+        if name != "__all__" and name.startswith("__") and name.endswith("__"):
             raise AttributeError(name)
         with _LOADING:  # one thread runs the real module; the others wait for it
             if self.__dict__.get("_running"):  # the module's own code asks for a name it has not defined yet
