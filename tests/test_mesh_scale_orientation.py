@@ -12,7 +12,7 @@ import trimesh
 from tests import cornell
 from torchlight.inverse.sampling import MIN_VOTE_POINTS, sample_surface
 from torchlight.scene import Scene, scenes
-from torchlight.scene.orient import face_the_room
+from torchlight.scene.orient import back_to_back, face_the_room
 
 
 def run(*args):
@@ -141,6 +141,23 @@ def test_orientation_keeps_meshes_that_face_the_room_and_turns_inside_out_ones()
     assert doubled.two_sided.all() and not doubled.turned.any()
     assert face_the_room(v, f, "keep").faces is f
     np.testing.assert_array_equal(face_the_room(v, f, "flip").faces, f[:, ::-1])
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_two_sided_faces_judged_for_some_are_those_of_all(seed):
+    # face_the_room judges only the faces seen from outside first: each must come out as among all faces.
+    built = scenes.teaser()
+    v, f = np.asarray(built.mesh.vertices), np.asarray(built.mesh.faces)
+    extra = np.random.default_rng(seed).choice(len(f), 300, replace=False)
+    f = np.concatenate([f, f[extra][:, ::-1]])  # some faces written twice, back to back
+    corners = v[f]
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    normal = cross / np.linalg.norm(cross, axis=1, keepdims=True)
+    every = back_to_back(corners, normal)
+    assert every[extra].all() and every.sum() >= 600
+    some = np.random.default_rng(seed + 10).random(len(f)) < 0.3
+    np.testing.assert_array_equal(back_to_back(corners, normal, only=some), every & some)
+    np.testing.assert_array_equal(face_the_room(v, f).two_sided, every)
 
 
 def test_simulate_warns_when_most_light_reaches_the_backs(tmp_path):

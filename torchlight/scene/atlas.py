@@ -101,10 +101,16 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
 
     texel_plane = torch.full((height, width), -1, dtype=torch.int64)
     texel_ij = torch.full((height, width, 2), -1, dtype=torch.int64)
-    for p, ((r, c), (h, w)) in enumerate(zip(offset.tolist(), shape.tolist())):
-        texel_plane[r:r + h, c:c + w] = p
-        jj, ii = torch.meshgrid(torch.arange(h), torch.arange(w), indexing="ij")
-        texel_ij[r:r + h, c:c + w] = torch.stack([jj, ii], -1)
+    # Every plane's block at once (a loop over planes cost 4 small tensor ops each: 30 ms for 650 planes):
+    # texel k of plane p's block is its row k // cols, column k % cols.
+    blocks = torch.from_numpy(shape)
+    size = blocks[:, 0] * blocks[:, 1]
+    plane_of = torch.repeat_interleave(torch.arange(len(shape)), size)
+    local = torch.arange(len(plane_of)) - torch.repeat_interleave(torch.cumsum(size, 0) - size, size)
+    jj, ii = torch.div(local, blocks[plane_of, 1], rounding_mode="floor"), local % blocks[plane_of, 1]
+    at = torch.from_numpy(offset)[plane_of]
+    texel_plane[at[:, 0] + jj, at[:, 1] + ii] = plane_of
+    texel_ij[at[:, 0] + jj, at[:, 1] + ii] = torch.stack([jj, ii], -1)
 
     owned = texel_plane >= 0
     p_of = texel_plane.clamp_min(0)

@@ -21,7 +21,7 @@ its sides) are the two sides of one surface: both are kept as they are.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import open3d as o3d
@@ -45,12 +45,21 @@ class Orientation:
         faces: ``[F, 3]`` int64 the faces, those turned with their winding reversed.
         turned: ``[F]`` bool the faces that were turned.
         two_sided: ``[F]`` bool faces with a back-to-back twin or lying against a larger face (kept as
-            they are).
+            they are); found when first asked for where the judgement did not need them (nothing seen
+            from outside: nothing to keep from turning).
     """
 
     faces: np.ndarray
     turned: np.ndarray
-    two_sided: np.ndarray
+    _two_sided: np.ndarray | None = field(default=None, repr=False)
+    _given: tuple | None = field(default=None, repr=False)  # (vertices, faces) as given, for two_sided
+
+    @property
+    def two_sided(self) -> np.ndarray:
+        if self._two_sided is None:
+            corners, normal = _corners_and_normals(*self._given)
+            self._two_sided = back_to_back(corners, normal)
+        return self._two_sided
 
 
 def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", seed: int = 0) -> Orientation:
@@ -66,17 +75,22 @@ def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", s
         return Orientation(faces, np.zeros(count, bool), np.zeros(count, bool))
     if mode == "flip":
         return Orientation(faces[:, ::-1].copy(), np.ones(count, bool), np.zeros(count, bool))
-    corners = vertices[faces]
-    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
-    normal = cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
-    two_sided = back_to_back(corners, normal)
+    corners, normal = _corners_and_normals(vertices, faces)
     hit, from_front = _look_both_ways(vertices, faces, corners.mean(1), normal, seed)  # [F, 2, R] each
     escape = (hit < 0).mean(2)  # [F, 2]: front, back
     # Rule 1. decided: +1 faces the room as given, -1 faces away from it, 0 not told yet.
     out_front = (escape[:, 0] >= OUTSIDE) & (escape[:, 0] > escape[:, 1] + ESCAPE_MARGIN)
     out_back = (escape[:, 1] >= OUTSIDE) & (escape[:, 1] > escape[:, 0] + ESCAPE_MARGIN)
     decided = np.where(out_front, -1, np.where(out_back, 1, 0))
-    decided[two_sided] = 0
+    # Two-sided faces are kept as they are. Only faces seen from outside can be turned (rule 2 runs only
+    # after rule 1 turned some): those are judged first, and the others only where some are left to turn
+    # or when asked for (a building's outside is mostly wall ends lying against its shell: judging all
+    # 45,000 faces of one took 0.2 s of its 0.5 s).
+    facing_out = decided < 0
+    decided[back_to_back(corners, normal, only=facing_out)] = 0
+    two_sided = back_to_back(corners, normal) if (decided < 0).any() else None
+    if two_sided is not None:
+        decided[two_sided] = 0
     # Rule 2, per object (faces joined by shared corners: a box, a desk): what the rays from the room's side
     # of the decided faces reach, and from which side. A decided side whose rays mostly reach the backs of
     # decided faces is no source: it is inside a solid (a floor cell under a cabinet).
@@ -107,7 +121,14 @@ def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", s
     turned = decided < 0
     out = faces.copy()
     out[turned] = faces[turned][:, ::-1]
-    return Orientation(out, turned, two_sided)
+    return Orientation(out, turned, two_sided, (vertices, faces))
+
+
+def _corners_and_normals(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``[F, 3, 3]`` the faces' corners and ``[F, 3]`` their unit normals (as wound)."""
+    corners = vertices[faces]
+    cross = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])
+    return corners, cross / np.maximum(np.linalg.norm(cross, axis=1, keepdims=True), 1e-300)
 
 
 def _objects(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -125,10 +146,12 @@ def _objects(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
         label = new
 
 
-def back_to_back(corners: np.ndarray, normal: np.ndarray, tolerance: float = 1e-3) -> np.ndarray:
+def back_to_back(corners: np.ndarray, normal: np.ndarray, tolerance: float = 1e-3,
+                 only: np.ndarray | None = None) -> np.ndarray:
     """``[F]`` bool: faces (``corners [F, 3, 3]``, unit ``normal [F, 3]``) whose centroid lies on a
     coplanar face of the opposite winding at least half their size (within ``tolerance`` m and about
-    1°): the two sides of one thin surface, or a face lying against another."""
+    1°): the two sides of one thin surface, or a face lying against another. With ``only [F]`` bool,
+    those faces alone are judged (each as among all; the others come out False)."""
     count = len(corners)
     centre = corners.mean(1)
     # Group by the unsigned plane: the normal turned to a canonical sign, and the offset along it.
@@ -146,12 +169,16 @@ def back_to_back(corners: np.ndarray, normal: np.ndarray, tolerance: float = 1e-
         if len(up) == 0 or len(down) == 0 or len(up) * len(down) > 50_000_000:
             continue  # (a huge plane written twice: its twins share corners, found above)
         for a, b in ((up, down), (down, up)):
+            if only is not None:
+                a = a[only[a]]
+                if len(a) == 0:
+                    continue
             # A face on one at least half its size: its twin, or a larger face it lies against (a cabinet's
             # back on a wall, hidden). A large face with a small one on it (the wall) is judged as usual.
             holder = _holder(centre[a], corners[b], canonical[a[0]], tolerance)
             found = holder >= 0
             out[a] |= found & (area[b[np.where(found, holder, 0)]] > 0.5 * area[a])
-    return out
+    return out if only is None else out & only
 
 
 def _same_corners_reversed(corners: np.ndarray, tolerance: float) -> np.ndarray:
