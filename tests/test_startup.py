@@ -1,5 +1,6 @@
 """What start-up and the scene build skip or do faster gives the same answers: open3d's viewers load
-only when used (torchlight._open3d), and rows group as np.unique groups them (torchlight.scene.rows)."""
+only when used (torchlight._open3d), the collector keeps working with the imports frozen, and rows
+group as np.unique groups them (torchlight.scene.rows)."""
 import subprocess
 import sys
 
@@ -27,6 +28,21 @@ def test_import_leaves_the_viewers_until_they_are_used():
     out = subprocess.run([sys.executable, "-c", star], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["True", "True"]
+
+
+def test_import_leaves_the_collector_on_with_the_imports_frozen():
+    # Frozen, the collector's first collections no longer walk the million objects of torch and open3d
+    # (about 0.15 s of a locate); a process that turned it off keeps it off and nothing frozen.
+    code = ("import gc, sys\n"
+            "if sys.argv[1] == 'off':\n"
+            "    gc.disable()\n"
+            "import torchlight\n"
+            "cycle = []; cycle.append(cycle); del cycle\n"
+            "print(gc.isenabled(), gc.get_freeze_count() > 100_000, gc.collect() >= 1)\n")
+    for state, want in (("on", ["True", "True", "True"]), ("off", ["False", "False", "True"])):
+        out = subprocess.run([sys.executable, "-c", code, state], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, out.stderr[-2000:]
+        assert out.stdout.split() == want, state
 
 
 @pytest.mark.parametrize("seed", range(4))
