@@ -231,9 +231,13 @@ def _facing(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torc
     ``size / sqrt(2)`` of the light's centre, in its plane, so a receiver whose normal keeps the centre
     more than that behind it, or that lies behind the light's plane, gets nothing from it (the test is
     exact, not a cut-off)."""
-    d = lights.position.detach()[None] - points.detach()[:, None]  # [N, L, 3] receiver -> light centre
-    facing = (d * normals.detach()[:, None]).sum(-1) > -math.sqrt(0.5) * lights.size.detach()[None]
-    return facing & ((d * lights.normal.detach()[None]).sum(-1) < 0)
+    # Receiver -> light centre d = c - p per axis ([N, L] each: no [N, L, 3] products to sum over their
+    # last axis, which cost half as much again; the same sums, bit for bit), its dot products with both normals.
+    c, p, n, nc = (t.detach() for t in (lights.position, points, normals, lights.normal))
+    d = [c[None, :, k] - p[:, None, k] for k in range(3)]
+    toward = d[0] * n[:, None, 0] + d[1] * n[:, None, 1] + d[2] * n[:, None, 2]
+    behind = d[0] * nc[None, :, 0] + d[1] * nc[None, :, 1] + d[2] * nc[None, :, 2]
+    return (toward > -math.sqrt(0.5) * lights.size.detach()[None]) & (behind < 0)
 
 
 def _reachable(points: torch.Tensor, normals: torch.Tensor, lights: Lights) -> torch.Tensor:
