@@ -32,7 +32,8 @@ def test_import_leaves_the_viewers_until_they_are_used():
 
 def test_import_leaves_the_collector_on_with_the_imports_frozen():
     # Frozen, the collector's first collections no longer walk the million objects of torch and open3d
-    # (about 0.15 s of a locate); a process that turned it off keeps it off and nothing frozen.
+    # (about 0.25 s of the floor grid's locate command); a process that turned it off keeps it off and
+    # nothing frozen.
     code = ("import gc, sys\n"
             "if sys.argv[1] == 'off':\n"
             "    gc.disable()\n"

@@ -27,8 +27,8 @@ import gc as _gc
 # torch's and open3d's imports make about a million objects that live as long as the process; with the
 # cyclic collector paused while they are made it does not walk them again and again (0.17 s of 1.4 s).
 # Then they are frozen (gc.freeze: the collector's permanent generation, with whatever the process held
-# before): re-enabled on them, its first collections walked all of them twice more, 0.15 s of a
-# locate. gc.unfreeze() undoes it.
+# before): re-enabled on them, its first collections walked all of them twice more (0.25 s of the floor
+# grid's locate command, 0.015 s frozen). gc.unfreeze() undoes it.
 _collecting = _gc.isenabled()
 _gc.disable()
 try:

@@ -169,13 +169,14 @@ def back_to_back(corners: np.ndarray, normal: np.ndarray, tolerance: float = 1e-
         if len(up) == 0 or len(down) == 0 or len(up) * len(down) > 50_000_000:
             continue  # (a huge plane written twice: its twins share corners, found above)
         for a, b in ((up, down), (down, up)):
+            axis = canonical[a[0]]  # (the group's first face's, judged or not)
             if only is not None:
                 a = a[only[a]]
                 if len(a) == 0:
                     continue
             # A face on one at least half its size: its twin, or a larger face it lies against (a cabinet's
             # back on a wall, hidden). A large face with a small one on it (the wall) is judged as usual.
-            holder = _holder(centre[a], corners[b], canonical[a[0]], tolerance)
+            holder = _holder(centre[a], corners[b], axis, tolerance)
             found = holder >= 0
             out[a] |= found & (area[b[np.where(found, holder, 0)]] > 0.5 * area[a])
     return out if only is None else out & only
