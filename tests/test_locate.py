@@ -210,6 +210,7 @@ def test_later_passes_refit_only_the_lights_near_what_changed(monkeypatch):
     ratio = near.lights.power[rows] / every.lights.power[cols]
     assert float((ratio - 1).abs().max()) < 1e-3
 
+
 def test_single_pass_is_available_and_residual_voting_beats_it():
     truth = CASES["4 lights"]
     single, _ = round_trip(truth, passes=1, refine=False)

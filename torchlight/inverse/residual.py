@@ -380,4 +380,3 @@ class ResidualVoting:
         now = self.set.position
         changed = (now[:n] != position).any(1) | (self.set.scale[:n] != scale)
         return torch.cat([now[:n][changed], now[n:]])
-

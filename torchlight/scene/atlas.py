@@ -107,7 +107,8 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
     size = blocks[:, 0] * blocks[:, 1]
     plane_of = torch.repeat_interleave(torch.arange(len(shape)), size)
     local = torch.arange(len(plane_of)) - torch.repeat_interleave(torch.cumsum(size, 0) - size, size)
-    jj, ii = torch.div(local, blocks[plane_of, 1], rounding_mode="floor"), local % blocks[plane_of, 1]
+    cols = blocks[plane_of, 1]
+    jj, ii = torch.div(local, cols, rounding_mode="floor"), local % cols
     at = torch.from_numpy(offset)[plane_of]
     texel_plane[at[:, 0] + jj, at[:, 1] + ii] = plane_of
     texel_ij[at[:, 0] + jj, at[:, 1] + ii] = torch.stack([jj, ii], -1)

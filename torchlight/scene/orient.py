@@ -87,10 +87,13 @@ def face_the_room(vertices: np.ndarray, faces: np.ndarray, mode: str = "auto", s
     # or when asked for (a building's outside is mostly wall ends lying against its shell: judging all
     # 45,000 faces of one took 0.2 s of its 0.5 s).
     facing_out = decided < 0
-    decided[back_to_back(corners, normal, only=facing_out)] = 0
-    two_sided = back_to_back(corners, normal) if (decided < 0).any() else None
-    if two_sided is not None:
+    two_sided = back_to_back(corners, normal, only=facing_out)
+    decided[two_sided] = 0
+    if (decided < 0).any():  # the rest too (each face is judged as among all: the two parts make the whole)
+        two_sided |= back_to_back(corners, normal, only=~facing_out)
         decided[two_sided] = 0
+    else:
+        two_sided = None
     # Rule 2, per object (faces joined by shared corners: a box, a desk): what the rays from the room's side
     # of the decided faces reach, and from which side. A decided side whose rays mostly reach the backs of
     # decided faces is no source: it is inside a solid (a floor cell under a cabinet).
