@@ -16,7 +16,8 @@ Timings are the best of --repeat runs.
 times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
 from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
 direct light at every covered 10 cm texel (``samples.csv`` as ``torchlight simulate`` writes it), with
-the stages the command reports and the start-up (``import torchlight.cli`` and the command's exit) timed alone. With
+the stages the command reports and the start-up (``import torchlight.cli``, open3d's load and the command's exit) timed alone,
+with ``import torch`` alone (the part of it no command can avoid) and the command after start-up. With
 ``--variants N`` one command is also given the grid N times (``--target`` repeated, as a designer's
 variants of one room), alternated with the single one, and what each variant after the first adds is
 printed: the turnaround once the process and the scene are there.
@@ -44,8 +45,14 @@ from torchlight.inverse.voting import plane_tables
 
 # The paper's figures (Table 1, GTX 480): one vote distribution, seconds.
 PAPER_SECONDS = {"teaser": 1.138, "floor": 15.489}
-# Start-up: the command's imports, and its exit (which skips the interpreter's teardown, torchlight.cli.run).
-STARTUP = "import os, torchlight.cli; os._exit(0)"
+# Start-up: the imports every locate command makes (the CLI, and open3d where it casts its first ray:
+# torchlight._open3d.load, absent before 2026-12-24), and its exit (which skips the interpreter's teardown,
+# torchlight.cli.run).
+STARTUP = ("import os, torchlight.cli\n"
+           "try:\n    from torchlight._open3d import load\nexcept ImportError:\n    pass\nelse:\n    load()\n"
+           "os._exit(0)")
+# Of that, what torch's own import takes: no command can start sooner (torchlight works on torch tensors).
+TORCH_ALONE = "import os, torch; os._exit(0)"
 STAGES = ["sampling", "target lookup", "culling + contour raster", "visibility", "accumulation", "extraction", "residual passes",
           "refinement", "total"]
 
@@ -176,6 +183,7 @@ def whole_command(args) -> int:
         # Run in the temporary folder: `python -m` and `-c` import from the working folder first, so from a
         # checkout's root they would run that checkout even where PYTHONPATH names another.
         startup = min(_wall([sys.executable, "-c", STARTUP], tmp) for _ in range(args.repeat))
+        torch_alone = min(_wall([sys.executable, "-c", TORCH_ALONE], tmp) for _ in range(args.repeat))
         runs, batches = [], []
         if args.variants > 1:  # the same grid under other names, one subfolder of the output each
             copies = [os.path.join(tmp, f"variant{k}.csv") for k in range(args.variants)]
@@ -192,16 +200,19 @@ def whole_command(args) -> int:
     report = {"scene": args.scene, "mode": "whole command", "grid_samples": samples, "power": power,
               "command": " ".join(["python -m torchlight locate", f"{args.scene}.ply", "--target grid.csv",
                                    "--quiet"] + ([] if power == "auto" else ["--power", power])),
-              "wall_seconds": wall, "startup_seconds": startup, "locate_stages": stages,
+              "wall_seconds": wall, "startup_seconds": startup, "torch_import_seconds": torch_alone,
+              "after_startup_seconds": wall - startup, "locate_stages": stages,
               "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
               "date": time.strftime("%Y-%m-%d"), "repeat": args.repeat}
     print(f"whole command on '{args.scene}' ({samples} grid samples, power {power}), start to exit, "
           f"best of {args.repeat}:")
     print(f"{'part':<26}{'seconds':>10}")
     print(f"{'start-up (import)':<26}{startup:>10.3f}")
+    print(f"{'  of which import torch':<26}{torch_alone:>10.3f}")
     for k, v in stages.items():
         print(f"{'  locate: ' + k:<26}{v:>10.3f}")
     print(f"{'whole command':<26}{wall:>10.3f}")
+    print(f"{'  after start-up':<26}{wall - startup:>10.3f}")
     if batches:
         each = (min(batches) - wall) / (args.variants - 1)
         report.update(variants=args.variants, variants_wall_seconds=min(batches), each_further_variant_seconds=each)

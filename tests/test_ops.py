@@ -93,8 +93,8 @@ def test_cuda_equals_cpu():
 
 
 def test_op_library_loads_without_the_scene_stack():
-    # A GPU machine may have torch but not open3d (scripts/gpu_check.sh): the ops still load and run,
-    # and the scene API says what is missing.
+    # A GPU machine may have torch but not open3d (scripts/gpu_check.sh): torchlight imports, the ops
+    # load and run, and building a scene (its first ray) says what is missing, every time it is tried.
     import subprocess
     import sys
 
@@ -102,8 +102,13 @@ def test_op_library_loads_without_the_scene_stack():
             "import torch, torchlight\n"
             "from torchlight import contour, ops\n"
             "print(contour.deformed_ellipses(torch.tensor([0.5]), torch.tensor([0.5])).shape)\n"
-            "try:\n    torchlight.Scene\nexcept ImportError as e:\n    print('ImportError:', e)\n")
+            "from torchlight.scene import scenes\n"
+            "for _ in range(2):\n"
+            "    try:\n        torchlight.Scene.from_mesh(scenes.get('room').mesh)\n"
+            "    except ImportError as e:\n        print('ImportError:', e)\n")
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr
     assert "torch.Size([1, 4])" in result.stdout
-    assert "ImportError: torchlight.Scene needs the scene stack: open3d is not installed" in result.stdout
+    said = [line for line in result.stdout.splitlines() if line.startswith("ImportError:")]
+    assert len(said) == 2 and all("torchlight's scenes need open3d" in line and "open3d is not installed" in line
+                                  for line in said), result.stdout

@@ -1,5 +1,5 @@
-"""What start-up and the scene build skip or do faster gives the same answers: open3d's viewers load
-only when used (torchlight._open3d), the collector keeps working with the imports frozen, and rows
+"""What start-up and the scene build skip or do faster gives the same answers: open3d loads where a
+ray is first cast and its viewers only when used (torchlight._open3d), the collector keeps working with the imports frozen, and rows
 group as np.unique groups them (torchlight.scene.rows)."""
 import subprocess
 import sys
@@ -10,24 +10,41 @@ import pytest
 from torchlight.scene.rows import unique_rows
 
 
-def test_import_leaves_the_viewers_until_they_are_used():
-    code = ("import sys, torchlight\n"
+def test_import_leaves_open3d_until_a_ray_is_cast_and_its_viewers_until_they_are_used():
+    # import torchlight and the CLI's parser load no open3d (its 800 MB library: about 0.35 s); the first
+    # scene build does, without the viewers' dash and plotly, which load when a viewer is asked for.
+    code = ("import sys, torchlight, torchlight.cli\n"
             "from torchlight.forward.visibility import segments_visible\n"
-            "print('dash' in sys.modules, 'plotly' in sys.modules)\n"
+            "print('open3d' in sys.modules, 'dash' in sys.modules)\n"
+            "from torchlight.scene import Scene, scenes\n"
+            "scene = Scene.from_mesh(scenes.get('room').mesh)\n"
+            "print('open3d' in sys.modules, 'dash' in sys.modules, 'plotly' in sys.modules)\n"
             "import open3d as o3d\n"
             "print(callable(o3d.visualization.draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n"
             "from open3d.visualization import draw_plotly\n"
             "import open3d.visualization as v\n"
             "print(callable(draw_plotly), v is o3d.visualization)\n")
     star = ("import sys, torchlight\n"
+            "from torchlight._open3d import load\n"
+            "load()\n"
             "from open3d.visualization import *\n"
             "print(callable(draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["False", "False", "True", "True", "True", "True"]
+    assert out.stdout.split() == ["False", "False", "True", "False", "False", "True", "True", "True", "True"]
     out = subprocess.run([sys.executable, "-c", star], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["True", "True"]
+
+
+def test_open3d_imported_first_by_the_caller_is_the_one_torchlight_uses():
+    # Whoever imports open3d first gets all of it (no stand-in); torchlight's handle then names that module.
+    code = ("import sys, open3d, torchlight\n"
+            "from torchlight._open3d import load, o3d\n"
+            "print(load() is open3d, o3d.core is open3d.core, 'dash' in sys.modules)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True", "True"]
 
 
 def test_import_leaves_the_collector_on_with_the_imports_frozen():

@@ -24,22 +24,18 @@ __version__ = "0.1.0"
 
 import gc as _gc
 
-# torch's and open3d's imports make about a million objects that live as long as the process; with the
-# cyclic collector paused while they are made it does not walk them again and again (0.17 s of 1.4 s).
-# Then they are frozen (gc.freeze: the collector's permanent generation, with whatever the process held
-# before): re-enabled on them, its first collections walked all of them twice more (0.25 s of the floor
-# grid's locate command, 0.015 s frozen). gc.unfreeze() undoes it.
+# torch's import makes most of a million objects that live as long as the process (open3d's the rest:
+# it is imported where first used, torchlight._open3d, the same way); with the cyclic collector paused
+# while they are made it does not walk them again and again (0.17 s of 1.4 s). Then they are frozen
+# (gc.freeze: the collector's permanent generation, with whatever the process held before): re-enabled
+# on them, its first collections walked all of them twice more (0.25 s of the floor grid's locate
+# command, 0.015 s frozen). gc.unfreeze() undoes it.
 _collecting = _gc.isenabled()
 _gc.disable()
 try:
     from torchlight import _moved
-    from torchlight._open3d import defer_viewers
 
     _moved.install()
-    try:
-        defer_viewers()  # open3d without dash and plotly, until its viewers are used
-    except ImportError:
-        pass  # no open3d: see below
     try:
         from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
         from torchlight.errors import TorchlightError
@@ -49,9 +45,10 @@ try:
         from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
         from torchlight.intent.intent import Intent
         from torchlight.intent.paint import PaintSpec
-    except ModuleNotFoundError as _missing:  # the scene stack (open3d, trimesh, kornia) is not installed:
-        # the op library (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a
-        # GPU machine that lacks open3d (scripts/gpu_check.sh); the rest says what is missing when used.
+    except ModuleNotFoundError as _missing:  # a package the scene stack imports at once is not installed
+        # (open3d, trimesh and kornia are imported where first used, and raise there): the op library
+        # (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a GPU machine
+        # (scripts/gpu_check.sh); the rest says what is missing when used.
         _reason = f"{_missing.name} is not installed ({_missing})"
 
         def __getattr__(name: str):

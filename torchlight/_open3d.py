@@ -1,14 +1,19 @@
-"""open3d without its viewers at start-up.
+"""open3d where torchlight first uses it, and without its viewers.
 
-torchlight uses open3d's raycasting, k-d trees and tensors, never its viewers, but ``import open3d``
-also imports ``open3d.visualization``, which loads dash and plotly for its web viewer: about 0.3 s of
-every command's start-up. :func:`defer_viewers` puts a stand-in for that subpackage in ``sys.modules``
-before open3d is first imported; the stand-in runs the real subpackage, in place, the first time any
-of its names is used, so ``open3d.visualization.draw_geometries`` and ``import open3d.visualization.gui``
-work as before for whoever asks.
+torchlight uses open3d's raycasting, k-d trees and tensors, never its viewers. Its modules name open3d
+as :data:`o3d`, which imports it (:func:`load`) the first time one of its names is used: ``import
+torchlight`` does not load its 800 MB library (about 0.35 s) for work that casts no ray, such as the op
+library or a command's ``--help``.
+
+``import open3d`` also imports ``open3d.visualization``, which loads dash and plotly for its web viewer:
+about 0.3 s more. :func:`defer_viewers` puts a stand-in for that subpackage in ``sys.modules`` before
+open3d is first imported; the stand-in runs the real subpackage, in place, the first time any of its
+names is used, so ``open3d.visualization.draw_geometries`` and ``import open3d.visualization.gui`` work
+as before for whoever asks.
 """
 from __future__ import annotations
 
+import gc
 import importlib.util
 import os
 import sys
@@ -19,6 +24,52 @@ SUBPACKAGE = "open3d.visualization"
 
 
 _LOADING = threading.RLock()
+_IMPORTING = threading.Lock()
+_loaded: types.ModuleType | None = None
+
+
+def load() -> types.ModuleType:
+    """open3d, imported on the first call (its viewers deferred, :func:`defer_viewers`); raises
+    ModuleNotFoundError, saying what needs it, where it is not installed."""
+    global _loaded
+    if _loaded is not None:
+        return _loaded
+    with _IMPORTING:  # one thread imports; the collector is paused and resumed once
+        if _loaded is None:
+            # As for torch at ``import torchlight``: the objects open3d's import makes live as long as
+            # the process, so the collector is paused while they are made and they are frozen after.
+            collecting = gc.isenabled()
+            gc.disable()
+            try:
+                defer_viewers()
+                import open3d  # noqa: PLC0415
+
+                _loaded = open3d
+            except ModuleNotFoundError as missing:
+                if missing.name != "open3d":
+                    raise
+                raise ModuleNotFoundError(f"torchlight's scenes need open3d (raycasting, neighbour search): open3d "
+                                          f"is not installed ({missing})", name="open3d") from None
+            finally:
+                if collecting:
+                    gc.freeze()
+                    gc.enable()
+    return _loaded
+
+
+class _Open3d:
+    """``open3d`` for torchlight's modules: each name is looked up on the module :func:`load` gives."""
+
+    def __getattr__(self, name: str):
+        if name.startswith("__") and name.endswith("__"):  # copy, pickle and the like probe these: not open3d's
+            raise AttributeError(name)
+        return getattr(load(), name)
+
+    def __repr__(self) -> str:
+        return f"<open3d, {'loaded' if _loaded is not None else 'loaded when first used'} (torchlight._open3d)>"
+
+
+o3d = _Open3d()
 
 
 class _Deferred(types.ModuleType):

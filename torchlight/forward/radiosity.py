@@ -20,10 +20,10 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import open3d as o3d
 import torch
 from tqdm.auto import tqdm
 
+from torchlight._open3d import o3d
 from torchlight.scene.atlas import plane_bilinear
 from torchlight.forward.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
 from torchlight.errors import TorchlightError

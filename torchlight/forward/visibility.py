@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import numpy as np
-import open3d as o3d
 import torch
+
+from torchlight._open3d import o3d
 
 # Endpoints are pushed this far off their surfaces along the normals, so a segment does not hit the
 # surface it starts or ends on (metres; well above float32 resolution in rooms tens of metres wide).

@@ -19,9 +19,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import open3d as o3d
 import torch
 
+from torchlight._open3d import o3d
 from torchlight import ops
 from torchlight.scene.rows import unique_rows
 

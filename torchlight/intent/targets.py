@@ -20,9 +20,9 @@ import re
 import sys
 
 import numpy as np
-import open3d as o3d
 import torch
 
+from torchlight._open3d import o3d
 from torchlight.errors import TorchlightError
 from torchlight.fingerprint import fingerprint
 from torchlight.intent.intent import Intent, check_intent

@@ -151,7 +151,7 @@ def nearest_distance(points: torch.Tensor, to: torch.Tensor) -> torch.Tensor:
     """``[N]`` the distance from each of ``points [N, 3]`` to the nearest of ``to [M, 3]``, m (a k-d tree:
     a building's wall rims against its ceiling texels are millions of pairs)."""
     import numpy as np  # noqa: PLC0415
-    import open3d as o3d  # noqa: PLC0415  (loaded where used: import torchlight stays light)
+    from torchlight._open3d import o3d  # noqa: PLC0415
 
     if len(points) == 0:
         return points.new_zeros(0)

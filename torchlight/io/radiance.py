@@ -191,7 +191,7 @@ def compare_irradiance(scene, lights: Lights, ours, points: np.ndarray, normals:
     ours = np.asarray(ours, dtype=np.float64)
     bright = theirs > 0.05 * theirs.max()
     relative = np.abs(ours - theirs) / np.maximum(theirs, 1e-12)
-    import open3d as o3d
+    from torchlight._open3d import o3d  # noqa: PLC0415
 
     face = scene.raycaster.compute_closest_points(o3d.core.Tensor(points.astype(np.float32)))["primitive_ids"].numpy()
     plane = scene.face_plane.numpy()[face.astype(np.int64)]

@@ -6,10 +6,10 @@ import textwrap
 from dataclasses import dataclass, field
 
 import numpy as np
-import open3d as o3d
 import torch
 from PIL import Image, ImageDraw, ImageFont
 
+from torchlight._open3d import o3d
 from torchlight.scene.atlas import BilinearTaps
 from torchlight.units import unit_names
 

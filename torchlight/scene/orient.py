@@ -24,8 +24,8 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import open3d as o3d
 
+from torchlight._open3d import o3d
 from torchlight.scene.rows import unique_rows
 
 OUTSIDE = 0.9  # a side whose rays escape this often sees the outside (a box side facing an opening sees less)

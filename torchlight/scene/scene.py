@@ -4,9 +4,9 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
-import open3d as o3d
 import torch
 
+from torchlight._open3d import o3d
 from torchlight.scene.atlas import build_atlas
 from torchlight.errors import TorchlightError
 from torchlight.scene.mesh import MeshData, load_mesh
