@@ -16,8 +16,9 @@ Timings are the best of --repeat runs.
 times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
 from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
 direct light at every covered 10 cm texel (``samples.csv`` as ``torchlight simulate`` writes it), with
-the stages the command reports and the start-up (``import torchlight.cli``, open3d's load and the command's exit) timed alone,
-with ``import torch`` alone (the part of it no command can avoid) and the command after start-up. With
+the stages the command reports and the start-up (``import torchlight.cli``, open3d's load and the
+command's exit) timed alone, with ``import torch`` alone (the part of it no command can avoid) and the
+command after start-up. With
 ``--variants N`` one command is also given the grid N times (``--target`` repeated, as a designer's
 variants of one room), alternated with the single one, and what each variant after the first adds is
 printed: the turnaround once the process and the scene are there.

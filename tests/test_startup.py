@@ -1,6 +1,6 @@
 """What start-up and the scene build skip or do faster gives the same answers: open3d loads where a
-ray is first cast and its viewers only when used (torchlight._open3d), the collector keeps working with the imports frozen, and rows
-group as np.unique groups them (torchlight.scene.rows)."""
+ray is first cast and its viewers only when used (torchlight._open3d), the collector keeps working with
+the imports frozen, and rows group as np.unique groups them (torchlight.scene.rows)."""
 import subprocess
 import sys
 
@@ -48,9 +48,9 @@ def test_open3d_imported_first_by_the_caller_is_the_one_torchlight_uses():
 
 
 def test_import_leaves_the_collector_on_with_the_imports_frozen():
-    # Frozen, the collector's first collections no longer walk the million objects of torch and open3d
-    # (about 0.25 s of the floor grid's locate command); a process that turned it off keeps it off and
-    # nothing frozen.
+    # Frozen, the collector's first collections no longer walk the objects torch's import made (about
+    # 0.25 s of the floor grid's locate command); a process that turned it off keeps it off and nothing
+    # frozen.
     code = ("import gc, sys\n"
             "if sys.argv[1] == 'off':\n"
             "    gc.disable()\n"

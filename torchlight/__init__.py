@@ -24,12 +24,12 @@ __version__ = "0.1.0"
 
 import gc as _gc
 
-# torch's import makes most of a million objects that live as long as the process (open3d's the rest:
-# it is imported where first used, torchlight._open3d, the same way); with the cyclic collector paused
-# while they are made it does not walk them again and again (0.17 s of 1.4 s). Then they are frozen
-# (gc.freeze: the collector's permanent generation, with whatever the process held before): re-enabled
-# on them, its first collections walked all of them twice more (0.25 s of the floor grid's locate
-# command, 0.015 s frozen). gc.unfreeze() undoes it.
+# torch's import makes hundreds of thousands of objects the collector tracks, which live as long as the
+# process (open3d, imported where first used by torchlight._open3d, makes about ten thousand); with the
+# cyclic collector paused while they are made it does not walk them again and again (0.17 s of 1.4 s).
+# Then they are frozen (gc.freeze: the collector's permanent generation, with whatever the process held
+# before): re-enabled on them, its first collections walked all of them twice more (0.25 s of the floor
+# grid's locate command, 0.015 s frozen). gc.unfreeze() undoes it.
 _collecting = _gc.isenabled()
 _gc.disable()
 try:

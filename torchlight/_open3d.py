@@ -13,7 +13,6 @@ as before for whoever asks.
 """
 from __future__ import annotations
 
-import gc
 import importlib.util
 import os
 import sys
@@ -32,28 +31,18 @@ def load() -> types.ModuleType:
     """open3d, imported on the first call (its viewers deferred, :func:`defer_viewers`); raises
     ModuleNotFoundError, saying what needs it, where it is not installed."""
     global _loaded
-    if _loaded is not None:
-        return _loaded
-    with _IMPORTING:  # one thread imports; the collector is paused and resumed once
-        if _loaded is None:
-            # As for torch at ``import torchlight``: the objects open3d's import makes live as long as
-            # the process, so the collector is paused while they are made and they are frozen after.
-            collecting = gc.isenabled()
-            gc.disable()
-            try:
-                defer_viewers()
-                import open3d  # noqa: PLC0415
-
+    if _loaded is None:
+        with _IMPORTING:  # one thread installs the stand-in and imports
+            if _loaded is None:
+                try:
+                    defer_viewers()
+                    import open3d  # noqa: PLC0415
+                except ModuleNotFoundError as missing:
+                    if missing.name != "open3d":
+                        raise
+                    raise ModuleNotFoundError(f"torchlight's scenes need open3d (raycasting, neighbour search): "
+                                              f"open3d is not installed ({missing})", name="open3d") from None
                 _loaded = open3d
-            except ModuleNotFoundError as missing:
-                if missing.name != "open3d":
-                    raise
-                raise ModuleNotFoundError(f"torchlight's scenes need open3d (raycasting, neighbour search): open3d "
-                                          f"is not installed ({missing})", name="open3d") from None
-            finally:
-                if collecting:
-                    gc.freeze()
-                    gc.enable()
     return _loaded
 
 
