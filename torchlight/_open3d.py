@@ -22,9 +22,9 @@ import types
 SUBPACKAGE = "open3d.visualization"
 
 
-_LOADING = threading.RLock()
-_IMPORTING = threading.Lock()
-_loaded: types.ModuleType | None = None
+_LOADING = threading.RLock()  # held while the stand-in runs the real viewers' subpackage
+_IMPORTING = threading.Lock()  # held while load() imports open3d
+_loaded: types.ModuleType | None = None  # open3d, once load() has imported it
 
 
 def load() -> types.ModuleType:
