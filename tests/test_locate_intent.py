@@ -45,6 +45,12 @@ def test_office_painted_gets_ceiling_lights_within_36_percent(office, seed):
     # What each light buys is measured, and every one buys something.
     gains = result.completion.gains
     assert len(gains) == len(result.lights) and min(gains) > 0
+    # The timings are the whole run's (the sweep's other runs and the completion in it), not the chosen
+    # run's alone: the stages add up to the total.
+    t = result.timings
+    assert t["power sweep"] > 0 and t["completion"] > 0
+    assert sum(v for k, v in t.items() if k != "total") == pytest.approx(t["total"], rel=1e-6)
+    assert t["total"] > t["completion"] + t["power sweep"]
 
 
 def test_painted_intent_against_the_dense_optimum_and_greedy_knee():

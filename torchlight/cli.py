@@ -465,7 +465,7 @@ def _print_result(result) -> None:
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
     stages = ["sampling", "target lookup", "mount", "culling + contour raster", "visibility", "accumulation",
-              "extraction", "residual passes", "refinement", "completion", "snap"]
+              "extraction", "residual passes", "refinement", "power sweep", "completion", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
     print(f"painted-area error at the fit texels: {100 * result.forward_error:.2f} % relative RMSE")
 

@@ -102,6 +102,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         raise TorchlightError("choose_power chooses the power: do not pass one")
     defaults = LocateParams(power=1.0, **options)
     defaults.validate()
+    t0 = time.perf_counter()
+    prepared_here = problem is None
     if problem is None:
         problem = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
                           fit_points=defaults.fit_points, vote_points_=vote_points)
@@ -231,9 +233,19 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     result = finish(scene, problem, best["result"], replace(best["result"].params, power=chosen, finish=True,
                                                             refine_on="fit", refine=defaults.refine,
                                                             max_lights=defaults.max_lights), progress=progress)
+    _time_whole_sweep(result.timings, problem.timings if prepared_here else {}, time.perf_counter() - t0)
     choice = PowerChoice(power=chosen, received=received, sweep=sweep, result=result, reach=reach, start=start)
     result.power_choice = choice.as_dict()
     return choice
+
+
+def _time_whole_sweep(timings: dict, preparation: dict, seconds: float) -> None:
+    """The chosen run's ``timings`` (seconds per stage) made the sweep's: the ``preparation`` done for it
+    (sampling, the target lookup, the mount), ``power sweep`` for the reach and the other runs, and the
+    total ``seconds``; the stages add up to the total."""
+    timings.update(preparation)
+    timings["total"] = seconds
+    timings["power sweep"] = max(0.0, seconds - sum(v for k, v in timings.items() if k not in ("total", "power sweep")))
 
 
 def power_needed(scene, points: VotePoints, mount, max_texels: int = 4096, chunk: int = 256,
