@@ -1,5 +1,6 @@
 from __future__ import annotations
 
+import json
 import os
 from typing import TYPE_CHECKING
 
@@ -47,3 +48,12 @@ def quad(corner, edge_u, edge_v, cells=1) -> trimesh.Trimesh:
     cell = np.linalg.norm(edge_u) / cells
     b.quad(corner, edge_u, edge_v, cell if cells > 1 else None)
     return b.build()
+
+
+def strict_json(path):
+    """The file at ``path`` parsed as strict JSON: a NaN or Infinity (which Python's json writes, and
+    browsers, jq and most other parsers refuse) fails the test."""
+    def refuse(name):
+        pytest.fail(f"{path}: {name} is not JSON")
+
+    return json.loads(open(path, encoding="utf-8").read(), parse_constant=refuse)

@@ -1,6 +1,5 @@
 """Reading the vote patterns: the reach measure against closed forms, and the verdicts on scenes with
 known lights at a quarter, one and four times their power."""
-import json
 import math
 
 import pytest
@@ -12,7 +11,7 @@ from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, rea
 from torchlight.forward.lights import Lights
 from torchlight.scene import Scene
 from torchlight.intent.targets import SimulatedTarget
-from tests.conftest import box_room
+from tests.conftest import box_room, strict_json
 
 
 def test_reach_in_a_box_is_the_closed_form_maximum():
@@ -98,7 +97,7 @@ def test_picture_and_command(tmp_path, capsys):
     text = capsys.readouterr().out
     assert "standard power 400 W looks too large" in text
     assert sorted(p.name for p in out.iterdir()) == ["diagnosis.json", "diagnosis.png"]
-    data = json.loads((out / "diagnosis.json").read_text())
+    data = strict_json(out / "diagnosis.json")
     assert data["verdict"] == "too large" and data["power"] == 400.0 and data["clusters"]
     with pytest.raises(SystemExit):  # --power is required
         main(["diagnose", str(tmp_path / "room" / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),

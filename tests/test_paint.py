@@ -14,7 +14,7 @@ from torchlight.inverse.mounts import make_mount
 from torchlight.scene import Scene, scenes
 from torchlight.scene.mesh import write_ply
 
-from .conftest import box_room
+from .conftest import box_room, strict_json
 
 
 @pytest.fixture(scope="module")
@@ -237,8 +237,10 @@ def test_locate_takes_a_spec_and_reports_per_rule(tmp_path, capsys):
     out = tmp_path / "accent"
     assert main(["locate", "builtin:room", "--target", "builtin:accent", "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr().out
-    report = json.loads((out / "report.json").read_text())
+    report = strict_json(out / "report.json")  # regions with bounds and no level: null, not NaN
     assert [r["name"] for r in report["regions"]] == ["floor", "back wall", "accent"]
+    assert report["regions"][1]["level"] is None and report["regions"][1]["upper"] == 100
+    strict_json(out / "locate.json")
     assert report["units"] == "lux" and report["power_unit"] == "lm"
     lights = json.loads((out / "lights.json").read_text())["lights"]
     assert len(lights) == len(report["lights"]) >= 1

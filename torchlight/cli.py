@@ -41,6 +41,7 @@ import numpy as np
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.io.json_file import write_json
 from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS, LENGTH_UNITS, unit_names
 
@@ -489,11 +490,9 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
                "power_choice": outer.power_choice if outer is not None else result.power_choice}
     if outer is not None:
         summary["outer_passes"] = outer.passes
-    with open(os.path.join(folder, "locate.json"), "w", encoding="utf-8") as f:
-        json.dump(summary, f, indent=2)
+    write_json(os.path.join(folder, "locate.json"), summary)
     if report is not None:
-        with open(os.path.join(folder, "report.json"), "w", encoding="utf-8") as f:
-            json.dump(report.as_dict(), f, indent=2)
+        write_json(os.path.join(folder, "report.json"), report.as_dict())
         render_report(scene, report, painted, achieved, os.path.join(folder, "report.png"), lights=result.lights)
 
 
@@ -661,8 +660,7 @@ def cmd_diagnose(args) -> None:
                           contour=args.contour, progress=False)
     with output_dir(args.out) as tmp:
         render_diagnosis(scene, result, os.path.join(tmp, "diagnosis.png"))
-        with open(os.path.join(tmp, "diagnosis.json"), "w", encoding="utf-8") as f:
-            json.dump(result.as_dict(), f, indent=2)
+        write_json(os.path.join(tmp, "diagnosis.json"), result.as_dict())
     print(f"scene: {scene}")
     print(result.summary())
     print(f"lit vote points without any ellipse: {100 * result.unreached:.1f} %")

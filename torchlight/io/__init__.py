@@ -1,1 +1,2 @@
-"""The edges: pictures (``render``) and Radiance scene files (``radiance``)."""
+"""The edges: pictures (``render``), Radiance scene files (``radiance``), glTF (``gltf``) and strict JSON
+files (``json_file``)."""

@@ -2,7 +2,6 @@
 paint spec the page saves: what the page paints is exactly what ``locate`` gets."""
 from __future__ import annotations
 
-import math
 import struct
 
 import numpy as np
@@ -72,12 +71,3 @@ def paint_to_spec(level, lower, upper, face_index: np.ndarray, source: str) -> d
     return {"units": "lux", "description": f"painted in torchlight studio on {source}", "rules": rules}
 
 
-def json_safe(value):
-    """``value`` with every non-finite float as None (JSON has no NaN)."""
-    if isinstance(value, float):
-        return value if math.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: json_safe(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    return value

@@ -48,8 +48,9 @@ from fastapi.staticfiles import StaticFiles
 from starlette.concurrency import run_in_threadpool
 
 from torchlight.errors import TorchlightError
+from torchlight.io.json_file import json_safe
 from torchlight.studio.jobs import Busy, Jobs, worker
-from torchlight.studio.messages import (MESH_MAGIC, PAINT_MAGIC, json_safe, mesh_message, paint_message,  # noqa: F401
+from torchlight.studio.messages import (MESH_MAGIC, PAINT_MAGIC, mesh_message, paint_message,  # noqa: F401
                                         paint_to_spec, parse_paint)
 from torchlight.studio.workspace import Workspace, check_midair
 
