@@ -1,5 +1,6 @@
 """Interreflections in the inverse loop: round trips on targets simulated with interreflections."""
 import numpy as np
+import torch
 import pytest
 
 from tests.test_locate import match
@@ -62,3 +63,65 @@ def test_direct_only_voting_fails_on_interreflected_target():
     recall, precision, _ = match(truth, naive.lights)
     # The interreflected light is explained by extra dim lights (17 for 4 when measured), and still poorly.
     assert len(naive.lights) >= 2 * len(truth) and precision < 0.5 and naive.forward_error > 0.05
+
+
+def test_simulate_with_a_gather_made_before_is_the_same_to_the_bit():
+    from torchlight.forward.radiosity import make_gather
+
+    truth = scenes.room().lights
+    scene = Scene.from_mesh(scenes.room().mesh)
+    alone = simulate(scene, truth, bounces=8, albedo=0.5, progress=False)
+    shared = simulate(scene, truth, bounces=8, albedo=0.5, progress=False, gather=make_gather(scene, 0.5))
+    assert torch.equal(alone.irradiance, shared.irradiance) and alone.energy == shared.energy
+
+
+def test_light_columns_weigh_into_the_simulation_of_the_set():
+    # Radiosity is linear in the light: each light's column at unit power, weighed by the powers, is the
+    # set's own simulation (up to where each solve stops bouncing).
+    from torchlight.forward.radiosity import light_columns
+
+    truth = scenes.office_light_sets()["4 lights"]
+    truth.power = torch.tensor([40.0, 100.0, 160.0, 70.0])
+    scene = Scene.from_mesh(scenes.office().mesh)
+    rc, points, normals = scene.texel_points()
+    pick = torch.randperm(len(points), generator=torch.Generator().manual_seed(0))[:3000]
+    points, normals = points[pick], normals[pick]
+    columns = light_columns(scene, truth, points, normals, bounces=8, albedo=0.6)
+    whole = simulate(scene, truth, bounces=8, albedo=0.6, progress=False).at(points, normals)
+    assert columns.shape == (3000, 4) and bool((columns >= 0).all())
+    error = float((columns @ truth.power - whole).norm() / whole.norm())
+    assert error <= 2e-3, error
+
+
+def test_painted_intent_with_interreflections_gets_the_dense_optimum():
+    # Paint read as total light (an albedo given): the lights' powers are fitted to the total, so the outer
+    # passes do not swing between too much light and too little (before: 73 %, 63 %, 66 %, 58 % with
+    # 1-5 lights). Against every place of a 0.8 m grid on the mount, each light simulated alone with
+    # interreflections (the solver's own sets, no column shortcut) and powers by the intent's least
+    # squares, in the same run.
+    from dataclasses import replace
+
+    from torchlight.intent.examples import SPECS
+    from torchlight.intent.paint import PaintSpec
+    from torchlight.inverse.baseline import grid_candidates
+    from torchlight.inverse.interreflect import forward_error
+    from torchlight.inverse.locate import prepare
+    from torchlight.inverse.powers import intent_powers
+
+    spec = SPECS["accent"]
+    scene = Scene.from_mesh(scenes.get(spec["scene"]).mesh)
+    target = PaintSpec(scene, {k: v for k, v in spec.items() if k != "scene"}, where="accent")
+    found = locate_interreflected(scene, target, albedo=0.5, bounces=8, progress=False)
+    fit = prepare(scene, target).fit
+    error = forward_error(simulate(scene, found.lights, bounces=8, albedo=0.5, progress=False), fit)
+
+    grid = grid_candidates(scene, prepare(scene, target).mount, 0.8)
+    unit = replace(grid, power=torch.ones_like(grid.power))
+    columns = torch.stack([simulate(scene, unit.subset(torch.tensor([k])), bounces=8, albedo=0.5, progress=False)
+                           .at(fit.position, fit.normal) for k in range(len(grid))], 1)
+    dense = fit.intent.relative_error(columns @ intent_powers(columns, fit.intent, fit.area), fit.area)
+    errors = [p["error_after"] for p in found.passes]
+    print(f"\naccent, albedo 0.5: {len(found.lights)} lights, {100 * error:.1f} % with interreflections; "
+          f"dense ({len(grid)} places) {100 * dense:.1f} %; passes {[round(100 * e, 1) for e in errors]}")
+    assert error <= 1.1 * dense
+    assert max(errors) <= 1.2 * min(errors)  # no swing

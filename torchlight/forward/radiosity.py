@@ -17,7 +17,7 @@ that leave the scene or reach a back face), and remaining (reflected light not y
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import torch
@@ -291,8 +291,27 @@ class Simulation(Target):
         return direct + self.indirect_at_surface(points, normals)
 
 
+@dataclass
+class Gather:
+    """The patches of a scene (their albedo included) and where their gather rays land: what every solve
+    with the same albedo, patch size, ray count and seed shares (:func:`make_gather`)."""
+
+    patches: Patches
+    rays: GatherRays
+    rho: torch.Tensor  # [H, W] the texels' reflectance
+
+
+def make_gather(scene, albedo, *, patch_texels: int = 4, rays_per_patch: int = 256, seed: int = 0,
+                progress: bool | None = None) -> Gather:
+    """The :class:`Gather` :func:`simulate` makes for these settings (the same rays, to the bit)."""
+    rho = texel_albedo_map(scene, check_albedo(albedo, len(scene.mesh.faces)))
+    patches = make_patches(scene, rho, patch_texels)
+    return Gather(patches, cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress), rho)
+
+
 def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,
-             tolerance: float = 1e-3, samples_per_side: int = 3, seed: int = 0, progress: bool | None = None) -> Simulation:
+             tolerance: float = 1e-3, samples_per_side: int = 3, seed: int = 0, progress: bool | None = None,
+             gather: Gather | None = None) -> Simulation:
     """Forward radiosity: direct light plus ``bounces`` interreflected bounces.
 
     Args:
@@ -303,6 +322,8 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
         rays_per_patch: gather rays per patch (stratified, cosine-weighted).
         tolerance: stop when the light still to be reflected is below this fraction of the emitted power.
         seed: seed of the gather rays.
+        gather: the :func:`make_gather` of this scene with the same ``albedo``, ``patch_texels``,
+            ``rays_per_patch`` and ``seed``, to reuse (several light sets in one scene); None makes it.
     """
     if not (isinstance(bounces, int) and not isinstance(bounces, bool) and bounces >= 0):
         raise TorchlightError(f"bounces = {bounces!r}; expected a whole number >= 0 (0 = direct light only)")
@@ -311,7 +332,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     checkpoint("direct light")
     direct = texel_irradiance(scene, lights, samples_per_side=samples_per_side, progress=progress)
-    rho = texel_albedo_map(scene, albedo).to(direct.device)
+    rho = (texel_albedo_map(scene, albedo) if gather is None else gather.rho).to(direct.device)
     emitted = float(lights.power.sum())
     area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).to(direct)
     energy = {"emitted": emitted, "direct_on_surfaces": float((direct * area_texel).sum())}
@@ -319,8 +340,10 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     done, residual = 0, 0.0
     reflect_now = float((rho * direct * area_texel).sum())
     if bounces > 0 and reflect_now > 0:
-        patches = make_patches(scene, rho, patch_texels)
-        rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress)
+        if gather is None:
+            patches = make_patches(scene, rho, patch_texels)
+            gather = Gather(patches, cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress), rho)
+        patches, rays = gather.patches, gather.rays
         of_texel = patches.of_texel
         ok = of_texel >= 0
         e_direct = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
@@ -352,6 +375,22 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     energy["remaining"] = emitted - energy["absorbed"] - energy["escaped"]
     return Simulation(scene=scene, lights=lights, direct=direct, indirect=indirect * scene.atlas.mask.to(direct),
                       albedo=rho, energy=energy, bounces=done, residual=residual, samples_per_side=samples_per_side)
+
+
+def light_columns(scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor, *, bounces: int = 8, albedo=0.7,
+                  samples_per_side: int = 3, gather: Gather | None = None, **options) -> torch.Tensor:
+    """``[N, L]`` irradiance at surface points ``[N, 3]`` (unit ``normals [N, 3]``) from each light alone
+    at unit power, interreflections included (:meth:`Simulation.at`): radiosity is linear in the light,
+    so the lights' powers weigh these columns into their simulation. The gather rays are cast once
+    (``gather``, or made here); ``options``: :func:`simulate`'s."""
+    if gather is None:
+        gather = make_gather(scene, albedo, **{k: v for k, v in options.items() if k in ("patch_texels", "rays_per_patch",
+                                                                                         "seed")})
+    unit = replace(lights, power=torch.ones_like(lights.power))
+    columns = [simulate(scene, unit.subset(torch.tensor([k])), bounces=bounces, albedo=albedo, gather=gather,
+                        samples_per_side=samples_per_side, progress=False, **options).at(points, normals)
+               for k in range(len(lights))]
+    return torch.stack(columns, 1) if columns else points.new_zeros((points.shape[0], 0))
 
 
 def _smooth_patches(scene, patch_map: torch.Tensor, patch_texels: int) -> torch.Tensor:

@@ -188,6 +188,15 @@ class _Set:
         return out
 
 
+def fit_columns(points, lights: Lights, columns: torch.Tensor, params) -> tuple[Lights, list[float], float]:
+    """The lights with their powers fitted to the intent at ``points`` through their light per watt there
+    (``columns [N, L]``, by any light model: interreflections included), priced as the completion prices
+    them; lights that fit to 0 dropped. Returns them, what each buys (the intent's error without it, the
+    others refitted, minus with all) and the error."""
+    state = _Set(points, lights, columns, params)
+    return state.lights, state.gains(state.error_of), state.error
+
+
 def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=None, progress=None) -> tuple[Lights, Completion]:
     """Adds lights where the intent is still not met, moves lights to better places, refines, and
     prunes those that buy too little (module doc).

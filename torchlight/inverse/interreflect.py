@@ -18,9 +18,11 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.forward.radiosity import Simulation, check_albedo, indirect_of_irradiance, simulate
+from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_irradiance, light_columns, make_gather,
+                                         simulate)
 from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
+from torchlight.inverse.complete import fit_columns
 from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, prepare
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
@@ -116,6 +118,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
     options.setdefault("complete_exact_above", INDIRECT_NOISE)
     previous, history, best, power_choice = None, [], None, None
+    gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
     for number in range(1, outer_passes + 1):
         direct = DirectPart(target, simulation).problem(full)
         if power is None:
@@ -123,9 +126,11 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             power, inner, power_choice = choice.power, choice.result, choice.as_dict()
         else:
             inner = locate(scene, target, power, progress=progress, problem=direct, **options)
+        if not full.exact:
+            inner = powers_with_interreflections(scene, inner, full.fit, albedo, bounces, gather)
         # Score against the full target, not its direct part.
         before = forward_error(simulation, full.fit) if len(simulation.lights) else None
-        simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False)
+        simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False, gather=gather)
         after = forward_error(simulation, full.fit)
         moved = None
         if previous is not None and len(previous) == len(inner.lights) and len(previous):
@@ -142,3 +147,24 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     _, inner, simulation = best
     return InterreflectedResult(result=inner, simulation=simulation, passes=history, seconds=time.perf_counter() - t0,
                                 power_choice=power_choice)
+
+
+def powers_with_interreflections(scene, inner: LocateResult, fit: VotePoints, albedo, bounces: int, gather=None) -> LocateResult:
+    """A painted intent: ``inner``'s lights, placed on the direct part, with their powers fitted to the
+    full intent at ``fit`` through each light's own light with interreflections
+    (:func:`torchlight.forward.radiosity.light_columns`), and what each buys there.
+
+    The direct part is the paint less an estimate of its indirect light, and that estimate is off by as
+    much as the lights it came from: the first, from the paint alone, leaves unpainted walls and ceilings
+    dark; the next ones follow the lights of the pass before. Fitted on the direct part, the powers carry
+    that error, and the passes swing between too much light and too little (twice the paint, then a
+    third of it). Fitted to the total, they land where the intent asks, and the next estimate with them.
+    A target made by known lights needs none of this: its first estimate comes from its own total light.
+    """
+    if len(inner.lights) == 0:
+        return inner
+    columns = light_columns(scene, inner.lights, fit.position, fit.normal, bounces=bounces, albedo=albedo,
+                            samples_per_side=inner.params.samples_per_side, gather=gather)
+    lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params)
+    completion = None if inner.completion is None else replace(inner.completion, gains=gains)
+    return replace(inner, lights=lights, completion=completion)
