@@ -69,5 +69,3 @@ def paint_to_spec(level, lower, upper, face_index: np.ndarray, source: str) -> d
             rule["max"] = hi
         rules.append(rule)
     return {"units": "lux", "description": f"painted in torchlight studio on {source}", "rules": rules}
-
-
