@@ -100,7 +100,8 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
         bounces: the interreflected bounces the target holds (and the forward simulations compute).
         outer_passes: most inverse/forward alternations.
         tolerance: stop when no light moved more than this (m) and their number stayed the same; a pass
-            that makes the forward error worse also stops it, and the best pass is returned.
+            that makes the forward error worse (a painted intent: that does not improve it) also stops
+            it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
             (its noise goes straight into the direct target, so more than a forward solve uses).
         **options: passed to :func:`torchlight.inverse.locate.locate`.
@@ -140,8 +141,12 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
         previous = inner.lights.position
         if best is None or after < best[0]:
             best = (after, inner, simulation)
-        elif after > best[0] * 1.05:
-            break  # this pass made it worse: keep the best one
+        elif after > best[0] * 1.05 or not full.exact:
+            # This pass made it worse: keep the best one. A painted intent's passes have their powers
+            # fitted to the total already: one that does not improve only moved lights on another
+            # estimate of the direct part, and the next ones did no better (the teaser: 52.2 % after the
+            # first pass, then 53.1, 53.7, 53.3 %).
+            break
         if moved is not None and moved < tolerance:
             break
     _, inner, simulation = best
