@@ -66,6 +66,26 @@ def test_painted_intent_against_the_dense_optimum_and_greedy_knee():
         assert len(result.lights) <= 2 * len(knee.lights)
 
 
+@pytest.mark.parametrize("seed", [0, 4])
+def test_pendants_of_a_short_stack_over_painted_desks(seed):
+    # Pendants between 2.0 and 2.6 m over the office's painted desks and floor, nothing else allowed. Paint
+    # has no focus: the votes fall from the stack's lowest slice to its highest, where a light's would peak
+    # inside the stack, and the run found no light at any power. Against the dense grid on the same mount.
+    spec = SPECS["office"]
+    scene = Scene.from_mesh(scenes.get(spec["scene"]).mesh)
+    scene.add_midair_stack(2.0, 2.6, 0.2)
+    target = PaintSpec(scene, {k: v for k, v in spec.items() if k != "scene"}, where="office")
+    fit = texel_points(scene, target, painted_only=True)
+    mount = make_mount(scene, ["midair"])
+    candidates = grid_candidates(scene, mount)
+    best = dense(fit, candidates, candidate_columns(scene, fit, candidates))
+    result = locate(scene, target, progress=False, seed=seed, mounts=("midair",))
+    height = result.lights.position[:, 2]
+    assert len(result.lights) >= 4 and bool(result.lights.midair.all())
+    assert bool(((height >= 2.0 - 1e-4) & (height <= 2.6 + 1e-4)).all()), height
+    assert error_of(scene, fit, result.lights) <= 1.1 * best.error
+
+
 def test_light_budget(office):
     scene, target, fit = office
     result = locate(scene, target, progress=False, max_lights=4)

@@ -345,7 +345,7 @@ def _voted(scene, votes, vote_model, lights: Lights, params, mount, texel_mask, 
                          power=params.power, contour=params.contour, allowed_planes=mount.planes, texel_mask=texel_mask,
                          progress=progress, luminaire=params.luminaire)
     stats.add(s)
-    peaks = merge_peaks(vote_peaks(scene, cast, texel_mask, threshold=1e-6), params.merge_radius)
+    peaks = merge_peaks(vote_peaks(scene, cast, texel_mask, threshold=1e-6, stack_ends=True), params.merge_radius)
     peaks = peaks.subset(_far_from(peaks.position, lights, params.merge_radius))
     take = torch.arange(min(VOTED_PROPOSALS, len(peaks)))
     return standard_lights(scene, peaks.position[take], peaks.plane[take], 1.0, params.light_size, votes=peaks.strength[take],

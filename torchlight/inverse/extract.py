@@ -62,14 +62,15 @@ def _quadratic_offset(left, centre, right):
 
 
 def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int = 5, volume: bool = True,
-               origin: tuple[int, int] = (0, 0)) -> Peaks:
+               origin: tuple[int, int] = (0, 0), stack_ends: bool = False) -> Peaks:
     """Local maxima of the smoothed vote atlas at or above ``threshold`` (votes), strongest first.
 
     Positions are refined below the texel by a parabola through each peak and its neighbours on the
     same plane, then mapped to 3D on the peak's plane; the light normal is the plane normal.
     ``smoothed`` may be a window of the atlas (``[h, w]`` from row, column ``origin``) that holds every
     texel with votes and ``nms_size // 2`` texels around them (:func:`vote_peaks`); mid-air stacks are
-    then not searched as volumes.
+    then not searched as volumes. ``stack_ends``: a stack's end slices hold the maxima of its volume there
+    (a painted intent's, see :func:`_stack_maxima`).
     """
     atlas, planes = scene.atlas, scene.planes
     r0, c0 = origin
@@ -89,7 +90,7 @@ def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int
     maxima = kornia.geometry.subpix.nms2d(padded, (nms_size, nms_size), mask_only=True)[0, 0, half:-half, half:-half]
     stacks = scene.midair_stacks if volume and (h, w) == (H, W) else []
     for stack in stacks:
-        _stack_maxima(atlas, untied, maxima, stack, nms_size)
+        _stack_maxima(atlas, untied, maxima, stack, nms_size, stack_ends)
     row, col = torch.nonzero(maxima & (smoothed >= threshold) & (smoothed > 0), as_tuple=True)
     strength = smoothed[row, col]
     order = torch.argsort(strength, descending=True, stable=True)
@@ -113,7 +114,7 @@ def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int
 
 
 def vote_peaks(scene, votes: torch.Tensor, mask: torch.Tensor, *, threshold: float, volume: bool = True,
-               sigma: float = 1.0, nms_size: int = 5) -> Peaks:
+               sigma: float = 1.0, nms_size: int = 5, stack_ends: bool = False) -> Peaks:
     """``find_peaks(scene, smooth_votes(votes, mask, sigma), ...)``, the maxima searched on the window of
     the atlas that holds the smoothed votes: the same peaks, bit for bit (the search compares values and
     breaks ties by texel), at the cost of the window. A light's refit votes on its own plane: a few
@@ -123,7 +124,7 @@ def vote_peaks(scene, votes: torch.Tensor, mask: torch.Tensor, *, threshold: flo
     voted = smoothed != 0
     rows, cols = torch.nonzero(voted.any(1))[:, 0], torch.nonzero(voted.any(0))[:, 0]
     if (volume and len(scene.midair_stacks) > 0) or len(rows) == 0:  # a stack is searched as one volume
-        return find_peaks(scene, smoothed, threshold=threshold, nms_size=nms_size, volume=volume)
+        return find_peaks(scene, smoothed, threshold=threshold, nms_size=nms_size, volume=volume, stack_ends=stack_ends)
     # A maximum is judged over half an NMS window around it: beyond that the window's zero border is what
     # the atlas holds.
     margin = nms_size // 2
@@ -142,8 +143,9 @@ def _stack_region(atlas, stack):
     return offset[:, 0].tolist(), offset[:, 1].tolist(), int(shape[0, 0]), int(shape[0, 1])
 
 
-def _stack_maxima(atlas, untied, maxima, stack, nms_size) -> None:
-    """Replaces, in ``maxima [H, W]``, the stack's 2D maxima by those of its volume (3D NMS)."""
+def _stack_maxima(atlas, untied, maxima, stack, nms_size, ends: bool = False) -> None:
+    """Replaces, in ``maxima [H, W]``, the stack's 2D maxima by those of its volume (3D NMS): on its inner
+    slices, and with ``ends`` on its end slices too."""
     rows, cols, h, w = _stack_region(atlas, stack)
     volume = torch.stack([untied[r:r + h, c:c + w] for r, c in zip(rows, cols)])  # [Z, h, w]
     half = nms_size // 2
@@ -151,8 +153,10 @@ def _stack_maxima(atlas, untied, maxima, stack, nms_size) -> None:
     peaks = kornia.geometry.subpix.nms3d(padded, (3, nms_size, nms_size), mask_only=True)[0, 0, 1:-1, half:-half, half:-half]
     for z, (r, c) in enumerate(zip(rows, cols)):
         # In focus means counts falling on both sides: the end slices cannot show that (the focus may be
-        # beyond the stack), so they hold no peaks.
-        maxima[r:r + h, c:c + w] = peaks[z] if 0 < z < len(stack) - 1 else False
+        # beyond the stack), so a light's votes there hold no peak. Paint has no focus: its counts often
+        # fall from one end of the stack to the other (a floor lit as asked from any height up to some),
+        # and a pendant at the end of the heights allowed is then the answer (``ends``).
+        maxima[r:r + h, c:c + w] = peaks[z] if ends or 0 < z < len(stack) - 1 else False
 
 
 def _stack_heights(atlas, planes, smoothed, stack, row, col, plane, strength, position):

@@ -147,7 +147,8 @@ class ResidualVoting:
 
     def peaks(self, votes, threshold, volume: bool = True) -> Peaks:
         t = time.perf_counter()
-        found = vote_peaks(self.scene, votes, self.texel_mask, threshold=threshold, volume=volume)
+        found = vote_peaks(self.scene, votes, self.texel_mask, threshold=threshold, volume=volume,
+                           stack_ends=not self.exact)
         peaks = merge_peaks(found, self.p.merge_radius) if volume else found
         self.timings["extraction"] += time.perf_counter() - t
         return peaks
