@@ -461,14 +461,17 @@ def _print_lights(lights, truth=None, unit: str = "lm", gains=None) -> None:
         print(line)
 
 
-def _print_result(result) -> None:
+def _print_result(result, direct_part: bool = False) -> None:
+    """The run's counts, stage times and error at the fit texels (``direct_part``: of an interreflection
+    loop's last pass, whose target is the direct part; the outer passes' lines give the total's)."""
     stats, t = result.stats, result.timings
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
     stages = ["sampling", "target lookup", "mount", "culling + contour raster", "visibility", "accumulation",
               "extraction", "residual passes", "refinement", "power sweep", "completion", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
-    print(f"painted-area error at the fit texels: {100 * result.forward_error:.2f} % relative RMSE")
+    part = " on the direct part (the target less its interreflected light)" if direct_part else ""
+    print(f"painted-area error at the fit texels{part}: {100 * result.forward_error:.2f} % relative RMSE")
 
 
 def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None,
@@ -636,7 +639,7 @@ def _locate_one(scene, target, args, albedo, bounces: int):
     how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
     print(f"found {len(result.lights)} light(s), standard power {power:.4g} {unit}, {how}:")
     _print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights])
-    _print_result(result)
+    _print_result(result, direct_part=outer is not None)
     if outer is not None:
         for p in outer.passes:
             before = "-" if p["error_before"] is None else f"{100 * p['error_before']:.2f} %"
