@@ -97,10 +97,11 @@ def test_painted_intent_with_interreflections_gets_the_dense_optimum():
     # Paint read as total light (an albedo given): the lights' powers are fitted to the total, so the outer
     # passes do not swing between too much light and too little (before: 73 %, 63 %, 66 %, 58 % with
     # 1-5 lights). Against every place of a 0.8 m grid on the mount, each light simulated alone with
-    # interreflections (the solver's own sets, no column shortcut) and powers by the intent's least
-    # squares, in the same run.
+    # interreflections (simulate itself, on one set of gather rays: the test above shows that is the same
+    # to the bit) and powers by the intent's least squares, in the same run.
     from dataclasses import replace
 
+    from torchlight.forward.radiosity import make_gather
     from torchlight.intent.examples import SPECS
     from torchlight.intent.paint import PaintSpec
     from torchlight.inverse.baseline import grid_candidates
@@ -117,8 +118,9 @@ def test_painted_intent_with_interreflections_gets_the_dense_optimum():
 
     grid = grid_candidates(scene, prepare(scene, target).mount, 0.8)
     unit = replace(grid, power=torch.ones_like(grid.power))
-    columns = torch.stack([simulate(scene, unit.subset(torch.tensor([k])), bounces=8, albedo=0.5, progress=False)
-                           .at(fit.position, fit.normal) for k in range(len(grid))], 1)
+    gather = make_gather(scene, 0.5)
+    columns = torch.stack([simulate(scene, unit.subset(torch.tensor([k])), bounces=8, albedo=0.5, progress=False,
+                                    gather=gather).at(fit.position, fit.normal) for k in range(len(grid))], 1)
     dense = fit.intent.relative_error(columns @ intent_powers(columns, fit.intent, fit.area), fit.area)
     errors = [p["error_after"] for p in found.passes]
     print(f"\naccent, albedo 0.5: {len(found.lights)} lights, {100 * error:.1f} % with interreflections; "

@@ -66,19 +66,25 @@ def test_painted_intent_against_the_dense_optimum_and_greedy_knee():
         assert len(result.lights) <= 2 * len(knee.lights)
 
 
-@pytest.mark.parametrize("seed", [0, 4])
-def test_pendants_of_a_short_stack_over_painted_desks(seed):
-    # Pendants between 2.0 and 2.6 m over the office's painted desks and floor, nothing else allowed. Paint
-    # has no focus: the votes fall from the stack's lowest slice to its highest, where a light's would peak
-    # inside the stack, and the run found no light at any power. Against the dense grid on the same mount.
+@pytest.fixture(scope="module")
+def office_under_a_short_stack():
+    """The office painted as in its spec, a mid-air stack from 2.0 to 2.6 m, and the dense baseline's
+    error with lights on that stack only."""
     spec = SPECS["office"]
     scene = Scene.from_mesh(scenes.get(spec["scene"]).mesh)
     scene.add_midair_stack(2.0, 2.6, 0.2)
     target = PaintSpec(scene, {k: v for k, v in spec.items() if k != "scene"}, where="office")
     fit = texel_points(scene, target, painted_only=True)
-    mount = make_mount(scene, ["midair"])
-    candidates = grid_candidates(scene, mount)
-    best = dense(fit, candidates, candidate_columns(scene, fit, candidates))
+    candidates = grid_candidates(scene, make_mount(scene, ["midair"]))
+    return scene, target, fit, dense(fit, candidates, candidate_columns(scene, fit, candidates))
+
+
+@pytest.mark.parametrize("seed", [0, 4])
+def test_pendants_of_a_short_stack_over_painted_desks(office_under_a_short_stack, seed):
+    # Pendants between 2.0 and 2.6 m over the office's painted desks and floor, nothing else allowed. Paint
+    # has no focus: the votes fall from the stack's lowest slice to its highest, where a light's would peak
+    # inside the stack, and the run found no light at any power. Against the dense grid on the same mount.
+    scene, target, fit, best = office_under_a_short_stack
     result = locate(scene, target, progress=False, seed=seed, mounts=("midair",))
     height = result.lights.position[:, 2]
     assert len(result.lights) >= 4 and bool(result.lights.midair.all())
