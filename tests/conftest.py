@@ -56,4 +56,5 @@ def strict_json(path):
     def refuse(name):
         pytest.fail(f"{path}: {name} is not JSON")
 
-    return json.loads(open(path, encoding="utf-8").read(), parse_constant=refuse)
+    with open(path, encoding="utf-8") as f:
+        return json.load(f, parse_constant=refuse)

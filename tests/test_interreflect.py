@@ -1,7 +1,8 @@
-"""Interreflections in the inverse loop: round trips on targets simulated with interreflections."""
+"""Interreflections in the inverse loop: round trips on targets simulated with interreflections, paint
+read as total light, and the solver's per-light columns and shared gather rays."""
 import numpy as np
-import torch
 import pytest
+import torch
 
 from tests.test_locate import match
 from torchlight.scene import scenes
@@ -83,7 +84,7 @@ def test_light_columns_weigh_into_the_simulation_of_the_set():
     truth = scenes.office_light_sets()["4 lights"]
     truth.power = torch.tensor([40.0, 100.0, 160.0, 70.0])
     scene = Scene.from_mesh(scenes.office().mesh)
-    rc, points, normals = scene.texel_points()
+    _, points, normals = scene.texel_points()
     pick = torch.randperm(len(points), generator=torch.Generator().manual_seed(0))[:3000]
     points, normals = points[pick], normals[pick]
     columns = light_columns(scene, truth, points, normals, bounces=8, albedo=0.6)
