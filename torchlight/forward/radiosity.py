@@ -305,6 +305,11 @@ def make_gather(scene, albedo, *, patch_texels: int = 4, rays_per_patch: int = 2
                 progress: bool | None = None) -> Gather:
     """The :class:`Gather` :func:`simulate` makes for these settings (the same rays, to the bit)."""
     rho = texel_albedo_map(scene, check_albedo(albedo, len(scene.mesh.faces)))
+    return _gather_of(scene, rho, patch_texels, rays_per_patch, seed, progress)
+
+
+def _gather_of(scene, rho: torch.Tensor, patch_texels: int, rays_per_patch: int, seed: int, progress) -> Gather:
+    """The patches of the texels' reflectance ``rho [H, W]`` and their gather rays."""
     patches = make_patches(scene, rho, patch_texels)
     return Gather(patches, cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress), rho)
 
@@ -341,8 +346,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     reflect_now = float((rho * direct * area_texel).sum())
     if bounces > 0 and reflect_now > 0:
         if gather is None:
-            patches = make_patches(scene, rho, patch_texels)
-            gather = Gather(patches, cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress), rho)
+            gather = _gather_of(scene, rho, patch_texels, rays_per_patch, seed, progress)
         patches, rays = gather.patches, gather.rays
         of_texel = patches.of_texel
         ok = of_texel >= 0
@@ -378,17 +382,15 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
 
 
 def light_columns(scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor, *, bounces: int = 8, albedo=0.7,
-                  samples_per_side: int = 3, gather: Gather | None = None, **options) -> torch.Tensor:
+                  samples_per_side: int = 3, gather: Gather | None = None) -> torch.Tensor:
     """``[N, L]`` irradiance at surface points ``[N, 3]`` (unit ``normals [N, 3]``) from each light alone
-    at unit power, interreflections included (:meth:`Simulation.at`): radiosity is linear in the light,
-    so the lights' powers weigh these columns into their simulation. The gather rays are cast once
-    (``gather``, or made here); ``options``: :func:`simulate`'s."""
-    if gather is None:
-        gather = make_gather(scene, albedo, **{k: v for k, v in options.items() if k in ("patch_texels", "rays_per_patch",
-                                                                                         "seed")})
+    at unit power, interreflections included (:meth:`Simulation.at`, :func:`simulate`'s defaults):
+    radiosity is linear in the light, so the lights' powers weigh these columns into their simulation.
+    The gather rays are cast once (``gather``, or made here)."""
+    gather = make_gather(scene, albedo) if gather is None else gather
     unit = replace(lights, power=torch.ones_like(lights.power))
     columns = [simulate(scene, unit.subset(torch.tensor([k])), bounces=bounces, albedo=albedo, gather=gather,
-                        samples_per_side=samples_per_side, progress=False, **options).at(points, normals)
+                        samples_per_side=samples_per_side, progress=False).at(points, normals)
                for k in range(len(lights))]
     return torch.stack(columns, 1) if columns else points.new_zeros((points.shape[0], 0))
 
