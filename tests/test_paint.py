@@ -220,6 +220,49 @@ def test_default_mount_is_ceiling_and_high_walls(office):
     assert torch.unique(atlas.texel_plane[only.texels]).tolist() == [3]
 
 
+@pytest.mark.parametrize("height", [2.4, 2.8])
+def test_walls_mount_from_1_8_m_in_a_low_room(height):
+    """An ordinary office is lower than 3 m: its wall mount still starts at 1.8 m, for the light's centre
+    (every texel on it wholly above 1.8 m), and holds the whole band above (perimeter x (height - 1.8))."""
+    scene = Scene.from_mesh(scenes.room(6.0, 4.0, height).mesh)
+    mount = make_mount(scene)
+    atlas = scene.atlas
+    wall = mount.texels & (atlas.normal[..., 2].abs() < 0.2)
+    bottom = atlas.centre[wall][:, 2] - scene.floor_height - 0.5 * atlas.texel
+    assert float(bottom.min()) >= 1.8 - 1e-5
+    band = 2 * (6.0 + 4.0) * (height - 1.8)  # m²
+    assert float(atlas.coverage[wall].sum()) * atlas.texel ** 2 == pytest.approx(band, rel=1e-3)
+
+
+def test_wall_lights_keep_their_centres_at_1_8_m(tmp_path):
+    """Paint that pulls lights down a wall (a low band of the opposite wall lit, walls the only mount: the
+    lower the light, the more it gives there) leaves every light's centre at 1.8 m or higher in a 2.8 m room
+    (the rule once started at 1.68 m there and the lights sat at 1.70 m)."""
+    scene_file = tmp_path / "room.ply"
+    scenes.room(6.0, 4.0, 2.8).mesh.export(scene_file)
+    spec = tmp_path / "low.json"
+    spec.write_text(json.dumps({"rules": [
+        {"name": "low band", "select": {"facing": "walls", "box": [[1, -0.01, 0.1], [5, 0.05, 0.9]]}, "level": 300}]}))
+    out = tmp_path / "out"
+    assert main(["locate", str(scene_file), "--target", str(spec), "--mount", "walls", "--out", str(out), "--quiet"]) == 0
+    lights = json.loads((out / "lights.json").read_text())["lights"]
+    assert lights
+    assert min(light["position"][2] for light in lights) >= 1.8 - 1e-5
+
+
+def test_default_mount_that_admits_no_place_says_so(tmp_path, capsys):
+    """A scale model read as metres (a 0.5 m box): no ceiling or wall is 1.8 m up; one line names --unit."""
+    model = tmp_path / "model.ply"
+    scenes.room(0.6, 0.4, 0.5, cell=0.1).mesh.export(model)
+    spec = tmp_path / "floor.json"
+    spec.write_text(json.dumps({"rules": [{"select": {"facing": "up", "height": [0, 0.01]}, "level": 300}]}))
+    out = tmp_path / "out"
+    assert main(["locate", str(model), "--target", str(spec), "--out", str(out), "--quiet", "--texel", "0.02"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "default mount" in err[0] and "--unit" in err[0] and "0.5 m tall" in err[0], err
+    assert not out.exists()
+
+
 def _part_atlas(scene, name):
     from torchlight.inverse.mounts import part_texels
 

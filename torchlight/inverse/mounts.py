@@ -7,10 +7,13 @@ the mount are masked before extraction and the refinement keeps lights on it.
 Rules (``--mount RULE``, repeatable; their union is the mount):
 
 - ``ceiling``: surfaces facing down (within 60° of straight down) at least ``CEILING_MIN_HEIGHT``
-  above the floor (the scene's lowest point), so the underside of a table never counts (in a scene
-  lower than 3 m, a model or a Cornell box, 60 % of its height; so for walls);
+  above the floor (the scene's lowest point), so the underside of a table never counts;
 - ``walls`` or ``walls:MIN_HEIGHT``: vertical surfaces (within 10°) from that height above the floor
-  (default 1.8 m), on planes whose top meets a ceiling (room walls, not the sides of furniture);
+  (default 1.8 m), on planes whose top meets a ceiling (room walls, not the sides of furniture). The
+  height holds for the light's centre: only texels wholly above it are on the mount.
+
+The heights are metres in every scene: a scale model is read in its unit with ``--unit``, and where
+the default admits no place, :func:`make_mount` says so.
 - ``plane:N``: plane N (as numbered in ``votes.png``); ``part:NAME``: a named part of the mesh (OBJ
   object or group, glTF node or mesh, or ``PROPERTY=VALUE`` of a PLY face property);
 - ``midair``: the mid-air planes and stacks added to the scene;
@@ -30,7 +33,6 @@ from torchlight.errors import TorchlightError
 DEFAULT_MOUNTS = ("ceiling", "walls", "midair")
 WALL_MIN_HEIGHT = 1.8  # m above the floor: head height, as lighting designers mount wall luminaires
 CEILING_MIN_HEIGHT = 1.8  # m: a downward face lower than this is furniture (a table's underside)
-SMALL_SCENE_SHARE = 0.6  # in a scene lower than 3 m (a model, a Cornell box), these heights are this share of it
 CEILING_COS = math.cos(math.radians(60))  # facing down within 60°: flat and sloped ceilings
 WALL_SIN = math.sin(math.radians(10))  # vertical within 10°
 WALL_TOP_GAP = 0.3  # m: a wall's top is this close to a ceiling
@@ -133,18 +135,27 @@ def texel_heights(scene) -> torch.Tensor:
     return scene.atlas.centre @ up - scene.floor_height
 
 
-def scaled_height(scene, height: float) -> float:
-    """``height`` (m above the floor), or ``SMALL_SCENE_SHARE`` of the scene's height where that is lower:
-    head height means nothing in a half-metre box."""
+def texel_lowest(scene) -> torch.Tensor:
+    """``[H, W]`` the height above the floor of every texel's lowest corner, m (on a wall, half a texel
+    below its centre): a light anywhere on the texel is at least that high."""
+    atlas, planes = scene.atlas, scene.planes
+    up = torch.as_tensor(scene.up, dtype=atlas.centre.dtype, device=atlas.centre.device)
+    p = atlas.texel_plane.clamp_min(0)
+    half = 0.5 * atlas.texel * ((planes.u @ up).abs() + (planes.v @ up).abs())
+    return texel_heights(scene) - half[p]
+
+
+def scene_height(scene) -> float:
+    """The scene's extent along its up axis, m."""
     lo, hi = scene.bounds
-    return min(height, SMALL_SCENE_SHARE * float((hi - lo) @ scene.up))
+    return float((hi - lo) @ scene.up)
 
 
 def _ceiling(scene) -> torch.Tensor:
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
     mesh_texel = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)]
-    return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= scaled_height(scene, CEILING_MIN_HEIGHT))
+    return mesh_texel & (atlas.normal @ up < -CEILING_COS) & (texel_heights(scene) >= CEILING_MIN_HEIGHT)
 
 
 def nearest_distance(points: torch.Tensor, to: torch.Tensor) -> torch.Tensor:
@@ -162,7 +173,7 @@ def nearest_distance(points: torch.Tensor, to: torch.Tensor) -> torch.Tensor:
 
 
 def _walls(scene, min_height: float) -> torch.Tensor:
-    """Vertical texels from ``min_height`` up, on planes whose top meets a ceiling texel."""
+    """Vertical texels wholly above ``min_height``, on planes whose top meets a ceiling texel."""
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
     height = texel_heights(scene)
@@ -180,7 +191,7 @@ def _walls(scene, min_height: float) -> torch.Tensor:
     gap = nearest_distance(rim, ceiling)
     nearest = torch.full_like(top, math.inf).scatter_reduce(0, rim_plane, gap, "amin")
     meets = nearest <= WALL_TOP_GAP + atlas.texel
-    return vertical & meets[atlas.texel_plane.clamp_min(0)] & (height >= min_height)
+    return vertical & meets[atlas.texel_plane.clamp_min(0)] & (texel_lowest(scene) >= min_height - 1e-6)
 
 
 def part_texels(scene, name: str) -> torch.Tensor:
@@ -202,7 +213,7 @@ def _rule_texels(scene, rule: str) -> torch.Tensor:
         return _ceiling(scene)
     if kind == "walls":
         try:
-            height = float(arg) if arg else scaled_height(scene, WALL_MIN_HEIGHT)
+            height = float(arg) if arg else WALL_MIN_HEIGHT
         except ValueError:
             raise TorchlightError(f"--mount {rule!r}: expected walls or walls:MIN_HEIGHT in metres") from None
         if not math.isfinite(height):
@@ -242,8 +253,13 @@ def make_mount(scene, rules=None) -> Mount:
             raise TorchlightError(f"--mount {rule!r} holds no plane in this scene: nothing there can carry a light")
         texels |= own
     if not bool(texels.any()):
-        raise TorchlightError(f"no surface can carry a light: the mount ({', '.join(rules)}) holds no plane in this "
-                              "scene; name one with --mount (e.g. --mount any)")
+        if explicit:
+            raise TorchlightError(f"no surface can carry a light: the mount ({', '.join(rules)}) holds no plane in this "
+                                  "scene; name one with --mount (e.g. --mount any)")
+        raise TorchlightError(f"no surface can carry a light: the default mount (ceilings and walls from "
+                              f"{CEILING_MIN_HEIGHT:g} m above the floor, mid-air planes) holds no place in this scene, "
+                              f"{scene_height(scene):.3g} m tall; if its coordinates are not metres give --unit (e.g. "
+                              "--unit mm), else name a mount with --mount (e.g. --mount any)")
     planes = torch.zeros(scene.num_planes, dtype=torch.bool, device=scene.device)
     planes[torch.unique(scene.atlas.texel_plane[texels])] = True
     return Mount(rules=rules, texels=texels, planes=planes)
