@@ -87,6 +87,29 @@ def test_gltf_holds_the_mesh_its_illuminance_and_the_lights(located, tmp_path):
     assert len(loaded.faces) == len(indices)
 
 
+def test_gltf_file_is_json_with_the_glb_s_document_and_buffer(located, tmp_path):
+    """``--gltf x.gltf`` writes JSON glTF (its buffer embedded as a data URI): the GLB's document and bytes
+    in the other container, which trimesh reads as the same mesh; any other suffix is refused."""
+    import base64
+
+    glb, gltf = tmp_path / "office.glb", tmp_path / "office.gltf"
+    assert main(["export", str(located), "--gltf", str(glb), "--quiet"]) == 0
+    assert main(["export", str(located), "--gltf", str(gltf), "--quiet"]) == 0
+    document = json.loads(gltf.read_text(encoding="utf-8"))  # text, not GLB bytes
+    uri = document["buffers"][0].pop("uri")
+    prefix = "data:application/octet-stream;base64,"
+    assert uri.startswith(prefix)
+    binary = base64.b64decode(uri[len(prefix):])
+    glb_document, _ = read_glb(str(glb))
+    assert document == glb_document
+    data = glb.read_bytes()
+    assert binary == data[len(data) - len(binary):] and len(binary) == document["buffers"][0]["byteLength"]
+    a, b = trimesh.load(str(glb), force="mesh"), trimesh.load(str(gltf), force="mesh")
+    assert np.array_equal(a.faces, b.faces) and np.allclose(a.vertices, b.vertices)
+    assert main(["export", str(located), "--gltf", str(tmp_path / "office.obj"), "--quiet"]) == 2
+    assert not (tmp_path / "office.obj").exists()
+
+
 def against_rtrace(scene, lights, text: str, every: int, ds: float, title: str) -> np.ndarray:
     """torchlight's direct light at every ``every``-th texel against ``rtrace -I -ab 0`` on the scene text
     (Radiance's photometric convention, as ies2rad's: lx = 179 x rtrace -I): the relative difference at

@@ -781,6 +781,9 @@ def cmd_export(args) -> None:
 
     if not (args.gltf or args.radiance):
         raise TorchlightError("export: say what to write: --gltf FILE.glb and/or --radiance FILE.rad")
+    binary_gltf = bool(args.gltf) and args.gltf.lower().endswith(".glb")
+    if args.gltf and not (binary_gltf or args.gltf.lower().endswith(".gltf")):
+        raise TorchlightError(f"--gltf {args.gltf}: expected a file name ending .glb (binary glTF) or .gltf (JSON)")
     lights_path = os.path.join(args.dir, "lights.json")
     mesh_arg = args.mesh
     if mesh_arg is None:
@@ -796,12 +799,15 @@ def cmd_export(args) -> None:
     mesh = scene.mesh
     written = []
     if args.gltf:
-        from torchlight.io.gltf import glb_bytes
+        from torchlight.io.gltf import glb_bytes, gltf_text
 
         with one_bar(_bars(args), desc="simulate"):
             sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=False)
-        data = glb_bytes(mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights,
-                         name=os.path.basename(mesh.source))
+        arrays = (mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights)
+        if binary_gltf:
+            data = glb_bytes(*arrays, name=os.path.basename(mesh.source))
+        else:
+            data = gltf_text(*arrays, name=os.path.basename(mesh.source)).encode()
         _write_file(args.gltf, data)
         written.append(args.gltf)
     if args.radiance:
@@ -1003,7 +1009,8 @@ def build_parser() -> argparse.ArgumentParser:
     exp.add_argument("dir", help="a folder with lights.json (torchlight locate's --out)")
     exp.add_argument("--mesh", help="the mesh (default: the one its locate.json names)")
     exp.add_argument("--gltf", metavar="FILE.glb", help="the mesh with the achieved illuminance per vertex, the lights "
-                                                        "as KHR_lights_punctual spots in candela")
+                                                        "as KHR_lights_punctual spots in candela: binary for .glb, "
+                                                        "JSON with the buffer embedded for .gltf")
     exp.add_argument("--radiance", metavar="FILE.rad", help="the surfaces (albedo) and lights as Radiance scene text")
     exp.add_argument("--albedo", default="0.5", help="surface reflectance for Radiance and the bounces (0.5)")
     exp.add_argument("--bounces", type=int, default=0, help="interreflected bounces in the glTF's illuminance (0)")

@@ -1,4 +1,5 @@
-"""A binary glTF 2.0 (``.glb``) of a lit scene: for Blender and other viewers.
+"""glTF 2.0 of a lit scene, for Blender and other viewers: binary (``.glb``, :func:`glb_bytes`) or JSON
+with its buffer embedded as a data URI (``.gltf``, :func:`gltf_text`); the same document either way.
 
 The mesh carries the achieved illuminance per vertex twice: exactly, in lux, as the float attribute
 ``_ILLUMINANCE`` (an application attribute, as glTF names them), and as the linear grey ``COLOR_0``
@@ -11,6 +12,7 @@ distribution inside the cone is the viewer's (glTF has no photometric web).
 """
 from __future__ import annotations
 
+import base64
 import json
 import math
 import struct
@@ -43,10 +45,11 @@ def _rotation_to(direction: np.ndarray) -> list[float]:
     return (q / np.linalg.norm(q)).tolist()
 
 
-def glb_bytes(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, lights, *,
-              reference: float | None = None, name: str = "torchlight") -> bytes:
-    """The ``.glb`` of a mesh (``vertices [V, 3]`` m, ``faces [F, 3]``), its ``illuminance [V]`` (lx) and
-    ``lights``; ``reference``: the lux that ``COLOR_0`` shows white (default: the 99th percentile)."""
+def gltf_document(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, lights, *,
+                  reference: float | None = None, name: str = "torchlight") -> tuple[dict, bytes]:
+    """``(document, buffer)``: the glTF JSON of a mesh (``vertices [V, 3]`` m, ``faces [F, 3]``), its
+    ``illuminance [V]`` (lx) and ``lights``, and the bytes of its one buffer (no ``uri`` yet);
+    ``reference``: the lux that ``COLOR_0`` shows white (default: the 99th percentile)."""
     vertices = np.ascontiguousarray(vertices, dtype="<f4")
     faces = np.ascontiguousarray(faces, dtype="<u4")
     e = np.asarray(illuminance, dtype=np.float64)
@@ -92,9 +95,22 @@ def glb_bytes(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, 
         "extras": {"illuminance_unit": "lx", "color_reference_lux": reference,
                    "light_intensity": "peak candela; Blender: W = cd * 4 * pi / 683"},
     }
+    return document, b"".join(blobs)
+
+
+def glb_bytes(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, lights, **options) -> bytes:
+    """The ``.glb`` of :func:`gltf_document` (its ``options``): a JSON chunk, then the buffer's BIN chunk."""
+    document, binary = gltf_document(vertices, faces, illuminance, lights, **options)
     text = json.dumps(document, separators=(",", ":")).encode()
     text += b" " * (-len(text) % 4)
-    binary = b"".join(blobs)
     total = 12 + 8 + len(text) + 8 + len(binary)
     return (struct.pack("<III", GLB_MAGIC, 2, total) + struct.pack("<II", len(text), JSON_CHUNK) + text
             + struct.pack("<II", len(binary), BIN_CHUNK) + binary)
+
+
+def gltf_text(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, lights, **options) -> str:
+    """The ``.gltf`` of :func:`gltf_document` (its ``options``): JSON, the buffer embedded as a base64
+    data URI, so that the one file is the whole scene."""
+    document, binary = gltf_document(vertices, faces, illuminance, lights, **options)
+    document["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(binary).decode("ascii")
+    return json.dumps(document, indent=1)
