@@ -203,6 +203,29 @@ def test_demo(tmp_path, capsys):
         assert any(pattern.match(p) for p in printed), f"README line not printed by the demo: {line!r}"
     assert {"demo.png", "votes.png", "lights.json", "target.png", "found.png", "simulated.png", "scene.png"} <= set(
         os.listdir(tmp_path / "demo"))
+    assert_wrote_names_every_file(out, tmp_path / "demo")
+
+
+def assert_wrote_names_every_file(printed: str, folder) -> None:
+    """The command's ``wrote FOLDER: ...`` line names every file now in ``folder`` (a fresh one), by its
+    path in it, and nothing else."""
+    lines = [line for line in printed.splitlines() if line.startswith(f"wrote {folder}: ")]
+    assert len(lines) == 1, printed
+    named = {re.sub(r" \(.*\)$", "", item) for item in re.split(r", (?![^(]*\))", lines[0].split(": ", 1)[1])}
+    on_disk = {os.path.relpath(os.path.join(root, name), folder) for root, _, names in os.walk(folder) for name in names}
+    assert named == on_disk, (named ^ on_disk)
+
+
+@pytest.mark.parametrize("command", ["simulate", "target", "paint", "locate-variants"])  # a plain locate: test_demo
+def test_every_command_names_every_file_it_wrote(room_files, tmp_path, command):
+    out = tmp_path / "out"
+    argv = {"simulate": ["simulate", room_files / "room.ply", "--lights", room_files / "lights.json"],
+            "target": ["target", "builtin:room", "--target", "builtin:accent"],
+            "paint": ["paint", "builtin:room", "--spec", "builtin:accent"],
+            "locate-variants": ["locate", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory"]}[command]
+    result = run(*argv, "--out", out, "--quiet")  # --quiet: every command takes it
+    assert result.returncode == 0, result.stderr
+    assert_wrote_names_every_file(result.stdout, out)
 
 
 def test_locate_bad_input(room_files, tmp_path, capsys):

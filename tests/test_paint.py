@@ -1,6 +1,8 @@
 """Paint specs, named parts, unpainted inputs, mount rules, and the bad specs the CLI must explain."""
 import json
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -185,6 +187,34 @@ def bad_specs(tmp_path):
         ("unknown mount", spec("g", [floor]), ["--mount", "roof"], "--mount 'roof': unknown rule"),
         ("bad JSON", str(tmp_path / "h.json"), [], "not valid JSON"),
     ]
+
+
+def test_paint_counts_faces_by_facing_and_warns_of_the_sides_of_furniture(tmp_path):
+    """A rule on a part that has a top and sides (the office's desks with their sides) paints the sides too:
+    the summary counts the faces per facing (against the mesh's own normals here) and one warning says so;
+    the tops alone get no warning."""
+    built = scenes.office()
+    mesh = built.mesh
+    spec = tmp_path / "desks.json"
+    spec.write_text(json.dumps({"rules": [{"name": "floor", "select": {"part": "floor"}, "level": 300},
+                                          {"name": "desks", "select": {"part": ["desk", "desk top"]}, "level": 500}]}))
+    result = subprocess.run([sys.executable, "-m", "torchlight.cli", "paint", "builtin:office", "--spec", str(spec),
+                             "--out", str(tmp_path / "o"), "--quiet"], capture_output=True, text=True)
+    assert result.returncode == 0, result.stderr
+    parts = mesh.metadata["parts"] if "parts" in mesh.metadata else None
+    scene = Scene.from_mesh(mesh)
+    desk = scene.part_faces("desk") | scene.part_faces("desk top")
+    z = scene.mesh.face_normals[:, 2]
+    up, side = int((desk & (z > 0.99)).sum()), int((desk & (np.abs(z) < 0.01)).sum())
+    assert up > 0 and side > 0, parts
+    assert f"desks: 19.52 m2; faces {up} facing up, 0 down, {side} sideways ({side} of furniture)" in result.stdout
+    warnings = [line for line in result.stderr.splitlines() if "warning" in line]
+    assert len(warnings) == 1 and "rules[1] (desks)" in warnings[0] and f"{side} faces of furniture" in warnings[0]
+    sides = float(scene.mesh.face_areas[desk & (np.abs(z) < 0.01)].sum())
+    assert f"({sides:.3g} m2 of their sides)" in warnings[0]
+    tops = subprocess.run([sys.executable, "-m", "torchlight.cli", "paint", "builtin:office", "--spec", "builtin:office",
+                           "--out", str(tmp_path / "t"), "--quiet"], capture_output=True, text=True)
+    assert tops.returncode == 0 and "warning" not in tops.stderr, tops.stderr
 
 
 def test_bad_specs_give_one_line_exit_2_and_nothing_written(tmp_path, capsys):

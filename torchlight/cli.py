@@ -54,9 +54,10 @@ TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property
 
 
 @contextlib.contextmanager
-def output_dir(path: str):
+def output_dir(path: str, written: list[str] | None = None):
     """Yields a private folder whose files are moved into ``path`` only if the block succeeds, so a
-    failed run never leaves files that look complete."""
+    failed run never leaves files that look complete. Every file written, by its path in the folder,
+    goes into ``written``, or is named by a line printed at the end of the block (:func:`wrote`)."""
     check_out(path)
     created = not os.path.isdir(path)
     try:
@@ -73,12 +74,34 @@ def output_dir(path: str):
             kind = lambda entry: "a folder" if os.path.isdir(entry) else "a file"  # noqa: E731
             raise TorchlightError(f"--out {path}: {there} is {kind(there)}, where this run writes {kind(written)} "
                                   "of that name; move it or give another --out")
+        files = _files_under(staging)
         _move_into(staging, path)
         ok = True
     finally:
         shutil.rmtree(staging, ignore_errors=True)
         if created and not ok and not os.listdir(path):
             os.rmdir(path)
+    if written is None:
+        print(wrote(path, files))
+    else:
+        written += files
+
+
+def wrote(path: str, files: list[str], notes: dict[str, str] | None = None) -> str:
+    """The line that names the ``files`` written into folder ``path`` (``notes``: a few words after a
+    file's name)."""
+    notes = notes or {}
+    return f"wrote {path}: " + ", ".join(f"{name} ({notes[name]})" if name in notes else name for name in files)
+
+
+def _files_under(folder: str) -> list[str]:
+    """Every file under ``folder``, by its path in it: the folder's own first, then each subfolder's."""
+    found = []
+    for root, dirs, names in os.walk(folder):
+        dirs.sort()
+        rel = os.path.relpath(root, folder)
+        found += [name if rel == "." else os.path.join(rel, name) for name in sorted(names)]
+    return found
 
 
 def _move_into(source: str, destination: str) -> None:
@@ -289,7 +312,8 @@ def cmd_simulate(args) -> None:
     t = time.perf_counter()
     E_texel = sim.irradiance
     in_unit = 1.0 / metres_per(scene.mesh.unit)  # files beside the mesh are written in its unit
-    with output_dir(args.out) as tmp:
+    written = []
+    with output_dir(args.out, written) as tmp:
         face_rho = np.broadcast_to(np.asarray(albedo, dtype=np.float64), (len(scene.mesh.faces),))[parent]
         area = face_normals_and_areas(vertices, faces)[1]
         rho_v = np.zeros(len(vertices))
@@ -325,7 +349,7 @@ def cmd_simulate(args) -> None:
           f"remaining {e['remaining']:.4g} lm ({sim.bounces} bounces, last one added {100 * sim.residual:.3g} % of emitted)")
     print("time: " + ", ".join(f"{k} {v:.2f} s" for k, v in times.items())
           + f", total {time.perf_counter() - t0:.2f} s")
-    print(f"wrote {os.path.join(args.out, 'irradiance.ply')}, samples.csv, render.png")
+    print(wrote(args.out, written, {"irradiance.ply": "vertex properties irradiance, radiosity"}))
 
 
 def write_intent_samples(path: str, scene, intent) -> None:
@@ -364,6 +388,42 @@ def _print_painted(scene, intent, what: str) -> None:
             f"{int((~torch.isnan(intent.upper[painted])).sum())} with a maximum")
 
 
+def paint_facings(scene, spec) -> list[dict]:
+    """Per rule of a paint spec, the mesh faces it paints by where they face: ``up``, ``down``,
+    ``sideways`` (within 30° of the axis or of horizontal; ``sloped`` between), and of the sideways ones
+    those of furniture (``furniture``, ``furniture_m2``: on vertical planes that stop short of the
+    ceiling, :func:`torchlight.inverse.mounts.room_wall_planes`)."""
+    from torchlight.intent.paint import FACING_COS, FACING_SIN
+    from torchlight.inverse.mounts import room_wall_planes
+
+    mesh = scene.mesh
+    rule = spec.rules_at_faces().numpy()
+    along = mesh.face_normals @ np.asarray(scene.up, dtype=np.float64)
+    facing = np.where(along >= FACING_COS, 0, np.where(along <= -FACING_COS, 1, np.where(np.abs(along) <= FACING_SIN, 2, 3)))
+    wall = room_wall_planes(scene).cpu().numpy()[scene.face_plane.numpy()]
+    furniture = (facing == 2) & ~wall
+    out = []
+    for k in range(len(spec.rules)):
+        mine = rule == k
+        counts = np.bincount(facing[mine], minlength=4)
+        out.append({"up": int(counts[0]), "down": int(counts[1]), "sideways": int(counts[2]), "sloped": int(counts[3]),
+                    "furniture": int((mine & furniture).sum()),
+                    "furniture_m2": float(mesh.face_areas[mine & furniture].sum())})
+    return out
+
+
+def warn_sideways_furniture(spec, facings: list[dict]) -> None:
+    """One warning per painting rule that paints the sides of furniture together with other faces (a
+    part's top and its sides: light must then reach the sides from low on the walls)."""
+    for k, (rule, f) in enumerate(zip(spec.rules, facings)):
+        if rule.unpainted or not f["furniture"] or f["up"] + f["down"] + f["sloped"] == 0:
+            continue
+        print(f"torchlight: warning: {spec.where}: rules[{k}] ({rule.name}) paints {f['furniture']} faces of furniture "
+              f"that face sideways ({f['furniture_m2']:.3g} m2 of their sides) besides {f['up']} facing up: light must "
+              "reach the sides from low on the walls; add \"facing\": \"up\" to its select to paint the tops only",
+              file=sys.stderr)
+
+
 def cmd_target(args) -> None:
     from torchlight.io.render import render_scene
     from torchlight.intent.targets import load_target
@@ -372,12 +432,13 @@ def cmd_target(args) -> None:
     scene = load_scene(args.mesh, args, device)
     target = load_target(args.target, scene, albedo=albedo_argument(args.albedo, scene))
     intent = target.intent_at_texels(scene)
-    with output_dir(args.out) as tmp:
+    written = []
+    with output_dir(args.out, written) as tmp:
         write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
         render_scene(scene, painted_atlas(scene, intent), os.path.join(tmp, "target.png"),
                      title=f"target {args.target} (grey: unpainted)")
     _print_painted(scene, intent, f"target {args.target}")
-    print(f"wrote {os.path.join(args.out, 'samples.csv')}, target.png")
+    print(wrote(args.out, written))
 
 
 def cmd_paint(args) -> None:
@@ -401,7 +462,8 @@ def cmd_paint(args) -> None:
     corner = torch.from_numpy(mesh.faces) * scene.num_mesh_planes + scene.face_plane[:, None]
     faces = torch.searchsorted(codes, corner.reshape(-1)).reshape(-1, 3).numpy()
     nan_if_unpainted = lambda x: np.where(at_vertices.painted.numpy(), x.numpy(), np.nan)  # noqa: E731
-    with output_dir(args.out) as tmp:
+    written = []
+    with output_dir(args.out, written) as tmp:
         write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
         write_ply(os.path.join(tmp, "painted.ply"), mesh.vertices[vertex.numpy()] / metres_per(mesh.unit), faces,
                   {"target": nan_if_unpainted(at_vertices.level), "target_min": nan_if_unpainted(at_vertices.lower),
@@ -414,11 +476,15 @@ def cmd_paint(args) -> None:
     names = spec.region_names
     regions = spec.regions_at_texels()
     area = (scene.atlas.coverage[scene.atlas.mask] * scene.atlas.texel ** 2).cpu()
-    for k, rule in enumerate(spec.rules):
+    facings = paint_facings(scene, spec)
+    for k, (rule, f) in enumerate(zip(spec.rules, facings)):
         if not rule.unpainted:
-            print(f"  {names[k]}: {float(area[regions == k].sum()):.4g} m2")
-    print(f"wrote {os.path.join(args.out, 'samples.csv')}, painted.ply (vertex properties target, target_min, "
-          "target_max, painted, weight), target.png")
+            sides = f" ({f['furniture']} of furniture)" if f["furniture"] else ""
+            sloped = f", {f['sloped']} sloped" if f["sloped"] else ""
+            print(f"  {names[k]}: {float(area[regions == k].sum()):.4g} m2; faces {f['up']} facing up, {f['down']} down, "
+                  f"{f['sideways']} sideways{sides}{sloped}")
+    warn_sideways_furniture(spec, facings)
+    print(wrote(args.out, written, {"painted.ply": "vertex properties target, target_min, target_max, painted, weight"}))
 
 
 def _bars(args) -> bool:
@@ -577,6 +643,9 @@ def cmd_locate(args) -> None:
     albedo = albedo_argument(args.albedo if args.albedo is not None else DEFAULT_ALBEDO, scene)
     # Every variant is read before any is located: a bad one stops the run before minutes of work.
     targets = [load_target(spec, scene, albedo=albedo) for spec in args.target]
+    for target in targets:
+        if hasattr(target, "rules_at_faces"):  # a paint spec: say where it paints the sides of furniture
+            warn_sideways_furniture(target, paint_facings(scene, target))
     if bounces == 0:
         why = "--bounces 0" if args.bounces == 0 else "no --albedo"
         print(f"target read as direct light only ({why}; give --albedo R for total light with interreflections)")
@@ -605,8 +674,6 @@ def cmd_locate(args) -> None:
             os.makedirs(folder, exist_ok=True)
             _write_locate_outputs(folder, scene, result, outer, report, painted, achieved, mesh=args.mesh,
                                   target=args.target[k])
-    where = args.out if names is None else os.path.join(args.out, "{" + ",".join(names) + "}")
-    print(f"wrote {os.path.join(where, 'lights.json')}, votes.png, locate.json, report.json, report.png")
 
 
 def _locate_one(scene, target, args, albedo, bounces: int):
@@ -673,7 +740,6 @@ def cmd_diagnose(args) -> None:
         p = c.position
         print(f"  ({p[0]:.2f}, {p[1]:.2f}, {p[2]:.2f}) m, plane {c.plane}: {c.verdict}; fitted power x{c.scale:.2f}, "
               f"{100 * c.unreached:.0f} % of its brightest points without an ellipse, contrast {c.contrast:.1f}")
-    print(f"wrote {os.path.join(args.out, 'diagnosis.png')}, diagnosis.json")
 
 
 def cmd_demo(args) -> None:
@@ -753,9 +819,7 @@ def cmd_demo(args) -> None:
             grid.paste(panel, ((k % 2) * cell_w, (k // 2) * cell_h))
         grid.resize((cell_w, cell_h), Image.LANCZOS).save(os.path.join(tmp, "demo.png"))
         _write_locate_outputs(tmp, scene, result, mesh=f"builtin:{args.scene}")
-    print(f"re-simulated found lights vs target at all texels: {100 * rel:.2f} % relative RMSE")
-    print(f"wrote {args.out}/painted/ (target.png, report.png, report.json, lights.json, votes.png, samples.csv) and "
-          f"{args.out}/demo.png (the round trip: target, found lights, their simulation), votes.png, lights.json")
+        print(f"re-simulated found lights vs target at all texels: {100 * rel:.2f} % relative RMSE")
 
 
 def cmd_studio(args) -> None:
@@ -892,6 +956,7 @@ def build_parser() -> argparse.ArgumentParser:
     tgt.add_argument("--up", choices=["x", "y", "z"], default="z")
     mesh_arguments(tgt)
     tgt.add_argument("--device", default="cpu")
+    tgt.add_argument("--quiet", action="store_true", help="no progress bars (accepted as by every command; this one has none)")
     tgt.set_defaults(func=cmd_target)
 
     pnt = sub.add_parser("paint", help="apply a paint spec to a mesh: samples.csv, painted.ply, target.png")
@@ -902,6 +967,7 @@ def build_parser() -> argparse.ArgumentParser:
     pnt.add_argument("--up", choices=["x", "y", "z"], default="z")
     mesh_arguments(pnt)
     pnt.add_argument("--device", default="cpu")
+    pnt.add_argument("--quiet", action="store_true", help="no progress bars (accepted as by every command; this one has none)")
     pnt.set_defaults(func=cmd_paint)
 
     scn = sub.add_parser("scene", help="write a built-in scene as PLY + lights.json")

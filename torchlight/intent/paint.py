@@ -163,10 +163,17 @@ class PaintSpec(Target):
     def intent_at_faces(self) -> Intent:
         """The intent per mesh face (``[F]``, the order of ``scene.mesh.faces``), judged at each face's
         centroid: what the studio paints."""
+        return self._faces()[0]
+
+    def rules_at_faces(self) -> torch.Tensor:
+        """``[F]`` int64 the rule that paints each mesh face (judged at its centroid), -1 where none does."""
+        return self._faces()[1]
+
+    def _faces(self) -> tuple[Intent, torch.Tensor]:
         mesh = self.scene.mesh
         centroid = torch.from_numpy(mesh.vertices[mesh.faces].mean(1)).float()
         normal = torch.from_numpy(mesh.face_normals).float()
-        return self._paint(centroid, normal, torch.arange(len(mesh.faces)), self.scene.face_plane.cpu())[0]
+        return self._paint(centroid, normal, torch.arange(len(mesh.faces)), self.scene.face_plane.cpu())
 
     def _texels(self, index=None):
         rc, centre, normal = self.scene.texel_points()

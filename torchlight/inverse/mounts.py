@@ -172,26 +172,36 @@ def nearest_distance(points: torch.Tensor, to: torch.Tensor) -> torch.Tensor:
     return torch.from_numpy(d2.numpy()[:, 0]).to(points).sqrt()
 
 
-def _walls(scene, min_height: float) -> torch.Tensor:
-    """Vertical texels wholly above ``min_height``, on planes whose top meets a ceiling texel."""
+def _vertical(scene) -> torch.Tensor:
+    """``[H, W]`` covered texels of the mesh that are vertical (within 10°)."""
     atlas = scene.atlas
     up = torch.as_tensor(scene.up, dtype=atlas.normal.dtype, device=atlas.normal.device)
-    height = texel_heights(scene)
-    vertical = atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)] & ((atlas.normal @ up).abs() < WALL_SIN)
+    return atlas.mask & ~scene.planes.midair[atlas.texel_plane.clamp_min(0)] & ((atlas.normal @ up).abs() < WALL_SIN)
+
+
+def room_wall_planes(scene) -> torch.Tensor:
+    """``[P]`` bool: vertical planes whose top meets a ceiling texel (the room's walls; the sides of
+    furniture and low partitions stop short of it)."""
+    atlas = scene.atlas
+    vertical = _vertical(scene)
     ceiling = atlas.centre[_ceiling(scene)]
-    walls = torch.zeros_like(vertical)
     if len(ceiling) == 0 or not bool(vertical.any()):
-        return walls
+        return torch.zeros(scene.num_planes, dtype=torch.bool, device=vertical.device)
     # Per plane at once (a building has hundreds of wall planes): its top, its top row of texels (the
     # rim), and the ceiling it meets within the gap above the rim (and a texel or so aside).
-    plane, h = atlas.texel_plane[vertical], height[vertical]
+    plane, h = atlas.texel_plane[vertical], texel_heights(scene)[vertical]
     top = torch.full((scene.num_planes,), -math.inf, dtype=h.dtype, device=h.device).scatter_reduce(0, plane, h, "amax")
     on_rim = h >= top[plane] - atlas.texel
     rim, rim_plane = atlas.centre[vertical][on_rim], plane[on_rim]
     gap = nearest_distance(rim, ceiling)
     nearest = torch.full_like(top, math.inf).scatter_reduce(0, rim_plane, gap, "amin")
-    meets = nearest <= WALL_TOP_GAP + atlas.texel
-    return vertical & meets[atlas.texel_plane.clamp_min(0)] & (texel_lowest(scene) >= min_height - 1e-6)
+    return nearest <= WALL_TOP_GAP + atlas.texel
+
+
+def _walls(scene, min_height: float) -> torch.Tensor:
+    """Vertical texels wholly above ``min_height``, on the room's walls (:func:`room_wall_planes`)."""
+    walls = room_wall_planes(scene)[scene.atlas.texel_plane.clamp_min(0)]
+    return _vertical(scene) & walls & (texel_lowest(scene) >= min_height - 1e-6)
 
 
 def part_texels(scene, name: str) -> torch.Tensor:
