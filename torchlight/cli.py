@@ -47,6 +47,7 @@ from torchlight.units import DEFAULT_UNITS, LENGTH_UNITS, unit_names
 
 DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
 ALL_BOUNCES = 8  # "interreflections": simulate's default, converged to its tolerance well before
+REPORT_SAMPLES = 65536  # a samples target's report is judged at up to this many of its samples
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
 TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property, NaN = unpainted), vertex:rgb "
@@ -566,30 +567,40 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
 
 
 def locate_report(scene, target, result, simulation=None):
-    """The :class:`torchlight.intent.report.Report` of a locate result at every covered texel (the
-    lights' direct light, or ``simulation`` with interreflections), with the painted and achieved atlases."""
+    """The :class:`torchlight.intent.report.Report` of a locate result at every covered texel, or at the
+    samples of a samples target (the lights' direct light, or ``simulation`` with interreflections), with
+    the painted and achieved atlases (at the texels)."""
     from torchlight.forward.direct import irradiance
     from torchlight.intent.report import make_report
+    from torchlight.intent.targets import SampleTarget
+    from torchlight.inverse.sampling import sample_fit_points
 
     rc, centre, normal = scene.texel_points()
-    intent = target.texel_intent(scene)
+    texel_intent = target.texel_intent(scene)
     surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
-    intent = intent.with_weight(torch.where(surface, intent.weight, torch.zeros_like(intent.weight)))
+    texel_intent = texel_intent.with_weight(torch.where(surface, texel_intent.weight, torch.zeros_like(texel_intent.weight)))
     lights = result.lights
-    if simulation is not None:
-        model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]]
-    elif len(lights):
-        model = irradiance(centre, normal, lights, scene=scene, progress=False)
+
+    def light_at(points, normals):
+        if simulation is not None:
+            return simulation.at(points, normals)
+        if len(lights):
+            return irradiance(points, normals, lights, scene=scene, progress=False)
+        return torch.zeros(len(points), device=points.device)
+
+    texel_model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]] if simulation is not None else light_at(centre, normal)
+    if isinstance(target, SampleTarget):  # judged where its values are, as locate's fit is
+        samples = sample_fit_points(scene, target, max_points=REPORT_SAMPLES)
+        intent, area, model = samples.intent, samples.area, light_at(samples.position, samples.normal)
     else:
-        model = torch.zeros(len(rc), device=centre.device)
-    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+        intent, area, model = texel_intent, scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2, texel_model
     regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
     gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
     report = make_report(intent, model, area, lights, region=regions,
                          names=getattr(target, "region_names", None), units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
     achieved = torch.zeros(scene.atlas.size, device=centre.device)
-    achieved[rc[:, 0], rc[:, 1]] = model.to(achieved)
-    return report, painted_atlas(scene, intent), achieved
+    achieved[rc[:, 0], rc[:, 1]] = texel_model.to(achieved)
+    return report, painted_atlas(scene, texel_intent), achieved
 
 
 def _print_completion(result) -> None:

@@ -31,6 +31,7 @@ from torchlight.units import metres_per
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
 BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
 SAMPLE_SMOOTHING = 0.1  # of the neighbours' mean squared distance, added to each one's in the fit's weights
+REACH = 1.5  # a sample speaks for points up to this many of its spacings away (a grid cell's corner: 0.71)
 
 
 class Target:
@@ -323,11 +324,31 @@ class SampleTarget(Target):
         features = torch.cat([self.points, normal_weight * self.normals], 1).numpy()
         self._index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.ascontiguousarray(features)))
         self._index.knn_index()
+        self._spacing = None
 
     @property
     def irradiance(self) -> torch.Tensor:
         """``[M]`` the samples' levels (NaN where none)."""
         return self.intent.level
+
+    def spacing(self) -> torch.Tensor:
+        """``[M]`` each sample's typical distance to its nearest samples facing its way (the median of up
+        to four), m: the side of the square of surface it stands for. A sample alone gets NaN."""
+        if self._spacing is None:
+            self._spacing = self._spacing_of_samples()
+        return self._spacing
+
+    def _spacing_of_samples(self) -> torch.Tensor:
+        features = torch.cat([self.points, self.normal_weight * self.normals], 1).numpy()
+        k = min(5, len(self.points))
+        idx, d2 = self._index.knn_search(o3d.core.Tensor(np.ascontiguousarray(features)), k)
+        idx, d2 = torch.from_numpy(idx.numpy().astype(np.int64)), torch.from_numpy(d2.numpy()).double()
+        # Distances in position alone, of the neighbours facing the same way (the first is the sample).
+        near = (self.points[idx] - self.points[:, None]).double().norm(dim=-1)
+        agree = (self.normals[idx] * self.normals[:, None]).sum(-1) > 0.5
+        agree[:, 0] = False
+        near = torch.where(agree & (near > 0), near, torch.full_like(near, float("nan")))
+        return near.nanmedian(dim=1).values
 
     @classmethod
     def from_file(cls, path: str, *, scene=None, **kwargs) -> "SampleTarget":
@@ -355,6 +376,13 @@ class SampleTarget(Target):
         weight = agree / (d2 + 1e-6)
         painted_near = self.intent.painted[idx]  # [N, K]
         painted = (weight * painted_near).sum(1) > 0.5 * weight.sum(1)
+        # Beyond the samples' reach (a grid on the floor and the walls says nothing of the ceiling) a point
+        # is not painted: its nearest sample facing its way is farther than REACH of that sample's spacing.
+        distance = torch.where(agree, (self.points[idx] - p[:, None]).norm(dim=-1), torch.full_like(d2, float("inf")))
+        nearest = distance.argmin(1, keepdim=True)
+        spacing = self.spacing()[idx.gather(1, nearest)[:, 0]]
+        reach = REACH * torch.where(torch.isnan(spacing), torch.full_like(spacing, float("inf")), spacing)
+        painted &= distance.gather(1, nearest)[:, 0] <= reach
         u, v = tangent_frame(n, torch.tensor([0.0, 0.0, 1.0]))
         offset = (self.points[idx] - p[:, None]).double()
         basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),

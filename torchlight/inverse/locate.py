@@ -27,12 +27,13 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import DEFAULT_SIZE, Lights
+from torchlight.intent.targets import SampleTarget
 from torchlight.inverse.complete import complete
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.mounts import Mount, make_mount
 from torchlight.inverse.refine import merge_close_lights, refine, refine_positions, significance  # noqa: F401 (API of 0.1)
 from torchlight.inverse.residual import ResidualVoting
-from torchlight.inverse.sampling import VotePoints, texel_points, vote_points
+from torchlight.inverse.sampling import VotePoints, sample_fit_points, texel_points, vote_points
 from torchlight.inverse.snap import snap_to_modules
 from torchlight.progress import checkpoint
 
@@ -245,7 +246,7 @@ def prepare(scene, target, *, density: float = 20.0, seed: int = 0, mounts=None,
     timings.setdefault("sampling", 0.0)
     timings.setdefault("target lookup", 0.0)
     t = time.perf_counter()
-    fit = texel_points(scene, target, max_points=fit_points, painted_only=True)
+    fit = fit_points_of(scene, target, fit_points)
     timings["target lookup"] += time.perf_counter() - t
     votes = points.painted()
     if len(votes) == 0 or len(fit) == 0:
@@ -254,6 +255,14 @@ def prepare(scene, target, *, density: float = 20.0, seed: int = 0, mounts=None,
     mount = make_mount(scene, mounts)
     timings["mount"] = time.perf_counter() - t
     return Problem(votes=votes, fit=fit, mount=mount, exact=points.intent.is_exact, timings=timings)
+
+
+def fit_points_of(scene, target, max_points: int) -> VotePoints:
+    """The painted points a run's fit is judged on: a samples target's own samples (a calculation grid is
+    judged where it was computed), else the painted texels."""
+    if isinstance(target, SampleTarget):
+        return sample_fit_points(scene, target, max_points=max_points)
+    return texel_points(scene, target, max_points=max_points, painted_only=True)
 
 
 def locate(scene, target, power: float | None = None, *, progress: bool | None = None,

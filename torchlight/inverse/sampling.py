@@ -264,6 +264,44 @@ def texel_points(scene, target, *, max_points: int = 16384, max_lookups: int = 6
     return VotePoints(centre[index], normal[index], plane[index], intent, weight)
 
 
+def sample_fit_points(scene, target, *, max_points: int = 16384) -> VotePoints:
+    """The painted samples of a samples target (:class:`torchlight.intent.targets.SampleTarget`: a
+    calculation grid, measured points) as the points a fit is judged on: at the designer's own points
+    with their own values, not looked up between them (a 10 cm grid read at texels 5 cm away carries its
+    shadow edges half a cell off: 7-12 % of error no light can remove). Each sample stands for the
+    square of its spacing (:meth:`SampleTarget.spacing`; a lone sample for a texel). Where more than
+    ``max_points`` are painted, the painted sample nearest the middle of each cell of a coarser grid
+    (cells of one facing, about ``max_points`` of them) stands for its cell's samples."""
+    from torchlight.forward.visibility import off_other_surfaces, surface_plane
+
+    painted = target.intent.painted
+    if not bool(painted.any()):
+        raise TorchlightError("the target paints nothing: every sample is unpainted (give levels or bounds somewhere)")
+    spacing = target.spacing()
+    area = torch.where(torch.isnan(spacing), torch.full_like(spacing, scene.atlas.texel), spacing).pow(2)
+    index = torch.nonzero(painted)[:, 0]
+    position, normal, area = target.points[index].double(), target.normals[index], area[index]
+    if len(index) > max_points:
+        cell = math.sqrt(float(area.sum()) / max_points)
+        facing = normal.abs().argmax(1) * 2 + (normal.gather(1, normal.abs().argmax(1, keepdim=True))[:, 0] > 0)
+        ijk = torch.floor(position / cell).long()
+        key = torch.cat([ijk - ijk.min(0).values, facing[:, None]], 1)
+        _, cell_of = torch.unique(key, dim=0, return_inverse=True)
+        off = (position - (ijk.double() + 0.5) * cell).norm(dim=1)
+        # Per cell: the sample nearest its middle (ties: the first), standing for every sample in it.
+        best = torch.full((int(cell_of.max()) + 1,), math.inf, dtype=off.dtype).scatter_reduce(0, cell_of, off, "amin")
+        candidate = torch.where(off == best[cell_of], torch.arange(len(off)), torch.full_like(cell_of, len(off)))
+        chosen = torch.full_like(best, len(off), dtype=torch.int64).scatter_reduce(0, cell_of, candidate, "amin")
+        area = torch.zeros(len(chosen), dtype=area.dtype).index_add_(0, cell_of, area)
+        index, position, normal = index[chosen], position[chosen], normal[chosen]
+    device = scene.device
+    position, normal = position.float().to(device), normal.to(device)
+    plane = surface_plane(scene, position, normal)
+    # A grid point on a joint (the floor at a wall's foot) would start its shadow rays on the other surface.
+    position = off_other_surfaces(scene, position, normal)
+    return VotePoints(position, normal, plane, target.intent.subset(index).to(device), area.float().to(device))
+
+
 def uniform_surface_points(scene, count: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
     """``count`` seeded, area-uniform random points ``[N, 3]`` on the scene's mesh faces, with their faces'
     normals ``[N, 3]`` (float32): independent probes for checking against other simulators."""
