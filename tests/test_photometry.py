@@ -2,6 +2,7 @@
 from; malformed files refused with the file and the line."""
 import math
 import os
+import re
 
 import numpy as np
 import pytest
@@ -103,8 +104,57 @@ def test_malformed_ies_files_name_the_file_and_line():
         parse_ies(ies_text(gamma=[0, 10, 5, 90]), "bad.ies")
     with pytest.raises(TorchlightError, match=r"no TILT= line"):
         parse_ies("IESNA:LM-63-2002\n[TEST] x\n", "bad.ies")
-    with pytest.raises(TorchlightError, match=r"^bad\.ies:2: expected a \[KEYWORD\] line"):
+    # A line without brackets is a label (with a warning): what cannot be read is the missing data after TILT.
+    with pytest.raises(TorchlightError, match=r"^bad\.ies:3: the file ends early: expected 1 value\(s\) for the number "
+                                              r"of lamps, found 0"):
         parse_ies("IESNA:LM-63-2002\nhello\nTILT=NONE\n", "bad.ies")
+    with pytest.raises(TorchlightError, match=r"^bad\.ies:\d+: luminous opening width -0\.1, length 0, height 0\.05 m: "
+                                              "no shape"):
+        parse_ies(ies_text(opening=(-0.1, 0.0, 0.05)), "bad.ies")  # not a disk: ies2rad refuses it too
+
+
+def variant(name: str) -> tuple[str, str, str | None]:
+    """``(file text, the same luminaire written to LM-63-2002, the warning its reading gives or None)``:
+    what real files carry. The reference is a 2002 file with a ``-0.1 -0.1 0`` disk."""
+    options = dict(opening=(-0.1, -0.1, 0.0), multiplier=2.0, ballast=0.9, second=0.5)
+    good = ies_text(**options)
+    if name == "disk written -D 0 0":
+        return (ies_text(**{**options, "opening": (-0.1, 0.0, 0.0)}), good,
+                r"^v\.ies:5: luminous opening width -0\.1, length 0 m: read as a disk 0\.1 m across \(the older convention")
+    if name == "labels without brackets":
+        text = good.replace("[TEST] made", "TEST made").replace("[MANUFAC] torchlight", "MANUFAC: torchlight")
+        return (text.replace("TILT=", "Photometry by a gonio\nTILT="), good,
+                r"^v\.ies:2: 3 line\(s\) before TILT without \[KEYWORD\] brackets \(first 'TEST made by the torchlight "
+                r"tests'\): read as labels$")
+    if name == "blank lines around the header and TILT":  # a 2002 file: its "future use" 0.5 is not applied
+        return "\n \n" + good.replace("TILT=NONE\n", "\n\nTILT=NONE\n\n"), good, None
+    if name == "no TILT line":
+        return good.replace("TILT=NONE\n", ""), good, r"^v\.ies:4: no TILT= line before the photometric data: read as TILT=NONE$"
+    if name == "LM-63-1986 without the IESNA line":  # free text before TILT; its ballast-lamp factor applies
+        text = ies_text(**{**options, "version": "1986"}).replace("[TEST] made", "LUMINAIRE CATALOG NUMBER: made")
+        return (text, good, r"^v\.ies:1: no IESNA header line: read as LM-63-1986 \(its ballast-lamp photometric factor "
+                            r"applied\)$")
+    if name == "text after the last value":
+        return (good + "\nEnd of photometric data\x1a\n", good,
+                rf"^v\.ies:{len(good.splitlines()) + 2}: text after the 37 x 1 candela values ignored \(first 'End'\)$")
+    raise KeyError(name)
+
+
+@pytest.mark.parametrize("name", ["disk written -D 0 0", "labels without brackets", "blank lines around the header and TILT",
+                                  "no TILT line", "LM-63-1986 without the IESNA line", "text after the last value"])
+def test_files_as_manufacturers_write_them_read_as_the_standard_file(name):
+    text, good, warning = variant(name)
+    p, reference = parse_ies(text, "v.ies"), parse_ies(good, "good.ies")
+    assert np.allclose(p.candela, reference.candela, rtol=1e-9, atol=0) and np.array_equal(p.gamma, reference.gamma)
+    assert_shape(p, rel=1e-8)  # the writer divided by the multiplier, ballast (and 1986's ballast-lamp) factors
+    assert p.opening == reference.opening and p.opening.shape == "circle" and p.opening.width == pytest.approx(0.1)
+    assert p.format == ("IES LM-63-1986" if "1986" in name else "IES LM-63-2002")
+    if "1986" not in name:
+        assert p.keywords["TEST"] == "made by the torchlight tests" and p.keywords["MANUFAC"] == "torchlight"
+    if warning is None:
+        assert p.warnings == []
+    else:
+        assert len(p.warnings) == 1 and re.match(warning, p.warnings[0]), p.warnings
 
 
 @pytest.mark.parametrize("symmetry, shape_symmetry", [(0, "none"), (1, "rotational"), (2, "bilateral C0-C180"),

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -65,6 +65,8 @@ class Photometry:
         keywords: the file's labels (IES ``[TEST]``, ``[MANUFAC]``, ...; EULUMDAT's name fields).
         tilt: IES tilt data, or None.
         input_watts: the luminaire's electrical power, W (NaN if not given).
+        warnings: what the file's reader read in an older or looser convention, one line each
+            (``FILE:LINE: ...``).
     """
 
     c: np.ndarray
@@ -78,6 +80,7 @@ class Photometry:
     keywords: dict = field(default_factory=dict)
     tilt: Tilt | None = None
     input_watts: float = float("nan")
+    warnings: list = field(default_factory=list)
 
     @property
     def flux(self) -> float:
@@ -107,8 +110,7 @@ class Photometry:
         flux = self.flux
         if not flux > 0:
             raise TorchlightError(f"{self.source}: the luminaire emits no light (every intensity is 0)")
-        return Photometry(self.c, self.gamma, self.candela / flux, self.lamp_flux, self.symmetry, self.opening,
-                          self.source, self.format, dict(self.keywords), self.tilt, self.input_watts)
+        return replace(self, candela=self.candela / flux, keywords=dict(self.keywords), warnings=list(self.warnings))
 
 
 def integrate(c: np.ndarray, gamma: np.ndarray, candela: np.ndarray) -> float:

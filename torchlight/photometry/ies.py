@@ -1,5 +1,5 @@
-"""IES LM-63 photometric files (1986, 1991, 1995, 2002, 2019), read strictly: every error names the file
-and the line.
+"""IES LM-63 photometric files (1986, 1991, 1995, 2002, 2019) as manufacturers write them: what cannot
+be read is refused with the file, the line and what was expected.
 
 A file is a header line (``IESNA:LM-63-2002``, ``IESNA:LM-63-1995``, ``IES:LM-63-2019``, ``IESNA91``, or
 none for 1986), ``[KEYWORD] text`` lines, ``TILT=NONE`` or ``TILT=INCLUDE`` (then the tilt data), and
@@ -16,10 +16,17 @@ The candela values times the multiplier and the ballast factor (and, in 1995 and
 photometric factor, as the standard says; Radiance's ies2rad leaves that one out) are the luminaire's
 intensities. ``TILT=<file>`` (tilt data in another file) is
 refused: torchlight reads only the file it is given.
+
+Real files stray from the standard where their meaning is still clear; these are read, with a warning
+each: no header line (LM-63-1986), labels without brackets (``TEST 1234``), no TILT line (the numbers
+right after the labels: TILT=NONE), a round opening written ``-D 0 0`` (a disk of diameter D, as
+ies2rad reads it) and text after the last candela value. Blank lines anywhere, the header's too, are
+skipped. More values than the counts announce are refused: which of them are meant cannot be told.
 """
 from __future__ import annotations
 
 import re
+import sys
 
 import numpy as np
 
@@ -31,6 +38,10 @@ HEADERS = {"IESNA:LM-63-1995": "1995", "IESNA:LM-63-2002": "2002", "IES:LM-63-20
            "IESNA:LM-63-2019": "2019", "IESNA91": "1991"}
 FEET = 0.3048  # m
 _SPLIT = re.compile(r"[\s,]+")
+# LM-63-2002's and 2019's keywords: a line before TILT that starts with one, without its brackets, is that label.
+KEYWORDS = ("TEST", "TESTLAB", "TESTDATE", "ISSUEDATE", "NEARFIELD", "MANUFAC", "LUMCAT", "LUMINAIRE", "LAMPCAT",
+            "LAMP", "BALLAST", "BALLASTCAT", "MAINTCAT", "DISTRIBUTION", "FLASHAREA", "COLORCONSTANT", "LAMPPOSITION",
+            "FILEGENINFO", "SEARCH", "OTHER", "MORE")
 
 
 class _Numbers:
@@ -38,13 +49,14 @@ class _Numbers:
 
     def __init__(self, lines: list[str], first_line: int, path: str):
         self.path = path
+        self.end = first_line + len(lines) - 1  # the file's last line (the line before them if none)
         self.items: list[tuple[str, int]] = []
         for k, line in enumerate(lines):
             self.items.extend((token, first_line + k) for token in _SPLIT.split(line.strip()) if token)
         self.at = 0
 
     def last_line(self) -> int:
-        return self.items[-1][1] if self.items else 0
+        return self.items[-1][1] if self.items else self.end
 
     def take(self, what: str, *, integer: bool = False, count: int | None = None):
         """The next number (or ``count`` of them) as float (or int); an error naming the line otherwise."""
@@ -66,42 +78,34 @@ class _Numbers:
 
 def read_ies(path: str) -> Photometry:
     """The :class:`Photometry` of an IES LM-63 file; a :class:`TorchlightError` naming the file and the
-    line of the first thing wrong."""
+    line of the first thing wrong. What it reads in an older convention prints one
+    ``torchlight: warning:`` line each on stderr."""
     name, text = read_text(path)
-    return parse_ies(text.lstrip("\ufeff\u00ef\u00bb\u00bf"), name)
+    photometry = parse_ies(text.lstrip("\ufeff\u00ef\u00bb\u00bf"), name)
+    for warning in photometry.warnings:
+        print(f"torchlight: warning: {warning}", file=sys.stderr)
+    return photometry
 
 
 def parse_ies(text: str, path: str = "<ies>") -> Photometry:
-    """:func:`read_ies` on the text of a file (``path`` names it in messages)."""
+    """:func:`read_ies` on the text of a file (``path`` names it in messages). What it reads in an older or
+    looser convention whose meaning is clear (no header line, labels without brackets, no TILT line, a
+    disk written ``-D 0 0``, text after the last value) is read so, one line each in ``warnings``."""
     lines = text.splitlines()
-    if not lines:
+    first = next((k for k, line in enumerate(lines) if line.strip()), None)
+    if first is None:
         raise TorchlightError(f"{path}: the file is empty; expected an IES LM-63 photometric file")
-    version = HEADERS.get(lines[0].strip().upper().replace(" ", ""), None)
-    start = 1 if version else 0
-    version = version or "1986"
-    keywords: dict[str, str] = {}
-    tilt_line = None
-    last_key = None
-    for k in range(start, len(lines)):
-        line = lines[k].strip()
-        if line.upper().startswith("TILT"):
-            tilt_line = k
-            break
-        match = re.match(r"\[([^\]]+)\]\s*(.*)", line)
-        if match:
-            key, value = match.group(1).strip().upper(), match.group(2).strip()
-            if key == "MORE" and last_key:
-                keywords[last_key] += "\n" + value
-            else:
-                keywords[key] = value if key not in keywords else keywords[key] + "\n" + value
-                last_key = key
-        elif line and version in ("2002", "2019"):
-            raise TorchlightError(f"{path}:{k + 1}: expected a [KEYWORD] line or TILT=..., got {line[:40]!r}")
-    if tilt_line is None:
-        raise TorchlightError(f"{path}: no TILT= line; expected TILT=NONE or TILT=INCLUDE before the photometric data")
-    tilt_text = lines[tilt_line].strip()
+    warnings: list[str] = []
+    version = HEADERS.get(lines[first].strip().upper().replace(" ", ""), None)
+    start = first + 1 if version else first
+    if version is None:
+        version = "1986"
+        warnings.append(f"{path}:{first + 1}: no IESNA header line: read as LM-63-1986 (its ballast-lamp "
+                        "photometric factor applied)")
+    keywords, tilt_line, data_line = _labels(lines, start, version, path, warnings)
+    tilt_text = lines[tilt_line].strip() if tilt_line is not None else "TILT=NONE"
     tilt_value = tilt_text.split("=", 1)[1].strip() if "=" in tilt_text else ""
-    numbers = _Numbers(lines[tilt_line + 1:], tilt_line + 2, path)
+    numbers = _Numbers(lines[data_line:], data_line + 1, path)
     tilt = None
     if tilt_value.upper() == "INCLUDE":
         geometry = numbers.take("the tilt data's lamp-to-luminaire geometry", integer=True)
@@ -125,6 +129,7 @@ def parse_ies(text: str, path: str = "<ies>") -> Photometry:
     kind_line = numbers.line()
     kind = numbers.take("the photometric type", integer=True)
     units = numbers.take("the units type", integer=True)
+    opening_line = numbers.line()
     width, length, height = (numbers.take(f"the luminous opening's {w}") for w in ("width", "length", "height"))
     ballast = numbers.take("the ballast factor")
     second = numbers.take({"2002": "future use", "2019": "the file generation type"}.get(
@@ -149,6 +154,8 @@ def parse_ies(text: str, path: str = "<ies>") -> Photometry:
         if not second > 0:
             raise TorchlightError(f"{where}: ballast-lamp photometric factor {second:g}; expected a positive number")
         factor *= second
+    scale = FEET if units == 1 else 1.0
+    opening = ies_opening(width * scale, length * scale, height * scale, f"{path}:{opening_line}", warnings)
     angles_line = numbers.line()
     gamma = numbers.take("the vertical angles", count=n_vertical)
     c = numbers.take("the horizontal angles", count=n_horizontal)
@@ -156,8 +163,13 @@ def parse_ies(text: str, path: str = "<ies>") -> Photometry:
     values = numbers.take("the candela values", count=n_vertical * n_horizontal)
     if numbers.at < len(numbers.items):
         token, extra_line = numbers.items[numbers.at]
-        raise TorchlightError(f"{path}:{extra_line}: {len(numbers.items) - numbers.at} value(s) after the "
-                              f"{n_vertical} x {n_horizontal} candela values (first {token!r}); expected the file to end")
+        if not _is_number(token):  # a note after the data (ies2rad ignores it too)
+            warnings.append(f"{path}:{extra_line}: text after the {n_vertical} x {n_horizontal} candela values "
+                            f"ignored (first {token[:30]!r})")
+        else:  # more values than the counts say: which ones are meant cannot be told
+            raise TorchlightError(f"{path}:{extra_line}: {len(numbers.items) - numbers.at} value(s) after the "
+                                  f"{n_vertical} x {n_horizontal} candela values (first {token!r}); expected the file "
+                                  "to end")
     check_increasing(gamma, "the vertical angles", f"{path}:{angles_line}")
     check_increasing(c, "the horizontal angles", f"{path}:{angles_line}")
     if np.any(values < 0):
@@ -165,19 +177,76 @@ def parse_ies(text: str, path: str = "<ies>") -> Photometry:
     table = values.reshape(n_horizontal, n_vertical) * factor
     c, table, symmetry = expand_symmetry(c, table, f"{path}:{angles_line}")
     gamma, table = pad_gamma(gamma, table, f"{path}:{angles_line}")
-    scale = FEET if units == 1 else 1.0
     return Photometry(c=c, gamma=gamma, candela=table, lamp_flux=float("nan") if lumens == -1 else lamps * lumens,
-                      symmetry=symmetry, opening=ies_opening(width * scale, length * scale, height * scale, where),
-                      source=path, format=f"IES LM-63-{version}", keywords=keywords, tilt=tilt,
-                      input_watts=input_watts if input_watts > 0 else float("nan"))
+                      symmetry=symmetry, opening=opening, source=path, format=f"IES LM-63-{version}", keywords=keywords,
+                      tilt=tilt, input_watts=input_watts if input_watts > 0 else float("nan"), warnings=warnings)
 
 
-def ies_opening(width: float, length: float, height: float, where: str) -> Opening:
+def _labels(lines: list[str], start: int, version: str, path: str,
+            warnings: list[str]) -> tuple[dict[str, str], int | None, int]:
+    """``(keywords, tilt_line, data_line)``: the labels on ``lines[start:]`` before the TILT line, that
+    line's index (None where there is none and the numbers follow the labels: read as TILT=NONE) and the
+    index of the first line after it. ``[KEYWORD] text`` is a label; so is ``KEYWORD text`` (brackets left
+    out; in 2002 and 2019, with a warning); other text is kept as ``TEXT`` (free text in 1986-1995)."""
+    tilt_line = next((k for k in range(start, len(lines)) if lines[k].strip().upper().startswith("TILT")), None)
+    end = tilt_line
+    if tilt_line is None:
+        end = next((k for k in range(start, len(lines)) if _is_number_line(lines[k])), None)
+        if end is None:
+            raise TorchlightError(f"{path}: no TILT= line; expected TILT=NONE or TILT=INCLUDE before the photometric data")
+        warnings.append(f"{path}:{end + 1}: no TILT= line before the photometric data: read as TILT=NONE")
+    keywords: dict[str, str] = {}
+    loose: list[int] = []  # lines of a 2002 or 2019 file that are not [KEYWORD] lines
+    last_key = None
+    for k in range(start, end):
+        line = lines[k].strip()
+        if not line:
+            continue
+        match = re.match(r"\[([^\]]+)\]\s*(.*)", line)
+        if match:
+            key, value = match.group(1).strip().upper(), match.group(2).strip()
+        else:
+            if version in ("2002", "2019"):
+                loose.append(k)
+            bare = re.match(r"([A-Za-z]+)\b[\s:=]*(.*)", line)
+            key, value = (bare.group(1).upper(), bare.group(2).strip()) if bare and bare.group(1).upper() in KEYWORDS \
+                else ("TEXT", line)
+        if key == "MORE" and last_key:
+            keywords[last_key] += "\n" + value
+        else:
+            keywords[key] = value if key not in keywords else keywords[key] + "\n" + value
+            last_key = key
+    if loose:
+        warnings.append(f"{path}:{loose[0] + 1}: {len(loose)} line(s) before TILT without [KEYWORD] brackets (first "
+                        f"{lines[loose[0]].strip()[:40]!r}): read as labels")
+    return keywords, tilt_line, end + 1 if tilt_line is not None else end
+
+
+def _is_number(token: str) -> bool:
+    try:
+        float(token)
+    except ValueError:
+        return False
+    return True
+
+
+def _is_number_line(line: str) -> bool:
+    """Whether ``line`` holds numbers only (at least one)."""
+    tokens = [t for t in _SPLIT.split(line.strip()) if t]
+    return bool(tokens) and all(_is_number(t) for t in tokens)
+
+
+def ies_opening(width: float, length: float, height: float, where: str, warnings: list[str]) -> Opening:
     """The luminous opening from LM-63-2002's signed width, length and height (metres): 0 is none,
-    negative a round dimension (a diameter)."""
+    negative a round dimension (a diameter). A negative width with length and height 0 is the older
+    convention's disk (Radiance's ies2rad reads it so), read with a line in ``warnings``."""
     w, l, h = width, length, height
     if w == 0 and l == 0 and h == 0:
         return Opening("point")
+    if w < 0 and l == 0 and h == 0:
+        warnings.append(f"{where}: luminous opening width {w:g}, length 0 m: read as a disk {-w:g} m across "
+                        f"(the older convention; LM-63-2002 writes {w:g} {w:g} 0)")
+        return Opening("circle", -w, -w, 0.0)
     if w > 0 and l > 0:
         if h == 0:
             return Opening("rectangle", w, l, 0.0)
