@@ -193,11 +193,13 @@ def load_scene_and_lights(mesh_arg: str, lights_arg: str | None, args, *, device
     if lights_arg is None and builtin_lights is None:
         raise TorchlightError("--lights LIGHTS.json is required (only builtin: scenes come with lights)")
     scene = load_scene(mesh_arg, args, device)
-    lights = Lights.from_json(lights_arg, default_size=light_size or DEFAULT_SIZE) if lights_arg else builtin_lights
+    chosen = _luminaire(luminaire)  # every light becomes that luminaire, aimed along its normal
+    if lights_arg:
+        lights = Lights.from_json(lights_arg, default_size=light_size or DEFAULT_SIZE, luminaire=chosen)
+    else:
+        lights = builtin_lights if chosen is None else dataclasses.replace(builtin_lights, luminaire=chosen)
     if light_size is not None:
         lights = lights.with_size(light_size)
-    if luminaire is not None:  # every light becomes that luminaire, aimed along its normal
-        lights = dataclasses.replace(lights, luminaire=_luminaire(luminaire))
     warn_outside(scene, lights, lights_arg or mesh_arg)
     return scene, lights
 
@@ -867,7 +869,8 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--rays-per-patch", type=_positive(int), default=256, help="gather rays per patch (256)")
     sim.add_argument("--light-size", type=_positive(float), help="edge of every light square, m (default: lights.json, else 0.2)")
     sim.add_argument("--luminaire", metavar="FILE", help="every light is this luminaire (an .ies or .ldt file), aimed "
-                                                          "along its normal, C = 0 along its aim (lights.json) or the plane")
+                                                          "along its normal, C = 0 along its aim (lights.json) or the plane; "
+                                                          "a light without power in lights.json emits the file's candela")
     sim.add_argument("--texel", type=_positive(float), default=0.1, help="atlas texel size, m (0.1)")
     sim.add_argument("--samples-per-side", type=_positive(int), default=3, help="quadrature nodes per light edge (3)")
     sim.add_argument("--up", choices=["x", "y", "z"], default="z", help="world up axis (z)")

@@ -23,7 +23,8 @@ class Lights:
         position: ``[L, 3]`` centre, metres.
         normal: ``[L, 3]`` unit emission normal (the normal of the plane the light sits on; a
             luminaire's axis, γ = 0).
-        power: ``[L]`` total emitted power Φ, lm (or W).
+        power: ``[L]`` total emitted power Φ, lm (or W): a luminaire's flux, dimmed or boosted (in
+            lights.json it may be left out: the luminaire's file's own flux, its candela as given).
         size: ``[L]`` edge of the square emitter, metres (0 = point form; a luminaire has its own opening).
         votes: ``[L]`` vote mass of the peak that found the light, or None.
         plane: ``[L]`` int64 plane the light was found on (-1 unknown), or None.
@@ -117,8 +118,10 @@ class Lights:
         os.replace(tmp, path)
 
     @classmethod
-    def from_json(cls, path: str, default_size: float = DEFAULT_SIZE) -> "Lights":
-        """Reads and validates a ``lights.json``; ``size`` defaults to ``default_size`` where absent."""
+    def from_json(cls, path: str, default_size: float = DEFAULT_SIZE, *, luminaire=None) -> "Lights":
+        """Reads and validates a ``lights.json``; ``size`` defaults to ``default_size`` where absent.
+        ``luminaire`` (a :class:`torchlight.forward.luminaire.Luminaire`): every light is that one,
+        whatever file the entries name."""
         try:
             with open(path, encoding="utf-8") as f:
                 data = json.load(f)
@@ -128,13 +131,16 @@ class Lights:
             raise TorchlightError(f"{path}: could not be read ({error})") from None
         except json.JSONDecodeError as error:
             raise TorchlightError(f"{path}: not valid JSON ({error})") from None
-        return cls.from_dict(data, path, default_size, read_files=True)
+        return cls.from_dict(data, path, default_size, read_files=True, luminaire=luminaire)
 
     @classmethod
-    def from_dict(cls, data, path: str, default_size: float = DEFAULT_SIZE, *, read_files: bool = False) -> "Lights":
+    def from_dict(cls, data, path: str, default_size: float = DEFAULT_SIZE, *, read_files: bool = False,
+                  luminaire=None) -> "Lights":
         """Validates parsed ``lights.json`` content (``path`` names it in messages). A ``luminaire`` file
         (relative to ``path``'s folder) is read only with ``read_files``: content from elsewhere (the
-        studio's messages) may not make torchlight open files."""
+        studio's messages) may not make torchlight open files. ``luminaire`` given: every light is that
+        one (the entries' files are not read). A luminaire's light without ``power`` emits its file's
+        candela as given (``power`` = the file's flux)."""
         if not isinstance(data, dict) or not isinstance(data.get("lights"), list):
             raise TorchlightError(f'{path}: expected an object {{"lights": [...]}} with a list of lights')
 
@@ -166,7 +172,8 @@ class Lights:
             if math.hypot(*n) < 1e-9:
                 raise TorchlightError(f"{path}: lights[{k}].normal is zero; expected a direction")
             nrm.append(n)
-            pwr.append(number(k, entry, "power", positive=True))
+            # A luminaire's light may leave its power out (NaN until the luminaire is known).
+            pwr.append(number(k, entry, "power", positive=True) if entry.get("power") is not None else math.nan)
             siz.append(number(k, entry, "size", minimum=0.0, default=default_size))
             if "votes" in entry:
                 votes.append(number(k, entry, "votes", minimum=0.0))
@@ -196,14 +203,18 @@ class Lights:
                 raise TorchlightError(f"{path}: '{name}' is given for some lights but not all")
             return torch.tensor(values, dtype=dtype)
 
-        luminaire = None
-        if files:
+        if files and luminaire is None:
             if len(files) != count or len(set(files)) > 1:
                 raise TorchlightError(f"{path}: 'luminaire' must name the same file for every light (one kind of "
                                       "luminaire per set)")
             from torchlight.forward.luminaire import Luminaire
 
             luminaire = Luminaire.from_file(os.path.join(os.path.dirname(os.path.abspath(path)), files[0]))
+        missing = [k for k, p in enumerate(pwr) if math.isnan(p)]
+        if missing and luminaire is None:
+            raise TorchlightError(f"{path}: lights[{missing[0]}].power is missing; expected a number (the light's flux, "
+                                  "lm; only a luminaire's light may leave it out, to emit its file's candela)")
+        pwr = [luminaire.flux if math.isnan(p) else p for p in pwr]
         lights = cls.create(torch.tensor(pos, dtype=torch.float32).reshape(-1, 3),
                             torch.tensor(nrm, dtype=torch.float32).reshape(-1, 3),
                             torch.tensor(pwr, dtype=torch.float32), torch.tensor(siz, dtype=torch.float32),

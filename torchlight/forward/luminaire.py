@@ -26,11 +26,12 @@ CHUNK_PAIRS = 1 << 20  # receiver-node pairs at a time
 
 class Luminaire:
     """A :class:`Photometry` as torch tables: intensity per lumen of the luminaire's flux (cd/lm) on its
-    (C, γ) grid (degrees), and its luminous opening."""
+    (C, γ) grid (degrees), and its luminous opening; ``flux`` (lm) is what the file's candela emit."""
 
     def __init__(self, photometry):
         shape = photometry.per_lumen()
         self.photometry = photometry
+        self.flux = photometry.flux
         self.name = photometry.source
         self.c = torch.tensor(shape.c, dtype=torch.float64)
         self.gamma = torch.tensor(shape.gamma, dtype=torch.float64)

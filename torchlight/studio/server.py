@@ -162,15 +162,15 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
     def read_lights(data, where: str = "lights"):
         from torchlight.forward.lights import Lights
 
+        luminaire = app.state.studio.luminaire
         try:
-            lights = Lights.from_dict(data, where)
+            lights = Lights.from_dict(data, where, luminaire=luminaire)
         except TorchlightError as error:
             raise bad(error)
-        luminaire = app.state.studio.luminaire
         if luminaire is None:
             return lights
         # The server's luminaire, aimed where the page says (a light it added: along its plane's first axis).
-        return dataclasses.replace(lights, luminaire=luminaire, aim=lights.aims())
+        return dataclasses.replace(lights, aim=lights.aims())
 
     def mount_planes(mount: str | None) -> list[int] | None:
         if mount is None or mount == "":
