@@ -17,18 +17,26 @@ def best_of(repeat: int, work):
     return best
 
 
+GRID_OFFSET = 0.03  # m: the calculation grid's lattice, off the texel centres (as another tool's grid is)
+
+
 def write_known_lights_grid(built, path: str, texel: float = 0.1) -> int:
-    """Writes ``path``, a samples CSV (as ``torchlight simulate`` writes it) of the direct light of the
-    built-in scene ``built``'s known lights at every covered texel centre of its ``texel`` atlas; returns
-    the number of samples."""
-    from torchlight.intent.targets import SimulatedTarget, write_samples_csv
+    """Writes ``path``, a samples CSV of the direct light of the built-in scene ``built``'s known lights
+    (``torchlight simulate --at``'s model) on a calculation grid of every surface: a world-aligned
+    ``texel`` lattice, ``GRID_OFFSET`` off the atlas's texel centres; returns the number of samples."""
+    import torch
+
+    from torchlight.forward.direct import irradiance
+    from torchlight.forward.visibility import off_other_surfaces
+    from torchlight.intent.grid import surface_lattice
+    from torchlight.intent.targets import write_samples_csv
     from torchlight.scene import Scene
 
     scene = Scene.from_mesh(built.mesh, texel=texel)
-    _, centre, normal = scene.texel_points()
-    level = SimulatedTarget(scene, built.lights).at(centre, normal)
-    write_samples_csv(path, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy())
-    return len(centre)
+    points, normals = (torch.from_numpy(a).float() for a in surface_lattice(scene.mesh, texel, GRID_OFFSET))
+    level = irradiance(off_other_surfaces(scene, points, normals), normals, built.lights, scene=scene)
+    write_samples_csv(path, points.numpy(), normals.numpy(), level.numpy())
+    return len(points)
 
 
 def write_json(report, path: str) -> None:

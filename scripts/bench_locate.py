@@ -12,6 +12,7 @@ and the best run is timed without it. Prints a table on stdout and writes the sa
 Timings are the best of --repeat runs.
 
     python scripts/bench_locate.py --whole-command [--scene teaser|floor] [--power W|auto] [--repeat 3] [--variants 3]
+                                   [--busy 2]
 
 times what a user waits for instead: ``python -m torchlight locate MESH --target GRID.csv --power W``
 from process start to exit, on the scene written as PLY and a calculation grid of its known lights'
@@ -21,9 +22,11 @@ command's exit) timed alone, with ``import torch`` alone (the part of it no comm
 command after start-up. With
 ``--variants N`` one command is also given the grid N times (``--target`` repeated, as a designer's
 variants of one room), alternated with the single one, and what each variant after the first adds is
-printed: the turnaround once the process and the scene are there.
+printed: the turnaround once the process and the scene are there. With ``--busy N`` the command is
+timed again while N other processes keep cores busy, and the ratio to the quiet time is printed.
 """
 import argparse
+import contextlib
 import math
 import os
 import platform
@@ -70,6 +73,9 @@ def main():
     parser.add_argument("--json", default=None, help="output JSON (default bench_results/locate_SCENE_DEVICE.json)")
     parser.add_argument("--whole-command", action="store_true",
                         help="time `python -m torchlight locate` from process start to exit on a calculation grid")
+    parser.add_argument("--busy", type=int, default=0, metavar="N",
+                        help="with --whole-command: also time the command while N busy processes hold the cores "
+                             "(started for those runs and stopped after), and print the ratio to the quiet time")
     parser.add_argument("--variants", type=int, default=1,
                         help="with --whole-command: also time one command given the grid as this many --target "
                              "variants, and print what each variant after the first adds")
@@ -195,6 +201,10 @@ def whole_command(args) -> int:
             runs.append(_wall(command, tmp, keep=True))
             if args.variants > 1:
                 batches.append(_wall(batch, tmp))
+        busy = []
+        if args.busy > 0:
+            with busy_processes(args.busy):
+                busy = [_wall(command, tmp) for _ in range(args.repeat)]
     wall, out = min(runs)
     stages = dict(re.findall(r"([a-z +]+) ([0-9.]+) s", out.split("time: ", 1)[1].splitlines()[0])) if "time: " in out else {}
     stages = {k.strip(): float(v) for k, v in stages.items()}
@@ -214,6 +224,11 @@ def whole_command(args) -> int:
         print(f"{'  locate: ' + k:<26}{v:>10.3f}")
     print(f"{'whole command':<26}{wall:>10.3f}")
     print(f"{'  after start-up':<26}{wall - startup:>10.3f}")
+    if busy:
+        report.update(busy_processes=args.busy, busy_wall_seconds=min(busy), busy_ratio=min(busy) / wall)
+        print(f"{f'whole command, {args.busy} busy':<26}{min(busy):>10.3f}")
+        print(f"{'  ratio to quiet':<26}{min(busy) / wall:>10.2f}   (a fair share of {os.cpu_count()} cores: "
+              f"{(args.busy + 1) / min(args.busy + 1, os.cpu_count()):.1f}x)")
     if batches:
         each = (min(batches) - wall) / (args.variants - 1)
         report.update(variants=args.variants, variants_wall_seconds=min(batches), each_further_variant_seconds=each)
@@ -226,6 +241,19 @@ def whole_command(args) -> int:
     path = args.json or os.path.join("bench_results", f"locate_{args.scene}_whole{'_auto' if power == 'auto' else ''}.json")
     write_json(report, path)
     return 0
+
+
+@contextlib.contextmanager
+def busy_processes(count: int):
+    """``count`` processes that keep a core busy each (another user's work), for the block's duration."""
+    spin = [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(count)]
+    try:
+        time.sleep(0.5)  # running before the command starts
+        yield
+    finally:
+        for p in spin:
+            p.kill()
+            p.wait()
 
 
 def _wall(command, folder: str, keep: bool = False):

@@ -11,6 +11,7 @@ import torch
 
 from torchlight.cli import main
 from torchlight.forward.lights import Lights
+from torchlight.intent.grid import surface_lattice
 from torchlight.intent.targets import load_target, write_samples_csv
 from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance, scene_to_rad
 from torchlight.inverse.locate import fit_points_of
@@ -23,41 +24,14 @@ STEP = 0.1
 RTRACE = ["-ab", "0", "-ds", "0.001", "-dj", "0", "-dt", "0", "-dc", "1", "-dr", "0", "-st", "0", "-lr", "0", "-n", "2"]
 
 
-def lattice_on_faces(mesh, step: float, offset: float, keep) -> tuple[np.ndarray, np.ndarray]:
-    """Points of the world lattice ``offset + k·step`` on every face (``keep(centroid, normal)``: which
-    faces), as a calculation tool lays them out: ``[M, 3]`` points (those on shared edges once), normals."""
-    points, normals = [], []
-    for face, n in zip(mesh.faces, mesh.face_normals):
-        tri = mesh.vertices[face]
-        if not keep(tri.mean(0), n):
-            continue
-        axis = int(np.argmax(np.abs(n)))
-        a, b = [i for i in range(3) if i != axis]
-        flat = tri[:, [a, b]]
-        lo, hi = flat.min(0), flat.max(0)
-        ticks = [np.arange(np.ceil((lo[i] - offset) / step - 1e-9), np.floor((hi[i] - offset) / step + 1e-9) + 1) * step
-                 + offset for i in range(2)]
-        grid = np.stack(np.meshgrid(*ticks, indexing="ij"), -1).reshape(-1, 2)
-        basis = np.array([flat[1] - flat[0], flat[2] - flat[0]]).T
-        lam = np.linalg.solve(basis, (grid - flat[0]).T).T
-        inside = (lam >= -1e-9).all(1) & (lam.sum(1) <= 1 + 1e-9)
-        lam = lam[inside]
-        points.append(tri[0] + lam[:, :1] * (tri[1] - tri[0]) + lam[:, 1:] * (tri[2] - tri[0]))
-        normals.append(np.repeat(n[None], len(lam), 0))
-    points, normals = np.concatenate(points), np.concatenate(normals)
-    _, first = np.unique(np.round(np.concatenate([points, normals], 1), 6), axis=0, return_index=True)
-    first = np.sort(first)
-    return points[first], normals[first]
-
-
 @pytest.fixture(scope="module", params=[0.0, 0.03])
 def office_grid(request, tmp_path_factory):
     """The office's floor, desk tops and walls below 2 m on a 10 cm lattice (offset 0: points on the joints;
     0.03: off the texel centres everywhere), Radiance's direct light of its five lights there."""
     built = scenes.office()
     scene = Scene.from_mesh(built.mesh)
-    points, normals = lattice_on_faces(scene.mesh, STEP, request.param,
-                                       lambda c, n: n[2] > 0.9 or (abs(n[2]) < 0.1 and c[2] < 2.0))
+    points, normals = surface_lattice(scene.mesh, STEP, request.param,
+                                      lambda c, n: n[2] > 0.9 or (abs(n[2]) < 0.1 and c[2] < 2.0))
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)
     rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, light_lift=0.0)

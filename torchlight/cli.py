@@ -43,6 +43,7 @@ import torch
 from torchlight.errors import TorchlightError
 from torchlight.io.json_file import write_json
 from torchlight.progress import one_bar
+from torchlight.threads import fit_threads_to_load
 from torchlight.units import DEFAULT_UNITS, LENGTH_UNITS, unit_names
 
 DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
@@ -1107,6 +1108,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command != "studio":  # a server lives longer than the load it starts beside
+        fit_threads_to_load()
     try:
         if getattr(args, "out", None):  # before any work: minutes of it must not end at a folder
             check_out(args.out)

@@ -31,7 +31,7 @@ from torchlight.units import metres_per
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
 BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
 SAMPLE_SMOOTHING = 0.1  # of the neighbours' mean squared distance, added to each one's in the fit's weights
-REACH = 1.5  # a sample speaks for points up to this many of its spacings away (a grid cell's corner: 0.71)
+REACH = 2.0  # samples speak for points up to this many of their spacings away (a grid cell's corner: 0.71)
 
 
 class Target:
@@ -377,12 +377,10 @@ class SampleTarget(Target):
         painted_near = self.intent.painted[idx]  # [N, K]
         painted = (weight * painted_near).sum(1) > 0.5 * weight.sum(1)
         # Beyond the samples' reach (a grid on the floor and the walls says nothing of the ceiling) a point
-        # is not painted: its nearest sample facing its way is farther than REACH of that sample's spacing.
+        # is not painted: its nearest sample facing its way is farther than REACH of its neighbours' spacing.
         distance = torch.where(agree, (self.points[idx] - p[:, None]).norm(dim=-1), torch.full_like(d2, float("inf")))
-        nearest = distance.argmin(1, keepdim=True)
-        spacing = self.spacing()[idx.gather(1, nearest)[:, 0]]
-        reach = REACH * torch.where(torch.isnan(spacing), torch.full_like(spacing, float("inf")), spacing)
-        painted &= distance.gather(1, nearest)[:, 0] <= reach
+        spacing = torch.where(agree, self.spacing()[idx], torch.zeros_like(d2))  # NaN: a lone sample, no limit
+        painted &= distance.amin(1) <= REACH * spacing.nan_to_num(float("inf")).amax(1)
         u, v = tangent_frame(n, torch.tensor([0.0, 0.0, 1.0]))
         offset = (self.points[idx] - p[:, None]).double()
         basis = torch.stack([torch.ones_like(offset[..., 0]), (offset * u[:, None].double()).sum(-1),
