@@ -249,3 +249,30 @@ def test_bad_input():
         locate(scene, target, 100.0, passes=0)
     with pytest.raises(TorchlightError, match="outside the scene"):
         scene.add_midair_plane(3.5)
+
+
+def _pendant_row():
+    """Four pendants 1.2-1.3 m apart at 2.1 m over a long table, a stack from 1.6 to 2.8 m: some seeds of
+    the vote points accept three lights 1.65 m apart and refine them into a poor fit."""
+    from torchlight.scene.scenes import ROOM_SHELL, MeshBuilder
+
+    b = MeshBuilder()
+    b.box([0, 0, 0], [7.0, 5.0, 3.0], cell=0.5, inward=True, **ROOM_SHELL)
+    b.box([1.2, 2.0, 0], [5.8, 3.0, 0.75], cell=0.5, skip=("-z",), part="table", sides={"+z": "table top"})
+    truth = Lights.create([[x, 2.5, 2.1] for x in (1.6, 2.9, 4.1, 5.4)], [0.0, 0.0, -1.0], 100.0, 0.2)
+    return b.build(), truth
+
+
+@pytest.mark.parametrize("seed", [1, 3])
+def test_a_run_that_cannot_explain_its_target_says_so(seed):
+    """Whatever the seed finds, the run's verdict agrees with the truth: where it misses the pendants (its
+    error far above what the known lights meet, 0 here) it says so; where it finds them it does not."""
+    mesh, truth = _pendant_row()
+    scene = Scene.from_mesh(mesh)
+    scene.add_midair_stack(1.6, 2.8, 0.1)
+    result = locate(scene, SimulatedTarget(scene, truth), 100.0, seed=seed, progress=False)
+    recall, precision, _ = match(truth, result.lights, radius=0.05)
+    found_all = recall == 1 and precision == 1
+    assert (result.poor is None) == found_all, (seed, result.forward_error, result.lights.position)
+    if not found_all:
+        assert "explain this target" in result.poor and result.forward_error > 0.02

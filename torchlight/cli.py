@@ -541,7 +541,9 @@ def _print_result(result, direct_part: bool = False) -> None:
               "extraction", "residual passes", "refinement", "power sweep", "completion", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
     part = " on the direct part (the target less its interreflected light)" if direct_part else ""
-    print(f"painted-area error at the fit texels{part}: {100 * result.forward_error:.2f} % relative RMSE")
+    print(f"painted-area error at the fit points{part}: {100 * result.forward_error:.2f} % relative RMSE")
+    if result.poor is not None:
+        print(f"a poor answer: {result.poor}")
 
 
 def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None,
@@ -560,7 +562,8 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
                "mount": list(result.mount.rules) if result.mount is not None else None,
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
                                                               if k != "stats"},
-               "power_choice": outer.power_choice if outer is not None else result.power_choice}
+               "power_choice": outer.power_choice if outer is not None else result.power_choice,
+               "poor_answer": result.poor}
     if outer is not None:
         summary["outer_passes"] = outer.passes
     write_json(os.path.join(folder, "locate.json"), summary)

@@ -46,6 +46,11 @@ COMPLETE_ABOVE = 0.004  # relative error: below twice the forward model's accura
 EXACT_COMPLETE_ABOVE = 0.10
 EXACT_POWER_COST = 0.01  # the price of light on a target made by known lights (see locate)
 REDUNDANT_TRIALS = 3  # weak lights of an exact target tried without (each costs one refinement)
+# A run is a poor answer where its error stays far above what is reachable: on a target made by known lights
+# (which the forward model meets to about 0.2 %, a renderer's to 1 %) above this; on a painted intent this
+# many points above what the completion's dense grid of the mount reaches, and half as much again.
+EXACT_EXPLAINED = 0.02
+PAINTED_MARGIN = 0.10
 
 
 @dataclass
@@ -188,6 +193,8 @@ class LocateResult:
         mount: where lights could go.
         completion: what :func:`torchlight.inverse.complete.complete` added and pruned, and what each
             light buys (``gains``), or None when it did not run.
+        poor: why the answer cannot explain its target (its error far above what is reachable), or
+            None: a run that returns a poor fit says so instead of passing it off as the answer.
         power_choice: how the standard power was chosen when none was given (see
             :func:`torchlight.inverse.standard_power.choose_power`), else None.
     """
@@ -205,6 +212,7 @@ class LocateResult:
     mount: Mount | None = field(default=None, repr=False)
     completion: object | None = None
     power_choice: dict | None = None
+    poor: str | None = None
 
 
 
@@ -401,7 +409,23 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     elif result.completion is not None:  # judged by the completion at the fit points, as _error would
         error = result.completion.error_after
     result.lights, result.forward_error = lights, error
+    result.poor = poor_fit(error, problem.exact, result.completion)
     return result
+
+
+def poor_fit(error: float, exact: bool, completion=None) -> str | None:
+    """Why a run's ``error`` (relative RMSE at the fit points) cannot be its target's answer, or None: on
+    a target made by known lights (``exact``) any error above :data:`EXACT_EXPLAINED`; on a painted intent
+    an error far above the completion's dense grid (``completion.reachable``, where it was computed)."""
+    if exact and error > EXACT_EXPLAINED:
+        return (f"the lights found explain this target to {100 * error:.1f} % only, where the forward model meets a "
+                f"target made by lights to about 0.2 %: lights are missing or misplaced (another --seed, --power or "
+                "--density may find them)")
+    reachable = getattr(completion, "reachable", float("nan"))
+    if not exact and math.isfinite(reachable) and error > max(reachable + PAINTED_MARGIN, 1.5 * reachable):
+        return (f"the painted error stays at {100 * error:.1f} %, far above the {100 * reachable:.1f} % that a dense "
+                "grid of lights on the mount reaches: more lights or another mount would do better")
+    return None
 
 
 def _error(scene, fit, lights: Lights, params) -> float:
