@@ -156,6 +156,15 @@ def test_paint_command_writes_what_locate_reads(tmp_path, capsys):
     assert torch.allclose(direct.level[direct.painted], through_file.level[direct.painted])
     samples = read_samples(str(out / "samples.csv"))
     assert int(np.isnan(samples["irradiance"]).sum()) == int((~direct.painted).sum())
+    # The rules' names travel with the samples: each painted texel's rule, by name; a report of the file
+    # groups its regions by them (not by level: "300 lx", "500 lx").
+    spec = load_target("builtin:office", scene)
+    rules = spec.regions_at_texels().numpy()
+    assert list(samples["region"]) == [spec.region_names[k] if k >= 0 else "" for k in rules]
+    target = load_target(str(out / "samples.csv"), scene)
+    _, centre, normal = scene.texel_points()
+    assert target.region_names == ["floor", "desks"]
+    assert torch.equal(target.regions_at(centre, normal), torch.from_numpy(rules))
     import trimesh
 
     ply = trimesh.load(str(out / "painted.ply"), process=False)

@@ -356,9 +356,9 @@ def cmd_simulate(args) -> None:
     print(wrote(args.out, written, {"irradiance.ply": "vertex properties irradiance, radiosity"}))
 
 
-def write_intent_samples(path: str, scene, intent) -> None:
+def write_intent_samples(path: str, scene, intent, target=None) -> None:
     """The intent at the scene's covered texels as a samples file (unpainted: empty E), its positions in
-    the unit of the scene's mesh."""
+    the unit of the scene's mesh; a paint spec's rule names go into its ``region`` column."""
     from torchlight.intent.targets import write_samples_csv
     from torchlight.units import metres_per
 
@@ -367,7 +367,11 @@ def write_intent_samples(path: str, scene, intent) -> None:
     level = torch.where(intent.painted, intent.level, torch.full_like(intent.level, float("nan")))
     exact = bool(torch.isnan(intent.lower).all() and torch.isnan(intent.upper).all() and (intent.weight <= 1).all()
                  and ((intent.weight == 1) | ~intent.painted).all())
-    write_samples_csv(path, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy(),
+    region = None
+    if target is not None and hasattr(target, "regions_at_texels"):
+        names = target.region_names
+        region = [names[k] if k >= 0 else "" for k in target.regions_at_texels().tolist()]
+    write_samples_csv(path, centre.cpu().numpy(), normal.cpu().numpy(), level.cpu().numpy(), region=region,
                       **({} if exact else {"lower": intent.lower.cpu().numpy(), "upper": intent.upper.cpu().numpy(),
                                            "weight": intent.weight.cpu().numpy()}))
 
@@ -438,7 +442,7 @@ def cmd_target(args) -> None:
     intent = target.intent_at_texels(scene)
     written = []
     with output_dir(args.out, written) as tmp:
-        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
+        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent, target)
         render_scene(scene, painted_atlas(scene, intent), os.path.join(tmp, "target.png"),
                      title=f"target {args.target} (grey: unpainted)")
     _print_painted(scene, intent, f"target {args.target}")
@@ -468,7 +472,7 @@ def cmd_paint(args) -> None:
     nan_if_unpainted = lambda x: np.where(at_vertices.painted.numpy(), x.numpy(), np.nan)  # noqa: E731
     written = []
     with output_dir(args.out, written) as tmp:
-        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent)
+        write_intent_samples(os.path.join(tmp, "samples.csv"), scene, intent, spec)
         write_ply(os.path.join(tmp, "painted.ply"), mesh.vertices[vertex.numpy()] / metres_per(mesh.unit), faces,
                   {"target": nan_if_unpainted(at_vertices.level), "target_min": nan_if_unpainted(at_vertices.lower),
                    "target_max": nan_if_unpainted(at_vertices.upper),
@@ -598,9 +602,10 @@ def locate_report(scene, target, result, simulation=None):
     if isinstance(target, SampleTarget):  # judged where its values are, as locate's fit is
         samples = sample_fit_points(scene, target, max_points=REPORT_SAMPLES)
         intent, area, model = samples.intent, samples.area, light_at(samples.position, samples.normal)
+        regions = target.regions_at(samples.position, samples.normal)  # the rules named in the file, if any
     else:
         intent, area, model = texel_intent, scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2, texel_model
-    regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
+        regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
     gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
     report = make_report(intent, model, area, lights, region=regions,
                          names=getattr(target, "region_names", None), units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
@@ -787,7 +792,7 @@ def cmd_demo(args) -> None:
         painted_dir = os.path.join(tmp, "painted")
         os.makedirs(painted_dir)
         intent = spec.intent_at_texels(scene)
-        write_intent_samples(os.path.join(painted_dir, "samples.csv"), scene, intent)
+        write_intent_samples(os.path.join(painted_dir, "samples.csv"), scene, intent, spec)
         render_scene(scene, painted_atlas(scene, intent), os.path.join(painted_dir, "target.png"), label="E (lx)",
                      title=f"builtin:{spec_name}: the painted intent (grey: unpainted)")
         started = time.perf_counter()

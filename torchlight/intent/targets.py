@@ -30,6 +30,7 @@ from torchlight.units import metres_per
 
 SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
 BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
+REGION_COLUMN = "region"  # optional text: the name of the region a sample belongs to (a paint spec's rule)
 SAMPLE_SMOOTHING = 0.1  # of the neighbours' mean squared distance, added to each one's in the fit's weights
 REACH = 2.0  # samples speak for points up to this many of their spacings away (a grid cell's corner: 0.71)
 
@@ -169,6 +170,10 @@ def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, 
         nan = np.full(len(data), np.nan)
         out.update(irradiance=column.get("E", nan), irradiance_min=column.get("E_min", nan),
                    irradiance_max=column.get("E_max", nan), weight=column.get("weight", np.ones(len(data))))
+        if REGION_COLUMN in header:
+            at = header.index(REGION_COLUMN)
+            rows = [row for row in csv.reader(body.splitlines()) if row]
+            out["region"] = np.array([row[at].strip() if at < len(row) else "" for row in rows], dtype=object)
     return _validate_samples(out, path)
 
 
@@ -281,9 +286,10 @@ def read_samples(path: str) -> dict[str, np.ndarray]:
 
 def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradiance: np.ndarray, *,
                       lower: np.ndarray | None = None, upper: np.ndarray | None = None,
-                      weight: np.ndarray | None = None) -> None:
+                      weight: np.ndarray | None = None, region: list[str] | None = None) -> None:
     """Writes ``x,y,z,nx,ny,nz,E`` rows (the samples format :func:`read_samples` reads), with ``E_min``,
-    ``E_max``, ``weight`` columns where given; NaN is written as an empty cell (not given)."""
+    ``E_max``, ``weight`` columns where given, and ``region`` (a name per row, empty for none: a paint
+    spec's rule); NaN is written as an empty cell (not given)."""
     names = list(SAMPLE_COLUMNS)
     columns = [points, normals, np.asarray(irradiance, dtype=np.float64)[:, None]]
     for name, values in (("E_min", lower), ("E_max", upper), ("weight", weight)):
@@ -291,10 +297,22 @@ def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradi
             names.append(name)
             columns.append(np.asarray(values, dtype=np.float64)[:, None])
     table = np.concatenate(columns, axis=1)
+    quoted = None
+    if region is not None:
+        names.append(REGION_COLUMN)
+        quoted = {name: _csv_cell(name) for name in set(region)}
     with open(path, "w", encoding="utf-8", newline="") as f:
         f.write(",".join(names) + "\n")
-        for row in table:
-            f.write(",".join("" if np.isnan(x) else f"{x:.7g}" for x in row) + "\n")
+        for k, row in enumerate(table):
+            f.write(",".join("" if np.isnan(x) else f"{x:.7g}" for x in row)
+                    + ("" if quoted is None else "," + quoted[region[k]]) + "\n")
+
+
+def _csv_cell(text: str) -> str:
+    """``text`` as one CSV cell (quoted where it holds a comma, a quote or a line break)."""
+    out = io.StringIO()
+    csv.writer(out, lineterminator="").writerow([text])
+    return out.getvalue()
 
 
 class SampleTarget(Target):
@@ -312,8 +330,8 @@ class SampleTarget(Target):
         lower, upper, weight: ``[M]`` minimum, maximum (NaN = none), weight (default 1).
     """
 
-    def __init__(self, points, normals, irradiance, *, lower=None, upper=None, weight=None, neighbours: int = 4,
-                 normal_weight: float = 1.0):
+    def __init__(self, points, normals, irradiance, *, lower=None, upper=None, weight=None, region=None,
+                 neighbours: int = 4, normal_weight: float = 1.0):
         self.points = torch.as_tensor(np.asarray(points), dtype=torch.float32)
         self.normals = torch.as_tensor(np.asarray(normals), dtype=torch.float32)
         nan = torch.full((len(self.points),), float("nan"))
@@ -325,11 +343,24 @@ class SampleTarget(Target):
         self._index = o3d.core.nns.NearestNeighborSearch(o3d.core.Tensor(np.ascontiguousarray(features)))
         self._index.knn_index()
         self._spacing = None
+        # Region names (a paint spec's rules, written by `torchlight paint`): in the order first given.
+        names = [] if region is None else list(dict.fromkeys(r for r in region if r))
+        self.region_names = names or None
+        self._region = torch.tensor([names.index(r) if r else -1 for r in region], dtype=torch.int64) if names else None
 
     @property
     def irradiance(self) -> torch.Tensor:
         """``[M]`` the samples' levels (NaN where none)."""
         return self.intent.level
+
+    def regions_at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor | None:
+        """``[N]`` int64 the region (of :attr:`region_names`) of the sample nearest each point facing its way,
+        -1 for none; None where the samples name no regions."""
+        if self._region is None:
+            return None
+        q = torch.cat([points.detach().float().cpu(), self.normal_weight * normals.detach().float().cpu()], 1)
+        idx, _ = self._index.knn_search(o3d.core.Tensor(np.ascontiguousarray(q.numpy())), 1)
+        return self._region[torch.from_numpy(idx.numpy().astype(np.int64))[:, 0]]
 
     def spacing(self) -> torch.Tensor:
         """``[M]`` each sample's typical distance to its nearest samples facing its way (the median of up
@@ -358,7 +389,7 @@ class SampleTarget(Target):
         if scene is not None:
             s["points"] = points_in_scene_unit(s["points"], scene, path)
         target = cls(s["points"], s["normals"], s["irradiance"], lower=s.get("irradiance_min"),
-                     upper=s.get("irradiance_max"), weight=s.get("weight"), **kwargs)
+                     upper=s.get("irradiance_max"), weight=s.get("weight"), region=s.get("region"), **kwargs)
         if not bool(target.intent.painted.any()):
             raise TorchlightError(f"{path}: every sample is unpainted (E, E_min and E_max empty or NaN, or weight 0): "
                                   "nothing to light")
