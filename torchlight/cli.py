@@ -577,18 +577,16 @@ def _write_locate_outputs(folder: str, scene, result, outer=None, report=None, p
 
 
 def locate_report(scene, target, result, simulation=None):
-    """The :class:`torchlight.intent.report.Report` of a locate result at every covered texel, or at the
-    samples of a samples target (the lights' direct light, or ``simulation`` with interreflections), with
-    the painted and achieved atlases (at the texels)."""
+    """The :class:`torchlight.intent.report.Report` of a locate result at every covered texel
+    (:func:`torchlight.intent.report.surface_report`, as the studio reports), or at the samples of a
+    samples target (the lights' direct light, or ``simulation`` with interreflections), with the painted
+    and achieved atlases (at the texels)."""
     from torchlight.forward.direct import irradiance
-    from torchlight.intent.report import make_report
+    from torchlight.intent.report import make_report, surface_intent, surface_report
     from torchlight.intent.targets import SampleTarget
     from torchlight.inverse.sampling import sample_fit_points
 
     rc, centre, normal = scene.texel_points()
-    texel_intent = target.texel_intent(scene)
-    surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
-    texel_intent = texel_intent.with_weight(torch.where(surface, texel_intent.weight, torch.zeros_like(texel_intent.weight)))
     lights = result.lights
 
     def light_at(points, normals):
@@ -599,16 +597,16 @@ def locate_report(scene, target, result, simulation=None):
         return torch.zeros(len(points), device=points.device)
 
     texel_model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]] if simulation is not None else light_at(centre, normal)
+    gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
     if isinstance(target, SampleTarget):  # judged where its values are, as locate's fit is
         samples = sample_fit_points(scene, target, max_points=REPORT_SAMPLES)
-        intent, area, model = samples.intent, samples.area, light_at(samples.position, samples.normal)
         regions = target.regions_at(samples.position, samples.normal)  # the rules named in the file, if any
+        report = make_report(samples.intent, light_at(samples.position, samples.normal), samples.area, lights,
+                             region=regions, names=target.region_names, units=getattr(target, "units", DEFAULT_UNITS),
+                             gains=gains)
+        texel_intent = surface_intent(scene, target)
     else:
-        intent, area, model = texel_intent, scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2, texel_model
-        regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
-    gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
-    report = make_report(intent, model, area, lights, region=regions,
-                         names=getattr(target, "region_names", None), units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
+        report, texel_intent = surface_report(scene, target, texel_model, lights, gains=gains)
     achieved = torch.zeros(scene.atlas.size, device=centre.device)
     achieved[rc[:, 0], rc[:, 1]] = texel_model.to(achieved)
     return report, painted_atlas(scene, texel_intent), achieved

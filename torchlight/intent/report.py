@@ -15,7 +15,7 @@ from dataclasses import asdict, dataclass, field
 import torch
 
 from torchlight.intent.intent import Intent
-from torchlight.units import unit_names
+from torchlight.units import DEFAULT_UNITS, unit_names
 
 TOLERANCE = 0.2  # within ±20 % of the level (and at most 20 % past a bound) counts as met
 MAX_GROUPS = 24  # more distinct painted values than this: the levels vary, one region
@@ -169,12 +169,37 @@ def make_report(intent: Intent, model: torch.Tensor, area: torch.Tensor, lights,
             upper=upper if not varies else float("nan")))
     painted_area = area * intent.painted
     per_light = []
+    position, normal, power = ([], [], []) if not len(lights) else (
+        lights.position.tolist(), lights.normal.tolist(), lights.power.tolist())
     for k in range(len(lights)):
-        per_light.append({"position": [round(float(x), 4) for x in lights.position[k]],
-                          "normal": [round(float(x), 4) for x in lights.normal[k]], "power": float(lights.power[k]),
-                          "plane": int(lights.plane[k]) if lights.plane is not None else None,
+        per_light.append({"position": [round(x, 4) for x in position[k]], "normal": [round(x, 4) for x in normal[k]],
+                          "power": power[k], "plane": int(lights.plane[k]) if lights.plane is not None else None,
                           "buys": None if gains is None else float(gains[k])})
     return Report(regions=regions, lights=per_light, total_power=float(lights.power.sum()) if len(lights) else 0.0,
                   error=intent.relative_error(model, area),
                   within=float((area * intent.meets(model, TOLERANCE)).sum() / painted_area.sum().clamp_min(1e-30)),
                   units=units)
+
+
+def surface_report(scene, target, model: torch.Tensor, lights, *, gains: list | None = None) -> tuple[Report, Intent]:
+    """The :class:`Report` of ``model [N]`` (irradiance at the ``N`` covered texels of
+    ``scene.texel_points()``) against ``target`` at every covered surface texel, each standing for its
+    covered area (mid-air texels hold no surface: they count nowhere); the regions are the target's own
+    where it names them (``regions_at_texels``, ``region_names``: a paint spec's rules). What ``torchlight
+    locate`` writes to report.json and the studio shows: one definition of the error and the regions.
+    Returns ``(report, the intent at the N texels)``."""
+    rc, _, _ = scene.texel_points()
+    intent = surface_intent(scene, target)
+    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
+    report = make_report(intent, model, area, lights, region=regions, names=getattr(target, "region_names", None),
+                         units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
+    return report, intent
+
+
+def surface_intent(scene, target) -> Intent:
+    """``target``'s intent at the covered texels of ``scene.texel_points()``, the mid-air ones weighing nothing."""
+    rc, _, _ = scene.texel_points()
+    intent = target.texel_intent(scene)
+    surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
+    return intent.with_weight(torch.where(surface, intent.weight, torch.zeros_like(intent.weight)))
