@@ -106,6 +106,13 @@ def test_gltf_file_is_json_with_the_glb_s_document_and_buffer(located, tmp_path)
     assert binary == data[len(data) - len(binary):] and len(binary) == document["buffers"][0]["byteLength"]
     a, b = trimesh.load(str(glb), force="mesh"), trimesh.load(str(gltf), force="mesh")
     assert np.array_equal(a.faces, b.faces) and np.allclose(a.vertices, b.vertices)
+    # Either file opens again with the mesh's named parts, face for face.
+    from torchlight.scene.mesh import load_mesh
+
+    parts = Scene.from_mesh(scenes.get("office").mesh).mesh.parts
+    for path in (glb, gltf):
+        again = load_mesh(str(path))
+        assert all(np.array_equal(again.parts.get(name), faces) for name, faces in parts.items()), path
     assert main(["export", str(located), "--gltf", str(tmp_path / "office.obj"), "--quiet"]) == 2
     assert not (tmp_path / "office.obj").exists()
 

@@ -888,10 +888,8 @@ def cmd_export(args) -> None:
         with one_bar(_bars(args), desc="simulate"):
             sim = simulate(scene, lights, bounces=args.bounces, albedo=albedo, progress=False)
         arrays = (mesh.vertices, mesh.input_faces, sim.at_vertices().numpy(), lights)
-        if binary_gltf:
-            data = glb_bytes(*arrays, name=os.path.basename(mesh.source))
-        else:
-            data = gltf_text(*arrays, name=os.path.basename(mesh.source)).encode()
+        options = {"name": os.path.basename(mesh.source), "parts": mesh.input_parts()}
+        data = glb_bytes(*arrays, **options) if binary_gltf else gltf_text(*arrays, **options).encode()
         _write_file(args.gltf, data)
         written.append(args.gltf)
     if args.radiance:

@@ -8,7 +8,9 @@ spot lights on nodes aimed along their normal (a node's light shines along its l
 ``intensity`` their peak luminous intensity in candela, as the extension defines it: a Lambertian square
 of flux Φ has Φ/π, a luminaire its file's peak times its flux; the cone is the half-space in front.
 Blender's importer turns candela into its watts as W = cd · 4π / 683 (its "spec" convention); the
-distribution inside the cone is the viewer's (glTF has no photometric web).
+distribution inside the cone is the viewer's (glTF has no photometric web). The mesh's named parts
+travel in its ``extras`` (``{"parts": {name: [face, ...]}}``), which :func:`torchlight.scene.mesh.load_mesh`
+reads back.
 """
 from __future__ import annotations
 
@@ -46,10 +48,12 @@ def _rotation_to(direction: np.ndarray) -> list[float]:
 
 
 def gltf_document(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarray, lights, *,
-                  reference: float | None = None, name: str = "torchlight") -> tuple[dict, bytes]:
+                  reference: float | None = None, name: str = "torchlight",
+                  parts: dict | None = None) -> tuple[dict, bytes]:
     """``(document, buffer)``: the glTF JSON of a mesh (``vertices [V, 3]`` m, ``faces [F, 3]``), its
     ``illuminance [V]`` (lx) and ``lights``, and the bytes of its one buffer (no ``uri`` yet);
-    ``reference``: the lux that ``COLOR_0`` shows white (default: the 99th percentile)."""
+    ``reference``: the lux that ``COLOR_0`` shows white (default: the 99th percentile); ``parts``: name ->
+    ``[F]`` bool, the mesh's named parts."""
     vertices = np.ascontiguousarray(vertices, dtype="<f4")
     faces = np.ascontiguousarray(faces, dtype="<u4")
     e = np.asarray(illuminance, dtype=np.float64)
@@ -89,7 +93,8 @@ def gltf_document(vertices: np.ndarray, faces: np.ndarray, illuminance: np.ndarr
         "scene": 0, "scenes": [{"nodes": list(range(len(nodes)))}], "nodes": nodes,
         "meshes": [{"name": name, "primitives": [{"attributes": {"POSITION": position, "COLOR_0": color,
                                                                  "_ILLUMINANCE": lux},
-                                                  "indices": indices, "mode": 4}]}],
+                                                  "indices": indices, "mode": 4}],
+                    "extras": {"parts": {k: np.nonzero(v)[0].tolist() for k, v in (parts or {}).items()}}}],
         "accessors": accessors, "bufferViews": views,
         "buffers": [{"byteLength": sum(len(b) for b in blobs)}],
         "extras": {"illuminance_unit": "lx", "color_reference_lux": reference,

@@ -33,7 +33,8 @@ class MeshData:
         vertex_properties: per-vertex arrays read from the file (PLY properties, ``rgb`` colours in [0, 1]).
         face_properties: per-face float arrays of a PLY, indexed like ``input_faces``.
         parts: named parts, name -> ``[F]`` bool over the kept faces: OBJ objects (``o``) and groups
-            (``g``), glTF nodes and meshes (a face may be in several).
+            (``g``), glTF nodes and meshes and the parts torchlight's glTF export names (a face may be in
+            several).
         source: the file it came from, or ``"<trimesh>"``.
         unit: the unit the file's coordinates were in (``vertices`` are in metres whatever it was).
     """
@@ -57,6 +58,14 @@ class MeshData:
     def face_areas(self) -> np.ndarray:
         """``[F]`` face areas in m²."""
         return face_normals_and_areas(self.vertices, self.faces)[1]
+
+    def input_parts(self) -> dict[str, np.ndarray]:
+        """The named parts over the faces as read (``input_faces``; a dropped face is in none): name -> ``[F_in]`` bool."""
+        out = {}
+        for name, kept in self.parts.items():
+            out[name] = np.zeros(len(self.input_faces), dtype=bool)
+            out[name][self.face_index] = kept
+        return out
 
 
 def face_normals_and_areas(vertices: np.ndarray, faces: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -259,8 +268,18 @@ def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
         names |= {re.sub(r"_\d+$", "", n) for n in names}
         for name in names - {""}:
             parts.setdefault(name, np.zeros(total, dtype=bool))[start:start + len(m.faces)] = True
+        for name, faces in _extras_parts(m.metadata.get("parts"), len(m.faces)).items():  # torchlight's own export
+            parts.setdefault(name, np.zeros(total, dtype=bool))[start + faces] = True
         start += len(m.faces)
     return trimesh.util.concatenate(pieces), parts
+
+
+def _extras_parts(parts, count: int) -> dict[str, np.ndarray]:
+    """A glTF mesh's ``extras.parts`` (name -> face indices, as torchlight writes them) where well formed."""
+    if not isinstance(parts, dict):
+        return {}
+    return {str(name): np.asarray(faces, dtype=np.int64) for name, faces in parts.items()
+            if isinstance(faces, list) and all(isinstance(f, int) and 0 <= f < count for f in faces)}
 
 
 def write_ply(path: str, vertices: np.ndarray, faces: np.ndarray, properties: dict[str, np.ndarray],
