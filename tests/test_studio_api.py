@@ -13,9 +13,10 @@ from fastapi.testclient import TestClient
 
 from torchlight.forward.direct import irradiance
 from torchlight.intent.targets import FaceTarget
-from torchlight.inverse.sampling import texel_points
 from torchlight.scene import scenes
-from torchlight.studio.server import MESH_MAGIC, create_app, paint_message
+from torchlight.errors import TorchlightError
+from torchlight.forward.lights import Lights
+from torchlight.studio.server import MESH_MAGIC, create_app, lights_json, paint_message
 
 
 @pytest.fixture(scope="module")
@@ -50,25 +51,41 @@ def test_scene_arrives_as_binary_arrays(client):
 
 
 def test_locate_on_painted_faces(client):
+    from types import SimpleNamespace
+
+    from torchlight.cli import locate_report
+    from torchlight.inverse.mounts import make_mount
+
     studio = client.app.state.studio.workspace
     scene = studio.scene
     level = desks_and_floor(scene.mesh)
-    response = client.post("/api/locate", content=paint_message(level))
+    default = make_mount(scene)
+    planes = ",".join(str(p) for p in torch.nonzero(default.planes)[:, 0].tolist())
+    response = client.post(f"/api/locate?mount={planes}", content=paint_message(level))  # the default, as chosen
     assert response.status_code == 200, response.text
     answer = response.json()
     assert answer["painted_faces"] == int((~np.isnan(level)).sum())  # what the page sent is what locate got
+    assert "chosen in the studio" in answer["mount"]
     position = torch.tensor([light["position"] for light in answer["lights"]])
     normal = torch.tensor([light["normal"] for light in answer["lights"]])
     assert len(position) >= 4
     assert torch.all(normal[:, 2] < -0.99) and torch.all((position[:, 2] - 3.0).abs() < 1e-3)  # on the ceiling
-    # The reported error, recomputed by the forward model at every painted texel.
-    from torchlight.forward.lights import Lights
-
+    plane = torch.tensor([light["plane"] for light in answer["lights"]])
+    assert torch.allclose(default.keep_on(scene, position, plane), position, atol=0.01)  # on the default's texels
+    # One error: the answer's is its report's, the report the CLI writes for the same lights (every covered
+    # texel), and that error recomputed by the forward model at every covered texel.
     lights = Lights.create(position, normal, [light["power"] for light in answer["lights"]],
                            [light["size"] for light in answer["lights"]])
-    fit = texel_points(scene, FaceTarget(scene, level), painted_only=True)
-    model = irradiance(fit.position, fit.normal, lights, scene=scene, progress=False)
-    assert fit.intent.relative_error(model, fit.area) == pytest.approx(answer["error"], rel=1e-3)
+    cli, _, _ = locate_report(scene, FaceTarget(scene, level), SimpleNamespace(lights=lights, completion=None))
+    assert answer["error"] == answer["report"]["error"] == pytest.approx(cli.error, rel=1e-5)
+    assert [(r["name"], r["area"]) for r in answer["report"]["regions"]] == [(r.name, r.area) for r in cli.regions]
+    for ours, theirs in zip(answer["report"]["regions"], cli.regions):
+        assert ours["mean"] == pytest.approx(theirs.mean, rel=1e-5) and ours["u0"] == pytest.approx(theirs.u0, rel=1e-4)
+    rc, centre, texel_normal = scene.texel_points()
+    model = irradiance(centre, texel_normal, lights, scene=scene, progress=False)
+    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    intent = FaceTarget(scene, level).intent_at_texels(scene)
+    assert intent.relative_error(model, area) == pytest.approx(answer["error"], rel=1e-5)
     assert answer["error"] <= 0.36
 
 
@@ -138,9 +155,16 @@ def test_a_locate_cancelled_midway_stops_cleanly_and_the_server_goes_on(client):
     assert client.post("/api/jobs", content=body).status_code == 409  # one locate at a time
     midway = wait(client, job, lambda s: s["status"] != "running" or s["fraction"] > 0.05)
     assert midway["status"] == "running" and midway["stage"] == "power sweep"  # past sampling, not done
+    assert client.get("/api/session").json()["job"]["id"] == job  # a page opened now takes it up
     assert client.delete(f"/api/jobs/{job}").status_code == 200
     ended = wait(client, job, lambda s: s["status"] != "running")
     assert ended["status"] == "cancelled" and "result" not in ended
+    # Its clock stopped when it did: asked again later, the same elapsed time.
+    import time
+
+    time.sleep(0.3)
+    assert client.get(f"/api/jobs/{job}").json()["elapsed"] == ended["elapsed"] > 0
+    assert client.get("/api/session").json()["job"] is None
     # The server goes on: the next locate runs to its end.
     again = client.post("/api/jobs", content=body).json()["id"]
     done = wait(client, again, lambda s: s["status"] != "running")
@@ -190,7 +214,6 @@ def test_a_job_outside_the_server_is_cancelled_at_its_first_checkpoint():
 
 
 def test_edits_are_seen_as_a_fresh_scene_computes_them(client):
-    from torchlight.studio.server import lights_json
     from torchlight.studio.workspace import Workspace
 
     scene = client.app.state.studio.workspace.scene
@@ -202,21 +225,28 @@ def test_edits_are_seen_as_a_fresh_scene_computes_them(client):
     moved[0] = dict(moved[0], position=[moved[0]["position"][0] + 0.4, *moved[0]["position"][1:]], power=2500.0)
     edited = client.post("/api/achieved", json={"lights": moved}).json()  # the others' light from the cache
     fresh = Workspace(scenes.get("office").mesh, "fresh")
-    from torchlight.forward.lights import Lights
-
     expected = fresh.per_face(fresh.model(Lights.from_dict({"lights": moved}, "moved")))
     assert np.allclose(edited["achieved"], expected.numpy(), rtol=1e-4, atol=1e-3)
     assert not np.allclose(edited["achieved"], first["achieved"], rtol=1e-2)
-    # The report's painted error: that at every covered texel, recomputed here by the forward model (the
-    # studio judges four texels per face, standing for the face: a quadrature of it).
+    # The report's painted error: that at every covered texel, recomputed here by the forward model.
     rc, centre, normal = scene.texel_points()
     model = irradiance(centre, normal, Lights.from_dict({"lights": moved}, "moved"), scene=scene, progress=False)
     intent = FaceTarget(scene, level).intent_at_texels(scene)
     area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
-    assert 0.2 < edited["report"]["error"] == pytest.approx(intent.relative_error(model, area), rel=0.03)
+    assert 0.2 < edited["report"]["error"] == pytest.approx(intent.relative_error(model, area), rel=1e-5)
+    # The corners the achieved view is drawn with: the light at each (vertex, plane) pair, as the glTF
+    # export evaluates it; each face corner names its pair.
+    from torchlight.forward.direct import vertex_samples
+
+    points, normals, _, vertex, _ = vertex_samples(scene)
+    corners = irradiance(points, normals, Lights.from_dict({"lights": moved}, "moved"), scene=scene, progress=False)
+    assert np.allclose(edited["corners"], corners.numpy(), rtol=1e-4, atol=1e-3) and corners.max() > 100
+    pair = np.array(client.get("/api/scene").json()["corner_point"])
+    assert np.array_equal(vertex.numpy()[pair], scene.mesh.faces.reshape(-1))
     # Interreflections on request: more light everywhere, the direct part kept.
     bounced = client.post("/api/achieved?bounces=2", json={"lights": moved}).json()
     assert np.all(np.array(bounced["achieved"]) >= np.array(edited["achieved"]) - 1e-3)
+    assert np.all(np.array(bounced["corners"]) >= np.array(edited["corners"]) - 1e-3)
     assert np.mean(bounced["achieved"]) > 1.1 * np.mean(edited["achieved"])
 
 
@@ -254,7 +284,13 @@ def test_a_saved_spec_paints_what_the_page_painted(client):
         assert torch.equal(torch.isnan(ours), torch.isnan(theirs)) and torch.equal(ours.nan_to_num(-1), theirs.nan_to_num(-1))
     assert torch.equal(texels.weight > 0, page.weight > 0)
     loaded = client.post("/api/spec/load", json=spec)
-    assert loaded.status_code == 200 and loaded.content == body
+    assert loaded.status_code == 200 and loaded.content[:len(body)] == body  # the same paint, and the rules' names
+    from torchlight.studio.messages import parse_paint
+
+    named = parse_paint(loaded.content, len(level))
+    assert named.names == [rule["name"] for rule in spec["rules"]]
+    for k, rule in enumerate(spec["rules"]):
+        assert np.array_equal(np.sort(scene.mesh.face_index[named.region == k]), np.sort(rule["select"]["faces"]))
     bad = client.post("/api/spec/load", json={"rules": [{"select": {"faces": [10 ** 7]}, "level": 5}]})
     assert bad.status_code == 400 and "faces" in bad.json()["detail"]
 
@@ -268,7 +304,6 @@ def test_midair_planes_and_the_radiance_export():
     for body in ({"heights": [9.0]}, {"heights": "high"}, {"stacks": [[1, 2]]}):
         assert client.post("/api/midair", json=body).status_code == 400
         assert client.get("/api/scene").json()["planes"] == after["planes"]
-    from torchlight.studio.server import lights_json
 
     lights = lights_json(scenes.get("room").lights)
     text = client.post("/api/export/radiance", json={"lights": lights}).text
@@ -285,7 +320,6 @@ def test_a_studio_with_a_luminaire_locates_shows_and_exports_it(tmp_path):
     from dataclasses import replace
 
     from tests.photometry_files import ies_text
-    from torchlight.forward.lights import Lights
     from torchlight.forward.luminaire import Luminaire
 
     path = tmp_path / "spot.ies"
@@ -299,9 +333,11 @@ def test_a_studio_with_a_luminaire_locates_shows_and_exports_it(tmp_path):
     answer = client.post("/api/locate", content=paint_message(level)).json()
     assert answer["lights"] and all("aim" in light and "luminaire" not in light for light in answer["lights"])
     lights = replace(Lights.from_dict({"lights": answer["lights"]}, "answer"), luminaire=luminaire)
-    fit = texel_points(scene, FaceTarget(scene, level), painted_only=True)
-    model = irradiance(fit.position, fit.normal, lights, scene=scene, progress=False)
-    assert fit.intent.relative_error(model, fit.area) == pytest.approx(answer["error"], rel=1e-3)
+    rc, centre, normal = scene.texel_points()  # the error at every covered texel, as the luminaire lights it
+    model = irradiance(centre, normal, lights, scene=scene, progress=False)
+    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    intent = FaceTarget(scene, level).intent_at_texels(scene)
+    assert intent.relative_error(model, area) == pytest.approx(answer["error"], rel=1e-4)
     # An edit is seen as the luminaire lights it (not as a square of the same flux).
     shown = client.post("/api/achieved", json={"lights": answer["lights"]}).json()
     square = client.app.state.studio.workspace.per_face(
@@ -312,3 +348,108 @@ def test_a_studio_with_a_luminaire_locates_shows_and_exports_it(tmp_path):
     assert glb.status_code == 200 and glb.content[:4] == b"glTF"
     refused = client.post("/api/export/radiance", json={"lights": answer["lights"]})
     assert refused.status_code == 400 and "torchlight export" in refused.json()["detail"]
+
+
+def test_a_loaded_specs_rule_names_are_the_reports_regions(client):
+    # The office's built-in spec loaded in the studio: its rules' names are the report's regions (as the
+    # CLI's report names them), a saved spec keeps them, and faces painted over on the page lose theirs.
+    from types import SimpleNamespace
+
+    from torchlight.cli import locate_report
+    from torchlight.intent.examples import SPECS
+    from torchlight.intent.paint import PaintSpec
+    from torchlight.studio.messages import parse_paint
+
+    scene = client.app.state.studio.workspace.scene
+    spec = {"units": "lux", "rules": SPECS["office"]["rules"]}
+    body = client.post("/api/spec/load", json=spec).content
+    assert client.put("/api/paint", content=body).status_code == 200
+    lights = [dict(light, power=3000.0) for light in lights_json(scenes.get("office").lights)]
+    shown = client.post("/api/achieved", json={"lights": lights}).json()["report"]
+    cli, _, _ = locate_report(scene, PaintSpec(scene, spec), SimpleNamespace(lights=Lights.from_dict({"lights": lights}, "l"),
+                                                                             completion=None))
+    assert [r["name"] for r in shown["regions"]] == [r.name for r in cli.regions] == ["floor", "desks"]
+    for ours, theirs in zip(shown["regions"], cli.regions):
+        assert ours["area"] == pytest.approx(theirs.area) and ours["mean"] == pytest.approx(theirs.mean, rel=1e-5)
+    saved = client.post("/api/spec/save", content=body).json()
+    assert sorted(rule["name"] for rule in saved["rules"]) == ["desks", "floor"]
+    paint = parse_paint(body, len(scene.mesh.faces))
+    desks = paint.region == 1
+    paint.level[desks], paint.region[desks] = 400.0, -1  # repainted on the page
+    repainted = paint_message(paint.level, paint.lower, paint.upper, paint.region, paint.names)
+    client.put("/api/paint", content=repainted)
+    shown = client.post("/api/achieved", json={"lights": lights}).json()["report"]
+    assert [r["name"] for r in shown["regions"]] == ["floor", "400 lx"]
+    outside = paint_message(paint.level, paint.lower, paint.upper, np.where(desks, 7, paint.region), paint.names)
+    for bad, says in ((body[:-3], "rule names"), (outside, "outside")):
+        response = client.put("/api/paint", content=bad)
+        assert response.status_code == 400 and says in response.json()["detail"], response.text
+
+
+def test_messages_name_the_scene_not_an_object():
+    client = TestClient(create_app(scenes.get("room").mesh, "builtin:room"))
+    response = client.post("/api/spec/load", json={"rules": [{"select": {"part": "nope"}, "level": 5}]})
+    detail = response.json()["detail"]
+    assert response.status_code == 400 and "builtin:room" in detail and "<" not in detail, detail
+
+
+def test_a_page_opened_later_takes_up_the_session():
+    # What the page painted, showed and chose stays on the server (a reload loses nothing): the paint as
+    # sent, the lights as last shown, the mount; mid-air planes keep the paint and lights; an upload starts over.
+    client = TestClient(create_app(scenes.get("room").mesh, "builtin:room"))
+    assert client.get("/api/paint").status_code == 204
+    assert client.get("/api/session").json() == {"lights": [], "mount": None, "job": None}
+    scene = client.app.state.studio.workspace.scene
+    level = desks_and_floor(scene.mesh)
+    body = paint_message(level, region=np.full(len(level), -1), names=["unused"])
+    client.put("/api/paint", content=body)
+    lights = [dict(light, power=1200.0) for light in lights_json(scenes.get("room").lights)]
+    client.post("/api/achieved", json={"lights": lights})
+    summary = client.get("/api/scene").json()
+    wall = next(p for p in summary["mount_planes"] if p != summary["face_plane"][0])
+    assert client.put("/api/mount", json={"planes": summary["mount_planes"], "whole": [wall]}).status_code == 200
+    session = client.get("/api/session").json()
+    assert client.get("/api/paint").content == body and session["lights"] == lights
+    assert session["mount"] == {"planes": sorted(summary["mount_planes"]), "whole": [wall]}
+    for bad in ({"planes": [999]}, {"planes": "all"}, {"walls": []}, [1, 2]):
+        assert client.put("/api/mount", json=bad).status_code == 400
+    assert client.post("/api/jobs?mount=1&whole=x", content=body).status_code == 400
+    assert client.put("/api/mount", json={}).json() == {"mount": None}
+    client.post("/api/midair", json={"heights": [2.2]})
+    assert client.get("/api/paint").content == body and client.get("/api/session").json()["lights"] == lights
+    data = io.BytesIO()
+    scenes.get("room").mesh.export(data, file_type="ply")
+    client.post("/api/scene?name=room.ply", content=data.getvalue())
+    assert client.get("/api/paint").status_code == 204 and client.get("/api/session").json()["lights"] == []
+
+
+def test_the_mount_the_page_chose(client):
+    # On a plane the page keeps, the default rules' texels (a wall from 1.8 m, not all of it); a plane
+    # chosen whole, all of it; a plane the rules give nothing to, all of it.
+    from torchlight.inverse.mounts import make_mount
+
+    workspace = client.app.state.studio.workspace
+    scene, atlas = workspace.scene, workspace.scene.atlas
+    default = make_mount(scene)
+    planes = torch.nonzero(default.planes)[:, 0].tolist()
+    assert torch.equal(workspace.mount(planes).texels, default.texels)
+    banded = [p for p in planes if bool(((atlas.texel_plane == p) & atlas.mask & ~default.texels).any())]
+    assert banded  # walls: mountable from 1.8 m only
+    kept = [p for p in planes if p != banded[0]]
+    assert torch.equal(workspace.mount(kept).texels, default.texels & (atlas.texel_plane != banded[0]))
+    whole = workspace.mount(kept, whole=[banded[0]])
+    assert torch.equal(whole.texels, default.texels | (atlas.mask & (atlas.texel_plane == banded[0])))
+    floor = int(scene.face_plane[int(np.argmin(scene.mesh.vertices[scene.mesh.faces][:, :, 2].max(1)))])
+    assert not default.planes[floor]
+    assert torch.equal(workspace.mount([floor]).texels, atlas.mask & (atlas.texel_plane == floor))
+    with pytest.raises(TorchlightError, match="no plane chosen"):
+        workspace.mount([])
+
+
+def test_a_studio_glb_opens_with_its_parts():
+    client = TestClient(create_app(scenes.get("room").mesh, "builtin:room"))
+    before = client.get("/api/scene").json()["parts"]
+    lights = lights_json(scenes.get("room").lights)
+    glb = client.post("/api/export/gltf", json={"lights": lights}).content
+    after = client.post("/api/scene?name=scene.glb", content=glb).json()["parts"]
+    assert {k: v for k, v in after.items() if k in before} == before and set(before) == {"room", "walls", "floor", "ceiling"}

@@ -22,11 +22,15 @@ from PIL import Image
 
 from torchlight.inverse.mounts import make_mount
 from torchlight.scene import Scene, scenes
+from torchlight.studio.messages import paint_message
 
 CHROMIUM = "/usr/bin/chromium"
 # Chromium as root, headless, on a machine with no network and no GPU (the machine notes' flags).
 ARGS = ["--no-sandbox", "--disable-background-networking", "--disable-component-update", "--disable-sync",
         "--no-first-run", "--disable-quic", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+
+
+VIEWPORT = {"width": 1280, "height": 860}
 
 
 def free_port() -> int:
@@ -66,9 +70,25 @@ def browser():
         launched.close()
 
 
+def send(url: str, method: str, body: bytes, kind: str = "application/octet-stream") -> None:
+    request = urllib.request.Request(url, data=body, method=method, headers={"Content-Type": kind})
+    urllib.request.urlopen(request, timeout=30).read()
+
+
+def reset(server) -> None:
+    """The session as a fresh server has it (the server keeps what a page painted, showed and chose for
+    the next page): nothing painted, no lights, the default mount."""
+    faces = json.load(urllib.request.urlopen(server + "/api/scene", timeout=30))["faces"]
+    send(server + "/api/paint", "PUT", paint_message(np.full(faces, np.nan)))
+    send(server + "/api/achieved", "POST", json.dumps({"lights": []}).encode(), "application/json")
+    send(server + "/api/mount", "PUT", b"{}", "application/json")
+
+
 def open_studio(browser, server, errors=None):
-    """A new page on the studio, once it has built the scene; ``(page, face centroids [F, 3], normals [F, 3])``."""
-    page = browser.new_page(viewport={"width": 1280, "height": 860})
+    """A new page on the studio (its session reset), once it has built the scene; ``(page, face centroids
+    [F, 3], normals [F, 3])``."""
+    reset(server)
+    page = browser.new_page(viewport=VIEWPORT)
     if errors is not None:
         page.on("pageerror", lambda error: errors.append(str(error)))
     page.goto(server + "/")

@@ -36,7 +36,7 @@ class Job:
         self._cancelled = threading.Event()
         self._lock = threading.Lock()
         self.stage, self.fraction = "queued", 0.0
-        self.started = time.perf_counter()
+        self.started, self.ended = time.perf_counter(), None  # ended: when running() left (elapsed stops)
         # The part of the work being done (one variant of several: its stages fill its share of the bar).
         self._part, self._parts, self._label, self._within = 0, 1, "", 0.0
 
@@ -64,8 +64,8 @@ class Job:
 
     def snapshot(self) -> dict:
         with self._lock:
-            return {"stage": self.stage, "fraction": round(self.fraction, 4),
-                    "elapsed": round(time.perf_counter() - self.started, 3)}
+            end = self.ended if self.ended is not None else time.perf_counter()
+            return {"stage": self.stage, "fraction": round(self.fraction, 4), "elapsed": round(end - self.started, 3)}
 
     @contextmanager
     def running(self):
@@ -75,6 +75,8 @@ class Job:
             yield self
         finally:
             _current.reset(token)
+            with self._lock:
+                self.ended = time.perf_counter()
 
 
 @contextmanager

@@ -89,7 +89,7 @@ class LocateParams:
             sqrt(1 + (c/σ)²), so 3 keeps lights that add more than about 3σ) and it gives less than
             ``noise_share`` of the target there.
         mounts: mount rules (:mod:`torchlight.inverse.mounts`; None: ceilings, walls from 1.8 m and the
-            mid-air planes).
+            mid-air planes), or a :class:`Mount` made already (the studio's planes as its page chose them).
         complete: go on where the voting passes leave the intent's error above what the forward model
             explains: add lights proposed by votes on the shortfall, prune those that buy too little
             (:mod:`torchlight.inverse.complete`; with ``fit_power`` only).
@@ -136,7 +136,7 @@ class LocateParams:
     drop_power: float = 0.1
     min_significance: float = 3.0
     noise_share: float = 0.2
-    mounts: tuple | None = None
+    mounts: tuple | Mount | None = None
     complete: bool = True
     min_gain: float = 0.002
     fit_points: int = 8192
@@ -260,7 +260,7 @@ def prepare(scene, target, *, density: float = 20.0, seed: int = 0, mounts=None,
     if len(votes) == 0 or len(fit) == 0:
         raise TorchlightError("the target paints nothing: every point is unpainted (give levels or bounds somewhere)")
     t = time.perf_counter()
-    mount = make_mount(scene, mounts)
+    mount = mounts if isinstance(mounts, Mount) else make_mount(scene, mounts)
     timings["mount"] = time.perf_counter() - t
     return Problem(votes=votes, fit=fit, mount=mount, exact=points.intent.is_exact, timings=timings)
 

@@ -71,20 +71,29 @@ class Jobs:
 
     @staticmethod
     def _run(entry: Entry, work) -> None:
-        with entry.job.running():
-            try:
-                entry.result = work()
-                entry.job.report("done")
-                entry.status = "done"
-            except Cancelled:
-                entry.status = "cancelled"
-            except TorchlightError as error:
-                entry.error, entry.status = (str(error).splitlines() or [type(error).__name__])[0], "failed"
-            except Exception as error:  # a bug, not the user's input: logged whole, reported in one line
-                log.exception("locate job %s failed", entry.id)
-                entry.error, entry.status = f"internal error ({type(error).__name__}: {error})", "failed"
-            finally:
-                entry.finished.set()
+        result, error, status = None, None, "failed"
+        try:
+            with entry.job.running():
+                try:
+                    result = work()
+                    entry.job.report("done")
+                    status = "done"
+                except Cancelled:
+                    status = "cancelled"
+                except TorchlightError as failure:
+                    error = (str(failure).splitlines() or [type(failure).__name__])[0]
+                except Exception as failure:  # a bug, not the user's input: logged whole, reported in one line
+                    log.exception("locate job %s failed", entry.id)
+                    error = f"internal error ({type(failure).__name__}: {failure})"
+            # Its clock stopped with the work: whoever reads the state from here on reads the same elapsed time.
+            entry.result, entry.error, entry.status = result, error, status
+        finally:
+            entry.finished.set()
+
+    def running(self) -> Entry | None:
+        """The job running now (at most one), or None."""
+        with self._lock:
+            return next((e for e in self._entries.values() if e.status == "running"), None)
 
     def get(self, job_id: str) -> Entry | None:
         with self._lock:

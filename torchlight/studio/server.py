@@ -14,19 +14,29 @@ Routes:
     POST   /api/scene?name=F     a mesh file's bytes (OBJ, PLY, STL, OFF, glTF/GLB; at most ``max_upload``)
     POST   /api/midair           ``{"heights": [m], "stacks": [[bottom, top, step]]}``: the mid-air planes
     PUT    /api/paint            a paint message: the paint edits are judged against
+    GET    /api/paint            that paint message again (204: none yet), for a page opened or reloaded
+    PUT    /api/mount            ``{"planes": [...], "whole": [...]}`` (plane indices; ``{}``: the default):
+                                 the mount the page chose, kept for a page opened later
+    GET    /api/session          what a page opened later takes up: ``lights`` (as last shown or located),
+                                 ``mount`` (null: the default) and the running ``job`` (its state, or null)
     POST   /api/jobs             a paint message; query ``power`` (lm, default: chosen), ``max_lights``,
-                                 ``seed``, ``mount`` (plane indices, comma-separated; default: the CLI's):
-                                 starts a locate, returns its id
+                                 ``seed``, ``mount`` (plane indices, comma-separated: on each, the default
+                                 rules' texels, or all of a plane they give none) and ``whole`` (planes
+                                 mounted whole); default: the CLI's mount: starts a locate, returns its id
     GET    /api/jobs/{id}        its state (stage, fraction, status; the result once done)
     DELETE /api/jobs/{id}        cancels it
     WS     /api/jobs/{id}/watch  its state as it changes, the result at the end; send "cancel" to cancel
     POST   /api/locate           a locate, answered when done (same query and body as /api/jobs)
-    POST   /api/achieved         ``{"lights": [...]}`` (lights.json), query ``bounces``: lux per face, report
+    POST   /api/achieved         ``{"lights": [...]}`` (lights.json), query ``bounces``: lux per face and
+                                 per corner, the report (the lights are kept as the page's)
     POST   /api/spec/save        a paint message: the paint spec (JSON) that paints the same faces
     POST   /api/spec/load        a paint spec (JSON): the paint message it paints on this mesh
     POST   /api/export/radiance  ``{"lights": [...]}``: the scene and lights as Radiance scene text
     POST   /api/export/gltf      ``{"lights": [...]}``: a GLB of the mesh, its direct illuminance per vertex
                                  and the lights (:mod:`torchlight.io.gltf`)
+
+A locate's answer and every edit's carry one error and one report: those ``torchlight locate`` gives
+the same lights (:func:`torchlight.intent.report.surface_report`, every covered texel).
 
 Every bad request gets one line (``{"detail": ...}``) and a 4xx status; the server keeps serving. It
 reads no file but the package's own and the mesh it was started on.
@@ -52,6 +62,7 @@ from torchlight.io.json_file import json_safe
 from torchlight.studio.jobs import Busy, Jobs, worker
 from torchlight.studio.messages import (MESH_MAGIC, PAINT_MAGIC, mesh_message, paint_message,  # noqa: F401
                                         paint_to_spec, parse_paint)
+from torchlight.studio.painted import PaintedFaces
 from torchlight.studio.workspace import Workspace, check_midair
 
 MAX_UPLOAD = 64 << 20  # bytes: a mesh upload larger than this is refused (413)
@@ -62,29 +73,40 @@ STATIC = resources.files("torchlight.studio") / "static"
 
 
 class Studio:
-    """The server's state: the workspace (replaced whole on an upload), the current paint, the jobs."""
+    """The server's state: the workspace (replaced whole on an upload), what the page painted, showed
+    and chose (kept for a page opened later: a reload loses nothing), the jobs."""
 
     def __init__(self, workspace: Workspace, executor, jobs: Jobs | None = None, luminaire=None):
         self.workspace = workspace
         self.luminaire = luminaire  # the standard light (a Luminaire given at start), or None: Lambertian squares
-        self.intent = None  # the per-face intent of the last paint the page sent
+        self.target = None  # the PaintedFaces of the last paint the page sent
+        self.paint_body = None  # that paint message, as sent
+        self.lights = []  # the page's lights (lights.json entries) as last shown or located
+        self.mount = None  # the mount the page chose ({"planes": [...], "whole": [...]}), None: the default
         self.executor = executor  # the one thread all torch work runs on (torchlight.studio.jobs)
         self.jobs = jobs or Jobs(executor)  # kept across scenes: one locate at a time, whichever scene
+
+    def carried(self, workspace: Workspace) -> "Studio":
+        """This studio on a rebuilt ``workspace`` of the same mesh (mid-air planes changed): the paint and
+        the lights stay, the mount is the new scene's default."""
+        studio = Studio(workspace, self.executor, self.jobs, self.luminaire)
+        if self.paint_body is not None:
+            studio.paint(self.paint_body)
+        studio.lights = self.lights
+        return studio
 
     async def run(self, function, *args):
         """``function(*args)`` on the worker thread, awaited."""
         return await asyncio.get_running_loop().run_in_executor(self.executor, lambda: function(*args))
 
-    def paint(self, body: bytes, where: str = "paint message"):
-        from torchlight.intent.targets import FaceTarget
-
-        level, lower, upper = parse_paint(body, len(self.workspace.scene.mesh.faces))
-        target = FaceTarget(self.workspace.scene, level, lower=lower, upper=upper, where=where)
-        self.intent = target.intent
+    def paint(self, body: bytes, where: str = "paint message") -> PaintedFaces:
+        target = PaintedFaces(self.workspace.scene, parse_paint(body, len(self.workspace.scene.mesh.faces)), where=where)
+        self.target, self.paint_body = target, body
         return target
 
     def locate(self, target, workspace: Workspace, *, power=None, max_lights=None, seed=0, mount=None) -> dict:
-        """Lights for ``target`` (a :class:`FaceTarget` on ``workspace``'s scene), with what the page shows."""
+        """Lights for ``target`` (a :class:`PaintedFaces` on ``workspace``'s scene; ``mount``: a Mount or
+        None, the default), with what the page shows; its ``error`` is its report's."""
         from torchlight.inverse.locate import locate
 
         t = time.perf_counter()
@@ -95,17 +117,18 @@ class Studio:
         if max_lights is not None:
             options["max_lights"] = max_lights
         if mount is not None:
-            options["mounts"] = tuple(f"plane:{p}" for p in mount)
+            options["mounts"] = mount
         result = locate(workspace.scene, target, power, progress=False, luminaire=self.luminaire, **options)
         located = time.perf_counter() - t
         lights = result.lights
         completion = result.completion
         gains = completion.gains if completion is not None and len(completion.gains) == len(lights) else None
-        shown = workspace.evaluate(target.intent, lights, gains=gains)
+        shown = workspace.evaluate(target, lights, gains=gains)
+        self.lights = lights_json(lights)
         return json_safe({
-            "painted_faces": painted, "error": float(result.forward_error), "mount": result.mount.describe(),
+            "painted_faces": painted, "error": shown["report"]["error"], "mount": result.mount.describe(),
             "mount_planes": [int(p) for p in result.mount.planes.nonzero()[:, 0].tolist()],
-            "lights": lights_json(lights), **shown,
+            "lights": self.lights, **shown,
             "seconds": {"locate": located, "shown": time.perf_counter() - t - located}})
 
 
@@ -172,16 +195,23 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         # The server's luminaire, aimed where the page says (a light it added: along its plane's first axis).
         return dataclasses.replace(lights, aim=lights.aims())
 
-    def mount_planes(mount: str | None) -> list[int] | None:
-        if mount is None or mount == "":
-            return None
+    def plane_list(values, what: str) -> list[int]:
         planes = app.state.studio.workspace.scene.num_planes
-        try:
-            chosen = sorted({int(p) for p in mount.split(",")})
-        except ValueError:
-            raise bad(f"mount = {mount!r}; expected plane indices separated by commas")
-        if chosen[0] < 0 or chosen[-1] >= planes:
-            raise bad(f"mount = {mount!r}; the scene has planes 0..{planes - 1}")
+        if not all(isinstance(p, int) and not isinstance(p, bool) and 0 <= p < planes for p in values):
+            raise bad(f"{what}: expected plane indices 0..{planes - 1}")
+        return sorted(set(values))
+
+    def mount_choice(mount: str | None, whole: str | None) -> dict | None:
+        """The page's mount from a query's ``mount`` and ``whole`` (None: the default)."""
+        if not mount and not whole:
+            return None
+        chosen = {}
+        for key, name, text in (("planes", "mount", mount), ("whole", "whole", whole)):
+            try:
+                values = [int(p) for p in text.split(",")] if text else []
+            except ValueError:
+                raise bad(f"{name} = {text!r}; expected plane indices separated by commas")
+            chosen[key] = plane_list(values, f"{name} = {text!r}")
         return chosen
 
     # -- the page ------------------------------------------------------------------------------------
@@ -221,7 +251,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
                 raise bad(f"upload {name!r}: {str(error).replace(path, name)}")
             except Exception as error:  # a parser's own error on bytes that are no mesh of that kind
                 raise bad(f"upload {name!r}: not a readable {suffix[1:].upper()} mesh ({type(error).__name__}: {error})")
-        app.state.studio = Studio(workspace, executor, app.state.studio.jobs)
+        app.state.studio = Studio(workspace, executor, app.state.studio.jobs, luminaire)
         return workspace.summary
 
     @app.post("/api/midair")
@@ -232,7 +262,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
             workspace = await app.state.studio.run(Workspace, old.source, old.name, heights, stacks)
         except TorchlightError as error:
             raise bad(f"mid-air planes: {error}")
-        app.state.studio = Studio(workspace, executor, app.state.studio.jobs)
+        app.state.studio = await app.state.studio.run(app.state.studio.carried, workspace)
         return workspace.summary
 
     # -- paint and locate ----------------------------------------------------------------------------
@@ -249,19 +279,52 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         studio, target = await painted_target(request)
         return {"painted_faces": int(target.intent.painted.sum())}
 
+    @app.get("/api/paint")
+    def get_paint():
+        body = app.state.studio.paint_body
+        if body is None:
+            return Response(status_code=204)
+        return Response(body, media_type="application/octet-stream")
+
+    @app.put("/api/mount")
+    async def put_mount(request: Request):
+        data = await read_json(request, "mount")
+        if not isinstance(data, dict) or set(data) - {"planes", "whole"} or not all(
+                isinstance(v, list) for v in data.values()):
+            raise bad('mount: expected {"planes": [plane, ...], "whole": [plane, ...]} ({} for the default)')
+        chosen = {key: plane_list(data.get(key, []), f"mount: {key}") for key in ("planes", "whole")}
+        app.state.studio.mount = chosen if data else None
+        return {"mount": app.state.studio.mount}
+
+    @app.get("/api/session")
+    def session():
+        studio = app.state.studio
+        running = studio.jobs.running()
+        return {"lights": studio.lights, "mount": studio.mount,
+                "job": running.state(with_result=False) if running is not None else None}
+
     @app.post("/api/jobs", status_code=202)
     async def start_job(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0,
-                        mount: str | None = None):
+                        mount: str | None = None, whole: str | None = None):
         studio, target = await painted_target(request)
-        options = _locate_options(power, max_lights, seed, mount_planes(mount), bad)
+        options = _locate_options(power, max_lights, seed, mount_choice(mount, whole), bad)
         if int(target.intent.painted.sum()) == 0:
             raise bad("paint message: no face is painted (give a level, a minimum or a maximum)")
-        workspace = studio.workspace
         try:
-            entry = studio.jobs.start(lambda: studio.locate(target, workspace, **options))
+            entry = studio.jobs.start(located(studio, target, options))
         except Busy as error:
             raise bad(error, 409)
         return entry.state()
+
+    def located(studio: Studio, target, options: dict):
+        """The job's work: the mount the page chose made on the worker, then the locate."""
+        workspace, chosen = studio.workspace, options.pop("mount")
+
+        def work():
+            mount = None if chosen is None else workspace.mount(chosen["planes"], chosen["whole"])
+            return studio.locate(target, workspace, mount=mount, **options)
+
+        return work
 
     def job(job_id: str):
         entry = app.state.studio.jobs.get(job_id)
@@ -318,11 +381,11 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
 
     @app.post("/api/locate")
     async def locate_now(request: Request, power: float | None = None, max_lights: int | None = None, seed: int = 0,
-                         mount: str | None = None):
+                         mount: str | None = None, whole: str | None = None):
         studio, target = await painted_target(request)
-        options = _locate_options(power, max_lights, seed, mount_planes(mount), bad)
+        options = _locate_options(power, max_lights, seed, mount_choice(mount, whole), bad)
         try:
-            entry = studio.jobs.start(lambda: studio.locate(target, studio.workspace, **options))
+            entry = studio.jobs.start(located(studio, target, options))
         except Busy as error:
             raise bad(error, 409)
         await run_in_threadpool(entry.finished.wait)
@@ -335,9 +398,11 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
     async def achieved(request: Request, bounces: int = 0):
         if not 0 <= bounces <= 16:
             raise bad(f"bounces = {bounces}; expected 0 (direct light) to 16")
-        lights = read_lights(await read_json(request, "lights"))
+        data = await read_json(request, "lights")
+        lights = read_lights(data)
         studio = app.state.studio
-        answer = await studio.run(studio.workspace.evaluate, studio.intent, lights, bounces)
+        answer = await studio.run(studio.workspace.evaluate, studio.target, lights, bounces)
+        studio.lights = data["lights"]  # read: the page's lights, for a page opened later
         return JSONResponse(json_safe(answer))
 
     @app.post("/api/spec/save")
@@ -346,8 +411,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         body = await read_body(request, MAX_MESSAGE, "paint message")
         mesh = studio.workspace.scene.mesh
         try:
-            level, lower, upper = parse_paint(body, len(mesh.faces))
-            return paint_to_spec(level, lower, upper, mesh.face_index, studio.workspace.name)
+            return paint_to_spec(parse_paint(body, len(mesh.faces)), mesh.face_index, studio.workspace.name)
         except TorchlightError as error:
             raise bad(error)
 
@@ -358,11 +422,12 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         spec = await read_json(request, "paint spec")
         try:
             scene = app.state.studio.workspace.scene
-            intent = await app.state.studio.run(lambda: PaintSpec(scene, spec, where="paint spec").intent_at_faces())
+            spec = await app.state.studio.run(lambda: PaintSpec(scene, spec, where="paint spec"))
+            intent, region = await app.state.studio.run(lambda: (spec.intent_at_faces(), spec.rules_at_faces()))
         except TorchlightError as error:
             raise bad(error)
-        return Response(paint_message(intent.level.numpy(), intent.lower.numpy(), intent.upper.numpy()),
-                        media_type="application/octet-stream")
+        return Response(paint_message(intent.level.numpy(), intent.lower.numpy(), intent.upper.numpy(), region.numpy(),
+                                      spec.region_names), media_type="application/octet-stream")
 
     @app.post("/api/export/radiance")
     async def export_radiance(request: Request, albedo: float = 0.5):
@@ -392,7 +457,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
 
         def build() -> bytes:
             lux = simulate(workspace.scene, lights, bounces=0, progress=False).at_vertices().numpy()
-            return glb_bytes(mesh.vertices, mesh.input_faces, lux, lights, name=workspace.name)
+            return glb_bytes(mesh.vertices, mesh.input_faces, lux, lights, name=workspace.name, parts=mesh.input_parts())
 
         return Response(await app.state.studio.run(build), media_type="model/gltf-binary",
                         headers={"Content-Disposition": 'attachment; filename="scene.glb"'})
@@ -407,7 +472,7 @@ def _checked(check, data, where: str, bad):
         raise bad(error)
 
 
-def _locate_options(power, max_lights, seed, mount, bad) -> dict:
+def _locate_options(power, max_lights, seed, mount: dict | None, bad) -> dict:
     if power is not None and not (np.isfinite(power) and power > 0):
         raise bad(f"power = {power}; expected a positive number of lumens (or none: chosen)")
     if max_lights is not None and not 1 <= max_lights <= 256:

@@ -1,13 +1,14 @@
 """What the studio works on: one scene, built once, and the light its lights give every mesh face.
 
 The page paints and shows per mesh face. What a face achieves is the area-weighted mean of the direct
-light (or the full simulation) at covered texels on it (at most ``TEXELS_PER_FACE``, spread over it,
-standing for all of its area), and the report judges the same points, so the page's achieved and
+light (or the full simulation) at every covered texel on it, and the report judges those texels as
+``torchlight locate`` does (:func:`torchlight.intent.report.surface_report`), so the page's achieved and
 difference views are the report's numbers per face. A face too small to hold a texel centre is
-evaluated at its centroid instead (and counts in no report).
+evaluated at its centroid instead (and counts in no report). The achieved view is drawn with a value
+per corner: the light at each (vertex, plane) pair, as the glTF export evaluates it.
 
 A light's light at every point is kept per light (position, normal, size), so an edit recomputes only
-the light that changed: the "edit and see" budget (DESIGN.md, issue 13).
+the light that changed.
 """
 from __future__ import annotations
 
@@ -19,24 +20,21 @@ import torch
 
 from torchlight.errors import TorchlightError
 
-CACHED_LIGHTS = 96  # per-light columns kept (a teaser column is ~0.5 MB)
-# Texels a face is judged at: its mean and the report's quadrature. Every covered texel (133k on the
-# teaser, 9 shadow rays per light each) made the view of a located set take 8.6 s there; four per face
-# (faces of 0.5 m cells, 12 texels) keep the painted-area error within a few per cent of all texels'.
-TEXELS_PER_FACE = 4
+CACHED_LIGHTS = 96  # per-light columns kept (float32: an office column is 0.1 MB, a teaser's 0.6 MB)
 STUDIO_UNITS = "lux"  # the page paints lux; powers are lumens
 
 
 class Workspace:
     """A scene (``source``: a mesh path, ``trimesh.Trimesh`` or read :class:`MeshData`; ``midair``: heights
     of mid-air planes, m; ``stacks``: ``(bottom, top, step)`` of mid-air stacks, m) with its evaluation
-    points per face, its summary for the page, and a cache of per-light columns.
+    points, its summary for the page, and a cache of per-light columns.
 
     Raises:
         TorchlightError: the mesh cannot be read, or a mid-air height lies outside the scene.
     """
 
     def __init__(self, source, name: str, midair: tuple[float, ...] = (), stacks: tuple = ()):
+        from torchlight.forward.direct import vertex_samples
         from torchlight.intent.targets import texel_faces
         from torchlight.inverse.mounts import make_mount
         from torchlight.scene import Scene
@@ -44,6 +42,7 @@ class Workspace:
         self.source, self.name = source, name
         self.midair, self.stacks = tuple(float(h) for h in midair), tuple(tuple(map(float, s)) for s in stacks)
         scene = Scene.from_mesh(source)
+        scene.mesh.source = name  # messages name the scene as the page does (a built-in one is no file)
         for height in self.midair:
             scene.add_midair_plane(height)
         for bottom, top, step in self.stacks:
@@ -51,43 +50,68 @@ class Workspace:
         self.scene = scene
         mesh = scene.mesh
         faces = len(mesh.faces)
-        # Covered surface texels (not mid-air: those are no surface) and the face under each.
+        # Every covered surface texel (not mid-air: those are no surface) and the face under each.
         rc, centre, normal = scene.texel_points()
-        surface = ~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]
+        surface = (~scene.planes.midair[scene.atlas.texel_plane[rc[:, 0], rc[:, 1]]]).cpu()
+        self.surface = torch.nonzero(surface)[:, 0]  # [T] their index among scene.texel_points()
+        self.all_texels = len(rc)
         face, _ = texel_faces(scene)
-        face = face[surface.cpu()]
-        area = (scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2).double().cpu()[surface.cpu()]
-        keep, area = _spread(face, area, faces)
-        self.rc = rc[surface][keep]
-        self.texel_face = face[keep]
-        self.texel_area = area
-        centre, normal = centre[surface][keep], normal[surface][keep]
+        self.texel_face = face[surface]
+        self.texel_area = (scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2).double().cpu()[surface]
+        self.texels = len(self.surface)
         # Faces without a texel: their centroid, with weight 1 for their own mean and none in reports.
         counted = torch.bincount(self.texel_face, minlength=faces) > 0
         bare = torch.nonzero(~counted)[:, 0]
         centroid = torch.from_numpy(mesh.vertices[mesh.faces[bare.numpy()]].mean(1)).to(centre)
         face_normal = torch.from_numpy(mesh.face_normals[bare.numpy()]).to(normal)
-        self.points = torch.cat([centre, centroid])  # [M, 3]
-        self.normals = torch.cat([normal, face_normal])
-        self.point_face = torch.cat([self.texel_face, bare])
+        # The corners: one point per (vertex, plane) pair, and each face corner's pair.
+        corner, corner_normal, self.corner_plane, _, _ = vertex_samples(scene)
+        self.corners = len(corner)
+        self.points = torch.cat([centre[surface.to(centre.device)], centroid, corner.to(centre)])  # [M, 3]
+        self.normals = torch.cat([normal[surface.to(normal.device)], face_normal, corner_normal.to(normal)])
+        self.point_face = torch.cat([self.texel_face, bare])  # of the face points: the texels, then the bare
         weight = torch.cat([self.texel_area, torch.ones(len(bare), dtype=torch.float64)])
         self.point_weight = weight
         self.face_weight = torch.bincount(self.point_face, weights=weight, minlength=faces)
-        self.texels = len(self.rc)
         self.columns: OrderedDict = OrderedDict()
         self._lock = threading.Lock()
-        mount = make_mount(scene)
+        self.default_mount = mount = make_mount(scene)
         self.summary = {
             "source": name, "faces": faces, "vertices": int(len(mesh.vertices)), "planes": scene.num_planes,
             "mesh_planes": scene.num_mesh_planes, "midair": list(self.midair),
             "stacks": [list(s) for s in self.stacks], "units": STUDIO_UNITS,
             "mount": mount.describe(), "mount_planes": [int(p) for p in mount.planes.nonzero()[:, 0].tolist()],
-            "mount_faces": self._mount_faces(mount, rc[surface], face),
+            "mount_faces": self._mount_faces(mount, rc[surface.to(rc.device)], self.texel_face),
             "face_plane": [int(p) for p in scene.face_plane.tolist()],
             "face_area": [round(float(a), 6) for a in mesh.face_areas],
+            "corner_point": _corner_pairs(scene).tolist(),
             "parts": {k: np.nonzero(v)[0].tolist() for k, v in mesh.parts.items()},
             "plane_heights": [round(float(h), 4) for h in self._plane_heights()],
             "bounds": [[float(x) for x in c] for c in scene.bounds]}
+
+    def mount(self, planes, whole=()):
+        """The :class:`torchlight.inverse.mounts.Mount` the page chose: on each of ``planes`` the texels
+        the default rules give it (a wall from 1.8 m; all of a plane they give none), and all of each
+        plane in ``whole``.
+
+        Raises:
+            TorchlightError: no plane chosen.
+        """
+        from torchlight.inverse.mounts import Mount
+
+        atlas, default = self.scene.atlas, self.default_mount
+        planes, whole = sorted(set(planes)), sorted(set(whole))
+        own = set(planes) - set(torch.nonzero(default.planes)[:, 0].tolist())  # no default texel: the plane
+        plane = atlas.texel_plane
+        chosen = torch.isin(plane, torch.tensor(planes, dtype=plane.dtype, device=plane.device))
+        entire = torch.isin(plane, torch.tensor(sorted(own | set(whole)), dtype=plane.dtype, device=plane.device))
+        texels = (default.texels & chosen) | (atlas.mask & entire)
+        if not bool(texels.any()):
+            raise TorchlightError("mount: no plane chosen; a light needs a mount surface (toggle one with the Mount tool)")
+        used = torch.zeros(self.scene.num_planes, dtype=torch.bool, device=texels.device)
+        used[torch.unique(plane[texels])] = True
+        rule = f"{int(used.sum())} planes chosen in the studio" + (f" ({len(whole)} of them whole)" if whole else "")
+        return Mount(rules=(rule,), texels=texels, planes=used)
 
     @staticmethod
     def _mount_faces(mount, rc, face) -> list[int]:
@@ -103,7 +127,7 @@ class Workspace:
 
     # -- light at the faces ---------------------------------------------------------------------------
     def _columns(self, lights) -> list[torch.Tensor]:
-        """Per light, ``[M]`` float64: its direct irradiance per lumen (per W) at every point; those not
+        """Per light, ``[M]`` float32: its direct irradiance per lumen (per W) at every point; those not
         cached are computed together (one visibility pass) and cached."""
         from torchlight.forward.direct import irradiance
         from torchlight.forward.lights import Lights
@@ -120,7 +144,7 @@ class Workspace:
             unit = Lights.create(table[:, :3], table[:, 3:6], 1.0, table[:, 6], luminaire=lights.luminaire,
                                  aim=table[:, 7:10] if lights.luminaire is not None else None)
             new = irradiance(self.points, self.normals, unit, scene=self.scene, per_light=True, progress=False)
-            found.update({key: new[:, j].double().cpu() for j, key in enumerate(missing)})
+            found.update({key: new[:, j].cpu() for j, key in enumerate(missing)})
         with self._lock:
             for key in keys:
                 self.columns[key] = found[key]
@@ -131,53 +155,54 @@ class Workspace:
 
     def model(self, lights, bounces: int = 0, albedo: float = 0.7) -> torch.Tensor:
         """``[M]`` float64 lux at every point: the lights' direct light, or with ``bounces``
-        interreflected bounces (forward radiosity at the texels; the bare faces' centroids direct)."""
+        interreflected bounces (forward radiosity at the texels and the corners; the bare faces'
+        centroids direct)."""
         model = torch.zeros(len(self.points), dtype=torch.float64)
         for power, column in zip(lights.power.tolist(), self._columns(lights)):
-            model += power * column
+            model += power * column.double()
         if bounces and len(lights):
             from torchlight.forward.radiosity import simulate
 
             simulation = simulate(self.scene, lights, bounces=bounces, albedo=albedo, progress=False)
-            total = simulation.at_texels(self.scene)[self.rc[:, 0], self.rc[:, 1]].double().cpu()
-            model[:self.texels] = total
+            rc, _, _ = self.scene.texel_points()
+            rc = rc[self.surface.to(rc.device)]
+            model[:self.texels] = simulation.at_texels(self.scene)[rc[:, 0], rc[:, 1]].double().cpu()
+            corners = slice(len(self.points) - self.corners, None)
+            model[corners] += simulation.indirect_at(self.points[corners], self.corner_plane).double().cpu()
         return model
 
     def per_face(self, model: torch.Tensor) -> torch.Tensor:
         """``[F]`` float64: the weighted mean of ``model [M]`` over each face's points."""
-        faces = len(self.face_weight)
-        return torch.bincount(self.point_face, weights=self.point_weight * model, minlength=faces) / self.face_weight
+        faces, points = len(self.face_weight), len(self.point_face)
+        return torch.bincount(self.point_face, weights=self.point_weight * model[:points], minlength=faces) / self.face_weight
 
-    def report(self, intent, model: torch.Tensor, lights, gains=None):
-        """The :class:`torchlight.intent.report.Report` of ``model [M]`` against the per-face ``intent``
-        at the covered texels (as ``torchlight locate`` reports it)."""
-        from torchlight.intent.report import make_report
+    def report(self, target, model: torch.Tensor, lights, gains=None):
+        """The :class:`torchlight.intent.report.Report` of ``model [M]`` against ``target`` (a
+        :class:`torchlight.studio.painted.PaintedFaces`) at every covered surface texel: the report
+        ``torchlight locate`` writes for the same lights."""
+        from torchlight.intent.report import surface_report
 
-        at_texels = intent.subset(self.texel_face)
-        return make_report(at_texels, model[:self.texels], self.texel_area, lights, units=STUDIO_UNITS, gains=gains)
+        at_texels = torch.zeros(self.all_texels, dtype=torch.float64)
+        at_texels[self.surface] = model[:self.texels]
+        return surface_report(self.scene, target, at_texels, lights, gains=gains)[0]
 
-    def evaluate(self, intent, lights, bounces: int = 0, gains=None) -> dict:
-        """What the page shows for ``lights``: ``achieved`` per face (lux) and the ``report``."""
+    def evaluate(self, target, lights, bounces: int = 0, gains=None) -> dict:
+        """What the page shows for ``lights``: ``achieved`` per face and ``corners`` per (vertex, plane)
+        pair (lux), and the ``report`` against ``target`` (None: nothing painted)."""
         model = self.model(lights, bounces)
-        out = {"achieved": [round(float(x), 3) for x in self.per_face(model)], "bounces": bounces}
-        if intent is not None and bool(intent.painted.any()):
-            out["report"] = self.report(intent, model, lights, gains).as_dict()
+        out = {"achieved": [round(float(x), 3) for x in self.per_face(model)],
+               "corners": [round(float(x), 3) for x in model[len(self.points) - self.corners:]], "bounces": bounces}
+        if target is not None and bool(target.intent.painted.any()):
+            out["report"] = self.report(target, model, lights, gains).as_dict()
         return out
 
 
-def _spread(face: torch.Tensor, area: torch.Tensor, faces: int) -> tuple[torch.Tensor, torch.Tensor]:
-    """Of texels on ``face [N]`` with ``area [N]`` (m²): every k-th of each face's (atlas order), at most
-    ``TEXELS_PER_FACE`` a face, weighted to stand for the face's whole area. ``(keep [N] bool, area [K])``."""
-    order = torch.argsort(face, stable=True)
-    count = torch.bincount(face, minlength=faces)
-    start = torch.cumsum(count, 0) - count
-    rank = torch.empty_like(face)
-    rank[order] = torch.arange(len(face)) - start[face[order]]
-    step = torch.div(count + TEXELS_PER_FACE - 1, TEXELS_PER_FACE, rounding_mode="floor").clamp_min(1)
-    keep = rank % step[face] == 0
-    total = torch.bincount(face, weights=area, minlength=faces)
-    kept = torch.bincount(face[keep], weights=area[keep], minlength=faces)
-    return keep, area[keep] * (total / kept.clamp_min(1e-30))[face[keep]]
+def _corner_pairs(scene) -> torch.Tensor:
+    """``[3F]`` the (vertex, plane) pair of each face corner (face-major), indexing the points of
+    :func:`torchlight.forward.direct.vertex_samples` (which orders the pairs the same way)."""
+    faces = torch.from_numpy(np.asarray(scene.mesh.faces)).reshape(-1)
+    plane = torch.as_tensor(scene.face_plane).cpu().repeat_interleave(3)
+    return torch.unique(faces * scene.num_mesh_planes + plane, return_inverse=True)[1]
 
 
 def check_midair(data, where: str) -> tuple[tuple[float, ...], tuple]:
