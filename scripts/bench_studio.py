@@ -39,7 +39,8 @@ from torchlight.studio.server import lights_json
 
 BUDGETS = {("office", "edit"): 0.1, ("teaser", "edit"): 0.5, ("office", "locate"): 2.0, ("teaser", "page load (browser)"): 3.0}
 CHROMIUM = "/usr/bin/chromium"
-PAGE_FILES = ["/", "/static/studio.js", "/static/studio.css", "/static/vendor/three/three.module.js",
+PAGE_FILES = ["/", "/static/studio.js", "/static/view.js", "/static/paint.js", "/static/history.js", "/static/colours.js",
+              "/static/studio.css", "/static/vendor/three/three.module.js",
               "/static/vendor/three/three.core.js", "/static/vendor/three/addons/controls/OrbitControls.js",
               "/static/vendor/three-mesh-bvh/index.module.js", "/api/scene", "/api/scene/mesh"]
 

@@ -1,56 +1,41 @@
 // torchlight studio: paint the light you want per mesh face, locate luminaires, edit them and see.
-// The server holds the scene; this page holds the paint (level, minimum, maximum per face, lux, NaN = not
-// given) and sends it as one binary message (TLPAINT1), exactly what `locate` gets.
+// The server holds the scene and keeps what this page paints, shows and chooses (a reload loses nothing);
+// this page holds the paint (level, minimum, maximum per face, lux, NaN = not given) and sends it as one
+// binary message (TLPAINT1), exactly what `locate` gets.
 import * as THREE from "three";
-import { OrbitControls } from "three/addons/controls/OrbitControls.js";
-import { acceleratedRaycast, computeBoundsTree, disposeBoundsTree } from "three-mesh-bvh";
-
-THREE.Mesh.prototype.raycast = acceleratedRaycast;
-THREE.BufferGeometry.prototype.computeBoundsTree = computeBoundsTree;
-THREE.BufferGeometry.prototype.disposeBoundsTree = disposeBoundsTree;
+import * as view from "./view.js";
+import { History, snapshotEdit } from "./history.js";
+import { diverging, drawLegend, scaleTop, turbo } from "./colours.js";
+import { decodePaint, deviation, emptyPaint, encodePaint, faceOf, isPainted, pageError, paintedCount, paintedValue,
+         setFaceTo } from "./paint.js";
 
 const $ = (id) => document.getElementById(id);
 const UNPAINTED = [0.62, 0.62, 0.60];
 const MOUNT_TINT = [0.55, 0.75, 0.95];
+const MESSAGE_SECONDS = 10;  // a message stays this long (or until the next action)
 
 // Everything the page knows, on window.studio for the console (and the browser test).
 const S = window.studio = {
-  ready: false, summary: null, F: 0, level: null, lower: null, upper: null, mount: new Set(), mountChanged: false,
-  lights: [], achieved: null, report: null, locateError: null, received: null, view: "painted", tool: "brush",
-  undo: [], redo: [], job: null, selected: -1, vmax: 1000, requests: 0,
+  ready: false, summary: null, F: 0, ...emptyPaint(0), mountState: new Map(), lights: [], achieved: null, corners: null,
+  report: null, locateError: null, received: null, view: "painted", tool: "brush", job: null, selected: -1,
+  vmax: null, requests: 0,
 };
+const history = new History(() => {
+  $("undo").disabled = !history.done.length;
+  $("redo").disabled = !history.undone.length;
+});
+S.history = () => history.kinds();
+let centroid = null, faceNormal = null;
 
-// -- three.js: renderer, camera, the mesh as one triangle soup with a colour per face ------------------
-const container = $("view");
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(window.devicePixelRatio);
-container.appendChild(renderer.domElement);
-const scene3 = new THREE.Scene();
-scene3.background = new THREE.Color(0xe8e8e4);
-scene3.add(new THREE.HemisphereLight(0xffffff, 0x888888, 2.2));
-const sun = new THREE.DirectionalLight(0xffffff, 0.9);
-sun.position.set(0.4, -0.7, 1);
-scene3.add(sun);
-const camera = new THREE.PerspectiveCamera(50, 1, 0.05, 500);
-camera.up.set(0, 0, 1);
-const controls = new OrbitControls(camera, renderer.domElement);
-// The left button is the tool's; the right one orbits, the middle one pans, the wheel zooms.
-controls.mouseButtons = { LEFT: null, MIDDLE: THREE.MOUSE.PAN, RIGHT: THREE.MOUSE.ROTATE };
-let meshObject = null, centroid = null, faceNormal = null, midairGroup = new THREE.Group(), markers = new THREE.Group();
-scene3.add(midairGroup, markers);
-
-function resize() {
-  const w = container.clientWidth, h = container.clientHeight;
-  renderer.setSize(w, h);
-  camera.aspect = w / Math.max(h, 1);
-  camera.updateProjectionMatrix();
-  render();
+// Messages show over the view, where the eye is (not at the bottom of the panel).
+let messageTimer = null;
+function message(text) {
+  const box = $("message");
+  box.textContent = text || "";
+  box.hidden = !text;
+  clearTimeout(messageTimer);
+  if (text) messageTimer = setTimeout(() => message(""), 1000 * MESSAGE_SECONDS);
 }
-window.addEventListener("resize", resize);
-function render() { renderer.render(scene3, camera); }
-controls.addEventListener("change", render);
-
-function message(text) { $("message").textContent = text || ""; }
 async function call(url, options = {}) {
   // One line on failure: the server's detail, or what went wrong on the way.
   S.requests++;
@@ -62,221 +47,113 @@ async function call(url, options = {}) {
   }
   return response;
 }
+const json = (body) => ({ method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+// Calls of `work` run one at a time; those made meanwhile run it once more, after (the latest state wins).
+function latest(work) {
+  let busy = false, again = false;
+  return async function run() {
+    if (busy) { again = true; return; }
+    busy = true;
+    try { await work(); } catch (error) { message(error.message); } finally {
+      busy = false;
+      if (again) { again = false; run(); }
+    }
+  };
+}
 
+// -- the scene, and what the server kept of this scene's session ------------------------------------------
 async function loadScene() {
   S.ready = false;
   const summary = await (await call("/api/scene")).json();
   const buffer = await (await call("/api/scene/mesh")).arrayBuffer();
   const head = new DataView(buffer);
-  const magic = new TextDecoder().decode(new Uint8Array(buffer, 0, 8));
-  if (magic !== "TLMESH01") throw new Error("the server sent no TLMESH01 mesh");
+  if (new TextDecoder().decode(new Uint8Array(buffer, 0, 8)) !== "TLMESH01") throw new Error("the server sent no TLMESH01 mesh");
   const V = head.getUint32(8, true), F = head.getUint32(12, true);
   const vertices = new Float32Array(buffer.slice(16, 16 + 12 * V));
   const faces = new Uint32Array(buffer.slice(16 + 12 * V, 16 + 12 * V + 12 * F));
-  const positions = new Float32Array(9 * F);
-  centroid = new Float32Array(3 * F);
-  faceNormal = new Float32Array(3 * F);
-  const a = new THREE.Vector3(), b = new THREE.Vector3(), c = new THREE.Vector3();
-  for (let f = 0; f < F; f++) {
-    for (let k = 0; k < 3; k++) for (let j = 0; j < 3; j++) positions[9 * f + 3 * k + j] = vertices[3 * faces[3 * f + k] + j];
-    a.fromArray(positions, 9 * f); b.fromArray(positions, 9 * f + 3); c.fromArray(positions, 9 * f + 6);
-    for (let j = 0; j < 3; j++) centroid[3 * f + j] = (a.getComponent(j) + b.getComponent(j) + c.getComponent(j)) / 3;
-    b.sub(a); c.sub(a); b.cross(c).normalize();
-    faceNormal.set([b.x, b.y, b.z], 3 * f);
-  }
-  const geometry = new THREE.BufferGeometry();
-  geometry.setAttribute("position", new THREE.BufferAttribute(positions, 3));
-  geometry.setAttribute("color", new THREE.BufferAttribute(new Float32Array(9 * F), 3));
-  geometry.computeVertexNormals();
-  // Indirect: the BVH keeps its own triangle order, so face indices stay the mesh's (the paint's order).
-  geometry.computeBoundsTree({ indirect: true });
-  if (meshObject) { scene3.remove(meshObject); meshObject.geometry.disposeBoundsTree(); meshObject.geometry.dispose(); }
-  // Front faces only: a room's shell faces inwards, so the walls between the camera and the room vanish.
-  meshObject = new THREE.Mesh(geometry, new THREE.MeshLambertMaterial({ vertexColors: true, side: THREE.FrontSide }));
-  scene3.add(meshObject);
-  Object.assign(S, { summary, F, level: nanArray(F), lower: nanArray(F), upper: nanArray(F), lights: [], achieved: null,
-                     report: null, locateError: null, received: null, undo: [], redo: [], selected: -1 });
-  S.mount = new Set(summary.mount_planes);
-  S.mountFaces = new Set(summary.mount_faces);
-  S.mountChanged = false;
+  ({ centroid, faceNormal } = view.setMesh(vertices, faces));
+  Object.assign(S, { summary, F, ...emptyPaint(F), lights: [], achieved: null, corners: null, report: null,
+                     locateError: null, received: null, selected: -1 });
+  history.clear();
+  newMount(summary);
   $("scene-name").textContent = `${summary.source}: ${F} faces, ${summary.planes} planes`;
   const part = $("part");
   part.innerHTML = '<option value="">(fill a named part)</option>';
   for (const name of Object.keys(summary.parts || {})) part.add(new Option(name, name));
-  placeCamera(summary.bounds);
+  view.placeCamera(summary.bounds);
   showMidair();
+  await resume();
   refresh();
   S.ready = true;
 }
-
-function nanArray(n) { return new Float32Array(n).fill(NaN); }
-
-function placeCamera(bounds) {
-  const lo = new THREE.Vector3(...bounds[0]), hi = new THREE.Vector3(...bounds[1]);
-  const centre = lo.clone().add(hi).multiplyScalar(0.5), size = hi.clone().sub(lo);
-  const reach = Math.max(size.x, size.y, size.z);
-  controls.target.copy(centre);
-  camera.position.set(centre.x - 0.35 * reach, centre.y - 0.95 * reach, centre.z + 1.1 * reach);
-  camera.far = 20 * reach;
-  controls.update();
-  resize();
+// A page opened (or reloaded) takes up the paint, lights and mount the server kept, and a running locate.
+async function resume() {
+  const painted = await call("/api/paint");
+  if (painted.status === 200) Object.assign(S, decodePaint(await painted.arrayBuffer(), S.F));
+  const session = await (await call("/api/session")).json();
+  S.lights = session.lights;
+  if (session.mount) {
+    S.mountState = new Map([...session.mount.planes.map((p) => [p, "default"]), ...session.mount.whole.map((p) => [p, "whole"])]);
+  }
+  if (S.lights.length) achievedNow();
+  if (session.job) adopt(session.job);
 }
-
 function showMidair() {
-  midairGroup.clear();
-  const s = S.summary, [lo, hi] = s.bounds;
-  const heights = s.plane_heights.slice(s.mesh_planes);
-  heights.forEach((h, k) => {
-    const plane = s.mesh_planes + k;
-    const quad = new THREE.Mesh(new THREE.PlaneGeometry(hi[0] - lo[0], hi[1] - lo[1]),
-      new THREE.MeshBasicMaterial({ color: 0x5a8fd8, transparent: true, opacity: 0.12, side: THREE.DoubleSide, depthWrite: false }));
-    quad.position.set((lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, lo[2] + h);
-    quad.userData.plane = plane;
-    midairGroup.add(quad);
-  });
+  const heights = view.showMidair(S.summary);
   $("midair-list").textContent = heights.length ? "mid-air: " + heights.map((h) => h.toFixed(2) + " m").join(", ") : "";
 }
 
-// -- colours -------------------------------------------------------------------------------------------
-function turbo(x) {  // Google's Turbo colour map, polynomial fit; x in [0, 1]
-  x = Math.min(1, Math.max(0, x));
-  const r = 0.13572138 + x * (4.61539260 + x * (-42.66032258 + x * (132.13108234 + x * (-152.94239396 + x * 59.28637943))));
-  const g = 0.09140261 + x * (2.19418839 + x * (4.84296658 + x * (-14.18503333 + x * (4.27729857 + x * 2.82956604))));
-  const b = 0.10667330 + x * (12.64194608 + x * (-60.58204836 + x * (110.36276771 + x * (-89.90310912 + x * 27.34824973))));
-  return [r, g, b].map((v) => Math.min(1, Math.max(0, v)));
+// -- what is shown: colours, legend, markers, the lights table, the numbers ---------------------------------
+function cornerValue(f, k) {  // the achieved light at face f's corner k: its (vertex, plane) pair's, else the face's
+  return S.corners ? S.corners[S.summary.corner_point[3 * f + k]] : S.achieved[f];
 }
-function diverging(x) {  // -1 (too dark: blue) .. 0 (white) .. +1 (too bright: red)
-  x = Math.min(1, Math.max(-1, x));
-  return x < 0 ? [1 + 0.78 * x, 1 + 0.6 * x, 1 + 0.16 * x] : [1 - 0.16 * x, 1 - 0.72 * x, 1 - 0.72 * x];
-}
-function paintedValue(f) {  // what a face asks for (the report's reference): its level, else minimum, else maximum
-  const l = S.level[f], lo = S.lower[f], hi = S.upper[f];
-  return !isNaN(l) ? l : !isNaN(lo) ? lo : hi;
-}
-function isPainted(f) { return !(isNaN(S.level[f]) && isNaN(S.lower[f]) && isNaN(S.upper[f])); }
-function penalty(f, e) {  // the intent's penalty (torchlight.intent.Intent.penalty), lux²
-  const l = S.level[f], lo = S.lower[f], hi = S.upper[f];
-  return (isNaN(l) ? 0 : (l - e) ** 2) + (isNaN(lo) ? 0 : Math.max(lo - e, 0) ** 2) + (isNaN(hi) ? 0 : Math.max(e - hi, 0) ** 2);
-}
-function deviation(f, e) {  // signed, relative to what is asked: 0 where the paint is met
-  const l = S.level[f], lo = S.lower[f], hi = S.upper[f], ref = paintedValue(f);
-  let d = 0;
-  if (!isNaN(l)) d = e - l;
-  if (!isNaN(lo) && e < lo) d = e - lo;
-  if (!isNaN(hi) && e > hi) d = e - hi;
-  return d / Math.max(ref, 1e-9);
-}
-// The painted-area relative RMSE of the achieved view against the painted one, per face: the report's error
-// as the page sees it (sqrt(sum area * penalty / sum area * reference^2)).
-S.pageError = function () {
-  if (!S.achieved) return null;
-  let num = 0, den = 0;
-  for (let f = 0; f < S.F; f++) {
-    if (!isPainted(f)) continue;
-    const area = S.summary.face_area[f];
-    num += area * penalty(f, S.achieved[f]);
-    den += area * paintedValue(f) ** 2;
-  }
-  return Math.sqrt(num / Math.max(den, 1e-30));
-};
-// Where a point (m) is on the canvas, in page pixels; the faces' centroids and normals; the markers shown.
-S.screenOf = function (p) {
-  const v = new THREE.Vector3(...p).project(camera), rect = renderer.domElement.getBoundingClientRect();
-  return [rect.left + (v.x + 1) / 2 * rect.width, rect.top + (1 - v.y) / 2 * rect.height];
-};
-S.faceGeometry = function () { return { centroid: Array.from(centroid), normal: Array.from(faceNormal) }; };
-S.markerCount = function () { return markers.children.length; };
-S.faceAt = function (x, y) { const hit = meshObject && hitAt({ clientX: x, clientY: y }, [meshObject]); return hit ? hit.faceIndex : -1; };
-S.paintedFaces = function () { let n = 0; for (let f = 0; f < S.F; f++) n += isPainted(f); return n; };
-
-function niceMax(x) {
-  if (!(x > 0)) return 100;
-  const p = 10 ** Math.floor(Math.log10(x)), m = x / p;
-  return (m <= 1 ? 1 : m <= 2 ? 2 : m <= 2.5 ? 2.5 : m <= 5 ? 5 : 10) * p;
-}
-
-function refresh() {  // face colours for the current view, the legend, the counts
-  if (!meshObject) return;
-  const color = meshObject.geometry.attributes.color.array;
-  let top = 0;
-  for (let f = 0; f < S.F; f++) if (isPainted(f)) top = Math.max(top, paintedValue(f));
-  if (S.achieved) {  // one scale for both views: what is painted, and most of what the painted faces get
-    const lit = Array.from(S.achieved).filter((_, f) => top === 0 || isPainted(f)).sort((a, b) => a - b);
-    if (lit.length) top = Math.max(top, lit[Math.floor(0.99 * (lit.length - 1))]);
-  }
-  S.vmax = niceMax(top);
-  const showMount = $("show-mount").checked;
-  for (let f = 0; f < S.F; f++) {
-    let rgb;
-    if (S.view === "achieved" && S.achieved) rgb = turbo(S.achieved[f] / S.vmax);
-    else if (S.view === "difference" && S.achieved) rgb = isPainted(f) ? diverging(deviation(f, S.achieved[f]) / 0.5) : UNPAINTED;
-    else if (isPainted(f)) {
-      rgb = turbo(paintedValue(f) / S.vmax);
-      if (isNaN(S.level[f]) && !isNaN(S.lower[f]) && isNaN(S.upper[f])) rgb = rgb.map((v) => 0.6 * v + 0.4);  // at least: lighter
-      else if (isNaN(S.level[f]) && isNaN(S.lower[f])) rgb = rgb.map((v) => 0.6 * v);  // at most: darker
-    } else rgb = showMount && onMountFace(f) ? MOUNT_TINT : UNPAINTED;
-    for (let k = 0; k < 3; k++) color.set(rgb, 9 * f + 3 * k);
-  }
-  meshObject.geometry.attributes.color.needsUpdate = true;
-  drawLegend();
-  drawMarkers();
+function refresh() {
+  if (!view.meshObject || !S.summary) return;
+  S.vmax = scaleTop(S);
+  const top = S.vmax || 1, showMount = $("show-mount").checked;
+  const achieved = S.view === "achieved" && S.achieved, difference = S.view === "difference" && S.achieved;
+  view.setColours(S.F, (f, k) => {
+    if (achieved) return turbo(cornerValue(f, k) / top);
+    if (difference) return isPainted(S, f) ? diverging(deviation(S, f, S.achieved[f]) / 0.5) : UNPAINTED;
+    if (!isPainted(S, f)) return showMount && onMountFace(f) ? MOUNT_TINT : UNPAINTED;
+    const rgb = turbo(paintedValue(S, f) / top);
+    if (isNaN(S.level[f]) && !isNaN(S.lower[f]) && isNaN(S.upper[f])) return rgb.map((v) => 0.6 * v + 0.4);  // at least: lighter
+    if (isNaN(S.level[f]) && isNaN(S.lower[f])) return rgb.map((v) => 0.6 * v);  // at most: darker
+    return rgb;
+  });
+  drawLegend(S, difference);
+  view.drawMarkers(S.lights, S.selected);
+  drawTable();
   drawBars();
-  $("paint-count").textContent = `${S.paintedFaces()} faces painted`;
-  $("mount-count").textContent = `mount: ${S.mountChanged ? S.mount.size + " planes (chosen here)" : S.summary.mount} `;
-  const err = S.pageError();
-  $("error-line").textContent = S.report ? `painted-area error ${(100 * S.report.error).toFixed(1)} % (relative RMSE), ` +
-    `${(100 * S.report.within).toFixed(0)} % of the painted area within ±20 %; ${S.lights.length} lights, ` +
-    `${Math.round(S.report.total_power)} lm` : err !== null ? `error ${(100 * err).toFixed(1)} %` : "";
-  render();
+  $("paint-count").textContent = `${paintedCount(S)} faces painted`;
+  $("mount-count").textContent = `mount: ${mountChanged() ? S.mountState.size + " planes (chosen here)" : S.summary.mount}`;
+  $("error-line").textContent = errorLine();
+  view.render();
 }
-
-function drawLegend() {
-  const canvas = $("legend"), g = canvas.getContext("2d"), w = canvas.width;
-  g.clearRect(0, 0, w, canvas.height);
-  const diff = S.view === "difference" && S.achieved;
-  for (let x = 0; x < w; x++) {
-    const rgb = diff ? diverging(2 * x / (w - 1) - 1) : turbo(x / (w - 1));
-    g.fillStyle = `rgb(${rgb.map((v) => Math.round(255 * v)).join(",")})`;
-    g.fillRect(x, 0, 1, 18);
-  }
-  g.fillStyle = "#333";
-  g.font = "11px system-ui";
-  const labels = diff ? ["-50 % (too dark)", "met", "+50 % (too bright)"] : ["0 lx", `${S.vmax / 2} lx`, `${S.vmax} lx`];
-  g.textAlign = "left"; g.fillText(labels[0], 0, 32);
-  g.textAlign = "center"; g.fillText(labels[1], w / 2, 32);
-  g.textAlign = "right"; g.fillText(labels[2], w, 32);
+// The one line of numbers: the lights shown now and their report's error (no second, older figure).
+function errorLine() {
+  const n = S.lights.length, lm = Math.round(S.lights.reduce((sum, light) => sum + light.power, 0));
+  if (!n && !S.report) return "";
+  const lights = `${n} light${n === 1 ? "" : "s"}, ${lm} lm`;
+  if (!S.report) return `${lights} · nothing painted: no error to judge`;
+  return `${lights} · painted-area error ${(100 * S.report.error).toFixed(1)} % (relative RMSE), ` +
+    `${(100 * S.report.within).toFixed(0)} % of the painted area within ±20 %`;
 }
-
 function drawBars() {
   const bars = $("bars");
   bars.innerHTML = "";
   if (!S.report) return;
+  const pc = (x) => `${(100 * x).toFixed(0)}%`;
   for (const r of S.report.regions) {
     const div = document.createElement("div");
     div.className = "bar";
-    const pc = (x) => `${(100 * x).toFixed(0)}%`;
-    div.innerHTML = `<div>${r.name}: mean ${r.mean.toFixed(0)} lx, U0 ${r.u0.toFixed(2)}, ${pc(r.within)} within ±20 %</div>` +
-      `<div class="track"><div class="within" style="width:${pc(r.within)}"></div>` +
+    div.innerHTML = `<div></div><div class="track"><div class="within" style="width:${pc(r.within)}"></div>` +
       `<div class="below" style="width:${pc(r.below)}"></div><div class="above" style="width:${pc(r.above)}"></div></div>`;
+    div.firstChild.textContent = `${r.name}: mean ${r.mean.toFixed(0)} lx, U0 ${r.u0.toFixed(2)}, ${pc(r.within)} within ±20 %`;
     bars.appendChild(div);
   }
 }
-
-// -- lights: markers and the table ------------------------------------------------------------------------
-function drawMarkers() {
-  markers.clear();
-  S.lights.forEach((light, k) => {
-    const size = Math.max(light.size, 0.25);
-    const marker = new THREE.Mesh(new THREE.BoxGeometry(size, size, 0.06),
-      new THREE.MeshBasicMaterial({ color: k === S.selected ? 0xff4081 : 0xffd400 }));
-    const edge = new THREE.LineSegments(new THREE.EdgesGeometry(marker.geometry), new THREE.LineBasicMaterial({ color: 0x222222 }));
-    marker.add(edge);
-    const n = new THREE.Vector3(...light.normal);
-    marker.position.set(...light.position).addScaledVector(n, 0.03);
-    marker.quaternion.setFromUnitVectors(new THREE.Vector3(0, 0, 1), n);
-    marker.userData.light = k;
-    markers.add(marker);
-  });
+function drawTable() {
   const body = $("lights").tBodies[0];
   body.innerHTML = "";
   S.lights.forEach((light, k) => {
@@ -288,227 +165,245 @@ function drawMarkers() {
     Object.assign(power, { type: "number", min: "1", step: "50", value: Math.round(light.power) });
     power.addEventListener("change", () => {
       const v = Number(power.value);
-      if (!(v > 0)) { message("a light's power must be a positive number of lumens"); return; }
-      light.power = v; achievedNow();
+      if (!(v > 0) || !Number.isFinite(v)) {  // refused: the box shows the power the light keeps
+        message(`a light's power must be a positive number of lumens; light ${k + 1} keeps ${Math.round(light.power)} lm`);
+        power.value = Math.round(light.power);
+        return;
+      }
+      editLights("power", () => { S.lights[k].power = v; });
     });
     row.insertCell().appendChild(power);
     const del = document.createElement("button");
     del.textContent = "×"; del.title = "delete this light";
-    del.addEventListener("click", () => { S.lights.splice(k, 1); S.selected = -1; achievedNow(); });
+    del.addEventListener("click", () => editLights("delete light", () => { S.lights.splice(k, 1); S.selected = -1; }));
     row.insertCell().appendChild(del);
   });
 }
 
-// Edits ask for the achieved view; one request at a time, the latest edit wins.
-let achievedBusy = false, achievedAgain = false;
-async function achievedNow() {
-  if (achievedBusy) { achievedAgain = true; return; }
-  achievedBusy = true;
-  try {
-    const bounces = $("bounces").checked ? 3 : 0;
-    const answer = await (await call(`/api/achieved?bounces=${bounces}`, {
-      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify({ lights: S.lights }) })).json();
-    S.achieved = Float32Array.from(answer.achieved);
-    S.report = answer.report || null;
-    if (S.view === "painted") setView("achieved"); else refresh();
-    message("");
-  } catch (error) { message(error.message); } finally {
-    achievedBusy = false;
-    if (achievedAgain) { achievedAgain = false; achievedNow(); }
-  }
+// Edits ask for the achieved view (the server keeps the lights for a page opened later).
+const achievedNow = latest(async () => {
+  const bounces = $("bounces").checked ? 3 : 0;
+  const answer = await (await call(`/api/achieved?bounces=${bounces}`, json({ lights: S.lights }))).json();
+  S.achieved = Float32Array.from(answer.achieved);
+  S.corners = Float32Array.from(answer.corners);
+  S.report = answer.report || null;
+  if (S.view === "painted") setView("achieved"); else refresh();
+});
+
+// -- edits, each one entry of the history -----------------------------------------------------------------
+function setLights(lights) { S.lights = lights; S.selected = Math.min(S.selected, lights.length - 1); achievedNow(); refresh(); }
+function pushLights(kind, before) { history.push(snapshotEdit(kind, before, structuredClone(S.lights), setLights)); }
+function editLights(kind, change) {
+  const before = structuredClone(S.lights);
+  change();
+  pushLights(kind, before);
+  achievedNow();
+  refresh();
 }
 
-// -- painting ---------------------------------------------------------------------------------------------
-const raycaster = new THREE.Raycaster();
-raycaster.firstHitOnly = true;
-const pointer = new THREE.Vector2();
-function hitsAt(event, objects) {  // what the pointer's ray meets, nearest first
-  const rect = renderer.domElement.getBoundingClientRect();
-  pointer.set(((event.clientX - rect.left) / rect.width) * 2 - 1, -((event.clientY - rect.top) / rect.height) * 2 + 1);
-  raycaster.setFromCamera(pointer, camera);
-  return raycaster.intersectObjects(objects, true);
+let stroke = null;  // Map face -> [old, new] paint ([level, lower, upper, region]) of the stroke under way
+function setFace(f, quad) {
+  if (!stroke.has(f)) stroke.set(f, [faceOf(S, f), null]);
+  setFaceTo(S, f, quad);
+  stroke.get(f)[1] = quad;
 }
-function hitAt(event, objects) { return hitsAt(event, objects)[0] || null; }
-
-let stroke = null;  // Map face -> [old triple, new triple] of the stroke under way
-function setFace(f, triple) {
-  if (!stroke.has(f)) stroke.set(f, [[S.level[f], S.lower[f], S.upper[f]], null]);
-  [S.level[f], S.lower[f], S.upper[f]] = triple;
-  stroke.get(f)[1] = triple;
-}
-function brushTriple() {
-  if (S.tool === "erase") return [NaN, NaN, NaN];
+function brushQuad() {
+  if (S.tool === "erase") return [NaN, NaN, NaN, -1];
   const v = Number($("level").value);
   if (!(v >= 0)) throw new Error("the level must be a number of lux >= 0");
   const mode = $("mode").value;
-  return mode === "level" ? [v, NaN, NaN] : mode === "min" ? [NaN, v, NaN] : [NaN, NaN, v];
+  return mode === "level" ? [v, NaN, NaN, -1] : mode === "min" ? [NaN, v, NaN, -1] : [NaN, NaN, v, -1];
 }
 function brushAt(hit) {  // faces of the hit plane within the radius of the hit point (three-mesh-bvh shapecast)
-  const r = Number($("radius").value), plane = S.summary.face_plane[hit.faceIndex], triple = brushTriple();
+  const r = Number($("radius").value), plane = S.summary.face_plane[hit.faceIndex], quad = brushQuad();
   const sphere = new THREE.Sphere(hit.point, r), closest = new THREE.Vector3();
-  meshObject.geometry.boundsTree.shapecast({
+  view.meshObject.geometry.boundsTree.shapecast({
     intersectsBounds: (box) => sphere.intersectsBox(box),
     intersectsTriangle: (tri, f) => {
-      if (S.summary.face_plane[f] === plane && tri.closestPointToPoint(sphere.center, closest).distanceTo(sphere.center) <= r) setFace(f, triple);
+      if (S.summary.face_plane[f] === plane && tri.closestPointToPoint(sphere.center, closest).distanceTo(sphere.center) <= r) setFace(f, quad);
     },
   });
-  setFace(hit.faceIndex, triple);
+  setFace(hit.faceIndex, quad);
 }
 function fillFaces(faces) {
   stroke = new Map();
-  const triple = brushTriple();
-  for (const f of faces) setFace(f, triple);
+  const quad = brushQuad();
+  for (const f of faces) setFace(f, quad);
   endStroke();
 }
 function endStroke() {
-  if (stroke && stroke.size) { S.undo.push(stroke); S.redo = []; sendPaint(); }
+  if (stroke && stroke.size) {
+    const done = stroke;
+    const apply = (which) => { for (const [f, pair] of done) setFaceTo(S, f, pair[which]); sendPaint(); refresh(); };
+    history.push({ kind: "paint", undo: () => apply(0), redo: () => apply(1) });
+    sendPaint();
+  }
   stroke = null;
   refresh();
 }
-function replay(from, to, which) {
-  const s = from.pop();
-  if (!s) return;
-  for (const [f, pair] of s) [S.level[f], S.lower[f], S.upper[f]] = pair[which];
-  to.push(s);
-  sendPaint();
+// What edits' reports judge against, and what a page opened later takes up.
+const sendPaint = latest(async () => {
+  await call("/api/paint", { method: "PUT", body: encodePaint(S) });
+  if (S.lights.length) achievedNow();
+});
+
+// The mount: per plane "default" (the CLI's rules there: a wall from 1.8 m; all of a plane they give none)
+// or "whole"; planes not in the map carry no light.
+function newMount(summary) {
+  S.defaultPlanes = new Set(summary.mount_planes);
+  S.mountFaces = new Set(summary.mount_faces);
+  S.mountState = new Map(summary.mount_planes.map((p) => [p, "default"]));
+}
+function onMountFace(f) {
+  const p = S.summary.face_plane[f], how = S.mountState.get(p);
+  return how === "whole" || (how === "default" && (!S.defaultPlanes.has(p) || S.mountFaces.has(f)));
+}
+function mountChanged() {
+  return S.mountState.size !== S.defaultPlanes.size || [...S.mountState].some(([p, how]) => how !== "default" || !S.defaultPlanes.has(p));
+}
+function mountChoice() {  // what the server gets: null for the default
+  if (!mountChanged()) return null;
+  const planes = [...S.mountState].filter(([, how]) => how === "default").map(([p]) => p);
+  return { planes, whole: [...S.mountState].filter(([, how]) => how === "whole").map(([p]) => p) };
+}
+// A click on a mount face takes its plane off; on a face that is not (yet) one, puts the plane back as the
+// rules have it, or, where it is on already (below a wall's band), makes all of it a mount.
+function toggleMount(f) {
+  const p = S.summary.face_plane[f], before = new Map(S.mountState);
+  if (onMountFace(f)) S.mountState.delete(p);
+  else S.mountState.set(p, !S.mountState.has(p) && S.defaultPlanes.has(p) ? "default" : "whole");
+  history.push(snapshotEdit("mount", before, new Map(S.mountState), setMount));
+  sendMount();
   refresh();
 }
+function setMount(state) { S.mountState = state; sendMount(); refresh(); }
+const sendMount = latest(async () => {
+  await call("/api/mount", { ...json(mountChoice() || {}), method: "PUT" });
+});
 
-function paintMessage() {  // TLPAINT1, uint32 F, float32 level[F], lower[F], upper[F]
-  const F = S.F, buffer = new ArrayBuffer(12 + 12 * F), view = new DataView(buffer);
-  new Uint8Array(buffer, 0, 8).set(new TextEncoder().encode("TLPAINT1"));
-  view.setUint32(8, F, true);
-  new Float32Array(buffer, 12, 3 * F).set([...S.level, ...S.lower, ...S.upper]);
-  return buffer;
-}
-S.paintMessage = paintMessage;
-let paintTimer = null;
-function sendPaint() {  // what edits' reports judge against (debounced)
-  clearTimeout(paintTimer);
-  paintTimer = setTimeout(async () => {
-    try { await call("/api/paint", { method: "PUT", body: paintMessage() }); if (S.lights.length) achievedNow(); }
-    catch (error) { message(error.message); }
-  }, 150);
-}
-
-let dragging = -1;
-function mountTargets() { return [meshObject, ...midairGroup.children]; }
-// The mount: the CLI's rules as the server applied them (faces with a mount texel) until a plane is
-// toggled here; then whole planes.
-function onMountFace(f) { return S.mountChanged ? S.mount.has(S.summary.face_plane[f]) : S.mountFaces.has(f); }
+// -- the pointer ----------------------------------------------------------------------------------------------
 function onMount(hit) {  // the plane a light may sit on at this hit, or null
-  if (hit.object !== meshObject) return S.mount.has(hit.object.userData.plane) ? hit.object.userData.plane : null;
+  if (hit.object !== view.meshObject) return S.mountState.has(hit.object.userData.plane) ? hit.object.userData.plane : null;
   return onMountFace(hit.faceIndex) ? S.summary.face_plane[hit.faceIndex] : null;
 }
 // Where a light may go under the pointer: the first mount surface hit from the front, else the first hit
 // from behind (the page hides the surfaces facing away from the camera: a ceiling seen from above).
-function mountHitAt(event) {
-  meshObject.material.side = THREE.DoubleSide;
+function mountHitAt(x, y) {
+  const mesh = view.meshObject, raycaster = view.raycaster;
+  mesh.material.side = THREE.DoubleSide;
   raycaster.firstHitOnly = false;
   let hits;
-  try { hits = hitsAt(event, mountTargets()); } finally { meshObject.material.side = THREE.FrontSide; raycaster.firstHitOnly = true; }
+  try { hits = view.hitsAt(x, y, [mesh, ...view.midairGroup.children]); } finally { mesh.material.side = THREE.FrontSide; raycaster.firstHitOnly = true; }
   const usable = hits.filter((h) => onMount(h) !== null);
-  const facing = (h) => h.object !== meshObject ||
-    new THREE.Vector3().fromArray(faceNormal, 3 * h.faceIndex).dot(raycaster.ray.direction) < 0;
+  const facing = (h) => h.object !== mesh || new THREE.Vector3().fromArray(faceNormal, 3 * h.faceIndex).dot(raycaster.ray.direction) < 0;
   return usable.find(facing) || usable[0] || null;
 }
 // Dragging keeps a light on its own plane: the pointer's ray meets that plane, on a mount face of it.
-function dragHitAt(event, light) {
-  hitsAt(event, []);  // aims the ray
-  const n = new THREE.Vector3(...light.normal), plane = new THREE.Plane().setFromNormalAndCoplanarPoint(n, new THREE.Vector3(...light.position));
-  const point = raycaster.ray.intersectPlane(plane, new THREE.Vector3());
-  if (!point) return null;
-  if (light.plane >= S.summary.mesh_planes) return { point, object: midairGroup, plane: light.plane, normal: light.normal };
+function dragHitAt(x, y, light) {
+  view.hitsAt(x, y, []);  // aims the ray
+  const plane = new THREE.Plane().setFromNormalAndCoplanarPoint(new THREE.Vector3(...light.normal), new THREE.Vector3(...light.position));
+  const point = view.raycaster.ray.intersectPlane(plane, new THREE.Vector3());
+  if (!point || light.plane >= S.summary.mesh_planes) return point;
   const sphere = new THREE.Sphere(point, 0.01), closest = new THREE.Vector3();
-  let found = null;
-  meshObject.geometry.boundsTree.shapecast({
+  let found = false;
+  view.meshObject.geometry.boundsTree.shapecast({
     intersectsBounds: (box) => sphere.intersectsBox(box),
     intersectsTriangle: (tri, f) => {
-      if (found === null && S.summary.face_plane[f] === light.plane && onMountFace(f) &&
-          tri.closestPointToPoint(point, closest).distanceTo(point) <= sphere.radius) found = f;
+      if (!found && S.summary.face_plane[f] === light.plane && onMountFace(f) &&
+          tri.closestPointToPoint(point, closest).distanceTo(point) <= sphere.radius) found = true;
     },
   });
-  return found === null ? null : { point, object: meshObject, faceIndex: found, plane: light.plane };
+  return found ? point : null;
 }
 function lightAt(hit, plane) {
-  const n = hit.object === meshObject ? Array.from(faceNormal.subarray(3 * hit.faceIndex, 3 * hit.faceIndex + 3)) : [0, 0, -1];
+  const n = hit.object === view.meshObject ? Array.from(faceNormal.subarray(3 * hit.faceIndex, 3 * hit.faceIndex + 3)) : [0, 0, -1];
   return { position: [hit.point.x, hit.point.y, hit.point.z], normal: n, plane };
 }
+const isField = (element) => element && (element.tagName === "INPUT" || element.tagName === "SELECT");
 
-renderer.domElement.addEventListener("pointerdown", (event) => {
-  if (event.button !== 0 || !meshObject) return;
+let drag = null;  // the light being dragged: { k, before (the lights), moved }
+const canvas = view.renderer.domElement;
+canvas.addEventListener("pointerdown", (event) => {
+  if (event.button !== 0 || !view.meshObject) return;
+  if (isField(document.activeElement)) document.activeElement.blur();  // keys (Ctrl+Z) are the studio's again
   message("");
+  const x = event.clientX, y = event.clientY;
   try {
     if (S.tool === "move" || S.tool === "add") {
-      const onMarker = hitAt(event, markers.children);
-      if (onMarker) {
-        let o = onMarker.object; while (o && o.userData.light === undefined) o = o.parent;
-        S.selected = dragging = o.userData.light; refresh(); renderer.domElement.setPointerCapture(event.pointerId); return;
+      const k = view.markerAt(S.lights, x, y);
+      if (k >= 0) {
+        S.selected = k; drag = { k, before: structuredClone(S.lights), moved: false };
+        refresh(); canvas.setPointerCapture(event.pointerId); return;
       }
       if (S.tool === "add") {
-        const hit = mountHitAt(event), plane = hit && onMount(hit);
+        const hit = mountHitAt(x, y), plane = hit && onMount(hit);
         if (!hit) { message("a light goes on a mount surface (tinted blue; toggle with the Mount tool)"); return; }
         const powers = S.lights.map((l) => l.power).sort((a, b) => a - b);
-        S.lights.push({ ...lightAt(hit, plane), power: powers.length ? powers[powers.length >> 1] : 1000, size: 0.2 });
-        S.selected = S.lights.length - 1;
-        achievedNow();
+        editLights("add light", () => {
+          S.lights.push({ ...lightAt(hit, plane), power: powers.length ? powers[powers.length >> 1] : 1000, size: 0.2 });
+          S.selected = S.lights.length - 1;
+        });
       }
       return;
     }
-    const hit = hitAt(event, [meshObject]);
+    const hit = view.hitAt(x, y, [view.meshObject]);
     if (!hit) return;
     const f = hit.faceIndex, plane = S.summary.face_plane[f];
     if (S.tool === "brush" || S.tool === "erase") {
-      stroke = new Map(); brushAt(hit); refresh(); renderer.domElement.setPointerCapture(event.pointerId);
+      stroke = new Map(); brushAt(hit); refresh(); canvas.setPointerCapture(event.pointerId);
     } else if (S.tool === "fill") {
       fillFaces(S.summary.face_plane.flatMap((p, k) => (p === plane ? [k] : [])));
     } else if (S.tool === "pick") {
-      if (!isPainted(f)) { message("that face is unpainted"); return; }
-      const [l, lo, hi] = [S.level[f], S.lower[f], S.upper[f]];
-      $("mode").value = !isNaN(l) ? "level" : !isNaN(lo) ? "min" : "max";
-      $("level").value = paintedValue(f);
+      if (!isPainted(S, f)) { message("that face is unpainted"); return; }
+      $("mode").value = !isNaN(S.level[f]) ? "level" : !isNaN(S.lower[f]) ? "min" : "max";
+      $("level").value = paintedValue(S, f);
       setTool("brush");
     } else if (S.tool === "mount") {
-      if (S.mount.has(plane)) S.mount.delete(plane); else S.mount.add(plane);
-      S.mountChanged = true; refresh();
+      toggleMount(f);
     }
   } catch (error) { message(error.message); stroke = null; }
 });
-renderer.domElement.addEventListener("pointermove", (event) => {
-  if (stroke) {
-    const hit = hitAt(event, [meshObject]);
-    if (hit) { try { brushAt(hit); refresh(); } catch (error) { message(error.message); } }
-  } else if (dragging >= 0) {
-    const light = S.lights[dragging], hit = dragHitAt(event, light);
-    if (hit) {
-      light.position = [hit.point.x, hit.point.y, hit.point.z];
-      drawMarkers(); render(); achievedNow();
-    }
+canvas.addEventListener("pointermove", (event) => {
+  const x = event.clientX, y = event.clientY;
+  if (drag) {
+    const light = S.lights[drag.k], point = dragHitAt(x, y, light);
+    if (point) { light.position = point.toArray(); drag.moved = true; view.drawMarkers(S.lights, S.selected); view.render(); achievedNow(); }
+    return;
+  }
+  const hit = (S.tool === "brush" || S.tool === "erase") && view.meshObject ? view.hitAt(x, y, [view.meshObject]) : null;
+  if (hit) view.showBrush(hit.point, Array.from(faceNormal.subarray(3 * hit.faceIndex, 3 * hit.faceIndex + 3)), Number($("radius").value));
+  else view.hideBrush();
+  if (stroke && hit) { try { brushAt(hit); refresh(); } catch (error) { message(error.message); } }
+});
+canvas.addEventListener("pointerup", () => {
+  if (stroke) endStroke();
+  if (drag) {
+    if (drag.moved) { pushLights("move light", drag.before); refresh(); }
+    drag = null;
   }
 });
-renderer.domElement.addEventListener("pointerup", () => {
-  if (stroke) endStroke();
-  if (dragging >= 0) { dragging = -1; achievedNow(); }
-});
+canvas.addEventListener("pointerleave", () => view.hideBrush());
 
 // -- controls -----------------------------------------------------------------------------------------------
 function setTool(tool) {
   S.tool = tool;
+  if (tool !== "brush" && tool !== "erase") view.hideBrush();
   document.querySelectorAll("[data-tool]").forEach((b) => b.classList.toggle("active", b.dataset.tool === tool));
 }
-function setView(view) {
-  S.view = view;
-  document.querySelectorAll("[data-view]").forEach((b) => b.classList.toggle("active", b.dataset.view === view));
+function setView(name) {
+  S.view = name;
+  document.querySelectorAll("[data-view]").forEach((b) => b.classList.toggle("active", b.dataset.view === name));
   refresh();
 }
 document.querySelectorAll("[data-tool]").forEach((b) => b.addEventListener("click", () => setTool(b.dataset.tool)));
 document.querySelectorAll("[data-view]").forEach((b) => b.addEventListener("click", () => setView(b.dataset.view)));
 $("radius").addEventListener("input", () => { $("radius-value").textContent = $("radius").value; });
-$("undo").addEventListener("click", () => replay(S.undo, S.redo, 0));
-$("redo").addEventListener("click", () => replay(S.redo, S.undo, 1));
+$("undo").addEventListener("click", () => history.undo());
+$("redo").addEventListener("click", () => history.redo());
 $("clear").addEventListener("click", () => {
-  const faces = []; for (let f = 0; f < S.F; f++) if (isPainted(f)) faces.push(f);
-  stroke = new Map(); for (const f of faces) setFace(f, [NaN, NaN, NaN]); endStroke();
+  stroke = new Map();
+  for (let f = 0; f < S.F; f++) if (isPainted(S, f)) setFace(f, [NaN, NaN, NaN, -1]);
+  endStroke();
 });
 $("part").addEventListener("change", () => {
   const name = $("part").value;
@@ -517,21 +412,24 @@ $("part").addEventListener("change", () => {
 });
 $("show-mount").addEventListener("change", refresh);
 $("bounces").addEventListener("change", () => { if (S.lights.length) achievedNow(); });
+// Capture: the studio's history takes Ctrl+Z and Ctrl+Y before a focused field's own undo can.
 document.addEventListener("keydown", (event) => {
-  if (event.target.tagName === "INPUT" || event.target.tagName === "SELECT") return;
-  if ((event.ctrlKey || event.metaKey) && event.key === "z") replay(S.undo, S.redo, 0);
-  else if ((event.ctrlKey || event.metaKey) && event.key === "y") replay(S.redo, S.undo, 1);
-  else {
-    const tool = { b: "brush", e: "erase", i: "pick", f: "fill", m: "mount", v: "move", a: "add" }[event.key];
-    if (tool) setTool(tool);
+  const ctrl = event.ctrlKey || event.metaKey, key = event.key.toLowerCase();
+  if (ctrl && (key === "z" || key === "y")) {
+    event.preventDefault();
+    if (isField(document.activeElement)) document.activeElement.blur();  // a change typed there is an edit first
+    if (key === "y" || event.shiftKey) history.redo(); else history.undo();
+    return;
   }
-});
+  if (isField(event.target) || ctrl || event.altKey) return;
+  const tool = { b: "brush", e: "erase", i: "pick", f: "fill", m: "mount", v: "move", a: "add" }[key];
+  if (tool) setTool(tool);
+}, true);
 
 async function setMidair(heights, stacks) {
   try {
-    S.summary = await (await call("/api/midair", { method: "POST", headers: { "Content-Type": "application/json" },
-      body: JSON.stringify({ heights, stacks }) })).json();
-    S.mount = new Set(S.summary.mount_planes); S.mountFaces = new Set(S.summary.mount_faces); S.mountChanged = false;
+    S.summary = await (await call("/api/midair", json({ heights, stacks }))).json();
+    newMount(S.summary);
     showMidair(); refresh();
   } catch (error) { message(error.message); }
 }
@@ -542,31 +440,35 @@ $("clear-midair").addEventListener("click", () => setMidair([], []));
 // -- locate: a job on the server, watched over a WebSocket --------------------------------------------------
 $("locate").addEventListener("click", async () => {
   message("");
-  if (!S.paintedFaces()) { message("paint some surfaces first"); return; }
-  const query = new URLSearchParams({ seed: $("seed").value || "0" });
+  if (!paintedCount(S)) { message("paint some surfaces first"); return; }
+  const query = new URLSearchParams({ seed: $("seed").value || "0" }), mount = mountChoice();
   if ($("power").value) query.set("power", $("power").value);
-  if (S.mountChanged) query.set("mount", [...S.mount].join(","));
+  if (mount && !mount.planes.length && !mount.whole.length) { message("no mount surface: toggle one with the Mount tool"); return; }
+  if (mount) { query.set("mount", mount.planes.join(",")); query.set("whole", mount.whole.join(",")); }
   try {
-    const job = await (await call(`/api/jobs?${query}`, { method: "POST", body: paintMessage() })).json();
-    S.job = job.id;
-    $("locate").disabled = true; $("cancel").disabled = false;
-    watch(job.id);
-  } catch (error) { message(error.message); $("locate").disabled = false; $("cancel").disabled = true; }
+    adopt(await (await call(`/api/jobs?${query}`, { method: "POST", body: encodePaint(S) })).json());
+  } catch (error) { message(error.message); }
 });
 $("cancel").addEventListener("click", async () => {
   if (!S.job) return;
   if (S.socket && S.socket.readyState === WebSocket.OPEN) S.socket.send("cancel");
   else { try { await call(`/api/jobs/${S.job}`, { method: "DELETE" }); } catch (error) { message(error.message); } }
 });
-
+function adopt(state) {  // a running job, this page's or one a page before it started: watched, cancellable
+  S.job = state.id;
+  $("locate").disabled = true; $("cancel").disabled = false;
+  jobState(state);
+  watch(state.id);
+}
 function jobState(state) {  // a watched job's state: the progress bar, and the result at its end
   if (state.warning || state.id !== S.job) return;
   $("progress").value = state.fraction ?? 0;
-  $("status").textContent = `${state.stage} · ${Math.round(100 * (state.fraction ?? 0))} % · ${(state.elapsed ?? 0).toFixed(1)} s`;
+  const seconds = `${(state.elapsed ?? 0).toFixed(1)} s`;
+  $("status").textContent = `${state.stage} · ${Math.round(100 * (state.fraction ?? 0))} % · ${seconds}`;
   if (state.status === "running") return;
   $("locate").disabled = false; $("cancel").disabled = true; S.job = null;
-  if (state.status === "done") finished(state.result);
-  else if (state.status === "cancelled") { $("status").textContent = "cancelled"; $("progress").value = 0; }
+  if (state.status === "done") finished(state.result, seconds);
+  else if (state.status === "cancelled") { $("status").textContent = `cancelled after ${seconds}`; $("progress").value = 0; }
   else { $("status").textContent = "failed"; message(state.error); }
 }
 function watch(id) {  // over a WebSocket; should that fail, by asking every quarter second
@@ -583,12 +485,12 @@ function watch(id) {  // over a WebSocket; should that fail, by asking every qua
   socket.onmessage = (event) => jobState(JSON.parse(event.data));
   socket.onerror = socket.onclose = () => { if (S.job === id) poll(); };
 }
-
-function finished(result) {
-  S.lights = result.lights; S.achieved = Float32Array.from(result.achieved); S.report = result.report;
-  S.locateError = result.error; S.received = result.painted_faces; S.selected = -1;
-  $("status").textContent = `${result.lights.length} lights · error ${(100 * result.error).toFixed(1)} % at the fit texels · ` +
-    `mount: ${result.mount}`;
+function finished(result, seconds) {  // the lights found replace those shown: one edit, undone by Ctrl+Z
+  const before = structuredClone(S.lights);
+  Object.assign(S, { lights: result.lights, achieved: Float32Array.from(result.achieved), corners: Float32Array.from(result.corners),
+                     report: result.report, locateError: result.error, received: result.painted_faces, selected: -1 });
+  pushLights("locate", before);
+  $("status").textContent = `located in ${seconds} · mount: ${result.mount}`;
   setView("achieved");
 }
 
@@ -600,7 +502,7 @@ function download(name, text, type = "application/json") {  // text: a string or
   setTimeout(() => URL.revokeObjectURL(a.href), 1000);
 }
 $("save-spec").addEventListener("click", async () => {
-  try { download("paint.json", JSON.stringify(await (await call("/api/spec/save", { method: "POST", body: paintMessage() })).json(), null, 2)); }
+  try { download("paint.json", JSON.stringify(await (await call("/api/spec/save", { method: "POST", body: encodePaint(S) })).json(), null, 2)); }
   catch (error) { message(error.message); }
 });
 $("save-lights").addEventListener("click", () => download("lights.json", JSON.stringify({ lights: S.lights }, null, 2)));
@@ -612,28 +514,30 @@ $("save-report").addEventListener("click", () => {
 for (const [button, route, name, type] of [["save-rad", "radiance", "scene.rad", "text/plain"],
                                             ["save-glb", "gltf", "scene.glb", "model/gltf-binary"]]) {
   $(button).addEventListener("click", async () => {
-    try {
-      const blob = await (await call(`/api/export/${route}`, { method: "POST", headers: { "Content-Type": "application/json" },
-        body: JSON.stringify({ lights: S.lights }) })).blob();
-      download(name, blob, type);
-    } catch (error) { message(error.message); }
+    try { download(name, await (await call(`/api/export/${route}`, json({ lights: S.lights }))).blob(), type); }
+    catch (error) { message(error.message); }
   });
 }
+// A spec's paint is one edit; its faces keep its rules' names (appended: older edits keep theirs).
 $("load-spec").addEventListener("change", async (event) => {
   const file = event.target.files[0];
   if (!file) return;
   try {
     const buffer = await (await call("/api/spec/load", { method: "POST", headers: { "Content-Type": "application/json" },
       body: await file.text() })).arrayBuffer();
-    const values = new Float32Array(buffer, 12, 3 * S.F);
+    const paint = decodePaint(buffer, S.F), offset = S.names.length;
+    S.names = [...S.names, ...paint.names];
     stroke = new Map();
-    for (let f = 0; f < S.F; f++) setFace(f, [values[f], values[S.F + f], values[2 * S.F + f]]);
+    for (let f = 0; f < S.F; f++) {
+      setFace(f, [paint.level[f], paint.lower[f], paint.upper[f], paint.region[f] >= 0 ? paint.region[f] + offset : -1]);
+    }
     endStroke();
   } catch (error) { message(`${file.name}: ${error.message}`); }
   event.target.value = "";
 });
 
 // Drop a mesh onto the view to open it.
+const container = view.container;
 container.addEventListener("dragover", (event) => { event.preventDefault(); container.classList.add("dropping"); });
 container.addEventListener("dragleave", () => container.classList.remove("dropping"));
 container.addEventListener("drop", async (event) => {
@@ -649,5 +553,14 @@ container.addEventListener("drop", async (event) => {
   } catch (error) { message(error.message); $("status").textContent = ""; }
 });
 
-resize();
+// For the console and the browser test: where things are drawn and what the page holds.
+Object.assign(S, {
+  screenOf: view.screenOf, markerCount: view.markerCount, brushOutline: view.brushOutline, colourAt: view.colourAt,
+  cameraState: view.cameraState, pageError: () => pageError(S), paintedFaces: () => paintedCount(S),
+  paintMessage: () => encodePaint(S), isMountFace: onMountFace, mountChoice, markerAt: (x, y) => view.markerAt(S.lights, x, y),
+  faceGeometry: () => ({ centroid: Array.from(centroid), normal: Array.from(faceNormal) }),
+  faceAt: (x, y) => { const hit = view.meshObject && view.hitAt(x, y, [view.meshObject]); return hit ? hit.faceIndex : -1; },
+});
+
+view.resize();
 loadScene().catch((error) => message(error.message));
