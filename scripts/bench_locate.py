@@ -227,8 +227,7 @@ def whole_command(args) -> int:
     if busy:
         report.update(busy_processes=args.busy, busy_wall_seconds=min(busy), busy_ratio=min(busy) / wall)
         print(f"{f'whole command, {args.busy} busy':<26}{min(busy):>10.3f}")
-        print(f"{'  ratio to quiet':<26}{min(busy) / wall:>10.2f}   (a fair share of {os.cpu_count()} cores: "
-              f"{(args.busy + 1) / min(args.busy + 1, os.cpu_count()):.1f}x)")
+        print(f"{'  ratio to quiet':<26}{min(busy) / wall:>10.2f}")
     if batches:
         each = (min(batches) - wall) / (args.variants - 1)
         report.update(variants=args.variants, variants_wall_seconds=min(batches), each_further_variant_seconds=each)

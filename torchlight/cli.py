@@ -48,7 +48,6 @@ from torchlight.units import DEFAULT_UNITS, LENGTH_UNITS, unit_names
 
 DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
 ALL_BOUNCES = 8  # "interreflections": simulate's default, converged to its tolerance well before
-REPORT_SAMPLES = 65536  # a samples target's report is judged at up to this many of its samples
 # = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
 CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
 TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property, NaN = unpainted), vertex:rgb "
@@ -598,8 +597,8 @@ def locate_report(scene, target, result, simulation=None):
 
     texel_model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]] if simulation is not None else light_at(centre, normal)
     gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
-    if isinstance(target, SampleTarget):  # judged where its values are, as locate's fit is
-        samples = sample_fit_points(scene, target, max_points=REPORT_SAMPLES)
+    if isinstance(target, SampleTarget):  # judged where its values are: at the run's own fit points
+        samples = result.fit_points if result.fit_points is not None else sample_fit_points(scene, target)
         regions = target.regions_at(samples.position, samples.normal)  # the rules named in the file, if any
         report = make_report(samples.intent, light_at(samples.position, samples.normal), samples.area, lights,
                              region=regions, names=target.region_names, units=getattr(target, "units", DEFAULT_UNITS),

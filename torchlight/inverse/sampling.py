@@ -285,8 +285,10 @@ def sample_fit_points(scene, target, *, max_points: int = 16384) -> VotePoints:
         cell = math.sqrt(float(area.sum()) / max_points)
         facing = normal.abs().argmax(1) * 2 + (normal.gather(1, normal.abs().argmax(1, keepdim=True))[:, 0] > 0)
         ijk = torch.floor(position / cell).long()
-        key = torch.cat([ijk - ijk.min(0).values, facing[:, None]], 1)
-        _, cell_of = torch.unique(key, dim=0, return_inverse=True)
+        ijk = ijk - ijk.min(0).values
+        size = ijk.max(0).values + 1
+        key = ((ijk[:, 0] * size[1] + ijk[:, 1]) * size[2] + ijk[:, 2]) * 6 + facing  # one number per (cell, facing)
+        _, cell_of = torch.unique(key, return_inverse=True)
         off = (position - (ijk.double() + 0.5) * cell).norm(dim=1)
         # Per cell: the sample nearest its middle (ties: the first), standing for every sample in it.
         best = torch.full((int(cell_of.max()) + 1,), math.inf, dtype=off.dtype).scatter_reduce(0, cell_of, off, "amin")
