@@ -4,12 +4,16 @@
     python scripts/bench_simulate.py [--scene teaser|floor] [--albedo 0.7] [--bounces 50] [--repeat 3]
                                      [--json bench_results/simulate_teaser.json]
     python scripts/bench_simulate.py --against-radiance 2000 [--scene partition] [--albedo 0.5]
+                                     [--no-cache] [--radiance-cache DIR]
 
 Prints a table (seconds, peak memory, bounces, the residual reached, energy accounting) and writes JSON.
 Timings are the best of --repeat runs. ``--against-radiance N`` instead times two bounces at N surface
-points against Radiance on the same points (rtrace -I -ab 2 -ad 2048 -as 1024 -aa 0.05 -ar 256, one
-process per core) and prints the speed ratio and the differences (points 10 cm from any edge of the
-room's box, above 5 % of the brightest).
+points (simulate and Simulation.at, best of --repeat) against Radiance on the same points (rtrace -I
+-ab 2 -ad 2048 -as 1024 -aa 0.05 -ar 256, one process per core; with ``--no-cache`` without its ambient
+cache: -aa 0 -as 0, as scripts/compare_joints.py) and prints the speed ratio, the load average while each
+ran, and the differences at the points 10 cm or more from the nearest other surface and at those 0.5 mm
+to 10 cm from it (above 5 % of the brightest). ``--radiance-cache DIR`` keeps Radiance's values and time
+(compare_joints.py's cache): a second run times torchlight alone against the first run's Radiance.
 """
 import argparse
 import os
@@ -20,7 +24,7 @@ import time
 
 import torch
 
-from _report import write_json
+from _report import best_of, write_json
 from torchlight.scene import scenes
 from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
@@ -36,6 +40,8 @@ def main():
     parser.add_argument("--json", default=None)
     parser.add_argument("--against-radiance", type=int, default=None, metavar="N",
                         help="time two bounces at N points against rtrace -ab 2 on the same points")
+    parser.add_argument("--no-cache", action="store_true", help="Radiance without its ambient cache (-aa 0)")
+    parser.add_argument("--radiance-cache", default=None, metavar="DIR", help="keep Radiance's values and time here")
     args = parser.parse_args()
     args.scene = args.scene or ("partition" if args.against_radiance else "teaser")
     if args.against_radiance:
@@ -80,38 +86,52 @@ RTRACE_AB2 = ["-ab", "2", "-ad", "2048", "-as", "1024", "-aa", "0.05", "-ar", "2
 
 
 def against_radiance(args) -> int:
+    import tempfile
+
     import numpy as np
 
+    from compare_joints import edge_distance, enclosed, radiance_values, rtrace_no_cache
     from torchlight.forward.lights import Lights
+    from torchlight.forward.visibility import surface_plane
     from torchlight.inverse.sampling import uniform_surface_points
-    from torchlight.io.radiance import rtrace_irradiance, scene_to_rad
+    from torchlight.io.radiance import scene_to_rad
 
     built = scenes.get(args.scene)
     scene = Scene.from_mesh(built.mesh)
     lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
                            built.lights.size)  # off the ceiling, for Radiance
     points, normals = uniform_surface_points(scene, args.against_radiance, seed=3)
-    t = time.perf_counter()
-    sim = simulate(scene, lights, bounces=2, albedo=args.albedo, progress=False)
-    ours = sim.at(points, normals).double().numpy()
-    ours_seconds = time.perf_counter() - t
+
+    def solve():
+        return simulate(scene, lights, bounces=2, albedo=args.albedo, progress=False).at(points, normals)
+
+    load = os.getloadavg()[0]
+    ours_seconds, ours = best_of(args.repeat, solve)
+    load = max(load, os.getloadavg()[0])
     p, n = points.double().numpy(), normals.double().numpy()
+    ours = ours.double().numpy()
     rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=args.albedo, light_lift=0.0, efficacy=1.0)
-    t = time.perf_counter()
-    theirs = rtrace_irradiance(rad, p + 1e-3 * n, n, params=RTRACE_AB2 + ["-n", str(os.cpu_count() or 1)])
-    theirs_seconds = time.perf_counter() - t
-    lo, hi = scene.bounds
-    keep = ((np.minimum(p - lo, hi - p) > 0.1).sum(1) >= 2) & (theirs > 0.05 * theirs.max())
-    rel = (ours[keep] - theirs[keep]) / theirs[keep]
-    report = {"scene": args.scene, "points": len(p), "compared": int(keep.sum()), "albedo": args.albedo,
-              "torchlight_seconds": ours_seconds, "radiance_seconds": theirs_seconds,
-              "ratio": theirs_seconds / ours_seconds, "median_signed": float(np.median(rel)),
-              "mean_abs": float(np.abs(rel).mean()), "p95_abs": float(np.percentile(np.abs(rel), 95)),
-              "cpus": os.cpu_count(), "date": time.strftime("%Y-%m-%d")}
-    print(f"two bounces at rho = {args.albedo} on '{args.scene}', {len(p)} points: torchlight {ours_seconds:.2f} s, "
-          f"Radiance {theirs_seconds:.1f} s: {report['ratio']:.0f}x faster")
-    print(f"difference at {keep.sum()} points away from edges: median signed {100 * report['median_signed']:+.2f} %, "
-          f"mean |d| {100 * report['mean_abs']:.2f} %, p95 {100 * report['p95_abs']:.2f} %")
+    params = (rtrace_no_cache(2048) if args.no_cache else RTRACE_AB2 + ["-n", str(os.cpu_count() or 1)])
+    with tempfile.TemporaryDirectory() as scratch:
+        theirs, theirs_seconds, theirs_load = radiance_values(rad, p, n, params, args.radiance_cache or scratch)
+    distance = edge_distance(scene, p, surface_plane(scene, points, normals).numpy())
+    bright = (theirs > 0.05 * theirs.max()) & ~enclosed(scene, p, n)
+    groups = {"interior": bright & (distance >= 0.1), "near edges": bright & (distance >= 5e-4) & (distance < 0.1)}
+    report = {"scene": args.scene, "points": len(p), "albedo": args.albedo, "radiance": " ".join(params),
+              "torchlight_seconds": ours_seconds, "torchlight_load_average": load, "radiance_seconds": theirs_seconds,
+              "radiance_load_average": theirs_load, "ratio": theirs_seconds / ours_seconds, "cpus": os.cpu_count(),
+              "date": time.strftime("%Y-%m-%d %H:%M"), "groups": {}}
+    print(f"two bounces at rho = {args.albedo} on '{args.scene}', {len(p)} points: torchlight {ours_seconds:.2f} s "
+          f"(best of {args.repeat}, load average {load:.1f}), Radiance {theirs_seconds:.1f} s (load average "
+          f"{theirs_load:.1f} at its end): {report['ratio']:.0f}x faster")
+    for name, keep in groups.items():
+        rel = (ours[keep] - theirs[keep]) / theirs[keep]
+        report["groups"][name] = {"points": int(keep.sum()), "median_signed": float(np.median(rel)),
+                                  "median_abs": float(np.median(np.abs(rel))), "mean_abs": float(np.abs(rel).mean()),
+                                  "p95_abs": float(np.percentile(np.abs(rel), 95))}
+        g = report["groups"][name]
+        print(f"  {name:<11} {g['points']:>6} points: median signed {100 * g['median_signed']:+.2f} %, median |d| "
+              f"{100 * g['median_abs']:.2f} %, mean |d| {100 * g['mean_abs']:.2f} %, p95 {100 * g['p95_abs']:.2f} %")
     write_json(report, args.json or os.path.join("bench_results", f"simulate_vs_radiance_{args.scene}.json"))
     return 0
 

@@ -124,27 +124,83 @@ def test_partition_room_interreflections_three_ways():
     assert abs(median) <= 0.01 and p95 <= 0.04
 
 
+# Two ambient bounces without an ambient cache (its interpolation reads a concave joint's indirect light
+# about 6 % high), deterministic direct light. At the points below -ad 512 is within 0.3 % of -ad 4096 (median;
+# p95 1.4 %, at most 1.6 %).
+RTRACE_NO_CACHE = ["-ab", "2", "-aa", "0", "-ad", "512", "-as", "0", "-lw", "1e-6", "-dj", "0", "-ds", "0.001", "-dc", "1",
+                   "-dt", "0", "-dr", "0", "-st", "0", "-u-", "-n", "2"]
+
+
+def office_joint_points():
+    """Points of the office (scenes.office) where interreflected light changes fast, 0.5 mm to 10 cm from a
+    joint: the ceiling along the walls, a wall at the ceiling, the floor at the partition's foot and at the
+    desks' feet; and the floor inside the desks (closed boxes). ``(points [N, 3], normals [N, 3], inside [N])``."""
+    rows = []  # (point, normal, inside)
+    for corner, away in (((2.0, 0.0, 3.0), (0, 1, 0)), ((6.5, 0.0, 3.0), (0, 1, 0)), ((2.0, 6.0, 3.0), (0, -1, 0)),
+                         ((6.5, 6.0, 3.0), (0, -1, 0)), ((8.0, 1.5, 3.0), (-1, 0, 0)), ((8.0, 4.5, 3.0), (-1, 0, 0))):
+        rows += [(np.add(corner, np.multiply(d, away)), (0, 0, -1), False) for d in (0.0005, 0.01, 0.05)]
+    for x in (2.0, 6.5):  # the wall y = 0 below the ceiling (not 1 - 2 cm: the lights, 1 mm below it, graze it there)
+        rows += [((x, 0.0, 3.0 - d), (0, 1, 0), False) for d in (0.0005, 0.05, 0.1)]
+    for y in (1.2, 2.6):  # the partition, x 4.45 - 4.55, y 0 - 3.6, 2 m high
+        rows += [((x, y, 0.0), (0, 0, 1), False) for d in (0.0005, 0.02, 0.05, 0.1) for x in (4.45 - d, 4.55 + d)]
+    for x0, y0 in ((1.0, 1.0), (1.0, 4.2), (5.6, 1.0), (5.6, 4.2)):  # the desks: 1.6 x 0.8 x 0.75 m boxes
+        rows += [((x0 + 0.8, y, 0.0), (0, 0, 1), False) for d in (0.0005, 0.02, 0.05) for y in (y0 - d, y0 + 0.8 + d)]
+        rows += [((x0 + a, y0 + b, 0.0), (0, 0, 1), True) for a in (0.3, 1.3) for b in (0.2, 0.6)]
+    points, normals, inside = (np.array([r[k] for r in rows], dtype=np.float64) for k in range(3))
+    return points, normals, inside.astype(bool)
+
+
+def test_interreflections_at_joints_feet_and_inside_closed_boxes_match_radiance():
+    # Issue 39, item 1: where interreflected light changes fast. The patch solve held it constant over each
+    # 40 cm patch: the ceiling at the walls read 34 % high, the floor at the desks' feet 25 % low, and the
+    # floor inside the desks got light (all its rays start in the box, its patches straddle the foot).
+    from torchlight.forward.radiosity import simulate
+
+    built = scenes.office()
+    scene = Scene.from_mesh(built.mesh)
+    lights = Lights.create(built.lights.position + 1e-3 * built.lights.normal, built.lights.normal, built.lights.power,
+                           built.lights.size)
+    points, normals, inside = office_joint_points()
+    sim = simulate(scene, lights, bounces=2, albedo=0.5, progress=False)
+    ours = sim.at(torch.from_numpy(points).float(), torch.from_numpy(normals).float()).double().numpy()
+    rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, lights, albedo=0.5, light_lift=0.0, efficacy=1.0)
+    theirs = rtrace_irradiance(rad, points + 1e-3 * normals, normals, params=RTRACE_NO_CACHE)
+    rel = np.abs(ours[~inside] - theirs[~inside]) / theirs[~inside]
+    level = theirs[~inside].mean()
+    print(f"\n{(~inside).sum()} points 0.5 mm - 10 cm from joints: median {np.median(rel):.2%}, p95 "
+          f"{np.percentile(rel, 95):.2%}, max {rel.max():.2%}; inside the desks: torchlight at most "
+          f"{ours[inside].max() / level:.2e}, Radiance {theirs[inside].max() / level:.2e} of the mean outside")
+    assert np.percentile(rel, 95) <= 0.05 and np.median(rel) <= 0.02
+    assert theirs[inside].max() == 0 and ours[inside].max() <= 1e-3 * level
+
+
+# The office's target for the inverse loop: two bounces without an ambient cache. With one (RTRACE_AMBIENT)
+# Radiance reads the indirect light high where it changes fast, at the joints most (issue 39), and a forward
+# model that does not read it so explains the excess with a fifth light near the walls (at vote-point seed 0).
+RTRACE_TARGET = ["-ab", "2", "-aa", "0", "-ad", "256", "-as", "0", "-lw", "1e-6", "-ds", "0.01", "-dj", "0", "-dt", "0",
+                 "-dc", "1", "-dr", "0", "-st", "0", "-u-", "-n", "1"]
+
+
 @pytest.fixture(scope="module")
 def office_radiance_target():
-    """The office's "4 lights" (100 W each) rendered by Radiance (-ab 2, rho = 0.5) at every other texel
-    centre: ``(scene, truth, centre [N, 3], normal [N, 3], values [N])``."""
+    """The office's "4 lights" (100 W each) rendered by Radiance (-ab 2 without an ambient cache, rho = 0.5)
+    at every other texel centre: ``(scene, truth, centre [N, 3], normal [N, 3], values [N])``."""
     truth = scenes.office_light_sets()["4 lights"]
     scene = Scene.from_mesh(scenes.office().mesh)
     rc, centre, normal = scene.texel_points()
     keep = (rc[:, 0] % 2 == 0) & (rc[:, 1] % 2 == 0)  # a 0.2 m grid
     centre, normal = centre[keep].double().numpy(), normal[keep].double().numpy()
     rad = scene_to_rad(scene.mesh.vertices, scene.mesh.faces, truth, albedo=0.5, efficacy=1.0)  # lights 1 mm off the ceiling
-    # One rtrace process: with -n 2 the processes share the ambient cache in whatever order they run, and
-    # the target differs from run to run by ~0.5 %.
-    values = rtrace_irradiance(rad, centre + 1e-3 * normal, normal, params=[*RTRACE_AMBIENT[:-2], "-n", "1"])
+    values = rtrace_irradiance(rad, centre + 1e-3 * normal, normal, params=RTRACE_TARGET)
     return scene, truth, centre, normal, values
 
 
 # Two seeds of the vote points (of ten measured in the issue-12 note: every one finds the four lights).
 @pytest.mark.parametrize("seed", [0, 7])
 def test_locate_on_radiance_target_with_interreflections(office_radiance_target, seed):
-    # The inverse loop on a target rendered by Radiance (-ab 2, rho = 0.5) at every other texel centre of
-    # the office (desks and a partition occlude; a close pair and a wall light), standard power not given.
+    # The inverse loop on a target rendered by Radiance (-ab 2 without an ambient cache, rho = 0.5) at every
+    # other texel centre of the office (desks and a partition occlude; a close pair and a wall light),
+    # standard power not given.
     from tests.test_locate import match
     from torchlight.forward.radiosity import simulate
     from torchlight.inverse.interreflect import locate_interreflected

@@ -9,7 +9,10 @@ stratified points on the patch into stratified directions (open3d raycasting), a
 each ray hits. Each bounce is then a gather, E_ind(i) = mean over i's rays of B(hit patch), i.e. a
 Jacobi iteration of the radiosity system with Monte Carlo form factors. It stops after ``bounces``
 bounces or when the light still to be reflected falls below ``tolerance`` of the emitted power.
-The indirect irradiance is interpolated back to texels (bilinear within each plane).
+The indirect irradiance is interpolated back to texels (bilinear within each plane) where it changes
+slowly; within a patch or so of another surface (a joint, an occluder's foot, inside a closed box) a
+texel gathers the last bounces itself over the texels' radiosity, and so does a point read by
+:meth:`Simulation.at` near one (:mod:`torchlight.forward.final_gather`).
 
 Energy accounting (W): emitted (the lights), direct on surfaces, absorbed (1 − ρ)·E·A, escaped (rays
 that leave the scene or reach a back face), and remaining (reflected light not yet gathered).
@@ -26,9 +29,12 @@ from tqdm.auto import tqdm
 from torchlight._open3d import o3d
 from torchlight.scene.atlas import plane_bilinear
 from torchlight.forward.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
+from torchlight.forward.final_gather import (FINAL_BOUNCES, NEAR_PATCHES, NEAR_TEXELS, POINT_READ_RAYS, TEXEL_READ_RAYS,
+                                             ReadCache,
+                                             TexelBounces, TexelRadiosity, TexelReads, texel_reads)
+from torchlight.forward.hemisphere import FaceTexels, about_normals, landing_texels, stratified_hemisphere
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.scene.planes import tangent_frame
 from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
 from torchlight.forward.visibility import SURFACE_OFFSET
@@ -104,22 +110,6 @@ def check_albedo(albedo, face_count: int, where: str = "albedo"):
     return values
 
 
-def _stratified_hemisphere(patches: int, count: int, generator: torch.Generator) -> torch.Tensor:
-    """``[patches, count, 3]`` cosine-weighted unit directions about +z, stratified per patch (a jittered
-    grid on the unit disk, lifted to the hemisphere: Malley's method)."""
-    side = max(1, int(math.sqrt(count)))
-    i, j = torch.meshgrid(torch.arange(side), torch.arange(side), indexing="ij")
-    cells = torch.stack([i.reshape(-1), j.reshape(-1)], 1).double()  # [side², 2]
-    extra = count - side * side  # leftovers: plain random
-    base = torch.cat([cells / side, torch.zeros(extra, 2, dtype=torch.float64)]) if extra else cells / side
-    scale = torch.cat([torch.full((side * side, 1), 1.0 / side, dtype=torch.float64),
-                       torch.ones(extra, 1, dtype=torch.float64)]) if extra else torch.full((side * side, 1), 1.0 / side,
-                                                                                              dtype=torch.float64)
-    u = base[None] + scale[None] * torch.rand(patches, count, 2, generator=generator, dtype=torch.float64)
-    r, phi = torch.sqrt(u[..., 0]), 2 * math.pi * u[..., 1]
-    return torch.stack([r * torch.cos(phi), r * torch.sin(phi), torch.sqrt(torch.clamp(1 - u[..., 0], min=0))], -1)
-
-
 @dataclass
 class GatherRays:
     """Where every patch's rays land: ``hit [Q, M]`` patch index, or -1 for rays that escape or reach a
@@ -129,15 +119,18 @@ class GatherRays:
     escaped: torch.Tensor
 
 
-# Bytes per gather ray kept for the whole solve (the patch it lands on), and the working memory of one chunk.
+# Bytes per gather ray kept for the whole solve (the patch it lands on), per texel read ray (its texel and where
+# in it: final_gather.Reads), and the working memory of one chunk.
 BYTES_PER_GATHER_RAY = 8
+BYTES_PER_READ_RAY = 6
 GATHER_CHUNK_BYTES = 400e6
 
 
-def check_gather_memory(patches: int, rays_per_patch: int) -> None:
-    """Refuses gather rays that would not fit in memory, before any is cast, saying how many would."""
-    check_memory(patches * rays_per_patch * BYTES_PER_GATHER_RAY + GATHER_CHUNK_BYTES,
-                 f"--rays-per-patch {rays_per_patch} over {patches} patches",
+def check_gather_memory(patches: int, rays_per_patch: int, texels: int = 0) -> None:
+    """Refuses gather rays that would not fit in memory, before any is cast, saying how many would
+    (``texels``: the covered texels, which may read their own bounce too)."""
+    check_memory(patches * rays_per_patch * BYTES_PER_GATHER_RAY + texels * TEXEL_READ_RAYS * BYTES_PER_READ_RAY
+                 + GATHER_CHUNK_BYTES, f"--rays-per-patch {rays_per_patch} over {patches} patches",
                  lambda factor: f"at most {int(rays_per_patch / factor)} rays per patch fit (or a larger --patch-texels)")
 
 
@@ -146,11 +139,12 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
     atlas, planes = scene.atlas, scene.planes
     generator = torch.Generator().manual_seed(seed)
     count = len(patches.area)
-    check_gather_memory(count, rays_per_patch)
+    check_gather_memory(count, rays_per_patch, int(atlas.mask.sum()))
     live = torch.nonzero(patches.area > 0)[:, 0]
     hit = torch.full((count, rays_per_patch), -1, dtype=torch.int64)
     owner = atlas.texel_plane.cpu()
     texel_patch = patches.of_texel
+    flat_texel_patch = texel_patch.reshape(-1)
     covered = atlas.mask.cpu()
     flat_patch = texel_patch[covered]
     flat_rc = torch.nonzero(covered)
@@ -164,6 +158,7 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
     u_p, v_p = planes.u.cpu().double(), planes.v.cpu().double()
     offset = atlas.offset.cpu()
     cum = torch.cumsum(weight[order], 0)  # coverage CDF over texels sorted by patch
+    faces = FaceTexels.of(scene)
     chunk = max(1, (1 << 20) // rays_per_patch)
     show = progress if progress is not None else len(live) * rays_per_patch > 8 << 20
     for a in tqdm(range(0, len(live), chunk), desc="gather rays", unit="chunk", disable=not show, leave=False):
@@ -183,28 +178,12 @@ def cast_gather_rays(scene, patches: Patches, rays_per_patch: int, seed: int = 0
         jj = (rc[..., 0] - offset[p, 0]).double() + torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
         ii = (rc[..., 1] - offset[p, 1]).double() + torch.rand(n, rays_per_patch, generator=generator, dtype=torch.float64)
         start = origin_p[p] + (ii * atlas.texel)[..., None] * u_p[p] + (jj * atlas.texel)[..., None] * v_p[p]
-        frame_u, frame_v = tangent_frame(normal_p[patches.plane[ids]], torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))
-        local = _stratified_hemisphere(n, rays_per_patch, generator)
         n_p = normal_p[patches.plane[ids]]
-        direction = (local[..., :1] * frame_u[:, None] + local[..., 1:2] * frame_v[:, None] + local[..., 2:] * n_p[:, None])
+        direction = about_normals(stratified_hemisphere(n, rays_per_patch, generator), n_p)
         start = start + SURFACE_OFFSET * n_p[:, None]
-        rays = torch.cat([start, direction], -1).reshape(-1, 6).float().numpy()
-        result = scene.raycaster.cast_rays(o3d.core.Tensor(np.ascontiguousarray(rays)))
-        t_hit = torch.from_numpy(result["t_hit"].numpy()).double()
-        face = torch.from_numpy(result["primitive_ids"].numpy().astype(np.int64))
-        face_normal = torch.from_numpy(result["primitive_normals"].numpy()).double()
-        d = direction.reshape(-1, 3)
-        found = torch.isfinite(t_hit)
-        face = torch.where(found, face, torch.zeros_like(face))  # misses carry open3d's INVALID_ID
-        front = found & ((face_normal * d).sum(1) < 0)
-        point = start.reshape(-1, 3) + torch.where(found, t_hit, torch.zeros_like(t_hit))[:, None] * d
-        hp = scene.face_plane[face]
-        rel = point - origin_p[hp]
-        col = ((rel * u_p[hp]).sum(1) / atlas.texel).floor().long()
-        row = ((rel * v_p[hp]).sum(1) / atlas.texel).floor().long()
-        col = torch.minimum(col.clamp_min(0), atlas.shape.cpu()[hp, 1] - 1) + offset[hp, 1]
-        row = torch.minimum(row.clamp_min(0), atlas.shape.cpu()[hp, 0] - 1) + offset[hp, 0]
-        landed = torch.where(front, texel_patch[row, col], torch.full_like(face, -1))
+        texel, _ = landing_texels(scene, torch.cat([start, direction], -1).reshape(-1, 6).float(), faces,
+                                  atlas.size[1])
+        landed = torch.where(texel >= 0, flat_texel_patch[texel.clamp_min(0)], -1)
         hit[ids] = landed.reshape(n, rays_per_patch)
     escaped = (hit < 0).double().mean(1)
     return GatherRays(hit, escaped)
@@ -220,6 +199,9 @@ class Simulation(Target):
         albedo: ``[H, W]`` reflectance per texel.
         energy: W: ``emitted``, ``direct_on_surfaces``, ``absorbed``, ``escaped``, ``remaining``.
         bounces: bounces gathered; residual: light still to be reflected when it stopped, / emitted.
+        gathered: the texels' radiosity the last bounce gathered, which points near other surfaces
+            gather again where they are read (None without interreflections).
+        reads: where those points' rays land, kept per point set for the simulations of one gather.
     """
 
     scene: object = field(repr=False)
@@ -231,6 +213,8 @@ class Simulation(Target):
     bounces: int = 0
     residual: float = 0.0
     samples_per_side: int = 3
+    gathered: TexelRadiosity | None = field(default=None, repr=False)
+    reads: ReadCache | None = field(default=None, repr=False)
 
     @property
     def irradiance(self) -> torch.Tensor:
@@ -240,19 +224,28 @@ class Simulation(Target):
     def radiosity(self) -> torch.Tensor:
         return self.albedo.to(self.direct) * self.irradiance
 
-    def indirect_at(self, points: torch.Tensor, plane: torch.Tensor) -> torch.Tensor:
-        """Indirect irradiance ``[N]`` at points ``[N, 3]`` on planes ``[N]`` (bilinear in the patches' map)."""
-        if not bool(self.indirect.any()):
-            return torch.zeros(points.shape[0], device=points.device)
-        values = plane_bilinear(self.scene, self.indirect, plane.cpu().numpy(), points.detach().cpu().double().numpy())
-        return torch.from_numpy(values).float().to(points.device)
-
-    def indirect_at_surface(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+    def indirect_at_surface(self, points: torch.Tensor, normals: torch.Tensor, plane: torch.Tensor | None = None, *,
+                            rays: int = POINT_READ_RAYS) -> torch.Tensor:
         """Indirect irradiance ``[N]`` at surface points ``[N, 3]`` with unit normals ``[N, 3]``, on the
-        plane their normal says they lie on (on edges and in corners too)."""
+        plane their normal says they lie on (on edges and in corners too) or on ``plane [N]``: gathered
+        at the point itself with ``rays`` rays near another surface (:mod:`torchlight.forward.final_gather`),
+        elsewhere (everywhere with ``rays=0``) bilinear in the simulated map."""
         from torchlight.forward.visibility import surface_plane
 
-        return self.indirect_at(points, surface_plane(self.scene, points, normals))
+        if not bool(self.indirect.any()):
+            return torch.zeros(points.shape[0], device=points.device)
+        plane = surface_plane(self.scene, points, normals) if plane is None else plane
+        near = torch.zeros(points.shape[0], dtype=torch.bool)
+        if self.gathered is not None and self.reads is not None and rays > 0:
+            reads = self.reads.of(self.scene, points, normals, rays)
+            near = reads.near
+        values = np.zeros(points.shape[0])
+        far = (~near).numpy()
+        values[far] = plane_bilinear(self.scene, self.indirect, plane.cpu().numpy()[far],
+                                     points.detach().cpu().double().numpy()[far])
+        if bool(near.any()):
+            values[near.numpy()] = reads.gather(self.gathered).numpy()
+        return torch.from_numpy(values).float().to(points.device)
 
     def at_vertices(self, vertices=None, faces=None, face_plane=None) -> torch.Tensor:
         """Total irradiance ``[V]`` at every input vertex (area-weighted over the planes meeting there), or
@@ -264,7 +257,9 @@ class Simulation(Target):
         direct = irradiance(points, normals, self.lights.to(device), scene=self.scene,
                             samples_per_side=self.samples_per_side)
         count = None if vertices is None else len(vertices)
-        return per_vertex(self.scene, vertex, weight, direct + self.indirect_at(points, plane), count)
+        # Vertices are a map, as texels are: read near surfaces with as many rays as a texel.
+        indirect = self.indirect_at_surface(points, normals, plane, rays=TEXEL_READ_RAYS)
+        return per_vertex(self.scene, vertex, weight, direct + indirect, count)
 
     def at_texels(self, scene) -> torch.Tensor:
         """Total irradiance at the atlas texels ``[H, W]`` (``scene`` must be the simulated scene)."""
@@ -279,26 +274,32 @@ class Simulation(Target):
             rc = rc[index]
         return Intent.exact(self.at_texels(scene)[rc[:, 0], rc[:, 1]])
 
-    def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
+    def at(self, points: torch.Tensor, normals: torch.Tensor, *, rays: int = POINT_READ_RAYS) -> torch.Tensor:
         """Total irradiance ``[N]`` at surface points ``[N, 3]`` with normals ``[N, 3]``: exact direct light
-        plus the indirect light of the surface the point lies on (told by its normal, on edges too)."""
+        plus the indirect light of the surface the point lies on (told by its normal, on edges too),
+        gathered at the point itself with ``rays`` rays near other surfaces (``rays=0``: read from the
+        simulated map; :meth:`indirect_at_surface`)."""
         from torchlight.forward.visibility import off_other_surfaces
 
         # A point on an edge or in a corner is lit as the surface its normal says it is on: its shadow rays
         # start clear of the adjacent surfaces, its indirect light is that surface's.
         direct = irradiance(off_other_surfaces(self.scene, points, normals), normals, self.lights.to(points.device),
                             scene=self.scene, samples_per_side=self.samples_per_side)
-        return direct + self.indirect_at_surface(points, normals)
+        return direct + self.indirect_at_surface(points, normals, rays=rays)
 
 
 @dataclass
 class Gather:
-    """The patches of a scene (their albedo included) and where their gather rays land: what every solve
-    with the same albedo, patch size, ray count and seed shares (:func:`make_gather`)."""
+    """The patches of a scene (their albedo included), where their gather rays land, and where the rays
+    of the texels and points near other surfaces land: what every solve with the same albedo, patch
+    size, ray count and seed shares (:func:`make_gather`)."""
 
     patches: Patches
     rays: GatherRays
     rho: torch.Tensor  # [H, W] the texels' reflectance
+    taps: PatchTaps
+    texels: TexelReads
+    reads: ReadCache  # of the points read from its simulations
 
 
 def make_gather(scene, albedo, *, patch_texels: int = 4, rays_per_patch: int = 256, seed: int = 0,
@@ -309,15 +310,21 @@ def make_gather(scene, albedo, *, patch_texels: int = 4, rays_per_patch: int = 2
 
 
 def _gather_of(scene, rho: torch.Tensor, patch_texels: int, rays_per_patch: int, seed: int, progress) -> Gather:
-    """The patches of the texels' reflectance ``rho [H, W]`` and their gather rays."""
+    """The patches of the texels' reflectance ``rho [H, W]``, their gather rays and the texels' reads."""
     patches = make_patches(scene, rho, patch_texels)
-    return Gather(patches, cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress), rho)
+    rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed, progress=progress)
+    radius = NEAR_PATCHES * patch_texels * scene.atlas.texel
+    checkpoint("texel reads")
+    texels = texel_reads(scene, rays=TEXEL_READ_RAYS, radius=radius, seed=seed)
+    return Gather(patches, rays, rho, patch_taps(scene, patches.of_texel, patch_texels), texels,
+                  ReadCache(min(radius, NEAR_TEXELS * scene.atlas.texel), seed, texels.leaky))
 
 
 def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texels: int = 4, rays_per_patch: int = 256,
              tolerance: float = 1e-3, samples_per_side: int = 3, seed: int = 0, progress: bool | None = None,
              gather: Gather | None = None) -> Simulation:
-    """Forward radiosity: direct light plus ``bounces`` interreflected bounces.
+    """Forward radiosity: direct light plus ``bounces`` interreflected bounces (on patches; the texels
+    near other surfaces gather the last bounces themselves: :mod:`torchlight.forward.final_gather`).
 
     Args:
         scene: a :class:`torchlight.Scene`; lights: the lights.
@@ -341,7 +348,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     emitted = float(lights.power.sum())
     area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).to(direct)
     energy = {"emitted": emitted, "direct_on_surfaces": float((direct * area_texel).sum())}
-    indirect = torch.zeros_like(direct)
+    indirect, gathered = torch.zeros_like(direct), None
     done, residual = 0, 0.0
     reflect_now = float((rho * direct * area_texel).sum())
     if bounces > 0 and reflect_now > 0:
@@ -356,6 +363,9 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
         hit = rays.hit
         valid = hit >= 0
         safe = hit.clamp_min(0)
+        # The texels near other surfaces gather the last FINAL_BOUNCES bounces themselves, from the patch solve's
+        # map of the bounce before them: keep the patches' last few bounces.
+        iterates = [e_ind]
         for done in range(1, bounces + 1):
             checkpoint("bounces", fraction=(done - 1) / bounces)
             b = patches.albedo * (e_direct + e_ind)
@@ -363,12 +373,14 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
             # What this bounce still adds: light reflected once more than last time.
             residual = float(((new - e_ind) * patches.area).sum()) / max(emitted, 1e-30)
             e_ind = new
+            iterates = (iterates + [e_ind])[-(FINAL_BOUNCES + 1):]
             if residual < tolerance:
                 break
-        # Back to texels: the patch value, smoothed bilinearly within each plane.
-        indirect_patch = torch.zeros(scene.atlas.size, dtype=torch.float64)
-        indirect_patch[ok] = e_ind[of_texel[ok]]
-        indirect = _smooth_patches(scene, indirect_patch, patch_texels).to(direct)
+        texels = TexelBounces(scene, gather.texels, gather.taps.smooth, rho, direct, lights, samples_per_side,
+                              iterates[0])
+        for patch_values in iterates[1:]:
+            texels.bounce(patch_values)
+        indirect, gathered = texels.indirect.to(direct), texels.gathered
         e_total = e_direct + e_ind
         reflected = (patches.albedo * e_total * patches.area)
         energy["absorbed"] = float(((1 - patches.albedo) * e_total * patches.area).sum())
@@ -378,32 +390,60 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
         energy["escaped"] = emitted - energy["direct_on_surfaces"]
     energy["remaining"] = emitted - energy["absorbed"] - energy["escaped"]
     return Simulation(scene=scene, lights=lights, direct=direct, indirect=indirect * scene.atlas.mask.to(direct),
-                      albedo=rho, energy=energy, bounces=done, residual=residual, samples_per_side=samples_per_side)
+                      albedo=rho, energy=energy, bounces=done, residual=residual, samples_per_side=samples_per_side,
+                      gathered=gathered, reads=None if gather is None else gather.reads)
 
 
 def light_columns(scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor, *, bounces: int = 8, albedo=0.7,
-                  samples_per_side: int = 3, gather: Gather | None = None) -> torch.Tensor:
+                  samples_per_side: int = 3, gather: Gather | None = None, rays: int = POINT_READ_RAYS) -> torch.Tensor:
     """``[N, L]`` irradiance at surface points ``[N, 3]`` (unit ``normals [N, 3]``) from each light alone
-    at unit power, interreflections included (:meth:`Simulation.at`, :func:`simulate`'s defaults):
-    radiosity is linear in the light, so the lights' powers weigh these columns into their simulation.
-    The gather rays are cast once (``gather``, or made here)."""
+    at unit power, interreflections included (:meth:`Simulation.at` with ``rays``, :func:`simulate`'s
+    defaults): radiosity is linear in the light, so the lights' powers weigh these columns into their
+    simulation. The gather rays are cast once (``gather``, or made here)."""
     gather = make_gather(scene, albedo) if gather is None else gather
     unit = replace(lights, power=torch.ones_like(lights.power))
     columns = [simulate(scene, unit.subset(torch.tensor([k])), bounces=bounces, albedo=albedo, gather=gather,
-                        samples_per_side=samples_per_side, progress=False).at(points, normals)
+                        samples_per_side=samples_per_side, progress=False).at(points, normals, rays=rays)
                for k in range(len(lights))]
     return torch.stack(columns, 1) if columns else points.new_zeros((points.shape[0], 0))
 
 
-def _smooth_patches(scene, patch_map: torch.Tensor, patch_texels: int) -> torch.Tensor:
-    """Turns a piecewise-constant patch map into a bilinear one: each texel interpolates between the
-    values at the centres of the patches around it (same plane only)."""
-    if patch_texels == 1:
-        return patch_map
+@dataclass
+class PatchTaps:
+    """Where every plane texel (``rc [T, 2]``) reads a patch map bilinearly: the patches whose centres
+    surround it (``patch [4, T]``, same plane only) with their weights ``[4, T]``, and its own
+    ``own [T]``; ``size`` the atlas's (H, W)."""
+
+    rc: torch.Tensor
+    patch: torch.Tensor
+    weight: torch.Tensor
+    own: torch.Tensor
+    size: tuple
+
+    def smooth(self, values: torch.Tensor) -> torch.Tensor:
+        """``[H, W]`` float64 texel map of the patches' ``values [Q]``: each texel interpolates between
+        the values at the centres of the patches around it (those that are 0 left out)."""
+        total = torch.zeros(len(self.rc), dtype=torch.float64)
+        weight = torch.zeros(len(self.rc), dtype=torch.float64)
+        for w, patch in zip(self.weight, self.patch):
+            value = values[patch]
+            has = value > 0
+            total += w * value * has
+            weight += w * has
+        out = torch.zeros(self.size, dtype=torch.float64)
+        out[self.rc[:, 0], self.rc[:, 1]] = torch.where(weight > 0, total / weight.clamp_min(1e-30), values[self.own])
+        return out
+
+
+def patch_taps(scene, of_texel: torch.Tensor, patch_texels: int) -> PatchTaps:
+    """The :class:`PatchTaps` of the patches ``of_texel [H, W]`` of ``patch_texels`` texels (one tap,
+    the texel's own patch, for 1-texel patches)."""
     atlas = scene.atlas
     rc = torch.nonzero(atlas.texel_plane.cpu() >= 0)
+    own = of_texel[rc[:, 0], rc[:, 1]]
+    if patch_texels == 1:
+        return PatchTaps(rc, own[None], torch.ones(1, len(rc), dtype=torch.float64), own, atlas.size)
     plane = atlas.texel_plane.cpu()[rc[:, 0], rc[:, 1]]
-    # Patch-centre samples of each plane, looked up with the atlas's bilinear helper on a coarse map.
     j = (rc[:, 0] - atlas.offset[plane, 0].cpu()).double()
     i = (rc[:, 1] - atlas.offset[plane, 1].cpu()).double()
     k = float(patch_texels)
@@ -414,23 +454,17 @@ def _smooth_patches(scene, patch_map: torch.Tensor, patch_texels: int) -> torch.
     pj = torch.minimum(pj.clamp_min(0), (rows - 1).double())
     pi = torch.minimum(pi.clamp_min(0), (cols - 1).double())
     j0, i0 = pj.floor().long(), pi.floor().long()
-    total = torch.zeros(len(rc), dtype=torch.float64)
-    weight = torch.zeros(len(rc), dtype=torch.float64)
+    patches, weights = [], []
     for dj in (0, 1):
         for di in (0, 1):
             jj = torch.minimum(j0 + dj, rows - 1)
             ii = torch.minimum(i0 + di, cols - 1)
-            w = (1 - (pj - (j0 + dj)).abs()).clamp_min(0) * (1 - (pi - (i0 + di)).abs()).clamp_min(0)
-            # Any texel of that patch carries its value; take its first texel.
+            weights.append((1 - (pj - (j0 + dj)).abs()).clamp_min(0) * (1 - (pi - (i0 + di)).abs()).clamp_min(0))
+            # Any texel of that patch tells which it is; take its first texel.
             tr = atlas.offset[plane, 0].cpu() + torch.minimum(jj * patch_texels, atlas.shape[plane, 0].cpu() - 1)
             tc = atlas.offset[plane, 1].cpu() + torch.minimum(ii * patch_texels, atlas.shape[plane, 1].cpu() - 1)
-            value = patch_map[tr, tc]
-            has = value > 0
-            total += w * value * has
-            weight += w * has
-    out = torch.zeros_like(patch_map)
-    out[rc[:, 0], rc[:, 1]] = torch.where(weight > 0, total / weight.clamp_min(1e-30), patch_map[rc[:, 0], rc[:, 1]])
-    return out
+            patches.append(of_texel[tr, tc])
+    return PatchTaps(rc, torch.stack(patches), torch.stack(weights), own, atlas.size)
 
 
 def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, seed: int = 0) -> torch.Tensor:
@@ -448,13 +482,15 @@ def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, se
 
 
 def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int | None = None, patch_texels: int = 4,
-                           rays_per_patch: int = 256, seed: int = 0) -> Simulation:
+                           rays_per_patch: int = 256, seed: int = 0, texels: TexelReads | None = None) -> Simulation:
     """The indirect part of a known total irradiance ``[H, W]`` (W/m²) that holds ``bounces`` bounces
     (None: all of them), without knowing any light.
 
     With G one gather of the reflected light (E -> irradiance of the radiosity ρ·E), a target of N bounces
     is E = (1 + G + ... + G^N) E_d, so E_d = (1 - G)(1 - G^(N+1))^-1 E and the indirect part is
     I = E - E_d = G S - (S - E), with S = E + G^(N+1) E + G^(2(N+1)) E + ... (just G E for all bounces).
+    The texels near other surfaces gather G S themselves over the texels' radiosity (a simulation's
+    final gather, :mod:`torchlight.forward.final_gather`; ``texels``: their reads, cast here if None).
     Returned as a :class:`Simulation` with no lights and no direct light, for its ``indirect`` map and
     lookups.
     """
@@ -481,9 +517,19 @@ def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int |
             if float((term * patches.area).sum()) <= 1e-4 * float((e * patches.area).sum()):
                 break
     indirect_patch = (gather(e + extra) - extra).clamp_min(0)
-    patch_map = torch.zeros(scene.atlas.size, dtype=torch.float64)
-    patch_map[ok] = indirect_patch[of_texel[ok]]
-    indirect = (_smooth_patches(scene, patch_map, patch_texels).float() * scene.atlas.mask.cpu()).to(total.device)
+    taps = patch_taps(scene, of_texel, patch_texels)
+    smooth = taps.smooth(indirect_patch)
+    # Near a joint, a foot or inside a box the patches' gather is wrong where the light changes fast (and
+    # a simulation's target has it right there): those texels gather ρ·S from the texels themselves.
+    if texels is None:
+        texels = texel_reads(scene, rays=TEXEL_READ_RAYS, radius=NEAR_PATCHES * patch_texels * scene.atlas.texel,
+                             seed=seed)
+    if len(texels.rc):
+        extra_map = taps.smooth(extra)
+        radiosity = TexelRadiosity.of(rho.cpu().double() * (total.cpu().double() + extra_map), texels.readable)
+        near = (texels.reads.gather(radiosity) - extra_map[texels.rc[:, 0], texels.rc[:, 1]]).clamp_min(0)
+        smooth[texels.rc[:, 0], texels.rc[:, 1]] = near
+    indirect = (smooth.float() * scene.atlas.mask.cpu()).to(total.device)
     none = Lights(torch.zeros(0, 3), torch.zeros(0, 3), torch.zeros(0), torch.zeros(0))
     return Simulation(scene=scene, lights=none, direct=torch.zeros_like(indirect), indirect=indirect,
                       albedo=rho.to(indirect))

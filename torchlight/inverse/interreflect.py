@@ -28,6 +28,11 @@ from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 
 INDIRECT_NOISE = 0.15  # relative RMSE: a direct part's own noise (see locate_interreflected)
+# The loop reads its simulations' indirect light from their map (10 cm texels; ``Simulation.at``'s rays=0),
+# not from each point's own final gather: a target known at samples 20 cm apart cannot show the indirect
+# light's dip within centimetres of a joint, and read at the points it would look like direct light the
+# lights lack (on the office's Radiance target a fifth light, at a lower forward error than the true four).
+AT_TEXELS = 0
 
 
 class DirectPart(Target):
@@ -44,7 +49,7 @@ class DirectPart(Target):
         its levels and bounds less the indirect light there (at least 0)."""
         if self.simulation is None:
             return intent
-        indirect = self.simulation.indirect_at_surface(points, normals).to(intent.level)
+        indirect = self.simulation.indirect_at_surface(points, normals, rays=AT_TEXELS).to(intent.level)
         less = lambda x: (x - indirect).clamp_min(0)  # noqa: E731  (NaN stays NaN: not given)
         return replace(intent, level=less(intent.level), lower=less(intent.lower), upper=less(intent.upper))
 
@@ -84,7 +89,7 @@ class InterreflectedResult:
 def forward_error(simulation: Simulation, points: VotePoints) -> float:
     """The intent's relative error of ``simulation`` (with interreflections) at ``points`` (carrying the
     full target)."""
-    model = simulation.at(points.position, points.normal)
+    model = simulation.at(points.position, points.normal, rays=AT_TEXELS)
     return points.intent.relative_error(model, points.area)
 
 
@@ -109,8 +114,9 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
     # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
+    gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
     simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
-                                        rays_per_patch=estimate_rays)
+                                        rays_per_patch=estimate_rays, texels=gather.texels)
     # Every pass votes from the same points (same density and seed): look the full target up once.
     defaults = LocateParams(power=1.0, **options)
     full = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
@@ -119,7 +125,6 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
     options.setdefault("complete_exact_above", INDIRECT_NOISE)
     previous, history, best, power_choice = None, [], None, None
-    gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
     for number in range(1, outer_passes + 1):
         direct = DirectPart(target, simulation).problem(full)
         if power is None:
@@ -169,7 +174,7 @@ def powers_with_interreflections(scene, inner: LocateResult, fit: VotePoints, al
     if len(inner.lights) == 0:
         return inner
     columns = light_columns(scene, inner.lights, fit.position, fit.normal, bounces=bounces, albedo=albedo,
-                            samples_per_side=inner.params.samples_per_side, gather=gather)
+                            samples_per_side=inner.params.samples_per_side, gather=gather, rays=AT_TEXELS)
     lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params)
     completion = None if inner.completion is None else replace(inner.completion, gains=gains)
     return replace(inner, lights=lights, completion=completion)
