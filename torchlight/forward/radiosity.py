@@ -15,7 +15,8 @@ texel gathers the last bounces itself over the texels' radiosity, and so does a 
 :meth:`Simulation.at` near one (:mod:`torchlight.forward.final_gather`).
 
 Energy accounting (W): emitted (the lights), direct on surfaces, absorbed (1 − ρ)·E·A, escaped (rays
-that leave the scene or reach a back face), and remaining (reflected light not yet gathered).
+from the lights and gather rays that leave the scene or reach a back face:
+:mod:`torchlight.forward.escape`), and remaining (reflected light not yet gathered).
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ from tqdm.auto import tqdm
 from torchlight._open3d import o3d
 from torchlight.scene.atlas import plane_bilinear
 from torchlight.forward.direct import irradiance, per_vertex, texel_irradiance, vertex_samples
+from torchlight.forward.escape import escaped_share
 from torchlight.forward.final_gather import (FINAL_BOUNCES, NEAR_PATCHES, NEAR_TEXELS, POINT_READ_RAYS, TEXEL_READ_RAYS,
                                              ReadCache,
                                              TexelBounces, TexelRadiosity, TexelReads, texel_reads)
@@ -348,6 +350,9 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     emitted = float(lights.power.sum())
     area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).to(direct)
     energy = {"emitted": emitted, "direct_on_surfaces": float((direct * area_texel).sum())}
+    # The lights' own light that no surface receives, by rays from them (the texels' sum of E·A is a
+    # quadrature that can exceed what the lights emit: emitted less it went negative).
+    escaped_direct = float((escaped_share(scene, lights, seed=seed) * lights.power.detach().cpu().double()).sum())
     indirect, gathered = torch.zeros_like(direct), None
     done, residual = 0, 0.0
     reflect_now = float((rho * direct * area_texel).sum())
@@ -384,10 +389,10 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
         e_total = e_direct + e_ind
         reflected = (patches.albedo * e_total * patches.area)
         energy["absorbed"] = float(((1 - patches.albedo) * e_total * patches.area).sum())
-        energy["escaped"] = (emitted - energy["direct_on_surfaces"]) + float((reflected * rays.escaped).sum())
+        energy["escaped"] = escaped_direct + float((reflected * rays.escaped).sum())
     else:  # direct light only: what the surfaces reflect is left "remaining"
         energy["absorbed"] = float(((1 - rho) * direct * area_texel).sum())
-        energy["escaped"] = emitted - energy["direct_on_surfaces"]
+        energy["escaped"] = escaped_direct
     energy["remaining"] = emitted - energy["absorbed"] - energy["escaped"]
     return Simulation(scene=scene, lights=lights, direct=direct, indirect=indirect * scene.atlas.mask.to(direct),
                       albedo=rho, energy=energy, bounces=done, residual=residual, samples_per_side=samples_per_side,
