@@ -512,28 +512,37 @@ def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int |
     def gather(x):  # patch irradiance -> the irradiance its reflected light gives every patch
         return torch.where(valid, (patches.albedo * x)[safe], torch.zeros(())).mean(1)
 
-    extra = torch.zeros_like(e)  # S - E
+    # Near a joint, a foot or inside a box the patches' gather is wrong where the light changes fast (and
+    # a simulation's target has it right there): those texels gather from the texels themselves, the last
+    # gather of G S and of every term of S - E (whose patch values there are off by as much).
+    if texels is None:
+        texels = texel_reads(scene, rays=TEXEL_READ_RAYS, radius=NEAR_PATCHES * patch_texels * scene.atlas.texel,
+                             seed=seed)
+    taps = patch_taps(scene, of_texel, patch_texels)
+    rho64 = rho.cpu().double()
+
+    def near_gather(texel_map):  # an [H, W] irradiance map -> the near texels' gather of its radiosity
+        return texels.reads.gather(TexelRadiosity.of(rho64 * texel_map, texels.readable))
+
+    near = len(texels.rc) > 0
+    extra = torch.zeros_like(e)  # S - E, at the patches
+    extra_near = torch.zeros(len(texels.rc), dtype=torch.float64)  # ... and at the near texels
     if bounces is not None:
         term = e
         for _ in range(100):  # the terms shrink like ρ^(N+1)
-            for _ in range(bounces + 1):
+            for _ in range(bounces):
                 term = gather(term)
+            if near:
+                extra_near += near_gather(taps.smooth(term))
+            term = gather(term)
             extra += term
             if float((term * patches.area).sum()) <= 1e-4 * float((e * patches.area).sum()):
                 break
     indirect_patch = (gather(e + extra) - extra).clamp_min(0)
-    taps = patch_taps(scene, of_texel, patch_texels)
     smooth = taps.smooth(indirect_patch)
-    # Near a joint, a foot or inside a box the patches' gather is wrong where the light changes fast (and
-    # a simulation's target has it right there): those texels gather ρ·S from the texels themselves.
-    if texels is None:
-        texels = texel_reads(scene, rays=TEXEL_READ_RAYS, radius=NEAR_PATCHES * patch_texels * scene.atlas.texel,
-                             seed=seed)
-    if len(texels.rc):
-        extra_map = taps.smooth(extra)
-        radiosity = TexelRadiosity.of(rho.cpu().double() * (total.cpu().double() + extra_map), texels.readable)
-        near = (texels.reads.gather(radiosity) - extra_map[texels.rc[:, 0], texels.rc[:, 1]]).clamp_min(0)
-        smooth[texels.rc[:, 0], texels.rc[:, 1]] = near
+    if near:
+        gathered = near_gather(total.cpu().double() + taps.smooth(extra))
+        smooth[texels.rc[:, 0], texels.rc[:, 1]] = (gathered - extra_near).clamp_min(0)
     indirect = (smooth.float() * scene.atlas.mask.cpu()).to(total.device)
     none = Lights(torch.zeros(0, 3), torch.zeros(0, 3), torch.zeros(0), torch.zeros(0))
     return Simulation(scene=scene, lights=none, direct=torch.zeros_like(indirect), indirect=indirect,
