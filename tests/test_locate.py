@@ -253,7 +253,8 @@ def test_bad_input():
 
 def _pendant_row():
     """Four pendants 1.2-1.3 m apart at 2.1 m over a long table, a stack from 1.6 to 2.8 m: some seeds of
-    the vote points accept three lights 1.65 m apart and refine them into a poor fit."""
+    the vote points accept three lights 1.65 m apart (or a pendant at the stack's end) and refine them
+    into a local minimum."""
     from torchlight.scene.scenes import ROOM_SHELL, MeshBuilder
 
     b = MeshBuilder()
@@ -263,16 +264,34 @@ def _pendant_row():
     return b.build(), truth
 
 
-@pytest.mark.parametrize("seed", [1, 3])
-def test_a_run_that_cannot_explain_its_target_says_so(seed):
-    """Whatever the seed finds, the run's verdict agrees with the truth: where it misses the pendants (its
-    error far above what the known lights meet, 0 here) it says so; where it finds them it does not."""
+@pytest.mark.parametrize("seed", [1, 8])
+def test_pendants_closer_than_the_passes_separation_are_all_found(seed):
+    """Seed 1 of the vote points accepts three lights 1.65 m apart between the four pendants (the passes'
+    1.5 m separation), seed 8 one pendant at the stack's bottom (1.6 m): both refine into a local
+    minimum at 5-6 % and 5 %. The exchange of one light for a dense grid's best place (added, or a light
+    moved there) leaves it: all four within 5 cm, nothing else."""
     mesh, truth = _pendant_row()
     scene = Scene.from_mesh(mesh)
     scene.add_midair_stack(1.6, 2.8, 0.1)
     result = locate(scene, SimulatedTarget(scene, truth), 100.0, seed=seed, progress=False)
     recall, precision, _ = match(truth, result.lights, radius=0.05)
+    assert recall == 1 and precision == 1, (seed, result.forward_error, result.lights.position)
+    assert result.exchange is not None and result.exchange.steps  # what found them
+    assert result.forward_error < 0.01 and result.poor is None
+
+
+@pytest.mark.parametrize("mount", ["default", "walls"])
+def test_a_run_that_cannot_explain_its_target_says_so(mount):
+    """The run's verdict agrees with the truth: the pendants found (seed 3, the default mount) it does
+    not call poor; on walls only no light set makes the pendants' light, and the run says so."""
+    mesh, truth = _pendant_row()
+    scene = Scene.from_mesh(mesh)
+    scene.add_midair_stack(1.6, 2.8, 0.1)
+    options = {} if mount == "default" else {"mounts": (mount,)}
+    result = locate(scene, SimulatedTarget(scene, truth), 100.0, seed=3, progress=False, **options)
+    recall, precision, _ = match(truth, result.lights, radius=0.05)
     found_all = recall == 1 and precision == 1
-    assert (result.poor is None) == found_all, (seed, result.forward_error, result.lights.position)
+    assert found_all == (mount == "default"), (mount, result.forward_error, result.lights.position)
+    assert (result.poor is None) == found_all, (mount, result.forward_error, result.lights.position)
     if not found_all:
         assert "explain this target" in result.poor and result.forward_error > 0.02

@@ -11,7 +11,9 @@ This module only orchestrates; each stage has its own module.
    light subtracted, votes cast again on what is left; lights of different power, overlapping lights.
 4. Joint refinement through the forward model on the intent, and noise lights dropped
    (:mod:`torchlight.inverse.refine`).
-5. On a painted intent that the passes leave far from met: lights proposed by votes on the shortfall
+5. On a target made by known lights that the refined lights still miss: one light at a time added or
+   moved to a dense grid's best place, kept where the error falls clearly (:mod:`torchlight.inverse.exchange`).
+6. On a painted intent that the passes leave far from met: lights proposed by votes on the shortfall
    and kept where they clearly lower the error, then every light pruned that buys too little
    (:mod:`torchlight.inverse.complete`).
 
@@ -29,6 +31,7 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.lights import DEFAULT_SIZE, Lights
 from torchlight.intent.targets import SampleTarget
 from torchlight.inverse.complete import complete
+from torchlight.inverse.exchange import EXCHANGE_ABOVE, exchange
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.mounts import Mount, make_mount
 from torchlight.inverse.refine import merge_close_lights, refine, refine_positions, significance  # noqa: F401 (API of 0.1)
@@ -193,6 +196,8 @@ class LocateResult:
         mount: where lights could go.
         completion: what :func:`torchlight.inverse.complete.complete` added and pruned, and what each
             light buys (``gains``), or None when it did not run.
+        exchange: what :func:`torchlight.inverse.exchange.exchange` changed (a target made by known
+            lights that the refined lights missed), or None when it did not run.
         poor: why the answer cannot explain its target (its error far above what is reachable), or
             None: a run that returns a poor fit says so instead of passing it off as the answer.
         power_choice: how the standard power was chosen when none was given (see
@@ -211,6 +216,7 @@ class LocateResult:
     fit_points: VotePoints | None = field(default=None, repr=False)
     mount: Mount | None = field(default=None, repr=False)
     completion: object | None = None
+    exchange: object | None = None
     power_choice: dict | None = None
     poor: str | None = None
 
@@ -389,6 +395,16 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     t = time.perf_counter()
     error = _error(scene, fit, lights, params)
     timings["evaluation"] = timings.get("evaluation", 0.0) + time.perf_counter() - t
+    if problem.exact and params.refine and params.passes > 1 and len(lights) and error > EXCHANGE_ABOVE:
+        # Refined lights that miss a target made by lights sit in a local minimum (lights between the true
+        # ones, a pendant at its stack's other end): another set, one light different, may not.
+        t = time.perf_counter()
+        lights, result.exchange = exchange(
+            scene, fit, lights, params, problem.mount,
+            polish=lambda trial: _refine_and_drop_noise(scene, fit, trial, params, problem.mount, exact=True),
+            error_of=lambda points, trial: _error(scene, points, trial, params))
+        error = result.exchange.error_after
+        timings["exchange"] = time.perf_counter() - t
     # A painted intent whose error stays above what the forward model explains goes on; so does a target
     # made by known lights whose lights explain it poorly (not one met up to its own noise).
     if completes and error > (params.complete_exact_above if problem.exact else COMPLETE_ABOVE):
