@@ -34,6 +34,7 @@ EXCHANGE_ABOVE = 0.01  # relative RMSE: five times the forward model's accuracy 
 KEEP = 0.7  # a new set is kept where its error is at most this share of the old one
 ROUNDS = 4  # most exchanges kept
 SHORTLIST = 2  # the grid's best places proposed per move, each screened
+MOVES = 8  # lights tried moved per round, the least useful first (a large set's rounds stay bounded)
 
 
 @dataclass
@@ -70,7 +71,9 @@ def exchange(scene, fit, lights: Lights, params, mount, polish, error_of) -> tup
         checkpoint("exchange", len(report.steps))
         state = _Set(decide, lights, _columns(scene, decide, lights, params.samples_per_side), params)
         best = None
-        for what, trial in _trials(state, lights, grid, ranked, params):
+        # A light whose power fits to 0 at the share is out of the state: the trials go from the state's.
+        current = lights if len(state.lights) == len(lights) else state.lights
+        for what, trial in _trials(state, current, grid, ranked, params):
             screened = refine(scene, decide, trial, params, mount, rounds=2, tolerance=1e-3)
             trial_error = error_of(decide, screened)
             if best is None or trial_error < best[0]:
@@ -88,11 +91,13 @@ def exchange(scene, fit, lights: Lights, params, mount, polish, error_of) -> tup
 
 
 def _trials(state: _Set, lights: Lights, grid: Lights, ranked: _GridColumns, params):
-    """``(description, lights)``: the set with the grid's best places added, and with each light moved
-    to the best places for what the others leave; new lights at the standard power."""
+    """``(description, lights)``: the set with the grid's best places added, and with each light (the
+    :data:`MOVES` least useful) moved to the best places for what the others leave; new lights at the
+    standard power."""
     count = len(lights)
     bases = [("add", torch.ones(count, dtype=torch.bool))]
-    bases += [(f"move {k}", torch.arange(count) != k) for k in range(count)]
+    least_useful = torch.tensor(state.gains(state.score_of)).argsort()[:MOVES].tolist()
+    bases += [(f"move {k}", torch.arange(count) != k) for k in least_useful]
     for what, base in bases:
         places, _ = _proposals(state, base, None, None, grid, ranked, SHORTLIST)
         for j in range(len(places)):
