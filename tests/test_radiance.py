@@ -226,3 +226,5 @@ def test_locate_on_radiance_target_with_interreflections(office_radiance_target,
           f"{chosen:.1f} W, powers {found.lights.power.round().tolist()}, outer passes {found.passes}")
     assert recall == 1 and precision == 1
     assert abs(chosen / 100.0 - 1) <= 0.15
+    # Every light found: not a poor answer (its direct part's error, 3.6 %, is within that part's own noise).
+    assert found.result.poor is None, found.result.poor

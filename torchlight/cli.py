@@ -541,7 +541,7 @@ def _print_result(result, direct_part: bool = False) -> None:
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
     stages = ["sampling", "target lookup", "mount", "culling + contour raster", "visibility", "accumulation",
-              "extraction", "residual passes", "refinement", "power sweep", "completion", "snap"]
+              "extraction", "residual passes", "refinement", "exchange", "power sweep", "completion", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
     part = " on the direct part (the target less its interreflected light)" if direct_part else ""
     print(f"painted-area error at the fit points{part}: {100 * result.forward_error:.2f} % relative RMSE")

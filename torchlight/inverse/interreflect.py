@@ -23,7 +23,7 @@ from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_
 from torchlight.intent.intent import Intent
 from torchlight.intent.targets import Target
 from torchlight.inverse.complete import fit_columns
-from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, prepare
+from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, poor_fit, prepare
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 
@@ -154,7 +154,11 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             break
         if moved is not None and moved < tolerance:
             break
-    _, inner, simulation = best
+    error, inner, simulation = best
+    if full.exact:
+        # Judged on the full target, not its direct part, whose estimate is only good to INDIRECT_NOISE:
+        # Radiance's office leaves its true lights at 6.4 % there, the refined ones at 3.6 %.
+        inner = replace(inner, poor=poor_fit(error, True, explained=INDIRECT_NOISE))
     return InterreflectedResult(result=inner, simulation=simulation, passes=history, seconds=time.perf_counter() - t0,
                                 power_choice=power_choice)
 

@@ -429,14 +429,16 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     return result
 
 
-def poor_fit(error: float, exact: bool, completion=None) -> str | None:
+def poor_fit(error: float, exact: bool, completion=None, explained: float = EXACT_EXPLAINED) -> str | None:
     """Why a run's ``error`` (relative RMSE at the fit points) cannot be its target's answer, or None: on
-    a target made by known lights (``exact``) any error above :data:`EXACT_EXPLAINED`; on a painted intent
-    an error far above the completion's dense grid (``completion.reachable``, where it was computed)."""
-    if exact and error > EXACT_EXPLAINED:
-        return (f"the lights found explain this target to {100 * error:.1f} % only, where the forward model meets a "
-                f"target made by lights to about 0.2 %: lights are missing or misplaced (another --seed, --power or "
-                "--density may find them)")
+    a target made by known lights (``exact``) any error above ``explained`` (what the lights that made it
+    leave at most: :data:`EXACT_EXPLAINED`; more where the target's own estimate is noisier, the direct
+    part of an interreflected one); on a painted intent an error far above the completion's dense grid
+    (``completion.reachable``, where it was computed)."""
+    if exact and error > explained:
+        return (f"the lights found explain this target to {100 * error:.1f} % only, where the lights that made such a "
+                f"target meet it to {100 * explained:.0f} % or better: lights are missing or misplaced (another --seed, "
+                "--power or --density may find them)")
     reachable = getattr(completion, "reachable", float("nan"))
     if not exact and math.isfinite(reachable) and error > max(reachable + PAINTED_MARGIN, 1.5 * reachable):
         return (f"the painted error stays at {100 * error:.1f} %, far above the {100 * reachable:.1f} % that a dense "
