@@ -161,6 +161,7 @@ class Workspace:
         for power, column in zip(lights.power.tolist(), self._columns(lights)):
             model += power * column.double()
         if bounces and len(lights):
+            from torchlight.forward.final_gather import TEXEL_READ_RAYS
             from torchlight.forward.radiosity import simulate
 
             simulation = simulate(self.scene, lights, bounces=bounces, albedo=albedo, progress=False)
@@ -168,7 +169,11 @@ class Workspace:
             rc = rc[self.surface.to(rc.device)]
             model[:self.texels] = simulation.at_texels(self.scene)[rc[:, 0], rc[:, 1]].double().cpu()
             corners = slice(len(self.points) - self.corners, None)
-            model[corners] += simulation.indirect_at(self.points[corners], self.corner_plane).double().cpu()
+            # Corner points read as vertices do, near other surfaces from rays of their own (at_vertices).
+            plane = self.corner_plane
+            normals = self.scene.planes.normal[plane.to(self.scene.planes.normal.device)].to(self.points.device)
+            model[corners] += simulation.indirect_at_surface(self.points[corners], normals, plane,
+                                                             rays=TEXEL_READ_RAYS).double().cpu()
         return model
 
     def per_face(self, model: torch.Tensor) -> torch.Tensor:
