@@ -45,11 +45,44 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
+# `torchlight studio` whose locates wait while the file argv[1] is missing (checking for a cancel as a
+# locate does): a test holds a locate running for as long as it needs, on any machine however fast. The
+# file is there unless a test removes it, so the other tests' locates run at once.
+HELD_STUDIO = """
+import os, sys, time
+from torchlight.cli import main
+from torchlight.progress import Cancelled
+from torchlight.studio.jobs import Jobs
+
+gate, run = sys.argv[1], Jobs._run
+
+def held(entry, work):
+    def waiting():
+        while not os.path.exists(gate):
+            if entry.job.cancelled:
+                raise Cancelled("cancelled")
+            time.sleep(0.02)
+        return work()
+    run(entry, waiting)
+
+Jobs._run = staticmethod(held)
+sys.exit(main(sys.argv[2:]))
+"""
+
+
 @pytest.fixture(scope="module")
-def server():
+def gate(tmp_path_factory):
+    """The file whose absence holds the studio's locates (see HELD_STUDIO)."""
+    path = tmp_path_factory.mktemp("gate") / "open"
+    path.touch()
+    return path
+
+
+@pytest.fixture(scope="module")
+def server(gate):
     port = free_port()
     log = open(os.path.join(os.environ.get("TMPDIR", "/tmp"), f"studio-{port}.log"), "w")
-    process = subprocess.Popen([sys.executable, "-m", "torchlight.cli", "studio", "--port", str(port)],
+    process = subprocess.Popen([sys.executable, "-c", HELD_STUDIO, str(gate), "studio", "--port", str(port)],
                                stdout=log, stderr=subprocess.STDOUT)
     url = f"http://127.0.0.1:{port}"
     for _ in range(300):
@@ -480,8 +513,9 @@ def test_the_mount_tool_keeps_a_walls_band(server, browser):
     page.close()
 
 
-def test_a_reload_during_a_locate_keeps_the_work_and_the_job(server, browser):
+def test_a_reload_during_a_locate_keeps_the_work_and_the_job(server, browser, gate):
     page, centroid, normal = open_studio(browser, server)
+    gate.unlink()  # this test's locates run until it cancels them, however fast the machine
     # Pendants on a mid-air stack (a longer locate), the floor at 200 lx by one click of the fill, a light.
     page.click("#add-stack")
     page.wait_for_function("studio.summary.stacks.length === 1", timeout=60_000)
@@ -513,6 +547,7 @@ def test_a_reload_during_a_locate_keeps_the_work_and_the_job(server, browser):
     page.wait_for_function("studio.job === null", timeout=60_000)
     page.click("#clear-midair")
     page.wait_for_function("studio.summary.stacks.length === 0", timeout=60_000)
+    gate.touch()
     page.close()
 
 
