@@ -3,7 +3,7 @@
 // A standard light of power `power` at c on plane P (normal n_c) gives a receiver s (normal n_s)
 //   E(s, c) = power * max(0, <n_c, s - c>) * max(0, <n_s, c - s>) / (pi |c - s|^4)    (paper eq. 2).
 // Vote point s with target E_s votes for every texel of P that the iso-line E(s, .) = E_s crosses,
-// i.e. whose four corners do not all lie on the same side of it (DESIGN.md §2.5). Double precision,
+// i.e. whose four corners do not all lie on the same side of it (docs/how-it-works.md, "Exact contours on the raster"). Double precision,
 // so the CPU kernel, the CUDA kernel and the float64 reference mark the same texels.
 // No torch header here (see host_device.h).
 #pragma once
@@ -42,7 +42,7 @@ C10_HOST_DEVICE inline double max_normalised_irradiance_offset(double cos_alpha,
 
 // Brightest normalised irradiance e = E·pi·h²/power that a light on a plane can give a receiver at
 // angle alpha between the normals (cos_alpha = <n_s, n_c>, up to sign): on the symmetry axis at
-// v_q = sin a / (2 cos a + sqrt(4 cos² a + 3 sin² a)) (DESIGN.md §2.2).
+// v_q = sin a / (2 cos a + sqrt(4 cos² a + 3 sin² a)) (docs/how-it-works.md, "The brightest point").
 C10_HOST_DEVICE inline double max_normalised_irradiance(double cos_alpha, double sin_alpha) {
   const double denominator = 2.0 * cos_alpha + sqrt(4.0 * cos_alpha * cos_alpha + 3.0 * sin_alpha * sin_alpha);
   if (!(denominator > 0.0)) return 0.0;  // receiver faces straight away from the plane

@@ -1,7 +1,7 @@
 // The paper's deformed ellipse (eqs. 3, 4, 8; §3.3) and its vote table (§5.1.2): math shared by the
 // CPU and CUDA kernels. No torch header here (see host_device.h).
 //
-// Everything is in the normalised frame of one (vote point, plane) pair (DESIGN.md §2.1): plane
+// Everything is in the normalised frame of one (vote point, plane) pair (docs/how-it-works.md, "Scale invariance"): plane
 // coordinates divided by the height h of the vote point above the plane, origin at the foot of the
 // perpendicular, y along the receiver's tilt (the in-plane part of its normal), x across it (the
 // paper's major axis b1 = n1 x n2). There the normalised irradiance is
@@ -36,7 +36,7 @@ struct DeformedEllipse {
   double a, b, d, y_m;  // eq. 3 with x_m = 0, normalised units
 };
 
-// Offset of the brightest point q = (0, v_q) (DESIGN.md §2.2).
+// Offset of the brightest point q = (0, v_q) (docs/how-it-works.md, "The brightest point").
 C10_HOST_DEVICE inline double brightest_offset(double alpha) {
   return max_normalised_irradiance_offset(cos(alpha), sin(alpha));
 }
@@ -49,7 +49,7 @@ C10_HOST_DEVICE inline double normalised_irradiance(double x, double y, double c
 
 // Point i of k on the contour e = ratio * e_max(alpha): bisection along the ray from q at angle
 // theta_i = 2 pi i / k (direction (sin theta, cos theta)). The contour is star-shaped from q and e
-// does not increase along such a ray (DESIGN.md §2.3), so the crossing is unique.
+// does not increase along such a ray (docs/how-it-works.md, "Star-shaped contours"), so the crossing is unique.
 C10_HOST_DEVICE inline void contour_sample(double alpha, double ratio, int i, int k, double* x, double* y) {
   const double cos_a = cos(alpha), sin_a = sin(alpha);
   const double vq = brightest_offset(alpha);

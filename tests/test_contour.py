@@ -107,7 +107,7 @@ def test_facing_contour_is_the_closed_form_circle():
 
 
 def test_scale_invariance():
-    # Height x k and E_s / k² give the same contour scaled by k (DESIGN.md §2.1): same texels at texel x k.
+    # Height x k and E_s / k² give the same contour scaled by k (docs/how-it-works.md, "Scale invariance"): same texels at texel x k.
     frame, grid, mask = single_plane(size=160)
     pos, nrm, irr = torch.tensor([[0.11, 0.07, 1.3]]), torch.nn.functional.normalize(torch.tensor([[0.5, 0.2, -1.0]]), dim=1), torch.tensor([6.0])
     _, a = marked_centres(pos, nrm, irr, frame, grid, mask, texel=0.05)

@@ -109,7 +109,7 @@ def _within_one_texel(a, b, W):
 @pytest.mark.parametrize("seed", range(3))
 def test_ellipse_votes_follow_the_exact_contour(seed):
     # Dim targets on big planes at random angles: contours of a few metres on a 5 cm grid. The eq. 3
-    # model's error (up to about 0.4 % of 2a) moves votes by up to one texel (DESIGN.md §2.4).
+    # model's error (up to about 0.4 % of 2a) moves votes by up to one texel (docs/how-it-works.md, "The deformed ellipse").
     args, kw = random_case(seed, votes=8, planes=3, size=90, texel=0.05, dim=True)
     W = args[6].shape[1]
     exact = set(zip(*(t.tolist() for t in ops.contour_candidates(*args, **kw)[:2])))

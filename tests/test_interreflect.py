@@ -54,7 +54,7 @@ def test_indirect_estimate_of_a_truncated_target():
 
 
 def test_direct_only_voting_fails_on_interreflected_target():
-    # Why the loop exists (DESIGN.md §2.7): the same target located as if it were direct light.
+    # Why the loop exists (docs/how-it-works.md, "Interreflections"): the same target located as if it were direct light.
     from torchlight.inverse.locate import locate
 
     truth = scenes.office_light_sets()["4 lights"]

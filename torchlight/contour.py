@@ -1,6 +1,6 @@
 """The paper's deformed ellipse (eqs. 3, 4, 8) and its vote table, in pure torch and through the op.
 
-All shapes live in the normalised frame of a (vote point, plane) pair (DESIGN.md §2.1): plane
+All shapes live in the normalised frame of a (vote point, plane) pair (docs/how-it-works.md, "Scale invariance"): plane
 coordinates divided by the vote point's height h above the plane, origin at the foot of the
 perpendicular, y along the receiver's tilt, x across it. There ``e(x, y) = max(0, y sinα + cosα) /
 (1 + x² + y²)²`` and the contour of a target ``e_s = ratio · e_max(α)`` is modelled by eq. 3,
@@ -24,7 +24,7 @@ METHODS = ("fit", "table")
 
 
 def brightest_offset(alpha: torch.Tensor) -> torch.Tensor:
-    """``v_q`` of the brightest point ``(0, v_q)`` (DESIGN.md §2.2); ``alpha [N]`` radians."""
+    """``v_q`` of the brightest point ``(0, v_q)`` (docs/how-it-works.md, "The brightest point"); ``alpha [N]`` radians."""
     c, s = torch.cos(alpha), torch.sin(alpha)
     return s / (2 * c + torch.sqrt(4 * c * c + 3 * s * s))
 
@@ -65,7 +65,7 @@ def contour_samples(alpha: torch.Tensor, ratio: torch.Tensor, k: int = SAMPLES) 
 def sampson_residual(p: torch.Tensor, x: torch.Tensor, y: torch.Tensor) -> torch.Tensor:
     """First-order distance of samples ``[N, k]`` to the curve ``p [N, 4]`` = (a, b, d, y_m): eq. 4
     squared, ``(y − y_mid(x))²/b² + x²/a² − 1`` with ``y_mid = y_m + b d (1 − 2x²/a²)``, so one
-    function covers both halves (DESIGN.md §2.4), divided by its gradient's norm."""
+    function covers both halves (docs/how-it-works.md, "The deformed ellipse"), divided by its gradient's norm."""
     a, b, d, y_m = (p[:, i:i + 1] for i in range(4))
     q = x * x / (a * a)
     dy = y - (y_m + b * d * (1 - 2 * q))

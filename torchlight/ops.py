@@ -70,7 +70,7 @@ def contour_candidates(vote_pos: torch.Tensor, vote_normal: torch.Tensor, vote_i
     ``contour="ellipse"`` / ``"ellipse-fit"``, for the texels that the paper's deformed ellipse (eq. 3,
     from the vote table or fitted per pair; :mod:`torchlight.contour`) passes through. The kernel
     culls (vote, plane) pairs first: the vote's own plane, planes behind the vote's tangent plane, planes
-    the vote is behind, and empty contours (closed-form maximum, DESIGN.md §2.2).
+    the vote is behind, and empty contours (closed-form maximum, docs/how-it-works.md, "The brightest point").
 
     Args:
         vote_pos, vote_normal: ``[S, 3]`` vote points (metres) and unit normals.

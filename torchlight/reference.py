@@ -115,7 +115,7 @@ def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
 
 
 def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
-    """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (DESIGN.md §2.2), as the C++ kernel
+    """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (docs/how-it-works.md, "The brightest point"), as the C++ kernel
     computes it (``max_normalised_irradiance`` in ``csrc/contour_math.h``)."""
     denominator = 2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * sin_a**2)
     vq = sin_a / denominator.clamp_min(1e-30)

@@ -276,7 +276,7 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> contour_candidates_cpu(
     }
     const int64_t ni = i1 - i0 + 1, nj = j1 - j0 + 1;
     if (ni * nj > kDenseCorners) {
-      // Start the march on the corner row nearest the brightest point q (DESIGN.md §2.2).
+      // Start the march on the corner row nearest the brightest point q (docs/how-it-works.md, "The brightest point").
       const double tilt = sqrt(g.lit_x * g.lit_x + g.lit_y * g.lit_y);
       const double vq = tilt > 1e-12 ? pf.h * max_normalised_irradiance_offset(-dot(n_s, n_c), tilt) : 0.0;
       const double qy = pf.foot_y + (tilt > 1e-12 ? vq * g.lit_y / tilt : 0.0);

@@ -1,4 +1,4 @@
-"""The designer's intent at surface points: a level, bounds, a weight, painted or not (DESIGN.md §7).
+"""The designer's intent at surface points: a level, bounds, a weight, painted or not (docs/guide/paint-spec.md).
 
 Every target source gives one (:meth:`torchlight.intent.targets.Target.intent_at`); a target made by
 known lights is an intent painted everywhere with exact levels.

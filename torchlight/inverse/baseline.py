@@ -1,4 +1,4 @@
-"""The baselines every painted-intent result is held against (DESIGN.md §7; Schoeneman 1993 and
+"""The baselines every painted-intent result is held against (docs/benchmarks/intents.md; Schoeneman 1993 and
 Contensin 2002 in spirit): a dense grid of candidate luminaires on the mount (0.4 m), powers by the
 intent's non-negative least squares — the best those positions allow, with dozens of lights — and
 greedy selection from the same grid, whose *knee* is the fewest lights within 5 % of the dense error.

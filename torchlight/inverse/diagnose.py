@@ -5,7 +5,7 @@ non-intersecting ellipses ring a hole; with too large a power they cross everywh
 cluster emerges. Both readings have a number behind them, measured on one voting pass (the paper's):
 
 - **Reach** (too small). A standard light can give a point at most ``E_reach(s)``, the brightest value
-  any point of any plane in front of it can send (the closed-form maximum of DESIGN.md §2.2, clamped to
+  any point of any plane in front of it can send (the closed-form maximum of docs/how-it-works.md, "The brightest point", clamped to
   the plane's rectangle). A point with ``E_s > E_reach`` has no ellipse at all: it is in the hole. One
   light of the standard power never makes ``q = E_s / E_reach`` exceed 1 (only several lights adding up
   can), so the atlas's reach, the 99.9th percentile of q over the lit points, is about the true power

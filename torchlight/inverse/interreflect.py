@@ -1,4 +1,4 @@
-"""Interreflections in the inverse loop (paper §6.1.1 and §7, DESIGN.md §2.7).
+"""Interreflections in the inverse loop (paper §6.1.1 and §7, docs/how-it-works.md, "Interreflections").
 
 A measured or globally-simulated target carries interreflected light, which no standard light
 explains: contours shrink and wrong planes win. So alternate inverse and forward passes: take an

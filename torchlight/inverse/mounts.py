@@ -1,4 +1,4 @@
-"""Where luminaires may go: mount rules turned into a texel mask of the atlas (DESIGN.md §7).
+"""Where luminaires may go: mount rules turned into a texel mask of the atlas (docs/guide/mounts.md).
 
 Every real project has mounting surfaces: ceilings, walls above head height, pendants on a mid-air
 plane. A light on the floor, on a desk or low on a wall is never a reasonable answer, so votes outside

@@ -1,4 +1,4 @@
-"""Residual voting (DESIGN.md §2.6, paper §6.1.1): accept the strongest consistent peak, subtract its
+"""Residual voting (docs/how-it-works.md, "Residual passes", paper §6.1.1): accept the strongest consistent peak, subtract its
 light from the target, vote again on what is left.
 
 One voting pass does not separate several lights: a point lit by several draws its one-light contour

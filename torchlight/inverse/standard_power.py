@@ -108,7 +108,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         problem = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
                           fit_points=defaults.fit_points, vote_points_=vote_points)
     points = problem.votes
-    # The flux the painted surfaces ask for: in a closed room, the lights' total (DESIGN.md §7).
+    # The flux the painted surfaces ask for: in a closed room, the lights' total (docs/how-it-works.md, "Unknown standard power").
     received = float((points.irradiance.clamp_min(0) * points.area).sum())
     if not received > 0:
         raise TorchlightError("the target is dark everywhere (no vote point has E > 0): nothing to light")
