@@ -81,7 +81,9 @@ setup(
                       "fastapi>=0.110", "uvicorn>=0.27", "websockets>=12"],
     # pytest-xdist: the suite on two workers, one per core (on the 2-core CI machine 9 min instead of 16-17).
     extras_require={"test": ["pytest>=7", "pytest-xdist>=3.5", "scipy>=1.10", "pyradiance>=1.0", "httpx>=0.27",
-                             "playwright>=1.40", "hypothesis>=6.100"]},
+                             "playwright>=1.40", "hypothesis>=6.100"],
+                    # The docs site (mkdocs build --strict, run by tests/test_readme.py).
+                    "docs": ["mkdocs>=1.6", "mkdocs-material>=9.5"]},
     ext_modules=[_extension()],
     cmdclass={"build_ext": BuildExtension},
     entry_points={"console_scripts": ["torchlight=torchlight.cli:run"]},

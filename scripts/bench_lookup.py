@@ -17,7 +17,7 @@ import sys
 import time
 
 from _report import best_of, write_json
-from torchlight.cli import add_midair
+from torchlight.cli.arguments import add_midair
 from torchlight.intent.examples import SPECS
 from torchlight.intent.targets import load_target
 from torchlight.scene import Scene, scenes

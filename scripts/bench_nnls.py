@@ -23,7 +23,7 @@ from dataclasses import replace
 import torch
 
 from _report import best_of, write_json
-from torchlight.cli import add_midair
+from torchlight.cli.arguments import add_midair
 from torchlight.forward.direct import irradiance
 from torchlight.intent.examples import SPECS
 from torchlight.intent.targets import load_target

@@ -35,7 +35,7 @@ import numpy as np
 from _report import write_json
 from torchlight.scene import scenes
 from torchlight.studio.messages import paint_message
-from torchlight.studio.server import lights_json
+from torchlight.studio.state import lights_json
 
 BUDGETS = {("office", "edit"): 0.1, ("teaser", "edit"): 0.5, ("office", "locate"): 2.0, ("teaser", "page load (browser)"): 3.0}
 CHROMIUM = "/usr/bin/chromium"

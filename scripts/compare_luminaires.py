@@ -22,7 +22,8 @@ import time
 
 
 from _report import write_json
-from torchlight.cli import add_midair, locate_report
+from torchlight.cli.arguments import add_midair
+from torchlight.cli.locate import locate_report
 from torchlight.forward.luminaire import Luminaire
 from torchlight.intent.examples import SPECS
 from torchlight.intent.targets import load_target

@@ -1,6 +1,6 @@
 """The README's interreflection figure: a target with interreflections, the direct-only answer, the final one.
 
-    python scripts/figure_interreflect.py [--out scripts/figures/interreflect.png] [--rho 0.7] [--case "8 lights"]
+    python scripts/figure_interreflect.py [--out docs/figures/interreflect.png] [--rho 0.7] [--case "8 lights"]
 
 Office (desks, partition wall), lights from ``scenes.office_light_sets()``, target from the radiosity
 solver (8 bounces, its own seed). Every answer is simulated with interreflections for its forward error
@@ -35,7 +35,7 @@ from torchlight.scene import Scene  # noqa: E402
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", default=os.path.join("scripts", "figures", "interreflect.png"))
+    parser.add_argument("--out", default=os.path.join("docs", "figures", "interreflect.png"))
     parser.add_argument("--json", default=os.path.join("bench_results", "figure_interreflect.json"))
     parser.add_argument("--rho", type=float, default=0.7)
     parser.add_argument("--case", default="8 lights")

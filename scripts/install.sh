@@ -38,7 +38,7 @@ then
   echo "install: torchlight is installed from these sources already (build skipped; rm $stamp to force it)"
 else
   rm -f "$stamp"
-  python -m pip install -q --no-build-isolation -e ".[test]"
+  python -m pip install -q --no-build-isolation -e ".[test,docs]"
   mkdir -p build && echo "$sources" > "$stamp"
 fi
 # An editable install leaves the package's modules uncompiled, and where PYTHONDONTWRITEBYTECODE is set

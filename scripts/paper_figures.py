@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """The paper's Figs. 2-5, reproduced with torchlight on built-in scenes, as PNGs.
 
-    python scripts/paper_figures.py [--out scripts/figures] [--only 2,3,4,5]
+    python scripts/paper_figures.py [--out docs/figures] [--only 2,3,4,5]
 
 - Fig. 2 (``paper_fig2_contours.png``): irradiance from a unit light 1 m from a plane at 90° to it,
   colour-coded, with iso-irradiance contours (exact, from eq. 2).
@@ -213,7 +213,8 @@ FIGURES = {"2": ("paper_fig2_contours.png", figure_2), "3": ("paper_fig3_ellipse
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--out", default=os.path.join(os.path.dirname(os.path.abspath(__file__)), "figures"))
+    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    parser.add_argument("--out", default=os.path.join(root, "docs", "figures"))
     parser.add_argument("--only", default="2,3,4,5", help="comma-separated figure numbers (2,3,4,5)")
     args = parser.parse_args()
     wanted = [f.strip() for f in args.only.split(",") if f.strip()]

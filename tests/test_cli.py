@@ -1,4 +1,5 @@
 """The torchlight command: outputs, and one clear message per bad input."""
+import glob
 import json
 import os
 import re
@@ -174,9 +175,16 @@ def test_locate_round_trip_through_files(room_files, tmp_path):
 
 
 def readme_demo_blocks() -> list[list[str]]:
-    """The README's blocks of what ``torchlight demo`` prints: indented lines after a paragraph that
-    names the demo and ends in "prints:"."""
-    lines = open(os.path.join(ROOT, "README.md"), encoding="utf-8").read().splitlines()
+    """The README's and the docs' blocks of what ``torchlight demo`` prints: indented lines after a paragraph
+    that names the demo and ends in "prints:"."""
+    pages = [os.path.join(ROOT, "README.md")] + sorted(glob.glob(os.path.join(ROOT, "docs", "**", "*.md"), recursive=True))
+    blocks = []
+    for page in pages:
+        blocks += demo_blocks(open(page, encoding="utf-8").read().splitlines())
+    return blocks
+
+
+def demo_blocks(lines: list[str]) -> list[list[str]]:
     blocks = []
     for k, line in enumerate(lines):
         if line.rstrip().endswith("prints:") and "torchlight demo" in " ".join(lines[max(0, k - 3):k + 1]):
@@ -196,7 +204,7 @@ def test_demo(tmp_path, capsys):
     # The README shows what it prints: every line of its demo blocks is a line of the output ("..." stands
     # for what varies: times, lights left out).
     blocks = readme_demo_blocks()
-    assert len(blocks) == 2
+    assert len(blocks) == 3  # the README's painted office, and the docs' painted office and round trip
     printed = out.splitlines()
     for line in (x for block in blocks for x in block if x.strip() != "..."):
         pattern = re.compile(".*".join(re.escape(part) for part in line.split("...")) + "$")
@@ -356,7 +364,7 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
 
 
 def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
-    from torchlight.cli import CONTOUR_MODES
+    from torchlight.cli.arguments import CONTOUR_MODES
     from torchlight.inverse.locate import CONTOUR_MODES as LOCATE_MODES
 
     assert CONTOUR_MODES == LOCATE_MODES

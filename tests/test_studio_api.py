@@ -16,7 +16,9 @@ from torchlight.intent.targets import FaceTarget
 from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.studio.server import MESH_MAGIC, create_app, lights_json, paint_message
+from torchlight.studio.messages import MESH_MAGIC, paint_message
+from torchlight.studio.server import create_app
+from torchlight.studio.state import lights_json
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +55,7 @@ def test_scene_arrives_as_binary_arrays(client):
 def test_locate_on_painted_faces(client):
     from types import SimpleNamespace
 
-    from torchlight.cli import locate_report
+    from torchlight.cli.locate import locate_report
     from torchlight.inverse.mounts import make_mount
 
     studio = client.app.state.studio.workspace
@@ -355,7 +357,7 @@ def test_a_loaded_specs_rule_names_are_the_reports_regions(client):
     # CLI's report names them), a saved spec keeps them, and faces painted over on the page lose theirs.
     from types import SimpleNamespace
 
-    from torchlight.cli import locate_report
+    from torchlight.cli.locate import locate_report
     from torchlight.intent.examples import SPECS
     from torchlight.intent.paint import PaintSpec
     from torchlight.studio.messages import parse_paint

@@ -39,6 +39,19 @@ VIEWPORT = {"width": 1280, "height": 860}
 PANEL = 300  # px: the side panel's width; the 3D view is right of it
 
 
+def view_error(page) -> float:
+    """The painted-area error of the page's achieved view per face against its paint, by the intent's own
+    penalty (torchlight.intent.Intent), face areas as weights."""
+    from torchlight.intent.intent import Intent
+
+    shown = page.evaluate("({level: Array.from(studio.level), lower: Array.from(studio.lower), "
+                          "upper: Array.from(studio.upper), achieved: Array.from(studio.achieved), "
+                          "area: studio.summary.face_area})")
+    level, lower, upper, achieved, area = (torch.tensor(shown[k], dtype=torch.float64)
+                                           for k in ("level", "lower", "upper", "achieved", "area"))
+    return Intent(level, lower, upper, torch.ones_like(level)).relative_error(achieved, area)
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -207,7 +220,7 @@ def test_paint_desks_locate_and_see(server, browser, tmp_path):
     page.wait_for_function("studio.report !== null && studio.locateError !== null", timeout=240_000)
     waited = time.monotonic() - started
     state = page.evaluate("({received: studio.received, lights: studio.lights, error: studio.report.error, "
-                          "page: studio.pageError(), markers: studio.markerCount(), locate: studio.locateError, "
+                          "markers: studio.markerCount(), locate: studio.locateError, "
                           "status: document.getElementById('status').textContent, "
                           "line: document.getElementById('error-line').textContent})")
     assert state["received"] == painted  # what the server located for is what the page painted
@@ -226,7 +239,7 @@ def test_paint_desks_locate_and_see(server, browser, tmp_path):
     assert numbers(state["line"], "lights,") == [len(lights)] and "%" not in state["status"]
     assert 0 < numbers(state["status"], "s")[0] <= waited + 0.5
     # The achieved view against the painted one, per face on the page: the report's error (at the texels).
-    assert state["page"] == pytest.approx(state["error"], rel=0.1, abs=0.01)
+    assert view_error(page) == pytest.approx(state["error"], rel=0.1, abs=0.01)
     shot = tmp_path / "achieved.png"
     page.screenshot(path=str(shot))
     not_blank(str(tmp_path / "painted.png"))
@@ -264,11 +277,11 @@ def test_paint_desks_locate_and_see(server, browser, tmp_path):
     page.fill("#lights tbody tr:first-child input", str(round(2 * power)))
     page.press("#lights tbody tr:first-child input", "Enter")
     page.wait_for_function(f"studio.report.error !== {state['error']}", timeout=30_000)
-    edited = page.evaluate("({error: studio.report.error, page: studio.pageError(), power: studio.lights[0].power, "
+    edited = page.evaluate("({error: studio.report.error, power: studio.lights[0].power, "
                            "line: document.getElementById('error-line').textContent, "
                            "status: document.getElementById('status').textContent})")
     assert edited["power"] == round(2 * power)
-    assert edited["page"] == pytest.approx(edited["error"], rel=0.1, abs=0.01)
+    assert view_error(page) == pytest.approx(edited["error"], rel=0.1, abs=0.01)
     assert numbers(edited["line"], "%")[0] == round(100 * edited["error"], 1) and edited["status"] == state["status"]
     assert not errors, errors
     if os.environ.get("TORCHLIGHT_SCREENSHOT"):  # the README's picture
@@ -277,7 +290,7 @@ def test_paint_desks_locate_and_see(server, browser, tmp_path):
     page.click("#clear")
     page.wait_for_function("studio.report === null && studio.paintedFaces() === 0", timeout=30_000)
     line = page.inner_text("#error-line")
-    assert "%" not in line and "nothing painted" in line and page.evaluate("studio.pageError()") is None
+    assert "%" not in line and "nothing painted" in line
     page.close()
 
 

@@ -15,10 +15,6 @@ export function paintedCount(S) { let n = 0; for (let f = 0; f < S.F; f++) n += 
 export function faceOf(S, f) { return [S.level[f], S.lower[f], S.upper[f], S.region[f]]; }
 export function setFaceTo(S, f, quad) { [S.level[f], S.lower[f], S.upper[f], S.region[f]] = quad; }
 
-function penalty(S, f, e) {  // the intent's penalty (torchlight.intent.Intent.penalty), lux²
-  const l = S.level[f], lo = S.lower[f], hi = S.upper[f];
-  return (isNaN(l) ? 0 : (l - e) ** 2) + (isNaN(lo) ? 0 : Math.max(lo - e, 0) ** 2) + (isNaN(hi) ? 0 : Math.max(e - hi, 0) ** 2);
-}
 export function deviation(S, f, e) {  // signed, relative to what is asked: 0 where the paint is met
   const l = S.level[f], lo = S.lower[f], hi = S.upper[f], ref = paintedValue(S, f);
   let d = 0;
@@ -27,20 +23,6 @@ export function deviation(S, f, e) {  // signed, relative to what is asked: 0 wh
   if (!isNaN(hi) && e > hi) d = e - hi;
   return d / Math.max(ref, 1e-9);
 }
-// The painted-area relative RMSE of the achieved view against the painted one, per face: the report's error
-// as the page sees it (sqrt(sum area * penalty / sum area * reference^2)); null with nothing to judge.
-export function pageError(S) {
-  if (!S.achieved) return null;
-  let num = 0, den = 0;
-  for (let f = 0; f < S.F; f++) {
-    if (!isPainted(S, f)) continue;
-    const area = S.summary.face_area[f];
-    num += area * penalty(S, f, S.achieved[f]);
-    den += area * paintedValue(S, f) ** 2;
-  }
-  return den > 0 ? Math.sqrt(num / den) : null;
-}
-
 // TLPAINT1, uint32 F, float32 level[F], lower[F], upper[F], int32 region[F], the names as UTF-8 JSON.
 export function encodePaint(S) {
   const F = S.F, names = new TextEncoder().encode(JSON.stringify(S.names));

@@ -6,7 +6,7 @@ import * as THREE from "three";
 import * as view from "./view.js";
 import { History, snapshotEdit } from "./history.js";
 import { diverging, drawLegend, scaleTop, turbo } from "./colours.js";
-import { decodePaint, deviation, emptyPaint, encodePaint, faceOf, isPainted, pageError, paintedCount, paintedValue,
+import { decodePaint, deviation, emptyPaint, encodePaint, faceOf, isPainted, paintedCount, paintedValue,
          setFaceTo } from "./paint.js";
 
 const $ = (id) => document.getElementById(id);
@@ -556,7 +556,7 @@ container.addEventListener("drop", async (event) => {
 // For the console and the browser test: where things are drawn and what the page holds.
 Object.assign(S, {
   screenOf: view.screenOf, markerCount: view.markerCount, brushOutline: view.brushOutline, colourAt: view.colourAt,
-  cameraState: view.cameraState, pageError: () => pageError(S), paintedFaces: () => paintedCount(S),
+  cameraState: view.cameraState, paintedFaces: () => paintedCount(S),
   paintMessage: () => encodePaint(S), isMountFace: onMountFace, mountChoice, markerAt: (x, y) => view.markerAt(S.lights, x, y),
   faceGeometry: () => ({ centroid: Array.from(centroid), normal: Array.from(faceNormal) }),
   faceAt: (x, y) => { const hit = view.meshObject && view.hitAt(x, y, [view.meshObject]); return hit ? hit.faceIndex : -1; },
