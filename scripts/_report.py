@@ -29,7 +29,7 @@ def write_known_lights_grid(built, path: str, texel: float = 0.1) -> int:
     from torchlight.forward.direct import irradiance
     from torchlight.forward.visibility import off_other_surfaces
     from torchlight.intent.grid import surface_lattice
-    from torchlight.intent.targets import write_samples_csv
+    from torchlight.intent.samples import write_samples_csv
     from torchlight.scene import Scene
 
     scene = Scene.from_mesh(built.mesh, texel=texel)

@@ -33,7 +33,7 @@ def build_inputs(scene_name: str) -> dict:
     from torchlight.scene import scenes  # noqa: PLC0415  (open3d, trimesh: only to build the inputs)
     from torchlight.inverse.locate import sample_vote_points
     from torchlight.scene import Scene
-    from torchlight.intent.targets import SimulatedTarget
+    from torchlight.forward.simulated import SimulatedTarget
     from torchlight.inverse.voting import plane_tables
 
     built = scenes.get(scene_name)

@@ -32,7 +32,7 @@ from torchlight.forward.direct import irradiance
 from torchlight.intent.examples import SPECS
 from torchlight.intent.paint import PaintSpec
 from torchlight.inverse.baseline import candidate_columns, dense, greedy, grid_candidates
-from torchlight.intent.targets import texel_faces
+from torchlight.scene.lookup import texel_faces
 from torchlight.inverse.locate import locate
 from torchlight.inverse.mounts import make_mount
 from torchlight.inverse.sampling import texel_points

@@ -44,7 +44,7 @@ from _report import write_json, write_known_lights_grid
 from torchlight.scene import scenes
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 from torchlight.inverse.voting import plane_tables
 
 # The paper's figures (Table 1, GTX 480): one vote distribution, seconds.

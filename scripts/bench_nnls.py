@@ -26,7 +26,7 @@ from _report import best_of, write_json
 from torchlight.cli.arguments import add_midair
 from torchlight.forward.direct import irradiance
 from torchlight.intent.examples import SPECS
-from torchlight.intent.targets import load_target
+from torchlight.intent.load import load_target
 from torchlight.inverse import complete, powers
 from torchlight.inverse.baseline import grid_candidates
 from torchlight.inverse.locate import LocateParams, prepare

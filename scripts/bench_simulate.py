@@ -92,7 +92,7 @@ def against_radiance(args) -> int:
 
     from compare_joints import edge_distance, enclosed, radiance_values, rtrace_no_cache
     from torchlight.forward.lights import Lights
-    from torchlight.forward.visibility import surface_plane
+    from torchlight.scene.lookup import surface_plane
     from torchlight.inverse.sampling import uniform_surface_points
     from torchlight.io.radiance import scene_to_rad
 

@@ -21,7 +21,7 @@ from compare_passes import match
 from torchlight.scene import scenes
 from torchlight.inverse.locate import CONTOUR_MODES, locate
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 
 
 def cases():

@@ -140,7 +140,7 @@ def compare_room(room: str, count: int, ad: int, cache: str) -> dict:
                            built.lights.size)  # off the ceiling, for Radiance
     points, normals = uniform_surface_points(scene, count, seed=3)
     p, n = points.double().numpy(), normals.double().numpy()
-    from torchlight.forward.visibility import surface_plane
+    from torchlight.scene.lookup import surface_plane
 
     plane = surface_plane(scene, points, normals).numpy()
     distance = edge_distance(scene, p, plane)

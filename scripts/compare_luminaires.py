@@ -26,7 +26,7 @@ from torchlight.cli.arguments import add_midair
 from torchlight.cli.locate import locate_report
 from torchlight.forward.luminaire import Luminaire
 from torchlight.intent.examples import SPECS
-from torchlight.intent.targets import load_target
+from torchlight.intent.load import load_target
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene, scenes
 

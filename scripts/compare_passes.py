@@ -21,7 +21,7 @@ from _report import write_json
 from torchlight.scene import scenes
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 
 # The paper's single pass: every peak above the threshold is a light of the standard power.
 MODES = {"single pass": dict(passes=1, refine=False, fit_power=False),

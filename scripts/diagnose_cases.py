@@ -16,7 +16,7 @@ from _report import write_json
 from torchlight.scene import scenes
 from torchlight.inverse.diagnose import diagnose
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 
 EXPECTED = {0.25: "too small", 1.0: "fine", 4.0: "too large"}
 

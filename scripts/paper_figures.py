@@ -36,7 +36,7 @@ from torchlight.inverse.extract import smooth_votes
 from torchlight.inverse.locate import locate
 from torchlight.io.render import _font, colour_bar, turbo
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 
 BACKGROUND = (31, 31, 31)
 TEXT = (235, 235, 235)

@@ -22,7 +22,7 @@ import torch
 from scipy.optimize import linear_sum_assignment
 
 from _report import write_json
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene, scenes
 

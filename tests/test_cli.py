@@ -16,7 +16,7 @@ from torchlight.cli import main
 from torchlight.forward.direct import irradiance
 from torchlight.scene.mesh import write_ply
 from torchlight.scene import Scene
-from torchlight.intent.targets import read_samples
+from torchlight.intent.samples import read_samples
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 

@@ -10,7 +10,7 @@ from torchlight.cli import main
 from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio, render_diagnosis
 from torchlight.forward.lights import Lights
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 from tests.conftest import box_room, strict_json
 
 

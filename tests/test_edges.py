@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from torchlight.forward.radiosity import simulate
-from torchlight.forward.visibility import surface_plane
+from torchlight.scene.lookup import surface_plane
 from torchlight.scene import Scene, scenes
 
 INSET = 0.01  # m: the reference points' distances from the edge (1 and 2 of these), along their own surface

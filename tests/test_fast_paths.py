@@ -17,8 +17,8 @@ from torchlight.forward.direct import irradiance, light_sample_points, transfer
 from torchlight.forward.lights import Lights
 from torchlight.intent.intent import Intent
 from torchlight.intent.report import make_report
-from torchlight.intent.targets import (_EMPTY_CELL, SimulatedTarget, _may_have_empty_cells, _parse_cells, _parse_columns,
-                                      read_points_csv)
+from torchlight.forward.simulated import SimulatedTarget
+from torchlight.intent.samples import _EMPTY_CELL, _may_have_empty_cells, _parse_cells, _parse_columns, read_points_csv
 from torchlight.inverse.locate import LocateParams, prepare
 from torchlight.inverse.mounts import Region, nearest_distance
 from torchlight.inverse.residual import ResidualVoting
@@ -322,7 +322,7 @@ def test_surface_plane_by_facing_pairs_is_the_search_over_all_planes(name):
     every plane picks (the nearest, the first of equals, else the nearest face's plane), at texel
     centres, a few millimetres off them (across the tolerance) and with normals tilted by up to 10
     degrees (across the 8 degrees a plane's normal may differ by)."""
-    from torchlight.forward.visibility import surface_plane
+    from torchlight.scene.lookup import surface_plane
 
     scene = Scene.from_mesh(scenes.get(name).mesh)
     _, centre, normal = scene.texel_points()
@@ -409,7 +409,8 @@ def test_fit_texels_from_the_kept_lookup_at_every_texel_are_a_lookup_of_their_ow
     # The command looks the intent up at every texel once (its report needs them all) before it locates;
     # the fit texels then take theirs from that lookup, and must be what looking them up alone gives: a
     # calculation grid (k-NN and moving least squares) and a paint spec, on a thinned lattice and on all.
-    from torchlight.intent.targets import SampleTarget, load_target
+    from torchlight.intent.load import load_target
+    from torchlight.intent.targets import SampleTarget
     from torchlight.inverse.sampling import texel_points, uniform_surface_points
 
     scene, lights = office

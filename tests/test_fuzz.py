@@ -14,7 +14,7 @@ from torchlight.cli import main
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.intent.paint import PaintSpec
-from torchlight.intent.targets import read_samples
+from torchlight.intent.samples import read_samples
 from torchlight.scene import Scene, scenes
 from torchlight.scene.mesh import load_mesh
 

@@ -12,7 +12,8 @@ import torch
 from torchlight.cli import main
 from torchlight.forward.lights import Lights
 from torchlight.intent.grid import surface_lattice
-from torchlight.intent.targets import load_target, write_samples_csv
+from torchlight.intent.load import load_target
+from torchlight.intent.samples import write_samples_csv
 from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance, scene_to_rad
 from torchlight.inverse.locate import fit_points_of
 from torchlight.inverse.sampling import texel_points

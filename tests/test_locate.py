@@ -10,7 +10,8 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
-from torchlight.intent.targets import SimulatedTarget, Target
+from torchlight.forward.simulated import SimulatedTarget
+from torchlight.intent.target import Target
 
 
 def match(truth: Lights, found: Lights, radius: float = 0.15):

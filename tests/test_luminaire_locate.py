@@ -17,7 +17,7 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.direct import texel_irradiance
 from torchlight.forward.lights import Lights
 from torchlight.forward.luminaire import Luminaire
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 from torchlight.inverse.locate import locate
 from torchlight.inverse.refine import refine_positions
 from torchlight.inverse.sampling import texel_points
@@ -158,7 +158,7 @@ def test_cli_simulates_and_locates_with_a_luminaire(tmp_path):
 def test_a_narrow_beam_meets_a_painted_accent_better_than_the_lambertian_light(luminaires):
     # The accent spec: a 2 x 1 m patch of 300 lx on a wall, the rest of it at most 100 lx. A square spills
     # over the whole wall; a narrow beam puts its light on the patch. Baseline: the same run, Lambertian.
-    from torchlight.intent.targets import load_target
+    from torchlight.intent.load import load_target
 
     errors = {}
     for name, luminaire in (("lambertian", None), ("narrow", luminaires["narrow"])):

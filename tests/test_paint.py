@@ -11,7 +11,8 @@ import torch
 from torchlight.cli import main
 from torchlight.errors import TorchlightError
 from torchlight.intent.paint import PaintSpec
-from torchlight.intent.targets import load_target, read_samples
+from torchlight.intent.load import load_target
+from torchlight.intent.samples import read_samples
 from torchlight.inverse.mounts import make_mount
 from torchlight.scene import Scene, scenes
 from torchlight.scene.mesh import write_ply

@@ -153,7 +153,7 @@ def test_a_broken_ply_is_one_clear_error_not_garbage(tmp_path, damage):
 
 
 def test_locate_on_a_ply_does_not_import_trimesh(tmp_path):
-    from torchlight.intent.targets import write_samples_csv
+    from torchlight.intent.samples import write_samples_csv
     from torchlight.scene import Scene
 
     built = scenes.get("office")

@@ -14,7 +14,7 @@ from torchlight.inverse import powers
 from torchlight.inverse.powers import nonnegative_least_squares
 from torchlight.scene import Scene
 from torchlight.inverse.standard_power import choose_power
-from torchlight.intent.targets import SimulatedTarget
+from torchlight.forward.simulated import SimulatedTarget
 
 
 @pytest.mark.parametrize("seed", range(6))

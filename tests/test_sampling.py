@@ -9,7 +9,7 @@ from torchlight.scene import scenes
 from torchlight.errors import TorchlightError
 from torchlight.inverse.sampling import DISC_CONSTANT, MIN_VOTE_POINTS, vote_points
 from torchlight.scene import Scene
-from torchlight.intent.targets import Target
+from torchlight.intent.target import Target
 
 
 class Flat(Target):

@@ -9,7 +9,10 @@ from torchlight.errors import TorchlightError
 from torchlight.scene.mesh import write_ply
 from torchlight.inverse.sampling import uniform_surface_points
 from torchlight.scene import Scene
-from torchlight.intent.targets import SampleTarget, SimulatedTarget, VertexTarget, load_target, write_samples_csv
+from torchlight.forward.simulated import SimulatedTarget
+from torchlight.intent.load import load_target
+from torchlight.intent.samples import write_samples_csv
+from torchlight.intent.targets import SampleTarget, VertexTarget
 
 
 def linear_field(p):

@@ -42,7 +42,10 @@ try:
         from torchlight.forward.lights import Lights
         from torchlight.forward.radiosity import Simulation, simulate
         from torchlight.scene import Scene
-        from torchlight.intent.targets import SampleTarget, SimulatedTarget, Target, VertexTarget, load_target
+        from torchlight.forward.simulated import SimulatedTarget
+        from torchlight.intent.load import load_target
+        from torchlight.intent.target import Target
+        from torchlight.intent.targets import SampleTarget, VertexTarget
         from torchlight.intent.intent import Intent
         from torchlight.intent.paint import PaintSpec
     except ModuleNotFoundError as _missing:  # a package the scene stack imports at once is not installed

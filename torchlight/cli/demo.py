@@ -21,7 +21,8 @@ def cmd_demo(args) -> None:
 
     from torchlight.forward.direct import texel_irradiance
     from torchlight.intent.examples import SPECS
-    from torchlight.intent.targets import SimulatedTarget, load_target
+    from torchlight.forward.simulated import SimulatedTarget
+    from torchlight.intent.load import load_target
     from torchlight.inverse.locate import locate
     from torchlight.io.render import camera_view, render_scene
     from torchlight.scene import Scene, scenes

@@ -11,7 +11,7 @@ from torchlight.progress import one_bar
 
 def cmd_diagnose(args) -> None:
     from torchlight.inverse.diagnose import diagnose, render_diagnosis
-    from torchlight.intent.targets import load_target
+    from torchlight.intent.load import load_target
 
     device = device_argument(args.device)
     scene = load_scene(args.mesh, args, device)

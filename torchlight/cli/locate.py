@@ -160,7 +160,7 @@ def variant_names(targets: list[str]) -> list[str] | None:
 
 
 def cmd_locate(args) -> None:
-    from torchlight.intent.targets import load_target
+    from torchlight.intent.load import load_target
 
     device = device_argument(args.device)
     names = variant_names(args.target)

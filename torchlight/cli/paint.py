@@ -16,7 +16,7 @@ from torchlight.units import unit_names
 def write_intent_samples(path: str, scene, intent, target=None) -> None:
     """The intent at the scene's covered texels as a samples file (unpainted: empty E), its positions in
     the unit of the scene's mesh; a paint spec's rule names go into its ``region`` column."""
-    from torchlight.intent.targets import write_samples_csv
+    from torchlight.intent.samples import write_samples_csv
     from torchlight.units import metres_per
 
     _, centre, normal = scene.texel_points()
@@ -91,7 +91,7 @@ def warn_sideways_furniture(spec, facings: list[dict]) -> None:
 
 def cmd_target(args) -> None:
     from torchlight.io.render import render_scene
-    from torchlight.intent.targets import load_target
+    from torchlight.intent.load import load_target
 
     device = device_argument(args.device)
     scene = load_scene(args.mesh, args, device)
@@ -108,7 +108,7 @@ def cmd_target(args) -> None:
 
 def cmd_paint(args) -> None:
     from torchlight.forward.direct import vertex_samples
-    from torchlight.intent.targets import load_target
+    from torchlight.intent.load import load_target
     from torchlight.io.render import render_scene
     from torchlight.scene.mesh import write_ply
     from torchlight.units import metres_per

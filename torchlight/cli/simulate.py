@@ -17,7 +17,7 @@ def cmd_simulate(args) -> None:
     from torchlight.scene.mesh import face_normals_and_areas, write_ply
     from torchlight.forward.radiosity import simulate
     from torchlight.io.render import render_scene
-    from torchlight.intent.targets import points_in_scene_unit, read_points_csv, write_samples_csv
+    from torchlight.intent.samples import points_in_scene_unit, read_points_csv, write_samples_csv
     from torchlight.scene.orient import share_on_backs
     from torchlight.units import metres_per
 

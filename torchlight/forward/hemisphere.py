@@ -50,10 +50,7 @@ class FaceTexels:
     def of(cls, scene) -> "FaceTexels":
         atlas, planes = scene.atlas, scene.planes
         plane = scene.face_plane
-        corners = (torch.from_numpy(scene.mesh.vertices[scene.mesh.faces]).double()
-                   - planes.origin.cpu().double()[plane][:, None])
-        x = (corners * planes.u.cpu().double()[plane][:, None]).sum(-1) / atlas.texel
-        y = (corners * planes.v.cpu().double()[plane][:, None]).sum(-1) / atlas.texel
+        x, y = atlas.plane_texels(planes, plane[:, None], torch.from_numpy(scene.mesh.vertices[scene.mesh.faces]).double())
         shape, offset = atlas.shape.cpu()[plane].double(), atlas.offset.cpu()[plane]
         end = shape - 1e-3  # a hit on a plane's far edge lands in its last texel
         table = torch.cat([x[:, :1], x[:, 1:] - x[:, :1], y[:, :1], y[:, 1:] - y[:, :1], end[:, 1:], end[:, :1]], 1)

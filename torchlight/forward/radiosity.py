@@ -38,10 +38,11 @@ from torchlight.forward.hemisphere import FaceTexels, about_normals, landing_tex
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.intent.intent import Intent
-from torchlight.intent.targets import Target
+from torchlight.intent.target import Target
 from torchlight.forward.visibility import SURFACE_OFFSET
 from torchlight.memory import check_memory
 from torchlight.progress import checkpoint
+from torchlight.scene.lookup import surface_plane
 
 
 @dataclass
@@ -72,7 +73,7 @@ def make_patches(scene, texel_albedo: torch.Tensor, patch_texels: int) -> Patche
     p = owner.clamp_min(0)
     of_texel = torch.where(owner >= 0, first[p] + ij[..., 0] * blocks_per_row[p] + ij[..., 1], torch.full_like(owner, -1))
     count = int(blocks.sum())
-    cover = (atlas.coverage.cpu() * atlas.texel ** 2).double()
+    cover = atlas.texel_area().cpu().double()
     ok = owner >= 0
     area = torch.zeros(count, dtype=torch.float64).index_add_(0, of_texel[ok], cover[ok])
     rho = torch.zeros(count, dtype=torch.float64).index_add_(0, of_texel[ok], (cover * texel_albedo.cpu().double())[ok])
@@ -232,8 +233,6 @@ class Simulation(Target):
         plane their normal says they lie on (on edges and in corners too) or on ``plane [N]``: gathered
         at the point itself with ``rays`` rays near another surface (:mod:`torchlight.forward.final_gather`),
         elsewhere (everywhere with ``rays=0``) bilinear in the simulated map."""
-        from torchlight.forward.visibility import surface_plane
-
         if not bool(self.indirect.any()):
             return torch.zeros(points.shape[0], device=points.device)
         plane = surface_plane(self.scene, points, normals) if plane is None else plane
@@ -348,7 +347,7 @@ def simulate(scene, lights: Lights, *, bounces: int = 8, albedo=0.7, patch_texel
     direct = texel_irradiance(scene, lights, samples_per_side=samples_per_side, progress=progress)
     rho = (texel_albedo_map(scene, albedo) if gather is None else gather.rho).to(direct.device)
     emitted = float(lights.power.sum())
-    area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).to(direct)
+    area_texel = scene.atlas.texel_area().to(direct)
     energy = {"emitted": emitted, "direct_on_surfaces": float((direct * area_texel).sum())}
     # The lights' own light that no surface receives, by rays from them (the texels' sum of E·A is a
     # quadrature that can exceed what the lights emit: emitted less it went negative).
@@ -504,7 +503,7 @@ def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int |
     rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
     of_texel = patches.of_texel
     ok = of_texel >= 0
-    area_texel = (scene.atlas.coverage * scene.atlas.texel ** 2).cpu().double()
+    area_texel = scene.atlas.texel_area().cpu().double()
     e = torch.zeros(len(patches.area), dtype=torch.float64).index_add_(
         0, of_texel[ok], (total.cpu().double() * area_texel)[ok]) / patches.area.clamp_min(1e-30)
     valid, safe = rays.hit >= 0, rays.hit.clamp_min(0)

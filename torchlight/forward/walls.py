@@ -101,7 +101,7 @@ def solid_texels(scene) -> SolidTexels:
     area = torch.zeros(P, dtype=torch.float64).index_add_(0, face_plane, face_area)
     owned = texel_plane >= 0
     covered = torch.zeros(P, dtype=torch.float64).index_add_(
-        0, texel_plane[owned], atlas.coverage.cpu()[owned].double() * atlas.texel ** 2)
+        0, texel_plane[owned], atlas.texel_area(torch.float64).cpu()[owned])
     honest = (area <= covered * (1 + 1e-3) + 1e-9) & ~planes.midair.cpu()
     solid = owned & (atlas.coverage.cpu() >= FULL) & honest[texel_plane.clamp(min=0)]
 
@@ -129,9 +129,8 @@ def solid_texels(scene) -> SolidTexels:
     t = (torch.arange(len(which)) - start[which]).double() / steps[which].double()
     point = a[which] + t[:, None] * (b - a)[which]
     pw = p[which]
-    rel = point - origin[pw]
-    col = torch.floor((rel * u[pw]).sum(-1) / atlas.texel).long()
-    row = torch.floor((rel * v[pw]).sum(-1) / atlas.texel).long()
+    x, y = atlas.plane_texels(planes, pw, point)
+    col, row = torch.floor(x).long(), torch.floor(y).long()
     H, W = atlas.size
     for dr in (-1, 0, 1):
         for dc in (-1, 0, 1):

@@ -1,6 +1,6 @@
 """The designer's intent at surface points: a level, bounds, a weight, painted or not (docs/guide/paint-spec.md).
 
-Every target source gives one (:meth:`torchlight.intent.targets.Target.intent_at`); a target made by
+Every target source gives one (:meth:`torchlight.intent.target.Target.intent_at`); a target made by
 known lights is an intent painted everywhere with exact levels.
 
 Per point the intent asks for irradiance E (W/m², or lux) and scores it by a piecewise-quadratic

@@ -40,7 +40,8 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.intent.intent import Intent
-from torchlight.intent.targets import Target, texel_faces
+from torchlight.intent.target import Target
+from torchlight.scene.lookup import faces_on_planes, surface_plane, texel_faces
 
 FACING_COS = math.cos(math.radians(30))  # "up" / "down": the normal within 30° of the axis
 FACING_SIN = math.sin(math.radians(30))  # "walls": within 30° of horizontal
@@ -151,9 +152,6 @@ class PaintSpec(Target):
         return Intent(level, lower, upper, weight), winner
 
     def intent_at(self, points, normals):
-        from torchlight.forward.visibility import surface_plane
-        from torchlight.intent.targets import faces_on_planes
-
         p = points.detach().float().cpu()
         # The face of the surface the point is on by its normal (on an edge: not the adjacent wall's).
         face, _ = faces_on_planes(self.scene, p, surface_plane(self.scene, p, normals.detach().float().cpu()))

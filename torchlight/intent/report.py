@@ -190,7 +190,7 @@ def surface_report(scene, target, model: torch.Tensor, lights, *, gains: list | 
     Returns ``(report, the intent at the N texels)``."""
     rc, _, _ = scene.texel_points()
     intent = surface_intent(scene, target)
-    area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
+    area = scene.atlas.texel_area()[rc[:, 0], rc[:, 1]]
     regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
     report = make_report(intent, model, area, lights, region=regions, names=getattr(target, "region_names", None),
                          units=getattr(target, "units", DEFAULT_UNITS), gains=gains)

@@ -1,119 +1,33 @@
-"""Targets: what the designer wants on the surfaces, looked up anywhere on them as an :class:`Intent`.
-
-Sources: a per-vertex float property of a PLY (``vertex:NAME``, NaN = unpainted, with optional
-``NAME_min`` / ``NAME_max`` / ``NAME_weight`` / ``painted`` companions), vertex colours (painted
-brightness, converted by the albedo: E = B / ρ; alpha 0 = unpainted), a samples file (CSV
-``x,y,z,nx,ny,nz,E[,E_min,E_max,weight]`` with empty or NaN cells for "not given", or NPZ with
-``points``, ``normals``, ``irradiance`` [, ``irradiance_min``, ``irradiance_max``, ``weight``]), a
-paint spec (:mod:`torchlight.intent.paint`), or a forward simulation of known lights (painted
-everywhere, exactly).
+"""Targets given by values, each looked up anywhere on the surfaces as an :class:`Intent`: at scattered
+samples (a samples file, :mod:`torchlight.intent.samples`), per mesh vertex (a per-vertex float
+property of a PLY, ``vertex:NAME``, NaN = unpainted, with optional ``NAME_min`` / ``NAME_max`` /
+``NAME_weight`` / ``painted`` companions; or vertex colours, painted brightness converted by the
+albedo: E = B / ρ, alpha 0 = unpainted), or per mesh face (what the studio paints). Paint specs are
+:mod:`torchlight.intent.paint`, a simulation of known lights :mod:`torchlight.forward.simulated`.
 
 Lookups never carry a level into unpainted points: a point is painted only where the samples (or
 vertices) nearest to it are, and its values come from painted ones alone.
 """
 from __future__ import annotations
 
-import csv
-import io
-import os
-import re
-import sys
-
 import numpy as np
 import torch
 
 from torchlight._open3d import o3d
 from torchlight.errors import TorchlightError
-from torchlight.fingerprint import fingerprint
-from torchlight.intent.intent import Intent, check_intent
-from torchlight.units import metres_per
+from torchlight.intent.intent import Intent
+from torchlight.intent.samples import intent_arrays, points_in_scene_unit, read_samples
+from torchlight.intent.target import Target
+from torchlight.scene.lookup import faces_on_planes, surface_plane, texel_faces
 
-SAMPLE_COLUMNS = ("x", "y", "z", "nx", "ny", "nz", "E")
-BOUND_COLUMNS = ("E_min", "E_max", "weight")  # optional: a minimum, a maximum, a weight per sample
-REGION_COLUMN = "region"  # optional text: the name of the region a sample belongs to (a paint spec's rule)
 SAMPLE_SMOOTHING = 0.1  # of the neighbours' mean squared distance, added to each one's in the fit's weights
 REACH = 2.0  # samples speak for points up to this many of their spacings away (a grid cell's corner: 0.71)
-
-
-class Target:
-    """What is wanted on the scene's surfaces. Subclasses give :meth:`intent_at` (or just :meth:`at`
-    for a target painted everywhere with exact levels)."""
-
-    def intent_at(self, points: torch.Tensor, normals: torch.Tensor) -> Intent:
-        """The intent at surface points ``[N, 3]`` with unit normals ``[N, 3]``."""
-        return Intent.exact(self.at(points, normals))
-
-    def at(self, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
-        """Irradiance asked at surface points ``[N, 3]`` with normals ``[N, 3]``: ``[N]`` W/m², each
-        point's vote level (:attr:`Intent.vote_level`: 0 where nothing or only darkness is asked)."""
-        return self.intent_at(points, normals).vote_level
-
-    def intent_at_texels(self, scene, index: torch.Tensor | None = None) -> Intent:
-        """The intent at the covered atlas texels, in the order of ``scene.texel_points()`` (those
-        selected by ``index [N]`` if given)."""
-        _, centre, normal = scene.texel_points()
-        if index is not None:
-            centre, normal = centre[index], normal[index]
-        return self.intent_at(centre, normal).to(centre.device)
-
-    def texel_intent(self, scene) -> Intent:
-        """:meth:`intent_at_texels` at every covered texel, looked up once per scene atlas and kept (a
-        scene's atlas is new when its planes change): a run's fit points
-        (:func:`torchlight.inverse.sampling.texel_points`) then take theirs from it, and its report and
-        :meth:`at_texels` (the interreflection loop's first estimate) read all of them."""
-        kept = self.kept_texel_intent(scene)
-        if kept is None:
-            kept = self.intent_at_texels(scene)
-            self._texel_intent = (scene.atlas, kept)
-        return kept
-
-    def kept_texel_intent(self, scene) -> Intent | None:
-        """What :meth:`texel_intent` kept for ``scene``'s atlas, or None where it was not asked for."""
-        kept = self.__dict__.get("_texel_intent")
-        return kept[1] if kept is not None and kept[0] is scene.atlas else None
-
-    def at_texels(self, scene) -> torch.Tensor:
-        """:meth:`at` at every covered atlas texel centre: ``[H, W]`` (0 outside the mask)."""
-        rc, centre, _ = scene.texel_points()
-        out = torch.zeros(scene.atlas.size, device=centre.device)
-        out[rc[:, 0], rc[:, 1]] = self.texel_intent(scene).vote_level.to(out)
-        return out
-
-
-def _check_values(values: np.ndarray, where: str, field: str, *, unpainted: bool = False) -> np.ndarray:
-    """Irradiance values read from ``where``: finite and >= 0; with ``unpainted`` NaN is allowed
-    (the point is not painted)."""
-    bad = np.isinf(values) if unpainted else ~np.isfinite(values)
-    if bad.any():
-        expected = "finite irradiance >= 0, or NaN for unpainted" if unpainted else "finite irradiance >= 0"
-        raise TorchlightError(f"{where}: {field} has a non-finite value at index {int(np.argmax(bad))} "
-                              f"({int(bad.sum())} in all); expected {expected}")
-    negative = values < 0  # NaN compares False
-    if negative.any():
-        k = int(np.argmax(negative))
-        raise TorchlightError(f"{where}: {field} is negative at index {k} ({values[k]:g}); expected irradiance >= 0")
-    return values
-
-
-def _intent_arrays(level, lower, upper, weight, where: str, names=("E", "E_min", "E_max")) -> dict[str, np.ndarray]:
-    """Validated ``level, lower, upper, weight`` arrays (NaN = not given; weight NaN = 1); ``names`` name
-    the first three in messages."""
-    n = len(level)
-    lower = np.full(n, np.nan) if lower is None else np.asarray(lower, dtype=np.float64)
-    upper = np.full(n, np.nan) if upper is None else np.asarray(upper, dtype=np.float64)
-    weight = np.ones(n) if weight is None else np.where(np.isnan(weight), 1.0, np.asarray(weight, dtype=np.float64))
-    for name, values in zip(names, (level, lower, upper)):
-        _check_values(values, where, name, unpainted=True)
-    intent = check_intent(Intent(*(torch.from_numpy(np.asarray(a, dtype=np.float64)) for a in (level, lower, upper, weight))),
-                          where)
-    return {"level": intent.level.numpy(), "lower": intent.lower.numpy(), "upper": intent.upper.numpy(),
-            "weight": intent.weight.numpy()}
 
 
 def _element_intent(count: int, each: str, what: str, where: str, names, values, lower, upper, weight) -> Intent:
     """The intent of ``count`` mesh elements (``each``: vertex, face) from ``[count]`` arrays (lower,
     upper, weight may be None), checked: ``what`` names the source in a wrong shape's message, ``where``
-    and ``names`` in the values' (:func:`_intent_arrays`)."""
+    and ``names`` in the values' (:func:`intent_arrays`)."""
     fields = {}
     for name, array in (("values", values), ("lower", lower), ("upper", upper), ("weight", weight)):
         if array is None:
@@ -122,199 +36,12 @@ def _element_intent(count: int, each: str, what: str, where: str, names, values,
         if array.shape != (count,):
             raise TorchlightError(f"{what}: expected {count} {name} (one per {each}), got shape {array.shape}")
         fields[name] = array
-    checked = _intent_arrays(fields["values"], fields.get("lower"), fields.get("upper"), fields.get("weight"), where,
+    checked = intent_arrays(fields["values"], fields.get("lower"), fields.get("upper"), fields.get("weight"), where,
                              names)
     return Intent(*(torch.from_numpy(checked[k]).float() for k in ("level", "lower", "upper", "weight")))
 
 
-# -- samples files ----------------------------------------------------------------------------------------
-def read_points_csv(path: str, *, require_irradiance: bool = True) -> dict[str, np.ndarray]:
-    """Reads a CSV with header ``x,y,z,nx,ny,nz`` and, for a target, ``E`` and/or ``E_min``, ``E_max``
-    (optionally ``weight``), in any column order; extra columns are ignored. An empty or ``nan`` cell in
-    ``E``, ``E_min``, ``E_max`` means "not given" (a sample with none of them is unpainted), in
-    ``weight`` it means 1.
-
-    Returns:
-        ``points [N, 3]``, ``normals [N, 3]`` (normalised) and, with a target, ``irradiance [N]``
-        (NaN where not given), ``irradiance_min``, ``irradiance_max``, ``weight`` ``[N]``.
-    """
-    if not os.path.isfile(path):
-        raise TorchlightError(f"{path}: samples file not found")
-    try:
-        with open(path, newline="", encoding="utf-8") as f:
-            text = f.read()
-    except (OSError, UnicodeDecodeError) as error:
-        raise TorchlightError(f"{path}: could not be read ({error})") from None
-    first, _, body = text.partition("\n")
-    if not first.strip():
-        raise TorchlightError(f"{path}: empty file; expected a header {','.join(SAMPLE_COLUMNS)}")
-    header = [h.strip() for h in next(csv.reader([first]))]
-    missing = [c for c in SAMPLE_COLUMNS[:6] if c not in header]
-    if require_irradiance and not any(c in header for c in ("E", "E_min", "E_max")):
-        missing.append("E")
-    if missing:
-        need = SAMPLE_COLUMNS if require_irradiance else SAMPLE_COLUMNS[:6]
-        raise TorchlightError(f"{path}: header lacks column(s) {', '.join(missing)}; expected "
-                              f"{','.join(need)} (got {','.join(header)})")
-    columns = [c for c in SAMPLE_COLUMNS + BOUND_COLUMNS if c in header]
-    optional = set(SAMPLE_COLUMNS[6:] + BOUND_COLUMNS)  # may be empty: not given
-    index = [header.index(c) for c in columns]
-    data = _parse_columns(body, index, width=len(header))
-    if data is None or np.isnan(data[:, :6]).any():  # something to point at: cell by cell, for the message
-        data = _parse_cells(path, body, columns, index, optional)
-    if len(data) == 0:
-        raise TorchlightError(f"{path}: no samples after the header")
-    column = {name: data[:, k] for k, name in enumerate(columns)}
-    out = {"points": data[:, 0:3], "normals": data[:, 3:6]}
-    if require_irradiance:
-        nan = np.full(len(data), np.nan)
-        out.update(irradiance=column.get("E", nan), irradiance_min=column.get("E_min", nan),
-                   irradiance_max=column.get("E_max", nan), weight=column.get("weight", np.ones(len(data))))
-        if REGION_COLUMN in header:
-            at = header.index(REGION_COLUMN)
-            rows = [row for row in csv.reader(body.splitlines()) if row]
-            out["region"] = np.array([row[at].strip() if at < len(row) else "" for row in rows], dtype=object)
-    return _validate_samples(out, path)
-
-
-_EMPTY_CELL = re.compile(r"(?<=,)[ \t]*(?=,|\r?$)|^[ \t]*(?=,)", re.MULTILINE)
-
-
-def _parse_columns(body: str, index: list[int], width: int | None = None) -> np.ndarray | None:
-    """``[N, len(index)]`` the columns ``index`` of a CSV body (empty cells read as NaN, blank lines
-    skipped): rows of ``width`` plain numbers in one pass (:func:`torchlight.ops.csv_numbers`), else by
-    numpy's C parser; None where neither can (a cell not a number, a row too short, quoting)."""
-    if not body.strip():
-        return np.empty((0, len(index)))
-    if '"' in body:
-        return None
-    if width is not None:
-        from torchlight.ops import csv_numbers  # noqa: PLC0415  (the op library, loaded when a grid is read)
-
-        plain = csv_numbers(body, index, width)
-        if plain is not None:
-            return plain
-    if _may_have_empty_cells(body):
-        body = _EMPTY_CELL.sub("nan", body)
-    try:
-        return np.loadtxt(io.StringIO(body), delimiter=",", usecols=index, ndmin=2, dtype=np.float64, comments=None)
-    except ValueError:
-        return None
-
-
-def _may_have_empty_cells(body: str) -> bool:
-    """False only where no cell of ``body`` is empty (the common file: a number in every cell), told
-    without the regular expression, which takes a fifth of a second on a building's grid: with blanks
-    and tabs removed, an empty cell leaves two commas together or a comma at a line's start or end."""
-    bare = body.translate(_BLANKS)
-    return (",," in bare or ",\n" in bare or ",\r" in bare or "\n," in bare or bare.startswith(",")
-            or bare.endswith(","))
-
-
-_BLANKS = str.maketrans("", "", " \t")
-
-
-def _parse_cells(path: str, body: str, columns: list[str], index: list[int], optional: set) -> np.ndarray:
-    """The slow reading of :func:`read_points_csv`, cell by cell, that names the first bad cell."""
-    rows = list(csv.reader(body.splitlines()))
-    data = np.empty((len(rows), len(columns)))
-    for line, row in enumerate(rows, start=2):
-        for k, (name, col) in enumerate(zip(columns, index)):
-            text = row[col].strip() if col < len(row) else None
-            if text == "" and name in optional:
-                data[line - 2, k] = np.nan
-                continue
-            try:
-                data[line - 2, k] = float(text)
-            except (TypeError, ValueError):
-                value = text if text is not None else "<missing>"
-                raise TorchlightError(f"{path}: line {line}, column {name} = {value!r}; expected a number") from None
-    return data
-
-
-def _validate_samples(samples: dict[str, np.ndarray], where: str) -> dict[str, np.ndarray]:
-    points, normals = samples["points"], samples["normals"]
-    if not np.isfinite(points).all():
-        raise TorchlightError(f"{where}: sample {int(np.argmax(~np.isfinite(points).all(1)))} has a non-finite position")
-    if not np.isfinite(normals).all():
-        raise TorchlightError(f"{where}: sample {int(np.argmax(~np.isfinite(normals).all(1)))} has a non-finite normal")
-    length = np.linalg.norm(normals, axis=1)
-    if (length < 1e-9).any():
-        raise TorchlightError(f"{where}: sample {int(np.argmax(length < 1e-9))} has a zero normal; expected a direction")
-    samples["normals"] = normals / length[:, None]
-    if "irradiance" in samples:
-        checked = _intent_arrays(samples["irradiance"], samples.get("irradiance_min"), samples.get("irradiance_max"),
-                                 samples.get("weight"), where)
-        samples.update(irradiance=checked["level"], irradiance_min=checked["lower"], irradiance_max=checked["upper"],
-                       weight=checked["weight"])
-    return samples
-
-
-NPZ_ARRAYS = {"points": "[N, 3]", "normals": "[N, 3]", "irradiance": "[N]"}
-NPZ_OPTIONAL = ("irradiance_min", "irradiance_max", "weight")  # [N] each, NaN = not given
-
-
-def read_samples(path: str) -> dict[str, np.ndarray]:
-    """Reads a samples file: CSV (``x,y,z,nx,ny,nz,E[,E_min,E_max,weight]``) or NPZ (``points``,
-    ``normals``, ``irradiance`` [, ``irradiance_min``, ``irradiance_max``, ``weight``]); NaN or empty =
-    not given."""
-    if path.lower().endswith(".npz"):
-        if not os.path.isfile(path):
-            raise TorchlightError(f"{path}: samples file not found")
-        try:
-            with np.load(path) as npz:
-                arrays = {k: np.asarray(npz[k], dtype=np.float64) for k in npz.files}
-        except Exception as error:  # numpy raises several kinds for a bad archive
-            raise TorchlightError(f"{path}: could not be read as NPZ ({error})") from None
-        for key, shape in NPZ_ARRAYS.items():
-            if key not in arrays:
-                raise TorchlightError(f"{path}: missing array '{key}' {shape}; has {sorted(arrays)}")
-        n = len(arrays["points"])
-        if arrays["points"].shape != (n, 3) or arrays["normals"].shape != (n, 3) or arrays["irradiance"].shape != (n,):
-            raise TorchlightError(f"{path}: expected points [N, 3], normals [N, 3], irradiance [N]; got "
-                                  f"{arrays['points'].shape}, {arrays['normals'].shape}, {arrays['irradiance'].shape}")
-        for key in NPZ_OPTIONAL:
-            if key in arrays and arrays[key].shape != (n,):
-                raise TorchlightError(f"{path}: expected {key} [N] with N = {n}; got {arrays[key].shape}")
-        if n == 0:
-            raise TorchlightError(f"{path}: no samples")
-        return _validate_samples({k: arrays[k] for k in (*NPZ_ARRAYS, *NPZ_OPTIONAL) if k in arrays}, path)
-    if path.lower().endswith(".csv"):
-        return read_points_csv(path)
-    raise TorchlightError(f"{path}: unknown samples format; expected .csv or .npz")
-
-
-def write_samples_csv(path: str, points: np.ndarray, normals: np.ndarray, irradiance: np.ndarray, *,
-                      lower: np.ndarray | None = None, upper: np.ndarray | None = None,
-                      weight: np.ndarray | None = None, region: list[str] | None = None) -> None:
-    """Writes ``x,y,z,nx,ny,nz,E`` rows (the samples format :func:`read_samples` reads), with ``E_min``,
-    ``E_max``, ``weight`` columns where given, and ``region`` (a name per row, empty for none: a paint
-    spec's rule); NaN is written as an empty cell (not given)."""
-    names = list(SAMPLE_COLUMNS)
-    columns = [points, normals, np.asarray(irradiance, dtype=np.float64)[:, None]]
-    for name, values in (("E_min", lower), ("E_max", upper), ("weight", weight)):
-        if values is not None:
-            names.append(name)
-            columns.append(np.asarray(values, dtype=np.float64)[:, None])
-    table = np.concatenate(columns, axis=1)
-    quoted = None
-    if region is not None:
-        names.append(REGION_COLUMN)
-        quoted = {name: _csv_cell(name) for name in set(region)}
-    with open(path, "w", encoding="utf-8", newline="") as f:
-        f.write(",".join(names) + "\n")
-        for k, row in enumerate(table):
-            f.write(",".join("" if np.isnan(x) else f"{x:.7g}" for x in row)
-                    + ("" if quoted is None else "," + quoted[region[k]]) + "\n")
-
-
-def _csv_cell(text: str) -> str:
-    """``text`` as one CSV cell (quoted where it holds a comma, a quote or a line break)."""
-    out = io.StringIO()
-    csv.writer(out, lineterminator="").writerow([text])
-    return out.getvalue()
-
-
+# -- samples -----------------------------------------------------------------------------------------------
 class SampleTarget(Target):
     """Target given at scattered samples, interpolated over the nearest samples whose normals agree (a 6D
     search on position and ``normal_weight``·normal): a weighted least-squares plane in the query's
@@ -465,7 +192,7 @@ def _moving_least_squares(values, usable, idw_weight, d2, basis) -> torch.Tensor
     return torch.where(usable.any(1), value, torch.full_like(value, float("nan")))
 
 
-# -- vertex values ----------------------------------------------------------------------------------------
+# -- vertex and face values -----------------------------------------------------------------------------
 class VertexTarget(Target):
     """Target given per mesh vertex, interpolated barycentrically at the closest point of the mesh.
 
@@ -560,8 +287,6 @@ class VertexTarget(Target):
                       weight.nan_to_num(0.0))
 
     def intent_at(self, points, normals):
-        from torchlight.forward.visibility import surface_plane
-
         face, uv = faces_on_planes(self.scene, points, surface_plane(self.scene, points, normals))
         return self._interpolate(face, uv).to(points.device)
 
@@ -587,8 +312,6 @@ class FaceTarget(Target):
                                       ("face levels", "face minimums", "face maximums"), values, lower, upper, weight)
 
     def intent_at(self, points, normals):
-        from torchlight.forward.visibility import surface_plane
-
         face, _ = faces_on_planes(self.scene, points, surface_plane(self.scene, points, normals))
         return self.intent.subset(face).to(points.device)
 
@@ -597,112 +320,3 @@ class FaceTarget(Target):
         if index is not None:
             face = face[index.cpu()]
         return self.intent.subset(face).to(scene.device)
-
-
-def closest_faces(points: torch.Tensor, raycaster, face_ids: torch.Tensor | None = None):
-    """The mesh face closest to each of ``points [N, 3]`` (among ``raycaster``'s triangles; ``face_ids``
-    maps their indices to the mesh's) and the barycentric (u, v) there: ``[N]`` int64, ``[N, 2]``."""
-    q = o3d.core.Tensor(np.ascontiguousarray(points.detach().float().cpu().numpy()))
-    hit = raycaster.compute_closest_points(q)
-    face = torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))
-    return (face if face_ids is None else face_ids[face]), torch.from_numpy(hit["primitive_uvs"].numpy())
-
-
-def faces_on_planes(scene, points: torch.Tensor, plane: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-    """The face of plane ``plane [N]`` closest to each of ``points [N, 3]`` and the barycentric (u, v)
-    there: ``[N]`` int64, ``[N, 2]``. A point on an edge where planes meet (a wall standing on the floor)
-    is looked up among its own plane's faces, not whichever is nearest."""
-    points, plane = points.detach().cpu(), plane.cpu()
-    face, uv = closest_faces(points, scene.raycaster)
-    for p in torch.unique(plane[scene.face_plane[face] != plane]).tolist():
-        redo = (plane == p) & (scene.face_plane[face] != plane)
-        ids = torch.nonzero(scene.face_plane == p)[:, 0]
-        if len(ids) == 0:  # a mid-air plane: no face of its own (its texels are no surface)
-            continue
-        own = o3d.t.geometry.RaycastingScene()
-        own.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
-                          o3d.core.Tensor(scene.mesh.faces[ids.numpy()].astype(np.uint32)))
-        face[redo], uv[redo] = closest_faces(points[redo], own, ids)
-    return face, uv
-
-
-def texel_faces(scene) -> tuple[torch.Tensor, torch.Tensor]:
-    """The mesh face under each covered texel centre (order of ``scene.texel_points()``) and the
-    barycentric (u, v) of the centre on it: ``[N]`` int64, ``[N, 2]``. A centre on an edge where
-    another plane meets this one (a wall standing on the floor) is looked up among its own plane's
-    faces only. Cached on the scene."""
-    cached = getattr(scene, "_texel_faces", None)
-    if cached is not None:
-        return cached
-    rc, centre, _ = scene.texel_points()
-    centre = centre.cpu()
-
-    face, uv = faces_on_planes(scene, centre, scene.atlas.texel_plane[rc[:, 0], rc[:, 1]].cpu())
-    scene._texel_faces = (face, uv)
-    return face, uv
-
-
-# -- simulated --------------------------------------------------------------------------------------------
-class SimulatedTarget(Target):
-    """Target made by forward simulation of known lights (direct light, with shadows). The simulation at
-    the last few point sets is kept: a round trip asks again at the same points (the runs of a benchmark,
-    of a power sweep), and the known lights' light there is the test's input, not work of the inverse."""
-
-    REMEMBERED = 4  # point sets whose simulation is kept
-
-    def __init__(self, scene, lights, *, samples_per_side: int = 3):
-        self.scene, self.lights, self.samples_per_side = scene, lights, samples_per_side
-        self._known: dict = {}
-
-    def at(self, points, normals):
-        from torchlight.forward.direct import irradiance
-
-        key = fingerprint(points, normals)
-        if key not in self._known:
-            if len(self._known) >= self.REMEMBERED:
-                self._known.pop(next(iter(self._known)))
-            self._known[key] = irradiance(points, normals, self.lights.to(points.device), scene=self.scene,
-                                          samples_per_side=self.samples_per_side)
-        return self._known[key].clone()
-
-
-def points_in_scene_unit(points: np.ndarray, scene, path: str) -> np.ndarray:
-    """``[N, 3]`` metres: points of a file that goes with ``scene``'s mesh, written in the mesh's unit
-    (``scene.mesh.unit``). Where they lie in the scene only when read as metres (a file torchlight wrote
-    in metres, a grid exported separately), they are read so, and a line says it."""
-    unit = scene.mesh.unit
-    if unit == "m" or len(points) == 0:
-        return points
-    scaled = points * metres_per(unit)
-    lo, hi = scene.bounds
-    margin = 0.01 * float(np.linalg.norm(hi - lo))
-    inside = lambda p: float((((p >= lo - margin) & (p <= hi + margin)).all(1)).mean())  # noqa: E731
-    if inside(scaled) < 0.5 and inside(points) > 0.9:
-        print(f"torchlight: note: {path}: the points lie in the scene in metres, not in {unit}: read in metres",
-              file=sys.stderr)
-        return points
-    return scaled
-
-
-def load_target(spec: str, scene, *, albedo=0.7) -> Target:
-    """Target from a command-line spec: ``vertex:NAME`` (PLY property; ``vertex:rgb`` for vertex colours,
-    converted by ``albedo``, uniform or ``[F]`` per kept face), a paint spec (``.json``, or
-    ``builtin:NAME`` for one of :data:`torchlight.intent.examples.SPECS`) or a samples file path
-    (``.csv`` / ``.npz``; positions in the unit of the scene's mesh)."""
-    if spec.lower().endswith(".json") or spec.startswith("builtin:"):
-        from torchlight.intent.paint import PaintSpec  # noqa: PLC0415  (paint builds on this module)
-
-        if spec.startswith("builtin:"):
-            from torchlight.intent.examples import builtin_spec  # noqa: PLC0415
-
-            return PaintSpec(scene, builtin_spec(spec[len("builtin:"):]), where=spec)
-        return PaintSpec.from_file(scene, spec)
-    if spec.startswith("vertex:"):
-        name = spec[len("vertex:"):]
-        if not name:
-            raise TorchlightError("target 'vertex:' needs a property name, e.g. vertex:irradiance")
-        props = scene.mesh.vertex_properties
-        if name == "rgb" or (name in ("color", "colors") and name not in props):
-            return VertexTarget.from_colors(scene, albedo=albedo)
-        return VertexTarget.from_property(scene, name)
-    return SampleTarget.from_file(spec, scene=scene)

@@ -123,9 +123,8 @@ def _weighted_median(values: torch.Tensor, weights: torch.Tensor) -> float:
 
 def _contrast(scene, smoothed: torch.Tensor, position: torch.Tensor, plane: int) -> float:
     atlas, planes = scene.atlas, scene.planes
-    rel = position - planes.origin[plane]
-    row = atlas.offset[plane, 0] + torch.floor((rel @ planes.v[plane]) / atlas.texel).long()
-    col = atlas.offset[plane, 1] + torch.floor((rel @ planes.u[plane]) / atlas.texel).long()
+    x, y = atlas.plane_texels(planes, plane, position)
+    row, col = atlas.offset[plane, 0] + torch.floor(y).long(), atlas.offset[plane, 1] + torch.floor(x).long()
     reach = int(math.ceil(1.0 / atlas.texel))
     r0, c0 = max(int(row) - reach, 0), max(int(col) - reach, 0)
     window = smoothed[r0:int(row) + reach + 1, c0:int(col) + reach + 1]

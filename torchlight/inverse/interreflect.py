@@ -21,7 +21,7 @@ import torch
 from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_irradiance, light_columns, make_gather,
                                          simulate)
 from torchlight.intent.intent import Intent
-from torchlight.intent.targets import Target
+from torchlight.intent.target import Target
 from torchlight.inverse.complete import fit_columns
 from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, poor_fit, prepare
 from torchlight.inverse.sampling import VotePoints

@@ -110,9 +110,8 @@ class Region:
         """The region texel centres ``[n, 3]`` of plane ``p`` within two texels of the one under ``position``
         (every centre within half a texel of it along u and v is among them)."""
         atlas, planes = self.scene.atlas, self.scene.planes
-        rel = position.double() - planes.origin[p].double()
-        col = math.floor(float(rel @ planes.u[p].double()) / self.texel)
-        row = math.floor(float(rel @ planes.v[p].double()) / self.texel)
+        x, y = atlas.plane_texels(planes, p, position.double())
+        col, row = math.floor(float(x)), math.floor(float(y))
         rows, cols = (int(x) for x in atlas.shape[p])
         r0, c0 = (int(x) for x in atlas.offset[p])
         lo_r, hi_r, lo_c, hi_c = max(row - 2, 0), min(row + 3, rows), max(col - 2, 0), min(col + 3, cols)
@@ -206,7 +205,7 @@ def _walls(scene, min_height: float) -> torch.Tensor:
 
 def part_texels(scene, name: str) -> torch.Tensor:
     """``[H, W]`` bool: covered texels whose centre lies on a face of part ``name``."""
-    from torchlight.intent.targets import texel_faces
+    from torchlight.scene.lookup import texel_faces
 
     faces = torch.from_numpy(scene.part_faces(name))
     rc, _, _ = scene.texel_points()

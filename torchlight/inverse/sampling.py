@@ -234,7 +234,7 @@ def texel_points(scene, target, *, max_points: int = 16384, max_lookups: int = 6
     atlas = scene.atlas
     rc, centre, normal = scene.texel_points()
     plane = atlas.texel_plane[rc[:, 0], rc[:, 1]]
-    area = atlas.coverage[rc[:, 0], rc[:, 1]] * atlas.texel ** 2
+    area = atlas.texel_area()[rc[:, 0], rc[:, 1]]
     ij = atlas.texel_ij[rc[:, 0], rc[:, 1]]
     surface = ~scene.planes.midair[plane]  # mid-air planes hold lights, not surfaces
     plane_area = torch.zeros(scene.num_planes, dtype=area.dtype, device=area.device).index_add_(0, plane, area)
@@ -272,7 +272,8 @@ def sample_fit_points(scene, target, *, max_points: int = 16384) -> VotePoints:
     square of its spacing (:meth:`SampleTarget.spacing`; a lone sample for a texel). Where more than
     ``max_points`` are painted, the painted sample nearest the middle of each cell of a coarser grid
     (cells of one facing, about ``max_points`` of them) stands for its cell's samples."""
-    from torchlight.forward.visibility import off_other_surfaces, surface_plane
+    from torchlight.forward.visibility import off_other_surfaces
+    from torchlight.scene.lookup import surface_plane
 
     painted = target.intent.painted
     if not bool(painted.any()):

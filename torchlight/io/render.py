@@ -245,9 +245,9 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
             if colour is None:
                 continue
             p = int(lights.plane[k])
-            rel = lights.position[k].detach().cpu() - planes.origin[p].cpu()
-            x = (atlas.offset[p, 1].item() + float(rel @ planes.u[p].cpu()) / atlas.texel) * zoom
-            y = 40 + (atlas.offset[p, 0].item() + float(rel @ planes.v[p].cpu()) / atlas.texel) * zoom
+            tx, ty = atlas.plane_texels(planes, p, lights.position[k].detach().cpu(), torch.float64)
+            x = (atlas.offset[p, 1].item() + float(tx)) * zoom
+            y = 40 + (atlas.offset[p, 0].item() + float(ty)) * zoom
             draw.ellipse([x - 7, y - 7, x + 7, y + 7], outline=colour, width=2)
     draw.text((12, 12), title, fill=(240, 240, 240), font=_font(16))
     for k, (text, colour) in enumerate(legend):

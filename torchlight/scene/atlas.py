@@ -48,6 +48,17 @@ class Atlas:
     def size(self) -> tuple[int, int]:
         return tuple(self.texel_plane.shape)
 
+    def texel_area(self, dtype: torch.dtype | None = None) -> torch.Tensor:
+        """``[H, W]`` the surface each texel stands for, m²: its covered share of a ``texel``-wide square
+        (in ``dtype``; default the coverage's float32)."""
+        coverage = self.coverage if dtype is None else self.coverage.to(dtype)
+        return coverage * self.texel ** 2
+
+    def plane_texels(self, planes: Planes, plane, points: torch.Tensor,
+                     dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+        """Where world points lie in their plane's texel grid: :func:`plane_texels` of this atlas's texel."""
+        return plane_texels(planes, plane, points, self.texel, dtype)
+
     def plane_view(self, values: torch.Tensor, plane: int) -> torch.Tensor:
         """The ``[rows, cols, ...]`` block of an atlas-shaped tensor that belongs to ``plane``."""
         (r, c), (h, w) = self.offset[plane].tolist(), self.shape[plane].tolist()
@@ -56,6 +67,18 @@ class Atlas:
     def to(self, device) -> "Atlas":
         fields = {k: (v.to(device) if torch.is_tensor(v) else v) for k, v in self.__dict__.items()}
         return Atlas(**fields)
+
+
+def plane_texels(planes: Planes, plane, points: torch.Tensor, texel: float,
+                 dtype: torch.dtype | None = None) -> tuple[torch.Tensor, torch.Tensor]:
+    """Where world points ``[..., 3]`` lie in the texel grid of their plane ``plane`` (an index, or one per
+    point ``[...]``): ``x`` along the plane's ``u`` (its columns) and ``y`` along ``v`` (its rows), in texels
+    of ``texel`` m from its corner, so texel ``(j, i)`` spans ``i <= x < i + 1``, ``j <= y < j + 1`` (add the
+    plane's ``offset`` for atlas coordinates). ``[...]`` each on the points' device, in ``dtype`` (default
+    the points'; the distances along ``u`` and ``v`` are taken in the points' precision)."""
+    rel = points - planes.origin[plane].to(points)
+    x, y = (rel * planes.u[plane].to(points)).sum(-1), (rel * planes.v[plane].to(points)).sum(-1)
+    return x.to(dtype or x.dtype) / texel, y.to(dtype or y.dtype) / texel
 
 
 # Bytes per atlas texel at the peak of building it (float64 frames and centres) and of the per-texel work
@@ -124,10 +147,8 @@ def build_atlas(planes: Planes, plane_triangles: list[torch.Tensor], texel: floa
     # Triangles in atlas texel units (x = column, y = row), grouped by plane, for the coverage op.
     tri_xy, counts = [], []
     for p, tris in enumerate(plane_triangles):
-        rel = tris.double().cpu() - origin[p]
-        x = (rel @ u[p]) / texel + float(offset[p, 1])
-        y = (rel @ v[p]) / texel + float(offset[p, 0])
-        tri_xy.append(torch.stack([x, y], -1))
+        x, y = plane_texels(planes, p, tris.double().cpu(), texel)
+        tri_xy.append(torch.stack([x + float(offset[p, 1]), y + float(offset[p, 0])], -1))
         counts.append(len(tris))
     tri_xy = torch.cat(tri_xy).float() if tri_xy else torch.zeros(0, 3, 2)
     offsets = torch.zeros(len(counts) + 1, dtype=torch.int64)
@@ -152,10 +173,10 @@ class BilinearTaps:
     def of(cls, scene, plane: np.ndarray, points: np.ndarray) -> "BilinearTaps":
         atlas = scene.atlas
         mask = atlas.mask.cpu().numpy()
-        origin, u, v = (x.cpu().numpy().astype(np.float64)[plane] for x in (scene.planes.origin, scene.planes.u, scene.planes.v))
         offset, shape = atlas.offset.cpu().numpy()[plane], atlas.shape.cpu().numpy()[plane]
-        x = ((points - origin) * u).sum(1) / atlas.texel - 0.5
-        y = ((points - origin) * v).sum(1) / atlas.texel - 0.5
+        # From the texel centres: a point at a centre reads that texel alone.
+        x, y = (c.cpu().numpy() - 0.5 for c in atlas.plane_texels(scene.planes, torch.as_tensor(plane, dtype=torch.int64),
+                                                                   torch.from_numpy(np.asarray(points, dtype=np.float64))))
         x = np.clip(x, 0, shape[:, 1] - 1)
         y = np.clip(y, 0, shape[:, 0] - 1)
         x0, y0 = np.floor(x).astype(np.int64), np.floor(y).astype(np.int64)

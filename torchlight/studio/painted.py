@@ -5,7 +5,8 @@ from __future__ import annotations
 import torch
 
 from torchlight.intent.report import regions_of
-from torchlight.intent.targets import FaceTarget, texel_faces
+from torchlight.intent.targets import FaceTarget
+from torchlight.scene.lookup import texel_faces
 from torchlight.studio.messages import Paint
 
 

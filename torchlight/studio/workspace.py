@@ -35,9 +35,9 @@ class Workspace:
 
     def __init__(self, source, name: str, midair: tuple[float, ...] = (), stacks: tuple = ()):
         from torchlight.forward.direct import vertex_samples
-        from torchlight.intent.targets import texel_faces
         from torchlight.inverse.mounts import make_mount
         from torchlight.scene import Scene
+        from torchlight.scene.lookup import texel_faces
 
         self.source, self.name = source, name
         self.midair, self.stacks = tuple(float(h) for h in midair), tuple(tuple(map(float, s)) for s in stacks)
