@@ -4,7 +4,7 @@
     python scripts/bench_intent.py [--intents office,gallery,...] [--seeds 0] [--repeat 2]
                                    [--json bench_results/intent.json]
 
-Every built-in paint spec (torchlight.intent.examples.SPECS) on its scene, with no --power and no
+Every built-in paint spec (torchlight.examples.specs.SPECS) on its scene, with no --power and no
 per-case setting: torchlight's `locate` (its default mount: ceilings, walls from 1.8 m, the spec's mid-air
 stack) against two baselines computed in the same run on the same mount and the same painted texels:
 
@@ -29,14 +29,15 @@ import torch
 
 from _report import best_of, write_json
 from torchlight.forward.direct import irradiance
-from torchlight.intent.examples import SPECS
+from torchlight.examples.specs import SPECS
 from torchlight.intent.paint import PaintSpec
 from torchlight.inverse.baseline import candidate_columns, dense, greedy, grid_candidates
 from torchlight.scene.lookup import texel_faces
 from torchlight.inverse.locate import locate
 from torchlight.inverse.mounts import make_mount
 from torchlight.inverse.sampling import texel_points
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def painted_share(fit, model) -> float:

@@ -41,7 +41,7 @@ import time
 import torch
 
 from _report import write_json, write_known_lights_grid
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget

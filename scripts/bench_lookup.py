@@ -4,7 +4,7 @@ vote points, and a vertex or face target at every point it is asked about).
 
     python scripts/bench_lookup.py [--specs teaser,office,...] [--repeat 3] [--json bench_results/lookup.json]
 
-Each built-in paint spec (torchlight.intent.examples.SPECS) on its scene, looked up with
+Each built-in paint spec (torchlight.examples.specs.SPECS) on its scene, looked up with
 ``PaintSpec.intent_at`` at every covered texel centre, as free points: each point's surface plane is told
 from its position and normal (:func:`torchlight.scene.lookup.surface_plane`), then its face.
 Best of --repeat runs; the painted count and the sum of the levels show that two versions agree.
@@ -18,9 +18,10 @@ import time
 
 from _report import best_of, write_json
 from torchlight.cli.arguments import add_midair
-from torchlight.intent.examples import SPECS
+from torchlight.examples.specs import SPECS
 from torchlight.intent.load import load_target
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def main() -> int:

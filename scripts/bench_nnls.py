@@ -25,13 +25,14 @@ import torch
 from _report import best_of, write_json
 from torchlight.cli.arguments import add_midair
 from torchlight.forward.direct import irradiance
-from torchlight.intent.examples import SPECS
+from torchlight.examples.specs import SPECS
 from torchlight.intent.load import load_target
 from torchlight.inverse import complete, powers
 from torchlight.inverse.baseline import grid_candidates
 from torchlight.inverse.locate import LocateParams, prepare
 from torchlight.inverse.sampling import decision_points
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def reach_problem(name: str):

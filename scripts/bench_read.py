@@ -21,7 +21,7 @@ import numpy as np
 
 from _report import best_of, write_known_lights_grid, write_json
 from torchlight.intent.samples import _parse_columns, read_points_csv
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 
 
 def main() -> int:

@@ -25,7 +25,7 @@ import time
 import torch
 
 from _report import best_of, write_json
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
 

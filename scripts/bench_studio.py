@@ -33,7 +33,7 @@ import urllib.request
 import numpy as np
 
 from _report import write_json
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.studio.messages import paint_message
 from torchlight.studio.state import lights_json
 

@@ -18,7 +18,7 @@ import torch
 
 from _report import write_json
 from compare_passes import match
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.locate import CONTOUR_MODES, locate
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget

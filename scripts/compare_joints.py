@@ -32,7 +32,8 @@ from torchlight.forward.radiosity import simulate
 from torchlight.forward.visibility import SURFACE_OFFSET, off_other_surfaces
 from torchlight.inverse.sampling import uniform_surface_points
 from torchlight.io.radiance import rtrace_irradiance, scene_to_rad
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def rtrace_no_cache(ad: int) -> list[str]:

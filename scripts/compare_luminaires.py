@@ -4,7 +4,7 @@
     python scripts/compare_luminaires.py [--intents accent,office,...] [--luminaire FILE.ies ...]
                                          [--json bench_results/luminaires.json]
 
-Every built-in paint spec (torchlight.intent.examples.SPECS) on its scene, located with no --power and no
+Every built-in paint spec (torchlight.examples.specs.SPECS) on its scene, located with no --power and no
 per-case setting three times: with the Lambertian square (the paper's standard light), with a narrow-beam
 downlight (I ∝ cos²⁰ γ, half the peak at 15° off the axis) and with a wide one (cos² γ, at 45°), both
 written here as IES files (or the --luminaire files given). Per intent and light: the painted-area error
@@ -25,10 +25,11 @@ from _report import write_json
 from torchlight.cli.arguments import add_midair
 from torchlight.cli.locate import locate_report
 from torchlight.forward.luminaire import Luminaire
-from torchlight.intent.examples import SPECS
+from torchlight.examples.specs import SPECS
 from torchlight.intent.load import load_target
 from torchlight.inverse.locate import locate
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 BEAMS = {"narrow": 20.0, "wide": 2.0}  # I = peak · cos^n γ
 

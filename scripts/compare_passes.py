@@ -4,7 +4,7 @@ with all at the standard power), on the office round trips.
 
     python scripts/compare_passes.py [--json bench_results/compare_passes.json]
 
-Targets are the direct-light simulation of known lights (torchlight.scene.scenes.office_light_sets: 100 W, and
+Targets are the direct-light simulation of known lights (torchlight.examples.scenes.office_light_sets: 100 W, and
 50 / 100 / 200 W in the mixed sets), located at a standard power of 100 W;
 found lights are matched one-to-one to the true ones (Hungarian, within 15 cm). Prints a table and
 writes JSON.
@@ -18,7 +18,7 @@ import numpy as np
 import torch
 
 from _report import write_json
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget

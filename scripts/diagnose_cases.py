@@ -13,7 +13,7 @@ import sys
 import time
 
 from _report import write_json
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.diagnose import diagnose
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget

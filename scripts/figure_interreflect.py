@@ -25,7 +25,7 @@ from PIL import Image
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _report import write_json  # noqa: E402
 
-from torchlight.scene import scenes  # noqa: E402
+from torchlight.examples import scenes  # noqa: E402
 from torchlight.inverse.interreflect import locate_interreflected  # noqa: E402
 from torchlight.inverse.locate import locate  # noqa: E402
 from torchlight.forward.radiosity import simulate  # noqa: E402

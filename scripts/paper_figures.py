@@ -30,7 +30,7 @@ import torch
 from PIL import Image, ImageDraw
 
 from torchlight import contour
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.diagnose import diagnose
 from torchlight.inverse.extract import smooth_votes
 from torchlight.inverse.locate import locate

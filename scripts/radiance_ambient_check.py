@@ -12,7 +12,7 @@ import argparse
 import sys
 import time
 
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.forward.lights import Lights
 from torchlight.io.radiance import compare_irradiance, print_comparison
 from torchlight.forward.radiosity import simulate

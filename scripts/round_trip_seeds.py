@@ -24,7 +24,8 @@ from scipy.optimize import linear_sum_assignment
 from _report import write_json
 from torchlight.forward.simulated import SimulatedTarget
 from torchlight.inverse.locate import locate
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def office(lights_name: str, midair=None):

@@ -42,7 +42,7 @@ def box_room(size=(6.0, 4.0, 3.0)) -> trimesh.Trimesh:
 
 def quad(corner, edge_u, edge_v, cells=1) -> trimesh.Trimesh:
     """A rectangle split into cells x cells squares; front side edge_u x edge_v."""
-    from torchlight.scene.scenes import MeshBuilder
+    from torchlight.scene.builder import MeshBuilder
 
     b = MeshBuilder()
     cell = np.linalg.norm(edge_u) / cells

@@ -11,7 +11,7 @@ import pytest
 import torch
 import trimesh
 
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.cli import main
 from torchlight.forward.direct import irradiance
 from torchlight.scene.mesh import write_ply

@@ -5,7 +5,7 @@ import math
 import pytest
 import torch
 
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.cli import main
 from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio, render_diagnosis
 from torchlight.forward.lights import Lights

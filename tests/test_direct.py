@@ -216,7 +216,7 @@ def test_shadow_rays_in_the_op_library_give_the_torch_models_light(seed, monkeyp
     # asserted within float32's rounding), penumbrae included, on a furnished room with lights of several
     # sizes, tilts and powers, receivers on every surface and in the air facing anywhere.
     import torchlight.forward.direct as direct
-    from torchlight.scene import scenes
+    from torchlight.examples import scenes
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
     g = torch.Generator().manual_seed(seed)
@@ -260,7 +260,7 @@ def test_paired_rays_in_the_op_library_see_what_the_torch_rays_see(samples_per_s
     # same nodes seen, node for node, receivers on every surface and in the air, lights tilted and sized.
     import torchlight.forward.direct as direct
     from torchlight.forward.direct import paired_visibility
-    from torchlight.scene import scenes
+    from torchlight.examples import scenes
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
     g = torch.Generator().manual_seed(samples_per_side)

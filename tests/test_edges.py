@@ -8,7 +8,8 @@ import torch
 
 from torchlight.forward.radiosity import simulate
 from torchlight.scene.lookup import surface_plane
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 INSET = 0.01  # m: the reference points' distances from the edge (1 and 2 of these), along their own surface
 

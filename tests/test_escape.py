@@ -13,7 +13,7 @@ from torchlight.forward.lights import Lights
 from torchlight.forward.luminaire import Luminaire
 from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
-from torchlight.scene.scenes import ROOM_SHELL, MeshBuilder
+from torchlight.scene.builder import ROOM_SHELL, MeshBuilder
 
 W, D, H = 4.0, 3.0, 2.5
 

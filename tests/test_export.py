@@ -14,7 +14,8 @@ from torchlight.forward.direct import texel_irradiance
 from torchlight.forward.lights import Lights
 from torchlight.forward.radiosity import simulate
 from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 COMPONENT = {5126: ("<f4", 4), 5125: ("<u4", 4)}
 WIDTH = {"SCALAR": 1, "VEC3": 3}

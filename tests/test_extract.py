@@ -74,7 +74,7 @@ def test_peaks_of_the_votes_window_are_the_whole_atlas_peaks(seed):
     # vote_peaks searches only the window of the atlas that holds the smoothed votes (a refit's votes fall
     # on one plane): its peaks must be the whole atlas's, bit for bit, wherever the votes are (planes at
     # the atlas's border included), however sparse, with plateaus of equal counts.
-    from torchlight.scene import scenes
+    from torchlight.examples import scenes
 
     scene = Scene.from_mesh(scenes.get("office").mesh, texel=0.1)
     g = torch.Generator().manual_seed(seed)

@@ -24,7 +24,8 @@ from torchlight.inverse.mounts import Region, nearest_distance
 from torchlight.inverse.residual import ResidualVoting
 from torchlight.inverse.standard_power import choose_power, power_needed
 from torchlight.io import render
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 @pytest.fixture(scope="module")

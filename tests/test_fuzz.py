@@ -15,7 +15,8 @@ from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.intent.paint import PaintSpec
 from torchlight.intent.samples import read_samples
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 from torchlight.scene.mesh import load_mesh
 
 # Derandomized and without an examples database: the same inputs on every run and machine, no files left.

@@ -17,7 +17,8 @@ from torchlight.intent.samples import write_samples_csv
 from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance, scene_to_rad
 from torchlight.inverse.locate import fit_points_of
 from torchlight.inverse.sampling import texel_points
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 pytest.importorskip("pyradiance", reason="pyradiance is a test dependency: pip install -e .[test]")
 

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from tests.test_locate import match
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.inverse.interreflect import locate_interreflected
 from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
@@ -103,7 +103,7 @@ def test_painted_intent_with_interreflections_gets_the_dense_optimum():
     from dataclasses import replace
 
     from torchlight.forward.radiosity import make_gather
-    from torchlight.intent.examples import SPECS
+    from torchlight.examples.specs import SPECS
     from torchlight.intent.paint import PaintSpec
     from torchlight.inverse.baseline import grid_candidates
     from torchlight.inverse.interreflect import forward_error

@@ -4,7 +4,7 @@ import pytest
 import torch
 from scipy.optimize import linear_sum_assignment
 
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.forward.direct import texel_irradiance
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
@@ -256,7 +256,7 @@ def _pendant_row():
     """Four pendants 1.2-1.3 m apart at 2.1 m over a long table, a stack from 1.6 to 2.8 m: some seeds of
     the vote points accept three lights 1.65 m apart (or a pendant at the stack's end) and refine them
     into a local minimum."""
-    from torchlight.scene.scenes import ROOM_SHELL, MeshBuilder
+    from torchlight.scene.builder import ROOM_SHELL, MeshBuilder
 
     b = MeshBuilder()
     b.box([0, 0, 0], [7.0, 5.0, 3.0], cell=0.5, inward=True, **ROOM_SHELL)

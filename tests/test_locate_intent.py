@@ -6,7 +6,7 @@ import pytest
 import torch
 
 from torchlight.forward.direct import irradiance
-from torchlight.intent.examples import SPECS
+from torchlight.examples.specs import SPECS
 from torchlight.intent.paint import PaintSpec
 from torchlight.inverse.baseline import candidate_columns, dense, greedy, grid_candidates
 from torchlight.inverse.locate import locate
@@ -14,7 +14,8 @@ from torchlight.inverse.mounts import make_mount
 from torchlight.inverse.sampling import texel_points
 from torchlight.inverse.snap import module_centres
 from torchlight.inverse.standard_power import choose_power
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def painted(name):

@@ -11,7 +11,8 @@ from tests.photometry_files import ies_text
 from torchlight.forward.luminaire import Luminaire, luminaire_irradiance
 from torchlight.io.radiance import WHITE_EFFICACY, _radiance_env, rtrace_irradiance, scene_to_rad
 from torchlight.forward.lights import Lights
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def downlights(tmp_path, name: str, exponent: float, opening=(0.0, 0.0, 0.0), symmetry: str = "rotational"):

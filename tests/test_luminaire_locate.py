@@ -21,7 +21,8 @@ from torchlight.forward.simulated import SimulatedTarget
 from torchlight.inverse.locate import locate
 from torchlight.inverse.refine import refine_positions
 from torchlight.inverse.sampling import texel_points
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 FLUX = 2000.0  # lm, each luminaire's
 BEAMS = {"wide": 2.0, "narrow": 20.0}  # I = peak · cos^n γ: about 45° and 15° from the axis to half the peak

@@ -10,7 +10,8 @@ from torchlight.inverse.voting import plane_tables
 from torchlight.ops import luminaire_contour_candidates
 from torchlight.photometry.ies import parse_ies
 from torchlight.reference import luminaire_contour_candidates_reference
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 
 
 def luminaire(symmetry: str, exponent: float) -> Luminaire:

@@ -11,7 +11,8 @@ import trimesh
 
 from tests import cornell
 from torchlight.inverse.sampling import MIN_VOTE_POINTS, sample_surface
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 from torchlight.scene.orient import back_to_back, face_the_room
 
 

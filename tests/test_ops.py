@@ -102,7 +102,7 @@ def test_op_library_loads_without_the_scene_stack():
             "import torch, torchlight\n"
             "from torchlight import contour, ops\n"
             "print(contour.deformed_ellipses(torch.tensor([0.5]), torch.tensor([0.5])).shape)\n"
-            "from torchlight.scene import scenes\n"
+            "from torchlight.examples import scenes\n"
             "for _ in range(2):\n"
             "    try:\n        torchlight.Scene.from_mesh(scenes.get('room').mesh)\n"
             "    except ImportError as e:\n        print('ImportError:', e)\n")

@@ -14,7 +14,8 @@ from torchlight.intent.paint import PaintSpec
 from torchlight.intent.load import load_target
 from torchlight.intent.samples import read_samples
 from torchlight.inverse.mounts import make_mount
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 from torchlight.scene.mesh import write_ply
 
 from .conftest import box_room, strict_json

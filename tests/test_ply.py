@@ -8,7 +8,7 @@ import pytest
 import trimesh
 
 from torchlight.scene import mesh as mesh_module
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.scene.mesh import load_mesh, write_ply
 from torchlight.scene.ply import read_simple_ply
 

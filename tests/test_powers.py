@@ -5,7 +5,7 @@ import torch
 from scipy.optimize import lsq_linear, nnls
 
 from tests.test_locate import match
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.inverse.locate import locate, merge_close_lights, refine_positions

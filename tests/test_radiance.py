@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.forward.direct import irradiance
 from torchlight.forward.lights import Lights
 from torchlight.io.radiance import rtrace_irradiance, scene_to_rad

@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from tests.conftest import box_room, quad
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.inverse.sampling import DISC_CONSTANT, MIN_VOTE_POINTS, vote_points
 from torchlight.scene import Scene

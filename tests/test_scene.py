@@ -6,7 +6,7 @@ import torch
 import trimesh
 
 from tests.conftest import box_room, quad
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.forward.direct import irradiance
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights

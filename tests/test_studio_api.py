@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 
 from torchlight.forward.direct import irradiance
 from torchlight.intent.targets import FaceTarget
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.studio.messages import MESH_MAGIC, paint_message
@@ -358,7 +358,7 @@ def test_a_loaded_specs_rule_names_are_the_reports_regions(client):
     from types import SimpleNamespace
 
     from torchlight.cli.locate import locate_report
-    from torchlight.intent.examples import SPECS
+    from torchlight.examples.specs import SPECS
     from torchlight.intent.paint import PaintSpec
     from torchlight.studio.messages import parse_paint
 

@@ -26,7 +26,8 @@ import torch
 from PIL import Image
 
 from torchlight.inverse.mounts import make_mount
-from torchlight.scene import Scene, scenes
+from torchlight.examples import scenes
+from torchlight.scene import Scene
 from torchlight.studio.messages import paint_message
 
 CHROMIUM = "/usr/bin/chromium"
@@ -568,7 +569,7 @@ def test_specs_files_and_a_mesh_dropped_on_the_page(server, browser, tmp_path):
     import base64
     import io
 
-    from torchlight.intent.examples import SPECS
+    from torchlight.examples.specs import SPECS
 
     page, _, _ = open_studio(browser, server)
     office_faces = page.evaluate("studio.F")

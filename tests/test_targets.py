@@ -4,7 +4,7 @@ import pytest
 import torch
 
 from tests.conftest import box_room
-from torchlight.scene import scenes
+from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.scene.mesh import write_ply
 from torchlight.inverse.sampling import uniform_surface_points

@@ -10,8 +10,9 @@ from torchlight.forward.direct import irradiance, light_sample_points, visibilit
 from torchlight.forward.lights import Lights
 from torchlight.forward.visibility import SURFACE_OFFSET
 from torchlight.forward.walls import solid_texels, walled_off
-from torchlight.scene import Scene, scenes
-from torchlight.scene.scenes import MeshBuilder
+from torchlight.examples import scenes
+from torchlight.scene import Scene
+from torchlight.scene.builder import MeshBuilder
 
 
 def shortcut(scene, points, normals, lights, samples_per_side=3):

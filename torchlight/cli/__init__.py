@@ -15,7 +15,7 @@
 
 ``MESH`` may be ``builtin:NAME`` (``torchlight scenes`` lists them); its known lights are then used unless
 ``--lights`` is given. ``TARGET`` and ``--spec`` take a paint spec ``.json`` or ``builtin:NAME`` (one of
-``torchlight.intent.examples.SPECS``). Bad input prints one line ``torchlight: error: ...`` and exits 2.
+``torchlight.examples.specs.SPECS``). Bad input prints one line ``torchlight: error: ...`` and exits 2.
 
 Units are photometric: illuminance in lx, a luminaire's flux (``--power``, ``power`` in lights.json) in
 lm. The geometry is the same as for W/m² and W (``torchlight.units``): give watts and read W/m².

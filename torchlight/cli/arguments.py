@@ -54,7 +54,7 @@ def show_bars(args) -> bool:
 def mesh_source(mesh_arg: str):
     """``(mesh path or trimesh, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
     if mesh_arg.startswith("builtin:"):
-        from torchlight.scene import scenes  # (builds with trimesh: not imported for a file)
+        from torchlight.examples import scenes  # (builds with trimesh: not imported for a file)
 
         builtin = scenes.get(mesh_arg[len("builtin:"):])
         return builtin.mesh, builtin.lights

@@ -20,12 +20,13 @@ def cmd_demo(args) -> None:
     from PIL import Image
 
     from torchlight.forward.direct import texel_irradiance
-    from torchlight.intent.examples import SPECS
+    from torchlight.examples.specs import SPECS
     from torchlight.forward.simulated import SimulatedTarget
     from torchlight.intent.load import load_target
     from torchlight.inverse.locate import locate
     from torchlight.io.render import camera_view, render_scene
-    from torchlight.scene import Scene, scenes
+    from torchlight.examples import scenes
+    from torchlight.scene import Scene
 
     built = scenes.get(args.scene)
     options = locate_options(args)

@@ -7,7 +7,7 @@ from torchlight.cli.outputs import output_dir
 
 
 def cmd_scene(args) -> None:
-    from torchlight.scene import scenes
+    from torchlight.examples import scenes
 
     builtin = scenes.get(args.name)
     with output_dir(args.out) as tmp:
@@ -17,7 +17,7 @@ def cmd_scene(args) -> None:
 
 
 def cmd_scenes(args) -> None:
-    from torchlight.scene import scenes
+    from torchlight.examples import scenes
 
     for name, make in scenes.BUILTINS.items():
         print(f"{name:8s} {(make.__doc__ or '').strip().splitlines()[0]}")

@@ -1,2 +1,3 @@
 """Forward light transport: standard lights (``lights``), direct illumination with shadows (``direct``,
-``visibility``) and radiosity with interreflections (``radiosity``). Nothing here imports ``inverse``."""
+``visibility``), radiosity with interreflections (``radiosity``) and the direct light of known lights as a
+target (``simulated``). Nothing here imports ``inverse``."""

@@ -3,7 +3,7 @@ file."""
 from __future__ import annotations
 
 from torchlight.errors import TorchlightError
-from torchlight.intent.examples import builtin_spec
+from torchlight.examples.specs import builtin_spec
 from torchlight.intent.paint import PaintSpec
 from torchlight.intent.target import Target
 from torchlight.intent.targets import SampleTarget, VertexTarget
@@ -12,7 +12,7 @@ from torchlight.intent.targets import SampleTarget, VertexTarget
 def load_target(spec: str, scene, *, albedo=0.7) -> Target:
     """Target from a command-line spec: ``vertex:NAME`` (PLY property; ``vertex:rgb`` for vertex colours,
     converted by ``albedo``, uniform or ``[F]`` per kept face), a paint spec (``.json``, or
-    ``builtin:NAME`` for one of :data:`torchlight.intent.examples.SPECS`) or a samples file path
+    ``builtin:NAME`` for one of :data:`torchlight.examples.specs.SPECS`) or a samples file path
     (``.csv`` / ``.npz``; positions in the unit of the scene's mesh)."""
     if spec.startswith("builtin:"):
         return PaintSpec(scene, builtin_spec(spec[len("builtin:"):]), where=spec)

@@ -128,7 +128,7 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     input_parts: dict[str, np.ndarray] = {}
     if _is_trimesh(source):
         mesh, name = source, "<trimesh>"
-        # Named parts of a mesh built in code (torchlight.scene.scenes.MeshBuilder): name -> [F] bool.
+        # Named parts of a mesh built in code (torchlight.scene.builder.MeshBuilder): name -> [F] bool.
         input_parts = {k: np.asarray(v, dtype=bool) for k, v in (mesh.metadata or {}).get("parts", {}).items()
                        if len(v) == len(mesh.faces)}
     else:

@@ -64,7 +64,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
     exported is that luminaire, not a Lambertian square. The routes (by concern: :mod:`scene_routes`,
     :mod:`locate_routes`, :mod:`file_routes`) read the state from ``app.state.studio``."""
     if source is None:
-        from torchlight.scene import scenes
+        from torchlight.examples import scenes
 
         source, name = scenes.get("office").mesh, "builtin:office"
     app = FastAPI(title="torchlight studio")
