@@ -31,7 +31,7 @@ NAMES = ("vote_pos", "vote_normal", "vote_irradiance", "vote_plane", "plane_fram
 
 def build_inputs(scene_name: str) -> dict:
     from torchlight.examples import scenes  # noqa: PLC0415  (open3d, trimesh: only to build the inputs)
-    from torchlight.inverse.locate import sample_vote_points
+    from torchlight.inverse.problem import sample_vote_points
     from torchlight.scene import Scene
     from torchlight.forward.simulated import SimulatedTarget
     from torchlight.inverse.voting import plane_tables

@@ -29,7 +29,8 @@ from torchlight.examples.specs import SPECS
 from torchlight.intent.load import load_target
 from torchlight.inverse import complete, powers
 from torchlight.inverse.baseline import grid_candidates
-from torchlight.inverse.locate import LocateParams, prepare
+from torchlight.inverse.problem import prepare
+from torchlight.inverse.params import LocateParams
 from torchlight.inverse.sampling import decision_points
 from torchlight.examples import scenes
 from torchlight.scene import Scene

@@ -19,7 +19,8 @@ import torch
 from _report import write_json
 from compare_passes import match
 from torchlight.examples import scenes
-from torchlight.inverse.locate import CONTOUR_MODES, locate
+from torchlight.inverse.locate import locate
+from torchlight.ops import CONTOUR_MODES
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget
 

@@ -364,10 +364,10 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
 
 
 def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
-    from torchlight.cli.arguments import CONTOUR_MODES
-    from torchlight.inverse.locate import CONTOUR_MODES as LOCATE_MODES
+    from torchlight import ops
+    from torchlight.cli import parser
 
-    assert CONTOUR_MODES == LOCATE_MODES
+    assert parser.CONTOUR_MODES is ops.CONTOUR_MODES  # the parser offers the modes LocateParams accepts: one copy
     sim = tmp_path / "sim"
     assert main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--out", str(sim),
                  "--quiet"]) == 0

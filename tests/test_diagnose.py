@@ -7,7 +7,8 @@ import torch
 
 from torchlight.examples import scenes
 from torchlight.cli import main
-from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio, render_diagnosis
+from torchlight.inverse.diagnose import LARGE_FACTOR, SMALL_REACH, diagnose, reach_ratio
+from torchlight.io.render import render_diagnosis
 from torchlight.forward.lights import Lights
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget
@@ -41,7 +42,7 @@ def test_one_standard_light_never_exceeds_reach_one():
     scene = Scene.from_mesh(built.mesh)
     light = Lights.create([[2.5, 2.0, 2.999]], [0.0, 0.0, -1.0], 100.0, 0.01)
     target = SimulatedTarget(scene, light)
-    from torchlight.inverse.locate import sample_vote_points
+    from torchlight.inverse.problem import sample_vote_points
 
     pts = sample_vote_points(scene, target, 20.0, 0)
     lit = pts.irradiance > 0

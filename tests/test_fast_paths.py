@@ -19,7 +19,8 @@ from torchlight.intent.intent import Intent
 from torchlight.intent.report import make_report
 from torchlight.forward.simulated import SimulatedTarget
 from torchlight.intent.samples import _EMPTY_CELL, _may_have_empty_cells, _parse_cells, _parse_columns, read_points_csv
-from torchlight.inverse.locate import LocateParams, prepare
+from torchlight.inverse.problem import prepare
+from torchlight.inverse.params import LocateParams
 from torchlight.inverse.mounts import Region, nearest_distance
 from torchlight.inverse.residual import ResidualVoting
 from torchlight.inverse.standard_power import choose_power, power_needed
@@ -181,7 +182,7 @@ def test_candidate_lights_traced_pair_by_pair_are_the_forward_model(office):
     position = scene.planes.origin[plane] + 0.5 * scene.planes.u[plane] + 0.5 * scene.planes.v[plane]
     for (near, light), k in zip(run.candidate_lights(position, plane), range(len(plane))):
         pts = problem.votes
-        within = torch.nonzero(torch.cdist(position[k:k + 1], pts.position)[0] < run.reach)[:, 0]
+        within = torch.nonzero(torch.cdist(position[k:k + 1], pts.position)[0] < run.light_radius)[:, 0]
         torch.testing.assert_close(near, within)
         plain = irradiance(pts.position[within], pts.normal[within], run.light(position[k:k + 1], plane[k:k + 1]),
                            scene=scene, samples_per_side=1)
@@ -231,7 +232,7 @@ def test_unknown_power_in_a_building_of_many_rooms():
     recall, precision, errors = match(built.lights, choice.result.lights)
     assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
     assert abs(choice.power / 100.0 - 1) <= 0.05
-    assert choice.received > 4 * choice.reach and choice.start == pytest.approx(2 * choice.reach)
+    assert choice.received > 4 * choice.one_light_power and choice.start == pytest.approx(2 * choice.one_light_power)
     assert choice.sweep[0]["power"] == pytest.approx(choice.start)
     assert choice.result.forward_error <= 0.004
 
@@ -388,7 +389,7 @@ def test_proposals_rank_as_the_weighted_columns_projected_off_the_others(seed):
         got, got_columns = complete._proposals(state, base, voted if with_voted else None,
                                                voted_columns if with_voted else None, grid, ranked)
         # The reference: the weighted columns, projected off the others' weighted columns by lstsq.
-        model = state.columns[:, base] @ state.watts[base]
+        model = state.columns[:, base] @ state.flux[base]
         goal, omega = points.intent.linearised(model)
         w = (omega * points.area).double().sqrt()
         pool = complete._cat(voted, grid) if with_voted else grid

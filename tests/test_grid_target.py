@@ -15,7 +15,7 @@ from torchlight.intent.grid import surface_lattice
 from torchlight.intent.load import load_target
 from torchlight.intent.samples import write_samples_csv
 from torchlight.io.radiance import WHITE_EFFICACY, rtrace_irradiance, scene_to_rad
-from torchlight.inverse.locate import fit_points_of
+from torchlight.inverse.problem import fit_points_of
 from torchlight.inverse.sampling import texel_points
 from torchlight.examples import scenes
 from torchlight.scene import Scene

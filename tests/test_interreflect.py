@@ -107,7 +107,7 @@ def test_painted_intent_with_interreflections_gets_the_dense_optimum():
     from torchlight.intent.paint import PaintSpec
     from torchlight.inverse.baseline import grid_candidates
     from torchlight.inverse.interreflect import forward_error
-    from torchlight.inverse.locate import prepare
+    from torchlight.inverse.problem import prepare
     from torchlight.inverse.powers import intent_powers
 
     spec = SPECS["accent"]

@@ -127,7 +127,7 @@ def test_midair_stack_on_sampled_target_reports_no_noise_lights():
 
 
 def test_significance_tells_lights_from_noise():
-    from torchlight.inverse.locate import significance
+    from torchlight.inverse.refine import significance
     from torchlight.inverse.sampling import VotePoints, sample_surface
 
     built = scenes.dining()

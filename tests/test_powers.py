@@ -8,7 +8,8 @@ from tests.test_locate import match
 from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.inverse.locate import locate, merge_close_lights, refine_positions
+from torchlight.inverse.locate import locate
+from torchlight.inverse.refine import merge_close_lights, refine_positions
 from torchlight.intent.intent import Intent
 from torchlight.inverse import powers
 from torchlight.inverse.powers import nonnegative_least_squares
@@ -203,7 +204,7 @@ def test_unknown_power_round_trip(case):
     # The first run is one light carrying all the received flux (the lights' total: a target made by known
     # lights), at least what one light needs to reach 90 % of the lit points; the sweep halves from there.
     assert choice.sweep[0]["power"] == pytest.approx(choice.start)
-    assert choice.start == pytest.approx(max(choice.received, choice.reach))
+    assert choice.start == pytest.approx(max(choice.received, choice.one_light_power))
 
 
 def test_choose_power_bad_input():

@@ -49,7 +49,7 @@ def command_lines(text: str):
 
 
 def test_every_command_line_parses():
-    from torchlight.cli import build_parser
+    from torchlight.cli.parser import build_parser
 
     parser, checked = build_parser(), 0
     for page in PAGES:

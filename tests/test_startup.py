@@ -1,6 +1,8 @@
-"""What start-up and the scene build skip or do faster gives the same answers: open3d loads where a
-ray is first cast and its viewers only when used (torchlight._open3d), the collector keeps working with
-the imports frozen, and rows group as np.unique groups them (torchlight.scene.rows)."""
+"""What start-up and the scene build skip or do faster changes nothing else: ``import torchlight`` leaves
+its host's interpreter as it was, open3d loads where a ray is first cast (torchlight._open3d), the
+command's collector keeps working with its imports frozen (torchlight.cli.collector), and rows group as
+np.unique groups them (torchlight.scene.rows)."""
+import os
 import subprocess
 import sys
 
@@ -10,58 +12,72 @@ import pytest
 from torchlight.scene.rows import unique_rows
 
 
-def test_import_leaves_open3d_until_a_ray_is_cast_and_its_viewers_until_they_are_used():
+def test_import_changes_nothing_in_the_host_interpreter():
+    # A library import must leave its host (a notebook, the studio, a user's script) as it was: no import
+    # hooks, the collector as the host set it, nothing frozen, and neither torch nor open3d loaded yet.
+    code = ("import gc, sys\n"
+            "hooks, modules = list(sys.meta_path), set(sys.modules)\n"
+            "import torchlight\n"
+            "print(sys.meta_path == hooks, gc.isenabled(), gc.get_freeze_count(), 'torch' in sys.modules,\n"
+            "      'open3d' in sys.modules)\n"
+            "print(torchlight.Scene.__module__, 'torch' in sys.modules, sys.meta_path == hooks)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["True", "True", "0", "False", "False", "torchlight.scene.scene", "True", "True"]
+
+
+def test_open3d_loads_where_a_ray_is_first_cast_and_is_the_real_module_for_every_importer():
     # import torchlight and the CLI's parser load no open3d (its 800 MB library: about 0.35 s); the first
-    # scene build does, without the viewers' dash and plotly, which load when a viewer is asked for.
-    code = ("import sys, torchlight, torchlight.cli\n"
+    # scene build does, the normal way: every open3d module in sys.modules is a plain module, none is torchlight's,
+    # and a later ``import open3d`` by anyone is the one torchlight uses.
+    code = ("import sys, torchlight, torchlight.cli.parser\n"
             "from torchlight.forward.visibility import segments_visible\n"
-            "print('open3d' in sys.modules, 'dash' in sys.modules)\n"
+            "print('open3d' in sys.modules)\n"
             "from torchlight.scene import Scene\n"
             "from torchlight.examples import scenes\n"
             "scene = Scene.from_mesh(scenes.get('room').mesh)\n"
-            "print('open3d' in sys.modules, 'dash' in sys.modules, 'plotly' in sys.modules)\n"
-            "import open3d as o3d\n"
-            "print(callable(o3d.visualization.draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n"
-            "from open3d.visualization import draw_plotly\n"
-            "import open3d.visualization as v\n"
-            "print(callable(draw_plotly), v is o3d.visualization)\n")
-    star = ("import sys, torchlight\n"
-            "from torchlight._open3d import load\n"
-            "load()\n"
-            "from open3d.visualization import *\n"
-            "print(callable(draw_geometries), 'open3d.visualization.draw_plotly' in sys.modules)\n")
+            "import types, open3d, open3d.visualization\n"
+            "from torchlight._open3d import load, o3d\n"
+            "loaded = {k: m for k, m in sys.modules.items() if k.split('.')[0] == 'open3d'}\n"
+            "print('open3d' in sys.modules, load() is open3d, o3d.core is open3d.core,\n"
+            "      all(type(m) is types.ModuleType for m in loaded.values()) and not any(\n"
+            "          type(m).__module__.startswith('torchlight') for m in sys.modules.values()),\n"
+            "      callable(open3d.visualization.draw_geometries))\n")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["False", "False", "True", "False", "False", "True", "True", "True", "True"]
-    out = subprocess.run([sys.executable, "-c", star], capture_output=True, text=True, timeout=120)
+    assert out.stdout.split() == ["False", "True", "True", "True", "True", "True"]
+
+
+def test_open3d_imported_first_by_the_caller_is_the_one_torchlight_uses():
+    code = ("import sys, open3d, torchlight\n"
+            "from torchlight._open3d import load, o3d\n"
+            "print(load() is open3d, o3d.core is open3d.core)\n")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.split() == ["True", "True"]
 
 
-def test_open3d_imported_first_by_the_caller_is_the_one_torchlight_uses():
-    # Whoever imports open3d first gets all of it (no stand-in); torchlight's handle then names that module.
-    code = ("import sys, open3d, torchlight\n"
-            "from torchlight._open3d import load, o3d\n"
-            "print(load() is open3d, o3d.core is open3d.core, 'dash' in sys.modules)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True", "True"]
-
-
-def test_import_leaves_the_collector_on_with_the_imports_frozen():
-    # Frozen, the collector's first collections no longer walk the objects torch's import made (about
-    # 0.25 s of the floor grid's locate command); a process that turned it off keeps it off and nothing
-    # frozen.
+def test_the_command_freezes_its_imports_unless_told_not_to():
+    # The torchlight command (torchlight.cli.run, which owns its process) imports its modules with the
+    # collector paused and then frozen; TORCHLIGHT_GC=normal leaves the collector as Python set it; a
+    # process that turned it off keeps it off with nothing frozen. Either way it still collects.
     code = ("import gc, sys\n"
             "if sys.argv[1] == 'off':\n"
             "    gc.disable()\n"
-            "import torchlight\n"
-            "cycle = []; cycle.append(cycle); del cycle\n"
-            "print(gc.isenabled(), gc.get_freeze_count() > 100_000, gc.collect() >= 1)\n")
-    for state, want in (("on", ["True", "True", "True"]), ("off", ["False", "False", "True"])):
-        out = subprocess.run([sys.executable, "-c", code, state], capture_output=True, text=True, timeout=120)
+            "import torchlight.cli as cli\n"
+            "def main():\n"
+            "    cycle = []; cycle.append(cycle); del cycle\n"
+            "    print(gc.isenabled(), gc.get_freeze_count() > 100_000, 'torch' in sys.modules, gc.collect() >= 1)\n"
+            "    return 0\n"
+            "cli.main = main\n"
+            "cli.run()\n")
+    cases = {("on", ""): ["True", "True", "True", "True"], ("on", "normal"): ["True", "False", "True", "True"],
+             ("off", ""): ["False", "False", "True", "True"]}
+    for (state, switch), want in cases.items():
+        env = {**os.environ, "TORCHLIGHT_GC": switch}
+        out = subprocess.run([sys.executable, "-c", code, state], capture_output=True, text=True, timeout=120, env=env)
         assert out.returncode == 0, out.stderr[-2000:]
-        assert out.stdout.split() == want, state
+        assert out.stdout.split() == want, (state, switch)
 
 
 @pytest.mark.parametrize("seed", range(4))

@@ -1,64 +1,64 @@
 """torchlight: where to put lights so a room gets the illumination a designer painted.
 
 The subpackages follow the data flow (a scene and an intent go into ``inverse``, which calls
-``forward`` to judge lights; ``io`` sits at the edge):
+``forward`` to judge lights; ``io`` sits at the edge; docs/design.md states the layering rule):
 
-- ``scene``: :class:`Scene` (mesh, planes, texel atlas, mid-air planes, open3d occluders), built-in
-  ``scenes`` with known lights;
+- ``scene``: :class:`Scene` (mesh, planes, texel atlas, mid-air planes, open3d occluders) and its
+  geometry lookups;
 - ``intent``: what the designer wants on the surfaces: :class:`Intent` (levels, bounds, weights,
-  unpainted), paint specs (:class:`PaintSpec`), ``targets`` (vertex properties, colours, sample files,
-  forward simulations), the ``report`` of how lights meet it;
+  unpainted), paint specs (:class:`PaintSpec`), targets (vertex properties, colours, sample files);
 - ``forward``: :class:`Lights`, direct illumination (differentiable in the lights), radiosity with
-  interreflections (:func:`simulate`), visibility;
+  interreflections (:func:`simulate`), visibility, forward-simulated targets;
+- ``examples``: the built-in scenes with their known lights, and example paint specs;
 - ``inverse``: the voting pipeline (``locate``: residual voting, refinement, completion, mounts, snap),
   light powers, the dense and greedy baselines, interreflections in the loop, diagnosis;
-- ``io``: pictures (``render``), Radiance export (``radiance``);
+- ``io``: pictures (``render``), Radiance export (``radiance``), reports;
 - ``ops`` / ``contour`` / ``reference``: the vote op, its ellipse model and pure-torch references.
 
-The flat module paths of 0.1 (``torchlight.locate``, ``torchlight.targets``, ...) still import
-(:mod:`torchlight._moved`).
+``import torchlight`` imports none of them: each name below is imported from its module the first time
+it is used, so the op library works where the scene stack (open3d, trimesh, kornia) is not installed,
+and the interpreter is left as it was (no import hooks, no stand-ins, the collector untouched).
 """
-__all__ = ["Scene", "Lights", "simulate", "Simulation", "TorchlightError", "irradiance", "texel_irradiance", "vertex_irradiance",
-           "visibility", "Target", "SampleTarget", "VertexTarget", "SimulatedTarget", "load_target", "Intent", "PaintSpec"]
+from __future__ import annotations
+
+import importlib
+
 __version__ = "0.1.0"
 
-import gc as _gc
+# The public API: each name and the module that defines it.
+_API = {
+    "Scene": "torchlight.scene",
+    "Lights": "torchlight.forward.lights",
+    "simulate": "torchlight.forward.radiosity",
+    "Simulation": "torchlight.forward.radiosity",
+    "TorchlightError": "torchlight.errors",
+    "irradiance": "torchlight.forward.direct",
+    "texel_irradiance": "torchlight.forward.direct",
+    "vertex_irradiance": "torchlight.forward.direct",
+    "visibility": "torchlight.forward.direct",  # the function (the module is torchlight.forward.visibility)
+    "Target": "torchlight.intent.target",
+    "SampleTarget": "torchlight.intent.targets",
+    "VertexTarget": "torchlight.intent.targets",
+    "SimulatedTarget": "torchlight.forward.simulated",
+    "load_target": "torchlight.intent.load",
+    "Intent": "torchlight.intent.intent",
+    "PaintSpec": "torchlight.intent.paint",
+}
+__all__ = list(_API)
 
-# torch's import makes hundreds of thousands of objects the collector tracks, which live as long as the
-# process (open3d, imported where first used by torchlight._open3d, makes about ten thousand); with the
-# cyclic collector paused while they are made it does not walk them again and again (0.17 s of 1.4 s).
-# Then they are frozen (gc.freeze: the collector's permanent generation, with whatever the process held
-# before): re-enabled on them, its first collections walked all of them twice more (0.25 s of the floor
-# grid's locate command, 0.015 s frozen). gc.unfreeze() undoes it.
-_collecting = _gc.isenabled()
-_gc.disable()
-try:
-    from torchlight import _moved
 
-    _moved.install()
+def __getattr__(name: str):
+    module = _API.get(name)
+    if module is None:
+        raise AttributeError(f"module 'torchlight' has no attribute {name!r}")
     try:
-        from torchlight.forward.direct import irradiance, texel_irradiance, vertex_irradiance, visibility
-        from torchlight.errors import TorchlightError
-        from torchlight.forward.lights import Lights
-        from torchlight.forward.radiosity import Simulation, simulate
-        from torchlight.scene import Scene
-        from torchlight.forward.simulated import SimulatedTarget
-        from torchlight.intent.load import load_target
-        from torchlight.intent.target import Target
-        from torchlight.intent.targets import SampleTarget, VertexTarget
-        from torchlight.intent.intent import Intent
-        from torchlight.intent.paint import PaintSpec
-    except ModuleNotFoundError as _missing:  # a package the scene stack imports at once is not installed
-        # (open3d, trimesh and kornia are imported where first used, and raise there): the op library
-        # (torchlight.ops, torchlight.contour) still works, e.g. for the CUDA op tests on a GPU machine
-        # (scripts/gpu_check.sh); the rest says what is missing when used.
-        _reason = f"{_missing.name} is not installed ({_missing})"
+        value = getattr(importlib.import_module(module), name)
+    except ModuleNotFoundError as missing:  # a package the scene stack imports at once is not installed
+        raise ImportError(f"torchlight.{name} needs the scene stack: {missing.name} is not installed "
+                          f"({missing})") from None
+    globals()[name] = value  # found once; later lookups do not come here
+    return value
 
-        def __getattr__(name: str):
-            if name in __all__:
-                raise ImportError(f"torchlight.{name} needs the scene stack: {_reason}")
-            raise AttributeError(f"module 'torchlight' has no attribute {name!r}")
-finally:
-    if _collecting:
-        _gc.freeze()
-        _gc.enable()
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

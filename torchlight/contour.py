@@ -25,8 +25,15 @@ METHODS = ("fit", "table")
 
 def brightest_offset(alpha: torch.Tensor) -> torch.Tensor:
     """``v_q`` of the brightest point ``(0, v_q)`` (docs/how-it-works.md, "The brightest point"); ``alpha [N]`` radians."""
-    c, s = torch.cos(alpha), torch.sin(alpha)
-    return s / (2 * c + torch.sqrt(4 * c * c + 3 * s * s))
+    return brightest_offset_at(torch.cos(alpha), torch.sin(alpha))
+
+
+def brightest_offset_at(cos_a: torch.Tensor, sin_a: torch.Tensor, floor: float = 0.0) -> torch.Tensor:
+    """``v_q`` (in heights h) of the brightest point for a plane seen at angle α, given ``cos α`` and
+    ``sin α`` (any shape, ``sin α >= 0``: the in-plane tilt of the vote's normal). ``floor``: the least
+    denominator, which reaches 0 only for a plane seen from behind (``cos α < 0``) edge on."""
+    c, s = cos_a, sin_a
+    return s / (2 * c + torch.sqrt(4 * c * c + 3 * s * s)).clamp_min(floor)
 
 
 def brightest(alpha: torch.Tensor) -> torch.Tensor:

@@ -49,7 +49,8 @@ def texel_coverage(tri_xy: torch.Tensor, plane_tri_offsets: torch.Tensor, texel_
     )
 
 
-CONTOURS = ("exact", "ellipse", "ellipse-fit", "cull")  # "cull": culling only (the pair count), for benchmarks
+CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")  # how the vote op draws a contour (torchlight.inverse.params.LocateParams)
+CONTOURS = (*CONTOUR_MODES, "cull")  # "cull": culling only (the pair count), for benchmarks
 
 
 @torch.library.register_fake("torchlight::contour_candidates")

@@ -8,6 +8,8 @@ import math
 
 import torch
 
+from torchlight.contour import brightest_offset_at
+
 
 def _clip(polygon: list[tuple[float, float]], axis: int, bound: float, sign: float) -> list[tuple[float, float]]:
     """Part of a convex polygon where ``sign * (coord[axis] - bound) <= 0`` (one Sutherland-Hodgman step)."""
@@ -117,11 +119,10 @@ def contour_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_pl
 def max_normalised_irradiance(cos_a: torch.Tensor, sin_a: torch.Tensor) -> torch.Tensor:
     """Closed-form brightest e = E·π·h²/Φ on a plane seen at angle α (docs/how-it-works.md, "The brightest point"), as the C++ kernel
     computes it (``max_normalised_irradiance`` in ``csrc/contour_math.h``)."""
-    denominator = 2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * sin_a**2)
-    vq = sin_a / denominator.clamp_min(1e-30)
+    vq = brightest_offset_at(cos_a, sin_a, 1e-30)
     lit = vq * sin_a + cos_a
     e = lit / (1 + vq**2) ** 2
-    return torch.where((denominator > 0) & (lit > 0), e, torch.zeros_like(e))
+    return torch.where(lit > 0, e, torch.zeros_like(e))  # (the offset's denominator is 0 only where lit <= 0)
 
 
 def ellipse_candidates_reference(vote_pos, vote_normal, vote_irradiance, vote_plane, plane_frame, plane_grid,

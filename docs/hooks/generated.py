@@ -1,7 +1,9 @@
 """MkDocs hook: pages whose text comes from the code, so that they cannot drift from it.
 
 - ``<!-- cli-reference -->`` becomes the reference of every ``torchlight`` command, read from the
-  argparse parser the command itself uses (``torchlight.cli.build_parser``).
+  argparse parser the command itself uses (``torchlight.cli.parser.build_parser``).
+- ``<!-- layers -->`` becomes the table of the package's layers, read from ``LAYERS`` in
+  ``tests/test_layout.py``, the test that checks every import against them.
 - ``<!-- changelog -->`` becomes the repository's ``CHANGELOG.md``.
 """
 from __future__ import annotations
@@ -29,7 +31,7 @@ def _cell(text: str) -> str:
 
 def cli_reference() -> str:
     """Markdown for every subcommand: its one-line help, its usage and a table of its options."""
-    from torchlight.cli import build_parser
+    from torchlight.cli.parser import build_parser
 
     parser = build_parser()
     parser.prog = "torchlight"
@@ -54,9 +56,25 @@ def cli_reference() -> str:
     return "\n".join(out)
 
 
+def layers() -> str:
+    """Markdown: the layers, lowest first, with what each holds and its modules."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("test_layout", os.path.join(ROOT, "tests", "test_layout.py"))
+    layout = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(layout)
+    out = ["| layer | what it holds | modules (`torchlight.`) |", "|---|---|---|"]
+    for name, (holds, modules) in layout.LAYERS.items():
+        listed = ", ".join(f"`{m}`" if m else "the package" for m in modules)
+        out.append(f"| {name} | {_cell(holds)} | {listed} |")
+    return "\n".join(out)
+
+
 def on_page_markdown(markdown: str, page, config, files) -> str:
     if "<!-- cli-reference -->" in markdown:
         markdown = markdown.replace("<!-- cli-reference -->", cli_reference())
+    if "<!-- layers -->" in markdown:
+        markdown = markdown.replace("<!-- layers -->", layers())
     if "<!-- changelog -->" in markdown:
         with open(os.path.join(ROOT, "CHANGELOG.md"), encoding="utf-8") as f:
             text = f.read()

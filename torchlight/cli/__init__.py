@@ -27,36 +27,27 @@ import os
 import sys
 import threading
 
-from torchlight.cli.outputs import check_out
-from torchlight.cli.parser import build_parser
-from torchlight.errors import TorchlightError
-from torchlight.threads import fit_threads_to_load
+from torchlight.cli.collector import imports_frozen
 
-__all__ = ["build_parser", "main", "run"]
+__all__ = ["main", "run"]
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
-    if args.command != "studio":  # a server lives longer than the load it starts beside
-        fit_threads_to_load()
-    try:
-        if getattr(args, "out", None):  # before any work: minutes of it must not end at a folder
-            check_out(args.out)
-        args.func(args)
-    except TorchlightError as error:
-        print(f"torchlight: error: {error}", file=sys.stderr)
-        return 2
-    except BrokenPipeError:  # output piped into `head` and the like: the outputs are written, stop quietly
-        sys.stdout = open(os.devnull, "w")
-    return 0
+    """Run one command (``argv``: its arguments, ``sys.argv[1:]`` when None); returns its exit status."""
+    from torchlight.cli.command import main as command  # noqa: PLC0415  (imported when a command runs)
+
+    return command(argv)
 
 
 def run() -> None:
-    """The ``torchlight`` command and ``python -m torchlight``: :func:`main`, then the process ends
+    """The ``torchlight`` command and ``python -m torchlight``: its modules imported with the collector
+    paused and then frozen (:mod:`torchlight.cli.collector`), :func:`main`, then the process ends
     without the interpreter's teardown of torch's and open3d's modules (0.55-0.9 s of every command
     here, after the outputs are written). What a normal exit does that matters still happens: the
     exit handlers run and the streams are flushed. While another non-daemon thread is running (none
     does in the commands; a caller's might) it exits normally and waits for it."""
+    with imports_frozen():  # torch's and the commands' modules, made with the collector paused
+        import torchlight.cli.command  # noqa: F401, PLC0415
     status = main()
     if any(not t.daemon and t is not threading.main_thread() for t in threading.enumerate()):
         sys.exit(status)

@@ -14,8 +14,6 @@ from torchlight.units import LENGTH_UNITS
 
 DEFAULT_ALBEDO = "0.7"  # converts painted colours when no --albedo is given
 ALL_BOUNCES = 8  # "interreflections": simulate's default, converged to its tolerance well before
-# = torchlight.inverse.locate.CONTOUR_MODES, spelled out so that building the parser imports no kornia.
-CONTOUR_MODES = ("exact", "ellipse", "ellipse-fit")
 TARGET_HELP = ("a paint spec (.json, or builtin:NAME), vertex:NAME (PLY property, NaN = unpainted), vertex:rgb "
                "(colours, alpha 0 = unpainted), or samples .csv/.npz (E, optional E_min, E_max, weight; empty = unpainted)")
 

@@ -10,7 +10,8 @@ from torchlight.progress import one_bar
 
 
 def cmd_diagnose(args) -> None:
-    from torchlight.inverse.diagnose import diagnose, render_diagnosis
+    from torchlight.inverse.diagnose import diagnose
+    from torchlight.io.render import render_diagnosis
     from torchlight.intent.load import load_target
 
     device = device_argument(args.device)

@@ -43,7 +43,7 @@ def painted_atlas(scene, intent) -> torch.Tensor:
 
 
 def print_painted(scene, intent, what: str) -> None:
-    area = scene.atlas.coverage[scene.atlas.mask] * scene.atlas.texel ** 2
+    area = scene.atlas.texel_area()[scene.atlas.mask]
     painted = intent.painted.cpu()
     levels = intent.level[painted & ~torch.isnan(intent.level)]
     print(f"scene: {scene}")
@@ -140,7 +140,7 @@ def cmd_paint(args) -> None:
     print_painted(scene, intent, f"paint spec {args.spec}")
     names = spec.region_names
     regions = spec.regions_at_texels()
-    area = (scene.atlas.coverage[scene.atlas.mask] * scene.atlas.texel ** 2).cpu()
+    area = scene.atlas.texel_area()[scene.atlas.mask].cpu()
     facings = paint_facings(scene, spec)
     for k, (rule, f) in enumerate(zip(spec.rules, facings)):
         if not rule.unpainted:

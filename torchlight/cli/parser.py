@@ -3,8 +3,7 @@ from __future__ import annotations
 
 import argparse
 
-from torchlight.cli.arguments import (ALL_BOUNCES, CONTOUR_MODES, TARGET_HELP, mesh_arguments, port, positive,
-                                      run_arguments)
+from torchlight.cli.arguments import ALL_BOUNCES, TARGET_HELP, mesh_arguments, port, positive, run_arguments
 from torchlight.cli.demo import cmd_demo
 from torchlight.cli.diagnose import cmd_diagnose
 from torchlight.cli.export import cmd_export
@@ -13,7 +12,12 @@ from torchlight.cli.paint import cmd_paint, cmd_target
 from torchlight.cli.scenes import cmd_scene, cmd_scenes
 from torchlight.cli.simulate import cmd_simulate
 from torchlight.cli.studio import cmd_studio
+from torchlight.inverse.params import LocateParams
+from torchlight.ops import CONTOUR_MODES
 from torchlight.units import LENGTH_UNITS
+
+
+D = LocateParams(power=1.0)  # the defaults of a locate run, which its options show and default to
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -65,20 +69,21 @@ def build_parser() -> argparse.ArgumentParser:
         if with_power:
             cmd.add_argument("--power", type=positive(float), default=None,
                              help="the standard luminaire's flux, lm (omitted: chosen by a sweep scored by forward error)")
-        cmd.add_argument("--density", type=positive(float), default=20.0, help="vote points per m² (20)")
-        cmd.add_argument("--threshold", type=positive(float), default=0.1,
-                         help="peak threshold: a fraction (< 1) of the strongest first-pass peak, or votes (0.1)")
-        cmd.add_argument("--passes", type=positive(int), default=12,
-                         help="most voting passes on the residual; 1 = the paper's single pass (12)")
-        cmd.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
-        cmd.add_argument("--light-size", type=float, default=0.2, help="light square edge in the forward model, m (0.2)")
+        cmd.add_argument("--density", type=positive(float), default=D.density, help=f"vote points per m² ({D.density:g})")
+        cmd.add_argument("--threshold", type=positive(float), default=D.threshold,
+                         help=f"peak threshold: a fraction (< 1) of the strongest first-pass peak, or votes ({D.threshold:g})")
+        cmd.add_argument("--passes", type=positive(int), default=D.passes,
+                         help=f"most voting passes on the residual; 1 = the paper's single pass ({D.passes})")
+        cmd.add_argument("--seed", type=int, default=D.seed, help=f"seed of the vote points ({D.seed})")
+        cmd.add_argument("--light-size", type=float, default=D.light_size,
+                         help=f"light square edge in the forward model, m ({D.light_size:g})")
         cmd.add_argument("--luminaire", metavar="FILE", default=None,
                          help="the standard light is this manufacturer's luminaire (an .ies or .ldt file; --power is its "
                               "flux), aimed along the normal of the surface it is on with C0 along the plane's first "
                               "axis (default: a Lambertian square of --light-size)")
-        cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact",
+        cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default=D.contour,
                          help="contour rasterization: exact iso-lines, or the paper's deformed ellipse from the vote "
-                              "table (ellipse) or fitted per vote (ellipse-fit) (exact)")
+                              f"table (ellipse) or fitted per vote (ellipse-fit) ({D.contour})")
         cmd.add_argument("--no-refine", action="store_true", help="skip the joint least-squares refinement")
         cmd.add_argument("--same-power", action="store_true",
                          help="all lights keep the standard power (default: each light's power is fitted)")
@@ -87,10 +92,10 @@ def build_parser() -> argparse.ArgumentParser:
                               "any (default: ceiling, walls from 1.8 m and the mid-air planes)")
         cmd.add_argument("--snap", type=positive(float), default=None, metavar="M",
                          help="put the lights in the middle of the cells of a ceiling module of M metres (e.g. 0.6)")
-        cmd.add_argument("--max-lights", type=positive(int), default=None, metavar="N", help="at most N lights (64)")
-        cmd.add_argument("--min-gain", type=float, default=0.002,
+        cmd.add_argument("--max-lights", type=positive(int), default=None, metavar="N", help=f"at most N lights ({D.max_lights})")
+        cmd.add_argument("--min-gain", type=float, default=D.min_gain,
                          help="a light is added or kept only if it lowers the painted-area relative RMSE by at least "
-                              "this much (0.002: a fifth of a percentage point, the forward model's own accuracy)")
+                              f"this much ({D.min_gain:g}: a fifth of a percentage point, the forward model's own accuracy)")
         run_arguments(cmd)
 
     loc = sub.add_parser("locate", help="find standard lights that produce a target: lights.json, votes.png")
@@ -122,10 +127,10 @@ def build_parser() -> argparse.ArgumentParser:
     dia.add_argument("--midair", action="append", metavar="Z|Z0:Z1:STEP",
                      help="non-occluding horizontal plane(s), as for locate; repeatable")
     dia.add_argument("--albedo", default="0.7", help="reflectance or face:NAME, converts painted colours (0.7)")
-    dia.add_argument("--density", type=positive(float), default=20.0, help="vote points per m² (20)")
-    dia.add_argument("--threshold", type=positive(float), default=0.1, help="peak threshold, as for locate (0.1)")
-    dia.add_argument("--seed", type=int, default=0, help="seed of the vote points (0)")
-    dia.add_argument("--contour", choices=list(CONTOUR_MODES), default="exact", help="contour rasterization (exact)")
+    dia.add_argument("--density", type=positive(float), default=D.density, help=f"vote points per m² ({D.density:g})")
+    dia.add_argument("--threshold", type=positive(float), default=D.threshold, help=f"peak threshold, as for locate ({D.threshold:g})")
+    dia.add_argument("--seed", type=int, default=D.seed, help=f"seed of the vote points ({D.seed})")
+    dia.add_argument("--contour", choices=list(CONTOUR_MODES), default=D.contour, help=f"contour rasterization ({D.contour})")
     mesh_arguments(dia)
     run_arguments(dia)
     dia.set_defaults(func=cmd_diagnose)

@@ -20,7 +20,7 @@ class Baseline:
     """A baseline's answer.
 
     Attributes:
-        lights: the lit candidates (power > 0), W.
+        lights: the lit candidates (power > 0), lm.
         error: the intent's relative error at the fit points.
         seconds: time it took (for greedy: on top of the dense grid's columns).
         curve: greedy only: the error after each added light.
@@ -55,11 +55,11 @@ def candidate_columns(scene, fit, candidates, samples_per_side: int = 3, chunk: 
 def dense(fit, candidates, columns: torch.Tensor, seconds: float = 0.0) -> Baseline:
     """Every candidate, powers by the intent's least squares."""
     t = time.perf_counter()
-    watts = intent_powers(columns, fit.intent, fit.area)
-    lit = watts > 1e-9 * float(watts.max().clamp_min(1e-30))
+    flux = intent_powers(columns, fit.intent, fit.area)
+    lit = flux > 1e-9 * float(flux.max().clamp_min(1e-30))
     lights = candidates.subset(lit)
-    lights.power = watts[lit].to(lights.power)
-    error = fit.intent.relative_error(columns @ watts, fit.area)
+    lights.power = flux[lit].to(lights.power)
+    error = fit.intent.relative_error(columns @ flux, fit.area)
     return Baseline(lights=lights, error=error, seconds=seconds + time.perf_counter() - t)
 
 
@@ -71,7 +71,7 @@ def greedy(fit, candidates, columns: torch.Tensor, stop_error: float, max_lights
     best exactly and keeps the best of those."""
     t = time.perf_counter()
     intent, area = fit.intent, fit.area
-    chosen, curve, watts = [], [], columns.new_zeros(0)
+    chosen, curve, flux = [], [], columns.new_zeros(0)
     model = columns.new_zeros(columns.shape[0])
     error = intent.relative_error(model, area)
     while error > stop_error and len(chosen) < max_lights:
@@ -80,19 +80,19 @@ def greedy(fit, candidates, columns: torch.Tensor, stop_error: float, max_lights
         gain = (columns.T @ (w * (goal - model))).clamp_min(0).pow(2) / (columns.pow(2).T @ w).clamp_min(1e-30)
         if chosen:
             gain[chosen] = -1.0
-        best, best_error, best_watts = None, error, None
+        best, best_error, best_flux = None, error, None
         for c in torch.argsort(gain, descending=True)[:shortlist].tolist():
             trial_columns = columns[:, chosen + [c]]
             trial = intent_powers(trial_columns, intent, area)
             e = intent.relative_error(trial_columns @ trial, area)
             if e < best_error:
-                best, best_error, best_watts = c, e, trial
+                best, best_error, best_flux = c, e, trial
         if best is None:
             break
         chosen.append(best)
-        watts, error = best_watts, best_error
-        model = columns[:, chosen] @ watts
+        flux, error = best_flux, best_error
+        model = columns[:, chosen] @ flux
         curve.append(error)
     lights = candidates.subset(torch.tensor(chosen, dtype=torch.int64))
-    lights.power = watts.to(lights.power)
+    lights.power = flux.to(lights.power)
     return Baseline(lights=lights, error=error, seconds=time.perf_counter() - t, curve=curve)

@@ -99,7 +99,7 @@ class _GridColumns:
 class _Set:
     """Lights with their light per watt at some points (``[N, L]`` columns) and their powers there.
 
-    Decisions go by the *score*: sqrt(error² + cost · watts / S), S = Σ area·weight·reference²: the
+    Decisions go by the *score*: sqrt(error² + cost · flux / S), S = Σ area·weight·reference²: the
     relative RMSE with the price of the light in it (:func:`torchlight.inverse.powers.power_cost`)."""
 
     def __init__(self, points, lights: Lights, columns: torch.Tensor, params, aux: torch.Tensor | None = None):
@@ -111,45 +111,45 @@ class _Set:
         self.set(lights, columns, self.powers(columns), aux)
 
     def powers(self, columns: torch.Tensor, start: torch.Tensor | None = None) -> torch.Tensor:
-        """``[L]`` watts meeting the intent at the points best (each >= 0), the light's price counted;
-        ``start``: a guess (the set's watts with a light added or removed: the same answer, sooner)."""
+        """``[L]`` fluxes, lm, meeting the intent at the points best (each >= 0), the light's price counted;
+        ``start``: a guess (the set's flux with a light added or removed: the same answer, sooner)."""
         if columns.shape[1] == 0:
             return columns.new_zeros(0)
         return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost, start=start)
 
-    def watts_with(self, base: torch.Tensor, added: int) -> torch.Tensor:
-        """The guess for the lights of ``base`` (``[L]`` bool) and ``added`` more: their watts, then 0."""
-        return torch.cat([self.watts[base], self.watts.new_zeros(added)])
+    def flux_with(self, base: torch.Tensor, added: int) -> torch.Tensor:
+        """The guess for the lights of ``base`` (``[L]`` bool) and ``added`` more: their flux, then 0."""
+        return torch.cat([self.flux[base], self.flux.new_zeros(added)])
 
-    def error_of(self, columns: torch.Tensor, watts: torch.Tensor) -> float:
+    def error_of(self, columns: torch.Tensor, flux: torch.Tensor) -> float:
         """The intent's relative error."""
-        model = columns @ watts if len(watts) else columns.new_zeros(columns.shape[0])
+        model = columns @ flux if len(flux) else columns.new_zeros(columns.shape[0])
         return self.points.intent.relative_error(model, self.points.area)
 
-    def score_of(self, columns: torch.Tensor, watts: torch.Tensor) -> float:
-        price = self.cost * float(watts.sum()) / max(self.scale, 1e-30)
-        return (self.error_of(columns, watts) ** 2 + price) ** 0.5
+    def score_of(self, columns: torch.Tensor, flux: torch.Tensor) -> float:
+        price = self.cost * float(flux.sum()) / max(self.scale, 1e-30)
+        return (self.error_of(columns, flux) ** 2 + price) ** 0.5
 
-    def set(self, lights: Lights, columns: torch.Tensor, watts: torch.Tensor, aux: torch.Tensor | None = None) -> None:
+    def set(self, lights: Lights, columns: torch.Tensor, flux: torch.Tensor, aux: torch.Tensor | None = None) -> None:
         """The lights, their columns here and (``aux``) at other points, and their powers; lights whose
         power fits to 0 are dropped."""
-        keep = watts > 0
-        self.lights = replace(lights, power=watts.to(lights.power)).subset(keep)
-        self.columns, self.watts = columns[:, keep], watts[keep]
+        keep = flux > 0
+        self.lights = replace(lights, power=flux.to(lights.power)).subset(keep)
+        self.columns, self.flux = columns[:, keep], flux[keep]
         self.aux = None if aux is None else aux[:, keep]
-        self.score = self.score_of(self.columns, self.watts)
-        self.error = self.error_of(self.columns, self.watts)
+        self.score = self.score_of(self.columns, self.flux)
+        self.error = self.error_of(self.columns, self.flux)
 
     def aux_model(self) -> torch.Tensor:
         """The lights' irradiance at the other points (``aux`` columns)."""
-        return self.aux @ self.watts if len(self.watts) else self.aux.new_zeros(self.aux.shape[0])
+        return self.aux @ self.flux if len(self.flux) else self.aux.new_zeros(self.aux.shape[0])
 
     def model(self, without: int | None = None) -> torch.Tensor:
         """``[N]`` the lights' irradiance at the points (all, or all but light ``without``)."""
-        watts = self.watts.clone()
+        flux = self.flux.clone()
         if without is not None:
-            watts[without] = 0.0
-        return self.columns @ watts if len(watts) else self.columns.new_zeros(len(self.points))
+            flux[without] = 0.0
+        return self.columns @ flux if len(flux) else self.columns.new_zeros(len(self.points))
 
     def clear(self) -> float:
         """The least improvement of the score that counts."""
@@ -171,7 +171,7 @@ class _Set:
         best = None
         for k in range(columns.shape[1]):
             trial = torch.cat([kept, columns[:, k:k + 1]], 1)
-            score = self.score_of(trial, self.powers(trial, self.watts_with(base, 1)))
+            score = self.score_of(trial, self.powers(trial, self.flux_with(base, 1)))
             if best is None or score < best[1]:
                 best = (k, score)
         return best
@@ -179,12 +179,12 @@ class _Set:
     def gains(self, measure) -> list[float]:
         """Per light: ``measure`` (``error_of`` or ``score_of``) without it, the others' powers refitted,
         minus with all."""
-        value = measure(self.columns, self.watts)
+        value = measure(self.columns, self.flux)
         out = []
         for k in range(self.columns.shape[1]):
             keep = torch.arange(self.columns.shape[1]) != k
             others = self.columns[:, keep]
-            out.append(measure(others, self.powers(others, self.watts_with(keep, 0))) - value)
+            out.append(measure(others, self.powers(others, self.flux_with(keep, 0))) - value)
         return out
 
 
@@ -249,11 +249,11 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
         # Chosen by the score (the light's price in it) on the point form; kept only if, in the area form
         # with the powers refitted, it lowers the error itself clearly, or still buys something while the
         # set is far from what the mount allows (each step lowers the error: the loop ends).
-        everyone = torch.ones(len(state.watts), dtype=torch.bool)
+        everyone = torch.ones(len(state.flux), dtype=torch.bool)
         added = proposals.subset(torch.tensor([best[0]]))
         trial = torch.cat([state.columns, columns(decide, added)], 1)
-        watts = state.powers(trial, state.watts_with(everyone, 1))
-        gain = state.error - state.error_of(trial, watts)
+        flux = state.powers(trial, state.flux_with(everyone, 1))
+        gain = state.error - state.error_of(trial, flux)
         if not state.counts(gain, reachable):
             # The best by the point form's score may buy little light in the area form (a place near
             # the painted surface, a cheaper set rather than a better one): the shortlist's others, in
@@ -262,13 +262,13 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
             pool = columns(decide, proposals.subset(rest))
             for j, k in enumerate(rest.tolist()):
                 other = torch.cat([state.columns, pool[:, j:j + 1]], 1)
-                other_watts = state.powers(other, state.watts_with(everyone, 1))
-                other_gain = state.error - state.error_of(other, other_watts)
+                other_flux = state.powers(other, state.flux_with(everyone, 1))
+                other_gain = state.error - state.error_of(other, other_flux)
                 if other_gain > gain:
-                    added, trial, watts, gain = proposals.subset(torch.tensor([k])), other, other_watts, other_gain
+                    added, trial, flux, gain = proposals.subset(torch.tensor([k])), other, other_flux, other_gain
             if not state.counts(gain, reachable):
                 break
-        state.set(_cat(state.lights, added), trial, watts, torch.cat([state.aux, columns(votes, added)], 1))
+        state.set(_cat(state.lights, added), trial, flux, torch.cat([state.aux, columns(votes, added)], 1))
         report.added.append({"position": [round(float(x), 4) for x in added.position[0]], "plane": int(added.plane[0]),
                              "error": state.error})
     _exchange(state, grid, ranked, columns, votes, report)  # 3
@@ -302,12 +302,12 @@ def _exchange(state: _Set, grid: Lights, grid_columns: _GridColumns, columns, vo
                 continue
             placed = proposals.subset(torch.tensor([best[0]]))
             trial = torch.cat([state.columns[:, others], columns(state.points, placed)], 1)  # the area form
-            watts = state.powers(trial, state.watts_with(others, 1))
-            if state.score - state.score_of(trial, watts) < state.clear():
+            flux = state.powers(trial, state.flux_with(others, 1))
+            if state.score - state.score_of(trial, flux) < state.clear():
                 continue
             report.exchanged.append({"from": [round(float(x), 4) for x in state.lights.position[k]],
                                      "to": [round(float(x), 4) for x in placed.position[0]]})
-            state.set(_cat(state.lights.subset(others), placed), trial, watts,
+            state.set(_cat(state.lights.subset(others), placed), trial, flux,
                       torch.cat([state.aux[:, others], columns(votes, placed)], 1))
             changed = True
         if not changed:
@@ -323,7 +323,7 @@ def _prune(state: _Set, report, least: float) -> None:
             break
         keep = torch.arange(len(state.lights)) != worst
         report.pruned.append({"position": [round(float(x), 4) for x in state.lights.position[worst]], "gain": gains[worst]})
-        state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep], state.watts_with(keep, 0)))
+        state.set(state.lights.subset(keep), state.columns[:, keep], state.powers(state.columns[:, keep], state.flux_with(keep, 0)))
 
 
 def _far_from(position: torch.Tensor, lights: Lights, radius: float) -> torch.Tensor:
@@ -360,7 +360,7 @@ def _proposals(state: _Set, base: torch.Tensor, voted: Lights | None, voted_colu
     powers refitted (least squares on the intent linearised at the lights' model, projected off their
     columns), the light's price counted: the ``shortlist`` best, as ``(Lights, columns)``."""
     points = state.points
-    model = state.columns[:, base] @ state.watts[base] if bool(base.any()) else state.columns.new_zeros(len(points))
+    model = state.columns[:, base] @ state.flux[base] if bool(base.any()) else state.columns.new_zeros(len(points))
     goal, omega = points.intent.linearised(model)
     w2 = (omega * points.area).double()  # the squared weights: a candidate's weighted column is sqrt(w2)·column
     pool = grid if voted is None else _cat(voted, grid)

@@ -29,6 +29,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import torch
 
+from torchlight.contour import brightest_offset_at
 from torchlight.forward.direct import irradiance, transfer
 from torchlight.inverse.extract import smooth_votes
 from torchlight.forward.lights import Lights
@@ -101,7 +102,7 @@ def reach_ratio(scene, position: torch.Tensor, normal: torch.Tensor, own_plane: 
         tilt_u, tilt_v = n_s @ u.T, n_s @ v.T                            # in-plane part of n_s
         tilt = torch.sqrt(tilt_u**2 + tilt_v**2)
         cos_a = -(n_s @ n_c.T)
-        vq = tilt / (2 * cos_a + torch.sqrt(4 * cos_a**2 + 3 * tilt**2)).clamp_min(1e-12)
+        vq = brightest_offset_at(cos_a, tilt, 1e-12)
         step = h * vq / tilt.clamp_min(1e-12)
         qu = (foot_u + step * tilt_u).clamp(torch.zeros_like(foot_u), extent[None, :, 0].expand_as(foot_u))
         qv = (foot_v + step * tilt_v).clamp(torch.zeros_like(foot_v), extent[None, :, 1].expand_as(foot_v))
@@ -125,10 +126,10 @@ def _contrast(scene, smoothed: torch.Tensor, position: torch.Tensor, plane: int)
     atlas, planes = scene.atlas, scene.planes
     x, y = atlas.plane_texels(planes, plane, position)
     row, col = atlas.offset[plane, 0] + torch.floor(y).long(), atlas.offset[plane, 1] + torch.floor(x).long()
-    reach = int(math.ceil(1.0 / atlas.texel))
-    r0, c0 = max(int(row) - reach, 0), max(int(col) - reach, 0)
-    window = smoothed[r0:int(row) + reach + 1, c0:int(col) + reach + 1]
-    own = (atlas.texel_plane[r0:int(row) + reach + 1, c0:int(col) + reach + 1] == plane)
+    radius = int(math.ceil(1.0 / atlas.texel))
+    r0, c0 = max(int(row) - radius, 0), max(int(col) - radius, 0)
+    window = smoothed[r0:int(row) + radius + 1, c0:int(col) + radius + 1]
+    own = (atlas.texel_plane[r0:int(row) + radius + 1, c0:int(col) + radius + 1] == plane)
     rr, cc = torch.meshgrid(torch.arange(window.shape[0]) + r0 - row, torch.arange(window.shape[1]) + c0 - col, indexing="ij")
     distance = torch.hypot(rr.float(), cc.float()) * atlas.texel
     ring = own & (distance >= 0.3) & (distance <= 1.0)
@@ -142,7 +143,7 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
     """One voting pass at ``power`` (the paper's single pass), read as in the module docstring.
 
     Args:
-        scene, target: as for :func:`torchlight.inverse.locate.locate`; power: the standard power to judge, W.
+        scene, target: as for :func:`torchlight.inverse.locate.locate`; power: the standard power to judge, lm.
         density, seed, threshold, contour: of the voting pass.
 
     Returns:
@@ -189,20 +190,3 @@ def diagnose(scene, target, power: float, *, density: float = 20.0, seed: int = 
         verdict = "too large" if factor < LARGE_FACTOR else "fine"
     return Diagnosis(power=float(power), verdict=verdict, reach=reach, unreached=float((q > 1).float().mean()),
                      power_factor=factor, clusters=clusters, votes=result.votes, lights=lights)
-
-
-VERDICT_COLOURS = {"fine": (90, 230, 90), "too small": (255, 90, 90), "too large": (90, 170, 255), "noise": None}
-
-
-def render_diagnosis(scene, diagnosis: Diagnosis, path: str, *, zoom: int = 2) -> None:
-    """The voting pass's atlas (paper Fig. 4) with every cluster circled in its verdict's colour (green
-    fine, red too small, blue too large; noise not drawn) and the reading written under it."""
-    from torchlight.io.render import render_votes  # noqa: PLC0415  (PIL only when drawing)
-
-    colours = [VERDICT_COLOURS[c.verdict] for c in diagnosis.clusters]
-    counts = {v: sum(c.verdict == v for c in diagnosis.clusters) for v in VERDICT_COLOURS}
-    legend = [(diagnosis.summary(), (240, 240, 240)),
-              (f"clusters: {counts['fine']} fine (green), {counts['too small']} too small (red), {counts['too large']} "
-               f"too large (blue), {counts['noise']} noise (not drawn)", (200, 200, 200))]
-    render_votes(scene, diagnosis.votes, path, lights=diagnosis.lights, colours=colours, zoom=zoom, legend=legend,
-                 title=f"votes at a standard power of {diagnosis.power:.4g} W: {diagnosis.verdict}")

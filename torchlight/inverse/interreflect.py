@@ -23,7 +23,10 @@ from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_
 from torchlight.intent.intent import Intent
 from torchlight.intent.target import Target
 from torchlight.inverse.complete import fit_columns
-from torchlight.inverse.locate import LocateParams, LocateResult, Problem, locate, poor_fit, prepare
+from torchlight.inverse.locate import locate
+from torchlight.inverse.problem import Problem, prepare
+from torchlight.inverse.params import LocateParams
+from torchlight.inverse.run import LocateResult, poor_fit
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 

@@ -14,7 +14,7 @@ from dataclasses import replace
 
 import torch
 
-from torchlight.forward.direct import irradiance, light_sample_points, paired_irradiance, transfer, visibility
+from torchlight.forward.direct import light_sample_points, paired_irradiance, transfer, visibility
 from torchlight.forward.lights import Lights
 from torchlight.intent.intent import Intent
 from torchlight.inverse.mounts import Region

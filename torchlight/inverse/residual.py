@@ -30,8 +30,8 @@ from torchlight.progress import checkpoint
 
 
 JUDGE_BATCH = 16  # peaks whose candidate lights are traced together
-# On a target made by known lights a pass re-fits the lights within this many candidate reaches
-# (ResidualVoting.reach) of where the pass before added, moved, re-powered or dropped a light: every
+# On a target made by known lights a pass re-fits the lights within this many light radii
+# (ResidualVoting.light_radius) of where the pass before added, moved, re-powered or dropped a light: every
 # light in the second pass (the first added them all). What such a target leaves after a pass is the
 # light of the lights it missed, near them; a light farther away shares little of it, and its refit (a
 # vote and a simulation) moved it by micrometres (scripts/round_trip_seeds.py --seeds 0-9: the same
@@ -65,8 +65,8 @@ class ResidualVoting:
         # A candidate light is judged on the vote points it could give over 5 % of the brightest target
         # even unshadowed and face on: power · I₁max / r² >= 0.05 · max E (I₁max = 1/π for a Lambertian
         # square), i.e. within this radius.
-        self.reach = math.sqrt(params.power * peak_intensity(params.luminaire)
-                               / (0.05 * max(float(self.target.max()), 1e-30)))
+        self.light_radius = math.sqrt(params.power * peak_intensity(params.luminaire)
+                                      / (0.05 * max(float(self.target.max()), 1e-30)))  # m
         self.texel_mask = scene.atlas.mask & mount.texels
 
     # -- the forward model at the vote points ---------------------------------------------------------------
@@ -88,12 +88,12 @@ class ResidualVoting:
     # -- judging candidates ---------------------------------------------------------------------------------
     def candidate_lights(self, position, plane) -> list:
         """For candidate lights at ``position [B, 3]`` on ``plane [B]``: per candidate, the vote points
-        within its reach (indices ``[n]``) and its light there at the standard power (point form, ``[n]``),
+        within its light radius (indices ``[n]``) and its light there at the standard power (point form, ``[n]``),
         all traced in one batch."""
         pts = self.points
-        near = torch.cdist(position, pts.position) < self.reach  # [B, S]
+        near = torch.cdist(position, pts.position) < self.light_radius  # [B, S]
         lights = self.light(position, plane)
-        if lights.luminaire is None:  # only the pairs within reach, each traced once
+        if lights.luminaire is None:  # only the pairs within the radius, each traced once
             pb, ps = torch.nonzero(near, as_tuple=True)
             light_e = paired_irradiance(self.scene, pts.position[ps], pts.normal[ps], lights.subset(pb), samples_per_side=1)
             split = torch.searchsorted(pb, torch.arange(len(position) + 1, device=pb.device)).tolist()
@@ -106,7 +106,7 @@ class ResidualVoting:
     def consistent(self, position, plane, dimmer: bool = False, candidate=None) -> float | None:
         """The power (over the standard power) at which a candidate light alone does not over-explain the
         residual, not in total nor at too many points; None if there is none. Judged on the point form, at
-        the vote points within its reach: at the standard power, then (``dimmer``) at the most the
+        the vote points within its light radius: at the standard power, then (``dimmer``) at the most the
         residual allows. ``candidate``: its (points, light) from :meth:`candidate_lights`."""
         k, light_e = candidate if candidate is not None else self.candidate_lights(position[None], plane[None])[0]
         residual, target = self.residual[k], self.target[k]
@@ -115,7 +115,7 @@ class ResidualVoting:
         if not lit.any():
             return None
         slack = self.p.over_tolerance * target + 0.01 * float(self.target.max())
-        energy = 1.1 * float(residual.clamp_min(0).sum())  # the most light it may give within its reach
+        energy = 1.1 * float(residual.clamp_min(0).sum())  # the most light it may give within its radius
 
         def passes(scale: float) -> bool:
             over = (scale * light_e > room + slack) & lit
@@ -350,7 +350,7 @@ class ResidualVoting:
             if number > 1:
                 # Brighter than the standard only where one light explains it best.
                 changed = torch.cat([changed, self.fit_powers(upper=1.0)])
-                around = REFIT_AROUND * self.reach if self.exact else math.inf
+                around = REFIT_AROUND * self.light_radius if self.exact else math.inf
                 for k in range(len(self.set)):  # re-fit the lights near those changes on their local votes
                     if bool(((changed - self.set.position[k]).norm(dim=1) <= around).any()):
                         self.refit(k)

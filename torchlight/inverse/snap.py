@@ -45,5 +45,5 @@ def snap_to_modules(scene, fit, lights: Lights, module: float, mount, samples_pe
     unit = replace(lights, power=torch.ones_like(lights.power))
     columns = irradiance(fit.position, fit.normal, unit, scene=scene, samples_per_side=samples_per_side,
                          per_light=True, progress=False)
-    watts = intent_powers(columns, fit.intent, fit.area)
-    return replace(lights, power=watts.to(lights.power)).subset(watts > 0)
+    flux = intent_powers(columns, fit.intent, fit.area)
+    return replace(lights, power=flux.to(lights.power)).subset(flux > 0)

@@ -16,15 +16,15 @@ once more at the median. Where the best run's lights fit its own power and two s
 between it and the next larger run is tried first (a light of the right power can be found as two
 dim ones a factor below it).
 
-The first power: a target made by known lights starts at P, at least the reach (the power one light on
-the mount needs to give 90 % of the lit points their level from their best spot); in a building of many
-rooms, where P is more than 4 reaches (the run at P finds no light at all, the next ones merge many into
-each), at 2 reaches. On a painted intent the error is the intent's (painted area only, bounds as hinges)
-and the anchor the flux the painted area asks for, clamped to between the reach (a painted level may
-ask one light for more than the painted area receives in all, most of its light landing on unpainted
-surfaces) and 1.25 reaches (stronger lights only over-explain the points they reach). The sweep's runs
-are refined on the painted texels the fit is judged on; the chosen one is completed
-(:func:`torchlight.inverse.locate.finish`).
+The first power: a target made by known lights starts at P, at least one light's power (the power one
+light on the mount needs to give 90 % of the lit points their level from their best spot,
+``one_light_power``); in a building of many rooms, where P is more than 4 times that (the run at P
+finds no light at all, the next ones merge many into each), at twice it. On a painted intent the error
+is the intent's (painted area only, bounds as hinges) and the anchor the flux the painted area asks for,
+clamped to between one light's power (a painted level may ask one light for more than the painted area
+receives in all, most of its light landing on unpainted surfaces) and 1.25 times it (stronger lights
+only over-explain the points they reach). The sweep's runs are refined on the painted texels the fit
+is judged on; the chosen one is completed (:func:`torchlight.inverse.run.finish`).
 """
 from __future__ import annotations
 
@@ -36,17 +36,19 @@ from dataclasses import dataclass, replace
 
 from torchlight import ops
 from torchlight.errors import TorchlightError
-from torchlight.inverse.locate import LocateParams, LocateResult, Problem, finish, locate, prepare
+from torchlight.inverse.problem import Problem, prepare
+from torchlight.inverse.params import LocateParams
+from torchlight.inverse.run import LocateResult, finish, locate_at_power
 from torchlight.inverse.sampling import VotePoints
 from torchlight.progress import checkpoint
 
 
 MIN_CAP = 8  # the fewest lights a sweep's run may place
 EXPLAINED = 0.15  # forward error below which the best run's lights say what the standard power is
-REACH_QUANTILE = 0.9  # the first power reaches this share of the lit points from their best mount spot
-REACH_MARGIN = 1.25  # ... and is at most this many times the power that takes
-ONE_LIGHT_REACH = 4.0  # a target made by known lights whose flux is this many reaches is not one light's
-START_REACHES = 2.0  # ... and its sweep starts at this many reaches
+ONE_LIGHT_QUANTILE = 0.9  # one light's power gives this share of the lit points from their best mount spot
+PAINTED_START_MARGIN = 1.25  # a painted intent's sweep starts at most this many times one light's power
+MANY_LIGHTS_ABOVE = 4.0  # a target made by known lights with this many times one light's power is many lights'
+MANY_LIGHTS_START = 2.0  # ... and its sweep starts at this many times one light's power
 
 
 @dataclass
@@ -54,13 +56,14 @@ class PowerChoice:
     """How :func:`choose_power` chose.
 
     Attributes:
-        power: the chosen standard power, W.
-        received: flux the target's surfaces receive, W (the flux anchor).
-        reach: the power one light on the mount needs to give 90 % of the lit points their level, W.
-        start: the sweep's first power: the anchor, at least the reach (a painted intent: at most 1.25
-            reaches; a target made by known lights of over 4 reaches: 2 reaches), W.
-        sweep: per run: ``power`` (W), ``lights``, ``forward_error`` (relative RMSE), ``seconds``, and
-            ``powers``: its lights' fitted powers (W).
+        power: the chosen standard power, lm.
+        received: flux the target's surfaces receive, lm (the flux anchor).
+        one_light_power: the power one light on the mount needs to give 90 % of the lit points their
+            level, lm.
+        start: the sweep's first power: the anchor, at least ``one_light_power`` (a painted intent: at
+            most 1.25 times it; a target made by known lights of over 4 times it: twice it), lm.
+        sweep: per run: ``power`` (lm), ``lights``, ``forward_error`` (relative RMSE), ``seconds``, and
+            ``powers``: its lights' fitted powers (lm).
         result: the :class:`LocateResult` at the chosen power (the best run's lights, finished under it,
             where they met the target to the forward model's accuracy).
     """
@@ -69,11 +72,11 @@ class PowerChoice:
     received: float
     sweep: list
     result: LocateResult
-    reach: float = float("nan")
+    one_light_power: float = float("nan")
     start: float = float("nan")
 
     def as_dict(self) -> dict:
-        return {"power": self.power, "received_flux": self.received, "reach": self.reach, "start": self.start,
+        return {"power": self.power, "received_flux": self.received, "one_light_power": self.one_light_power, "start": self.start,
                 "sweep": self.sweep}
 
 
@@ -82,7 +85,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
                  tie: float = 1.25, noise: float = 0.002, painted_patience: int = 1, **options) -> PowerChoice:
     """Locates lights at decreasing standard powers and keeps the best (see the module docstring). The
     runs of the sweep stop after the refinement; the completion of a painted intent and the snap to
-    modules (:func:`torchlight.inverse.locate.finish`) run once, on the best.
+    modules (:func:`torchlight.inverse.run.finish`) run once, on the best.
 
     Args:
         scene, target, vote_points, problem: as for :func:`torchlight.inverse.locate.locate`.
@@ -96,7 +99,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             those the largest power wins (fewest lights, fastest), or the lights' median power.
         noise: forward error differences below this (relative RMSE) are noise: the forward model's own
             accuracy.
-        **options: fields of :class:`torchlight.inverse.locate.LocateParams` but ``power``.
+        **options: fields of :class:`torchlight.inverse.params.LocateParams` but ``power``.
     """
     if "power" in options:
         raise TorchlightError("choose_power chooses the power: do not pass one")
@@ -116,16 +119,16 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     # must be within reach (a painted level can ask one light for more than the painted area receives in
     # all, most of its flux landing elsewhere), and a power far above that only over-explains them.
     lit = points.irradiance > 0
-    reach = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount, luminaire=defaults.luminaire),
-                                 REACH_QUANTILE))
+    one_light = float(torch.quantile(power_needed(scene, points.subset(lit), problem.mount, luminaire=defaults.luminaire),
+                                     ONE_LIGHT_QUANTILE))
     # A target made by known lights in a closed room received their total power, a painted intent's flux
-    # says little: only there is the start capped by the reach.
-    start = max(received, reach) if problem.exact else min(max(received, reach), REACH_MARGIN * reach)
-    if problem.exact and received > ONE_LIGHT_REACH * reach:
+    # says little: only there is the start capped by one light's power.
+    start = max(received, one_light) if problem.exact else min(max(received, one_light), PAINTED_START_MARGIN * one_light)
+    if problem.exact and received > MANY_LIGHTS_ABOVE * one_light:
         # One light of all the flux is far from what the points ask of one light (in a building of many
         # rooms that run finds no light at all, and the next ones merge many lights into each): the sweep
         # starts a little above what one light needs for most points.
-        start = START_REACHES * reach
+        start = MANY_LIGHTS_START * one_light
     runs = []
     # A target made by known lights scores near the noise only once refined; a painted intent that no
     # setup meets is refined once, at the chosen power (finish): its runs need not be.
@@ -142,8 +145,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         best_lights = min(runs, key=lambda r: r["forward_error"])["lights"] if found else defaults.max_lights
         cap = min(defaults.max_lights, max(MIN_CAP, 2 * best_lights))
         try:
-            result = locate(scene, target, power, progress=progress, problem=problem,
-                            **dict(sweep_options, max_lights=cap))
+            result = locate_at_power(scene, target, power, progress=progress, problem=problem,
+                                     **dict(sweep_options, max_lights=cap))
         except TorchlightError:  # no vote cluster at all: this power cannot light the target
             result = None
         runs.append({"power": power, "lights": len(result.lights) if result else 0,
@@ -173,7 +176,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             continue
         stalled = stalled + 1 if runs[-1]["forward_error"] > improvement * before - noise else 0
         # A run that does not improve on the best ends the sweep of a painted intent: its start is capped
-        # by the reach, so no run is too bright, and below the right power its error only plateaus (on
+        # by one light's power, so no run is too bright, and below the right power its error only plateaus (on
         # the built-in specs, seeds 0-4, no run after such a stall was chosen). On a target made by known
         # lights it ends the sweep once the error has fallen well below the first run's (or to the noise),
         # or when the run needed more lights than the best for it (past the right power); otherwise (too
@@ -234,14 +237,14 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
                                                             refine_on="fit", refine=defaults.refine,
                                                             max_lights=defaults.max_lights), progress=progress)
     _time_whole_sweep(result.timings, problem.timings if prepared_here else {}, time.perf_counter() - t0)
-    choice = PowerChoice(power=chosen, received=received, sweep=sweep, result=result, reach=reach, start=start)
+    choice = PowerChoice(power=chosen, received=received, sweep=sweep, result=result, one_light_power=one_light, start=start)
     result.power_choice = choice.as_dict()
     return choice
 
 
 def _time_whole_sweep(timings: dict, preparation: dict, seconds: float) -> None:
     """The chosen run's ``timings`` (seconds per stage) made the sweep's: the ``preparation`` done for it
-    (sampling, the target lookup, the mount), ``power sweep`` for the reach and the other runs, and the
+    (sampling, the target lookup, the mount), ``power sweep`` for one light's power and the other runs, and the
     total ``seconds``; the stages add up to the total."""
     timings.update(preparation)
     timings["total"] = seconds

@@ -56,7 +56,7 @@ def cast_votes(scene, position, normal, own_plane, irradiance, *, power: float, 
         scene: the :class:`torchlight.Scene`.
         position, normal: ``[S, 3]`` vote points; own_plane: ``[S]`` their planes (never voted for).
         irradiance: ``[S]`` target E_s each must receive from one standard light (W/m²).
-        power: the standard light's power Φ (W).
+        power: the standard light's power Φ (lm).
         contour: ``"exact"`` (iso-line sign change over texel corners), ``"ellipse"`` or ``"ellipse-fit"``
             (the paper's deformed ellipse from the vote table, or fitted per vote).
         allowed_planes: ``[P]`` bool, vote only for these planes (default all).

@@ -256,6 +256,22 @@ def render_votes(scene, votes: torch.Tensor, path: str, *, lights=None, title: s
     canvas.save(path, compress_level=PNG_COMPRESSION)
 
 
+VERDICT_COLOURS = {"fine": (90, 230, 90), "too small": (255, 90, 90), "too large": (90, 170, 255), "noise": None}
+
+
+def render_diagnosis(scene, diagnosis, path: str, *, zoom: int = 2) -> None:
+    """A :class:`torchlight.inverse.diagnose.Diagnosis` drawn: the voting pass's atlas (paper Fig. 4) with
+    every cluster circled in its verdict's colour (green fine, red too small, blue too large; noise not
+    drawn) and the reading written under it."""
+    colours = [VERDICT_COLOURS[c.verdict] for c in diagnosis.clusters]
+    counts = {v: sum(c.verdict == v for c in diagnosis.clusters) for v in VERDICT_COLOURS}
+    legend = [(diagnosis.summary(), (240, 240, 240)),
+              (f"clusters: {counts['fine']} fine (green), {counts['too small']} too small (red), {counts['too large']} "
+               f"too large (blue), {counts['noise']} noise (not drawn)", (200, 200, 200))]
+    render_votes(scene, diagnosis.votes, path, lights=diagnosis.lights, colours=colours, zoom=zoom, legend=legend,
+                 title=f"votes at a standard power of {diagnosis.power:.4g} W: {diagnosis.verdict}")
+
+
 def diverging(x: np.ndarray) -> np.ndarray:
     """Blue (-1) through near-white (0) to red (+1): ``[...]`` -> ``[..., 3]`` in [0, 1]."""
     x = np.clip(x, -1.0, 1.0)[..., None]

@@ -57,7 +57,7 @@ class Workspace:
         self.all_texels = len(rc)
         face, _ = texel_faces(scene)
         self.texel_face = face[surface]
-        self.texel_area = (scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2).double().cpu()[surface]
+        self.texel_area = scene.atlas.texel_area()[rc[:, 0], rc[:, 1]].double().cpu()[surface]
         self.texels = len(self.surface)
         # Faces without a texel: their centroid, with weight 1 for their own mean and none in reports.
         counted = torch.bincount(self.texel_face, minlength=faces) > 0

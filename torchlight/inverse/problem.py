@@ -1,0 +1,76 @@
+"""What a locate run works on: the painted vote points, the painted points its fit is judged on, and
+the mount (:class:`Problem`, made by :func:`prepare`; shared by the runs of a power sweep and of the
+interreflection loop)."""
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+from torchlight.errors import TorchlightError
+from torchlight.intent.targets import SampleTarget
+from torchlight.inverse.mounts import Mount, make_mount
+from torchlight.inverse.params import LocateParams
+from torchlight.inverse.sampling import VotePoints, sample_fit_points, texel_points, vote_points
+from torchlight.progress import checkpoint
+
+
+@dataclass
+class Problem:
+    """What one locate run works on: the painted points and the mount (shared by the runs of a power
+    sweep and of the interreflection loop).
+
+    Attributes:
+        votes: painted vote points; fit: painted texels the fit is judged on; mount: the :class:`Mount`.
+        exact: every vote point painted with a level and nothing else (a target made by known lights,
+            which a setup can meet to the forward model's accuracy), not a painted intent.
+        timings: seconds of sampling and the target lookup.
+    """
+
+    votes: VotePoints
+    fit: VotePoints
+    mount: Mount
+    exact: bool = True
+    timings: dict = field(default_factory=dict)
+
+    def on(self, which: str) -> VotePoints:
+        """The points ``"votes"`` or ``"fit"``."""
+        return self.votes if which == "votes" else self.fit
+
+
+def prepare(scene, target, *, density: float = LocateParams.density, seed: int = LocateParams.seed, mounts=None,
+            fit_points: int = LocateParams.fit_points, vote_points_: VotePoints | None = None) -> Problem:
+    """The painted vote points, the painted fit texels and the mount of a run.
+
+    Raises:
+        TorchlightError: nothing is painted, or the mount holds no surface.
+    """
+    checkpoint("sampling")
+    timings = {}
+    points = vote_points_ if vote_points_ is not None else vote_points(scene, target, density=density, seed=seed,
+                                                                     timings=timings)
+    timings.setdefault("sampling", 0.0)
+    timings.setdefault("target lookup", 0.0)
+    t = time.perf_counter()
+    fit = fit_points_of(scene, target, fit_points)
+    timings["target lookup"] += time.perf_counter() - t
+    votes = points.painted()
+    if len(votes) == 0 or len(fit) == 0:
+        raise TorchlightError("the target paints nothing: every point is unpainted (give levels or bounds somewhere)")
+    t = time.perf_counter()
+    mount = mounts if isinstance(mounts, Mount) else make_mount(scene, mounts)
+    timings["mount"] = time.perf_counter() - t
+    return Problem(votes=votes, fit=fit, mount=mount, exact=points.intent.is_exact, timings=timings)
+
+
+def fit_points_of(scene, target, max_points: int) -> VotePoints:
+    """The painted points a run's fit is judged on: a samples target's own samples (a calculation grid is
+    judged where it was computed), else the painted texels."""
+    if isinstance(target, SampleTarget):
+        return sample_fit_points(scene, target, max_points=max_points)
+    return texel_points(scene, target, max_points=max_points, painted_only=True)
+
+
+def sample_vote_points(scene, target, density: float, seed: int, timings: dict | None = None) -> VotePoints:
+    """Poisson-disc vote points (``density`` per m²) carrying the intent (all of them, unpainted ones
+    too); stage seconds into ``timings``. See :func:`torchlight.inverse.sampling.vote_points`."""
+    return vote_points(scene, target, density=density, seed=seed, timings=timings)
