@@ -31,6 +31,20 @@ def test_penalty_is_squared_error_and_squared_hinges():
     assert intent.weight[4] == 0  # nothing painted: weight 0 whatever was given
 
 
+def test_deviation_is_the_signed_miss_over_what_is_asked():
+    # The studio's difference view: a level's miss, a bound's where it is broken, 0 where bounds hold,
+    # each over the point's reference (level, else minimum, else maximum); NaN where nothing is painted.
+    intent = mixed_intent()
+    got = intent.deviation(torch.tensor([90.0, 40.0, 35.0, 10.0, 1e6])).tolist()
+    assert got[:4] == pytest.approx([-10 / 100, -10 / 50, 5 / 30, -10 / 20]) and math.isnan(got[4])
+    held = intent.deviation(torch.tensor([100.0, 60.0, 20.0, 45.0, 0.0])).tolist()
+    assert held[:4] == pytest.approx([0.0, 0.0, 0.0, 5 / 20])
+    # A level with bounds: the broken bound is what the view shows, else the level's miss.
+    both = Intent(level=torch.tensor([100.0, 100.0]), lower=torch.tensor([80.0, 80.0]), upper=torch.tensor([120.0, 120.0]),
+                  weight=torch.ones(2))
+    assert both.deviation(torch.tensor([70.0, 110.0])).tolist() == pytest.approx([-10 / 100, 10 / 100])
+
+
 def test_linearisation_matches_the_penalty_and_residual_is_goal_minus_model():
     intent = mixed_intent()
     model = torch.tensor([90.0, 40.0, 35.0, 10.0, 7.0])

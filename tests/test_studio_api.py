@@ -236,6 +236,12 @@ def test_edits_are_seen_as_a_fresh_scene_computes_them(client):
     intent = FaceTarget(scene, level).intent_at_texels(scene)
     area = scene.atlas.coverage[rc[:, 0], rc[:, 1]] * scene.atlas.texel ** 2
     assert 0.2 < edited["report"]["error"] == pytest.approx(intent.relative_error(model, area), rel=1e-5)
+    # The difference view per face: its achieved light against its level (the paint gives levels only).
+    painted = ~np.isnan(level)
+    deviation = np.array([np.nan if x is None else x for x in edited["deviation"]])
+    assert np.array_equal(np.isnan(deviation), ~painted)
+    by_hand = (np.array(edited["achieved"])[painted] - level[painted]) / level[painted]
+    assert np.allclose(deviation[painted], by_hand, atol=2e-4) and by_hand.min() < -0.1
     # The corners the achieved view is drawn with: the light at each (vertex, plane) pair, as the glTF
     # export evaluates it; each face corner names its pair.
     from torchlight.forward.direct import vertex_samples

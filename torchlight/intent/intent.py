@@ -124,13 +124,28 @@ class Intent:
         goal, omega = self.linearised(model)
         return torch.where(omega > 0, goal - model, torch.zeros_like(goal))
 
-    def penalty(self, model: torch.Tensor) -> torch.Tensor:
-        """``[N]`` phi(model), W²/m⁴ (weighted)."""
+    def misses(self, model: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """How ``model [N]`` misses what each point asks, lx: ``(off_level, below, above)``, each ``[N]``:
+        model − level, model − minimum where below it (<= 0), model − maximum where above it (>= 0); 0 where
+        that part is not given or is met."""
         model = model.to(self.level)
         zero = torch.zeros_like(model)
-        sq = lambda x: torch.where(torch.isnan(x), zero, x).pow(2)  # noqa: E731
-        return self.weight * (sq(self.level - model) + sq((self.lower - model).clamp_min(0))
-                              + sq((model - self.upper).clamp_min(0)))
+        given = lambda x: torch.where(torch.isnan(x), zero, x)  # noqa: E731
+        return (given(model - self.level), given((model - self.lower).clamp_max(0)),
+                given((model - self.upper).clamp_min(0)))
+
+    def penalty(self, model: torch.Tensor) -> torch.Tensor:
+        """``[N]`` phi(model), W²/m⁴ (weighted): the squares of :meth:`misses`."""
+        off_level, below, above = self.misses(model)
+        return self.weight * (off_level.pow(2) + below.pow(2) + above.pow(2))
+
+    def deviation(self, model: torch.Tensor) -> torch.Tensor:
+        """``[N]`` signed miss relative to what is asked (:attr:`reference`): the bound ``model`` is outside
+        of, else its level; 0 where all is met, NaN where unpainted (the studio's difference view)."""
+        off_level, below, above = self.misses(model)
+        off = torch.where(above > 0, above, torch.where(below < 0, below, off_level))
+        relative = off / self.reference.clamp_min(1e-9)
+        return torch.where(self.painted, relative, torch.full_like(relative, float("nan")))
 
     def relative_error(self, model: torch.Tensor, area: torch.Tensor | float = 1.0) -> float:
         """Painted-area relative RMSE: sqrt(Σ area·phi / Σ area·weight·reference²) over painted points

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import DEFAULT_SIZE
+from torchlight.forward.luminaire import Luminaire
 from torchlight.inverse.mounts import Mount
 from torchlight.ops import CONTOUR_MODES
 
@@ -109,7 +110,7 @@ class LocateParams:
     power_cost: float = 0.03
     refine_on: str = "fit"
     finish: bool = True
-    luminaire: object | None = None
+    luminaire: Luminaire | None = None
 
     def validate(self) -> None:
         if not (isinstance(self.power, (int, float)) and math.isfinite(self.power) and self.power > 0):

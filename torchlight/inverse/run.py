@@ -12,8 +12,8 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.inverse.complete import complete
-from torchlight.inverse.exchange import EXCHANGE_ABOVE, exchange
+from torchlight.inverse.complete import Completion, complete
+from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
 from torchlight.inverse.mounts import Mount
 from torchlight.inverse.params import LocateParams
 from torchlight.inverse.problem import Problem, prepare
@@ -65,16 +65,16 @@ class LocateResult:
     votes: torch.Tensor
     last_votes: torch.Tensor
     params: LocateParams
-    timings: dict
-    stats: dict
-    passes: list
+    timings: dict[str, float]
+    stats: dict[str, float]
+    passes: list[dict]
     forward_error: float
     vote_points: VotePoints = field(repr=False)
     fit_points: VotePoints | None = field(default=None, repr=False)
     mount: Mount | None = field(default=None, repr=False)
-    completion: object | None = None
-    exchange: object | None = None
-    power_choice: dict | None = None
+    completion: Completion | None = None
+    exchange: Exchange | None = None
+    power_choice: dict | None = None  # PowerChoice.as_dict(): standard_power is above this module
     poor: str | None = None
 
 

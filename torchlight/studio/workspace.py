@@ -193,12 +193,16 @@ class Workspace:
 
     def evaluate(self, target, lights, bounces: int = 0, gains=None) -> dict:
         """What the page shows for ``lights``: ``achieved`` per face and ``corners`` per (vertex, plane)
-        pair (lux), and the ``report`` against ``target`` (None: nothing painted)."""
+        pair (lux); against ``target`` (None: nothing painted) the ``report`` and each face's ``deviation``
+        (:meth:`torchlight.intent.intent.Intent.deviation` of its achieved light, None unpainted)."""
         model = self.model(lights, bounces)
-        out = {"achieved": [round(float(x), 3) for x in self.per_face(model)],
+        per_face = self.per_face(model)
+        out = {"achieved": [round(float(x), 3) for x in per_face],
                "corners": [round(float(x), 3) for x in model[len(self.points) - self.corners:]], "bounces": bounces}
         if target is not None and bool(target.intent.painted.any()):
             out["report"] = self.report(target, model, lights, gains).as_dict()
+            deviation = target.intent.deviation(per_face.to(target.intent.level)).tolist()
+            out["deviation"] = [None if x != x else round(x, 4) for x in deviation]
         return out
 
 

@@ -15,14 +15,6 @@ export function paintedCount(S) { let n = 0; for (let f = 0; f < S.F; f++) n += 
 export function faceOf(S, f) { return [S.level[f], S.lower[f], S.upper[f], S.region[f]]; }
 export function setFaceTo(S, f, quad) { [S.level[f], S.lower[f], S.upper[f], S.region[f]] = quad; }
 
-export function deviation(S, f, e) {  // signed, relative to what is asked: 0 where the paint is met
-  const l = S.level[f], lo = S.lower[f], hi = S.upper[f], ref = paintedValue(S, f);
-  let d = 0;
-  if (!isNaN(l)) d = e - l;
-  if (!isNaN(lo) && e < lo) d = e - lo;
-  if (!isNaN(hi) && e > hi) d = e - hi;
-  return d / Math.max(ref, 1e-9);
-}
 // TLPAINT1, uint32 F, float32 level[F], lower[F], upper[F], int32 region[F], the names as UTF-8 JSON.
 export function encodePaint(S) {
   const F = S.F, names = new TextEncoder().encode(JSON.stringify(S.names));

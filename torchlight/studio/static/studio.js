@@ -6,7 +6,7 @@ import * as THREE from "three";
 import * as view from "./view.js";
 import { History, snapshotEdit } from "./history.js";
 import { diverging, drawLegend, scaleTop, turbo } from "./colours.js";
-import { decodePaint, deviation, emptyPaint, encodePaint, faceOf, isPainted, paintedCount, paintedValue,
+import { decodePaint, emptyPaint, encodePaint, faceOf, isPainted, paintedCount, paintedValue,
          setFaceTo } from "./paint.js";
 
 const $ = (id) => document.getElementById(id);
@@ -17,7 +17,7 @@ const MESSAGE_SECONDS = 10;  // a message stays this long (or until the next act
 // Everything the page knows, on window.studio for the console (and the browser test).
 const S = window.studio = {
   ready: false, summary: null, F: 0, ...emptyPaint(0), mountState: new Map(), lights: [], achieved: null, corners: null,
-  report: null, locateError: null, received: null, view: "painted", tool: "brush", job: null, selected: -1,
+  report: null, deviation: null, locateError: null, received: null, view: "painted", tool: "brush", job: null, selected: -1,
   vmax: null, requests: 0,
 };
 const history = new History(() => {
@@ -72,7 +72,7 @@ async function loadScene() {
   const vertices = new Float32Array(buffer.slice(16, 16 + 12 * V));
   const faces = new Uint32Array(buffer.slice(16 + 12 * V, 16 + 12 * V + 12 * F));
   ({ centroid, faceNormal } = view.setMesh(vertices, faces));
-  Object.assign(S, { summary, F, ...emptyPaint(F), lights: [], achieved: null, corners: null, report: null,
+  Object.assign(S, { summary, F, ...emptyPaint(F), lights: [], achieved: null, corners: null, report: null, deviation: null,
                      locateError: null, received: null, selected: -1 });
   history.clear();
   newMount(summary);
@@ -114,7 +114,7 @@ function refresh() {
   const achieved = S.view === "achieved" && S.achieved, difference = S.view === "difference" && S.achieved;
   view.setColours(S.F, (f, k) => {
     if (achieved) return turbo(cornerValue(f, k) / top);
-    if (difference) return isPainted(S, f) ? diverging(deviation(S, f, S.achieved[f]) / 0.5) : UNPAINTED;
+    if (difference) return isPainted(S, f) && S.deviation ? diverging((S.deviation[f] ?? 0) / 0.5) : UNPAINTED;
     if (!isPainted(S, f)) return showMount && onMountFace(f) ? MOUNT_TINT : UNPAINTED;
     const rgb = turbo(paintedValue(S, f) / top);
     if (isNaN(S.level[f]) && !isNaN(S.lower[f]) && isNaN(S.upper[f])) return rgb.map((v) => 0.6 * v + 0.4);  // at least: lighter
@@ -187,6 +187,7 @@ const achievedNow = latest(async () => {
   S.achieved = Float32Array.from(answer.achieved);
   S.corners = Float32Array.from(answer.corners);
   S.report = answer.report || null;
+  S.deviation = answer.deviation || null;  // per face, relative to what it asks (the intent's, on the server)
   if (S.view === "painted") setView("achieved"); else refresh();
 });
 
