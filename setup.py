@@ -50,7 +50,9 @@ def _extension():
     sources = sorted(glob.glob(os.path.join("csrc", "*.cpp")) + glob.glob(os.path.join("csrc", "cpu", "*.cpp")))
     # at::parallel_for runs on OpenMP in torch's CPU builds; without -fopenmp its pragma is ignored and
     # the kernels run on one thread.
-    cxx_flags = ["-O3", "-std=c++17", "-fdiagnostics-color=always", "-fopenmp"]
+    # -g0: Python's flags ask for debug information, which for torch's headers is most of the build's
+    # time (docs/design.md, "Building").
+    cxx_flags = ["-O3", "-g0", "-std=c++17", "-fdiagnostics-color=always", "-fopenmp"]
     link_flags = ["-fopenmp"]
     include_dirs = [os.path.join(here, "csrc")]
     if _use_cuda():

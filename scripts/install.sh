@@ -30,7 +30,7 @@ sources="$( (python -c 'import sys, torch; print(sys.executable, torch.__version
 here="$PWD"
 if [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$sources" ] && (cd / && python - "$here" <<'CHECK') 2>/dev/null
 import os, sys
-import torchlight, torchlight._C  # noqa: F401  (the op library, built; the stamp covers setup.py's packages)
+import torchlight, torchlight.ops  # noqa: F401  (the op library, built and loaded after torch; the stamp covers setup.py's packages)
 here = os.path.realpath(sys.argv[1])
 sys.exit(0 if os.path.realpath(torchlight.__file__).startswith(here + os.sep) else 1)
 CHECK

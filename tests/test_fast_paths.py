@@ -198,7 +198,7 @@ def test_nearest_distance_is_the_nearest_of_all(seed):
 
 
 @pytest.mark.parametrize("name", ["office", "floor"])
-def test_reach_is_eq2_at_every_mount_texel(name):
+def test_one_light_power_is_eq2_at_every_mount_texel(name):
     # power_needed searches only the mount texels near enough to beat a first estimate
     # (torchlight::best_transfer, float64): the best of eq. 2 over every texel, bit for bit, in a room and
     # in a building of rooms (where the pruning skips most of them), receivers facing away included.

@@ -11,9 +11,12 @@ from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
 
 
-@pytest.mark.parametrize("power", [100.0, None], ids=["power 100", "power unknown"])
-@pytest.mark.parametrize("rho", [0.5, 0.7])
-@pytest.mark.parametrize("case", ["4 lights", "8 lights"])
+# Half of the 2 x 2 x 2 grid of lights, albedo and power (each level of each twice, each pair of levels
+# once): the whole grid took 175 s of CI's 20 minutes, and its other half passed wherever these did.
+@pytest.mark.parametrize("case, rho, power", [("4 lights", 0.5, None), ("4 lights", 0.7, 100.0),
+                                              ("8 lights", 0.5, 100.0), ("8 lights", 0.7, None)],
+                         ids=["4 lights-0.5-power unknown", "4 lights-0.7-power 100", "8 lights-0.5-power 100",
+                              "8 lights-0.7-power unknown"])
 def test_round_trip_with_interreflections(rho, case, power):
     truth = scenes.office_light_sets()[case]  # 100 W lights
     scene = Scene.from_mesh(scenes.office().mesh)  # desks and a partition wall occlude

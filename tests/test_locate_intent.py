@@ -11,6 +11,7 @@ from torchlight.intent.paint import PaintSpec
 from torchlight.inverse.baseline import candidate_columns, dense, greedy, grid_candidates
 from torchlight.inverse.locate import locate
 from torchlight.inverse.mounts import make_mount
+from torchlight.inverse.params import LocateParams
 from torchlight.inverse.sampling import texel_points
 from torchlight.inverse.snap import module_centres
 from torchlight.inverse.standard_power import choose_power
@@ -153,8 +154,8 @@ def test_a_painted_sweep_ends_at_its_first_run_that_does_not_improve(seed):
     # second such run (the rule for targets made by known lights), computed here too, runs a third power
     # and still chooses the first: the same power, lights and error, one run fewer.
     scene, target, fit = painted("gallery")
-    choice = choose_power(scene, target, progress=False, seed=seed)
-    patient = choose_power(scene, target, progress=False, seed=seed, painted_patience=2)
+    choice = choose_power(scene, target, LocateParams(seed=seed), progress=False)
+    patient = choose_power(scene, target, LocateParams(seed=seed), progress=False, painted_patience=2)
     errors = [r["forward_error"] for r in choice.sweep]
     for k in range(1, len(errors) - 1):  # every run but the last improves on the best before it
         assert errors[k] <= 0.8 * min(errors[:k]) - 0.002

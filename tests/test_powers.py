@@ -9,6 +9,7 @@ from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.inverse.locate import locate
+from torchlight.inverse.params import LocateParams
 from torchlight.inverse.refine import merge_close_lights, refine_positions
 from torchlight.intent.intent import Intent
 from torchlight.inverse import powers
@@ -214,4 +215,4 @@ def test_choose_power_bad_input():
         choose_power(scene, dark, progress=False)
     lit = SimulatedTarget(scene, scenes.room().lights)
     with pytest.raises(TorchlightError, match="chooses the power"):
-        choose_power(scene, lit, power=100.0, progress=False)
+        choose_power(scene, lit, LocateParams(power=100.0), progress=False)

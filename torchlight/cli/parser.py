@@ -17,7 +17,7 @@ from torchlight.ops import CONTOUR_MODES
 from torchlight.units import LENGTH_UNITS
 
 
-D = LocateParams(power=1.0)  # the defaults of a locate run, which its options show and default to
+D = LocateParams()  # the defaults of a locate run, which its options show and default to
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -23,10 +23,9 @@ from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_
 from torchlight.intent.intent import Intent
 from torchlight.intent.target import Target
 from torchlight.inverse.complete import fit_columns
-from torchlight.inverse.locate import locate
 from torchlight.inverse.problem import Problem, prepare
 from torchlight.inverse.params import LocateParams
-from torchlight.inverse.run import LocateResult, poor_fit
+from torchlight.inverse.run import LocateResult, locate_at_power, poor_fit
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 
@@ -112,7 +111,8 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
             (its noise goes straight into the direct target, so more than a forward solve uses).
-        **options: passed to :func:`torchlight.inverse.locate.locate`.
+        **options: fields of :class:`torchlight.inverse.params.LocateParams` (``complete_exact_above``
+            defaults to ``INDIRECT_NOISE`` here), as for :func:`torchlight.inverse.locate.locate`.
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
@@ -120,21 +120,20 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
     simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
                                         rays_per_patch=estimate_rays, texels=gather.texels)
-    # Every pass votes from the same points (same density and seed): look the full target up once.
-    defaults = LocateParams(power=1.0, **options)
-    full = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
-                   fit_points=defaults.fit_points)
     # The direct part is the target less an estimate of its indirect light, whose noise is several per
     # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
-    options.setdefault("complete_exact_above", INDIRECT_NOISE)
+    params = LocateParams(**{"complete_exact_above": INDIRECT_NOISE, **options})
+    # Every pass votes from the same points (same density and seed): look the full target up once.
+    full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
+                   fit_points=params.fit_points)
     previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
         direct = DirectPart(target, simulation).problem(full)
         if power is None:
-            choice = choose_power(scene, target, progress=progress, problem=direct, **options)
+            choice = choose_power(scene, target, params, progress=progress, problem=direct)
             power, inner, power_choice = choice.power, choice.result, choice.as_dict()
         else:
-            inner = locate(scene, target, power, progress=progress, problem=direct, **options)
+            inner = locate_at_power(scene, target, replace(params, power=power), progress=progress, problem=direct)
         if not full.exact:
             inner = powers_with_interreflections(scene, inner, full.fit, albedo, bounces, gather)
         # Score against the full target, not its direct part.

@@ -23,14 +23,18 @@ and mount of :mod:`torchlight.inverse.problem`), or the sweep that chooses the p
 """
 from __future__ import annotations
 
+from dataclasses import replace
+
+from torchlight.inverse.params import LocateParams
 from torchlight.inverse.problem import Problem
 from torchlight.inverse.run import LocateResult, locate_at_power
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
 
 
-def locate(scene, target, power: float | None = None, *, progress: bool | None = None,
-           vote_points: VotePoints | None = None, problem: Problem | None = None, **options) -> LocateResult:
+def locate(scene, target, power: float | None = None, *, params: LocateParams | None = None,
+           progress: bool | None = None, vote_points: VotePoints | None = None, problem: Problem | None = None,
+           **options) -> LocateResult:
     """Finds standard lights that give ``scene`` the ``target`` (an intent: levels, bounds, unpainted).
 
     Args:
@@ -38,17 +42,23 @@ def locate(scene, target, power: float | None = None, *, progress: bool | None =
         target: a :class:`torchlight.Target`.
         power: the standard light's power Φ (lm); None chooses it
             (:func:`torchlight.inverse.standard_power.choose_power`, reported in ``power_choice``).
+        params: a :class:`torchlight.inverse.params.LocateParams` (default: the defaults); ``power`` and
+            ``options`` given here replace its fields.
         progress: tqdm bars (default: on long work).
         vote_points: the vote points of an earlier run on the same scene and target (same density and
             seed), to skip sampling and the target lookup.
         problem: a problem :func:`torchlight.inverse.problem.prepare` made, to reuse (vote and fit points,
             mount).
         **options: fields of :class:`torchlight.inverse.params.LocateParams` (``density``, ``threshold``,
-            ``passes``, ``seed``, ``mounts``, ``max_lights``, ``snap``, ...).
+            ``passes``, ``seed``, ``mounts``, ``max_lights``, ``snap``, ...), a shorthand for ``params``.
 
     Returns:
         a :class:`torchlight.inverse.run.LocateResult`.
     """
-    if power is None:
-        return choose_power(scene, target, progress=progress, vote_points=vote_points, problem=problem, **options).result
-    return locate_at_power(scene, target, power, progress=progress, vote_points=vote_points, problem=problem, **options)
+    params = params if params is not None else LocateParams()
+    if power is not None:
+        options["power"] = power
+    params = replace(params, **options) if options else params
+    if params.power is None:
+        return choose_power(scene, target, params, progress=progress, vote_points=vote_points, problem=problem).result
+    return locate_at_power(scene, target, params, progress=progress, vote_points=vote_points, problem=problem)

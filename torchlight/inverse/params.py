@@ -20,10 +20,11 @@ EXACT_COMPLETE_ABOVE = 0.10
 
 @dataclass
 class LocateParams:
-    """Parameters of a locate run (:func:`torchlight.inverse.locate.locate`; all have defaults but ``power``).
+    """Parameters of a locate run (:func:`torchlight.inverse.locate.locate`), each with its default.
 
     Attributes:
-        power: standard light power Φ, lm (the geometry is the same in W).
+        power: standard light power Φ, lm (the geometry is the same in W); None: chosen by a power sweep
+            (:func:`torchlight.inverse.standard_power.choose_power`).
         density: vote points per m² (paper: 20).
         threshold: peak threshold; below 1 a fraction of the first pass's strongest peak, else votes.
         passes: most voting passes (1 = the paper's single pass).
@@ -78,7 +79,7 @@ class LocateParams:
             ``light_size``. Exact contours only.
     """
 
-    power: float
+    power: float | None = None
     density: float = 20.0
     threshold: float = 0.1
     passes: int = 12
@@ -113,7 +114,8 @@ class LocateParams:
     luminaire: Luminaire | None = None
 
     def validate(self) -> None:
-        if not (isinstance(self.power, (int, float)) and math.isfinite(self.power) and self.power > 0):
+        if self.power is not None and not (isinstance(self.power, (int, float)) and math.isfinite(self.power)
+                                           and self.power > 0):
             raise TorchlightError(f"power must be a positive number of lumens, got {self.power!r}")
         if not (math.isfinite(self.density) and self.density > 0):
             raise TorchlightError(f"density must be positive (vote points per m²), got {self.density!r}")

@@ -78,11 +78,12 @@ class LocateResult:
     poor: str | None = None
 
 
-def locate_at_power(scene, target, power: float, *, progress: bool | None = None,
-                    vote_points: VotePoints | None = None, problem: Problem | None = None, **options) -> LocateResult:
-    """One run of :func:`torchlight.inverse.locate.locate` at the standard power ``power`` (lm), with its
-    arguments; a power sweep's runs are these (``finish=False``)."""
-    params = LocateParams(power=power, **options)
+def locate_at_power(scene, target, params: LocateParams, *, progress: bool | None = None,
+                    vote_points: VotePoints | None = None, problem: Problem | None = None) -> LocateResult:
+    """One run of :func:`torchlight.inverse.locate.locate` at the standard power ``params.power`` (lm),
+    with its arguments; a power sweep's runs are these (``finish=False``)."""
+    if params.power is None:
+        raise ValueError("locate_at_power needs params.power (locate or choose_power choose one)")
     params.validate()
     t0 = time.perf_counter()
     prepared_here = problem is None

@@ -80,15 +80,18 @@ class PowerChoice:
                 "sweep": self.sweep}
 
 
-def choose_power(scene, target, *, progress: bool | None = None, vote_points: VotePoints | None = None,
-                 problem: Problem | None = None, factor: float = 2.0, improvement: float = 0.8, settle: float = 0.2,
-                 tie: float = 1.25, noise: float = 0.002, painted_patience: int = 1, **options) -> PowerChoice:
+def choose_power(scene, target, params: LocateParams | None = None, *, progress: bool | None = None,
+                 vote_points: VotePoints | None = None, problem: Problem | None = None, factor: float = 2.0,
+                 improvement: float = 0.8, settle: float = 0.2, tie: float = 1.25, noise: float = 0.002,
+                 painted_patience: int = 1) -> PowerChoice:
     """Locates lights at decreasing standard powers and keeps the best (see the module docstring). The
     runs of the sweep stop after the refinement; the completion of a painted intent and the snap to
     modules (:func:`torchlight.inverse.run.finish`) run once, on the best.
 
     Args:
         scene, target, vote_points, problem: as for :func:`torchlight.inverse.locate.locate`.
+        params: the run's :class:`torchlight.inverse.params.LocateParams` (default: the defaults), its
+            ``power`` None: that is what is chosen.
         factor: each run's power is the last one's over this.
         improvement: a run improves when its forward error is below this times the best before it, less
             ``noise``.
@@ -99,11 +102,10 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
             those the largest power wins (fewest lights, fastest), or the lights' median power.
         noise: forward error differences below this (relative RMSE) are noise: the forward model's own
             accuracy.
-        **options: fields of :class:`torchlight.inverse.params.LocateParams` but ``power``.
     """
-    if "power" in options:
+    defaults = params if params is not None else LocateParams()
+    if defaults.power is not None:
         raise TorchlightError("choose_power chooses the power: do not pass one")
-    defaults = LocateParams(power=1.0, **options)
     defaults.validate()
     t0 = time.perf_counter()
     prepared_here = problem is None
@@ -132,9 +134,7 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
     runs = []
     # A target made by known lights scores near the noise only once refined; a painted intent that no
     # setup meets is refined once, at the chosen power (finish): its runs need not be.
-    sweep_options = dict(options, finish=False, refine_on="fit")
-    if not problem.exact:
-        sweep_options["refine"] = False
+    sweep_params = replace(defaults, finish=False, refine_on="fit", refine=defaults.refine and problem.exact)
 
     def run(power: float) -> LocateResult | None:
         checkpoint("power sweep", len(runs))
@@ -145,8 +145,8 @@ def choose_power(scene, target, *, progress: bool | None = None, vote_points: Vo
         best_lights = min(runs, key=lambda r: r["forward_error"])["lights"] if found else defaults.max_lights
         cap = min(defaults.max_lights, max(MIN_CAP, 2 * best_lights))
         try:
-            result = locate_at_power(scene, target, power, progress=progress, problem=problem,
-                                     **dict(sweep_options, max_lights=cap))
+            result = locate_at_power(scene, target, replace(sweep_params, power=power, max_lights=cap),
+                                     progress=progress, problem=problem)
         except TorchlightError:  # no vote cluster at all: this power cannot light the target
             result = None
         runs.append({"power": power, "lights": len(result.lights) if result else 0,

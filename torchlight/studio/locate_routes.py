@@ -10,7 +10,7 @@ from starlette.concurrency import run_in_threadpool
 
 from torchlight.errors import TorchlightError
 from torchlight.studio.jobs import Busy
-from torchlight.studio.requests import (MAX_MESSAGE, bad, locate_options, mount_choice, plane_list, read_body,
+from torchlight.studio.requests import (MAX_MESSAGE, bad, locate_query, mount_choice, plane_list, read_body,
                                         read_json)
 from torchlight.studio.state import Studio
 
@@ -63,13 +63,14 @@ def session(request: Request):
             "job": running.state(with_result=False) if running is not None else None}
 
 
-def located(studio: Studio, target, options: dict):
-    """The job's work: the mount the page chose made on the worker, then the locate."""
-    workspace, chosen = studio.workspace, options.pop("mount")
+def located(studio: Studio, target, query: dict):
+    """The job's work: the mount the page chose made on the worker, then the locate (``query``: what
+    :func:`torchlight.studio.requests.locate_query` checked)."""
+    workspace, chosen = studio.workspace, query.pop("mount")
 
     def work():
         mount = None if chosen is None else workspace.mount(chosen["planes"], chosen["whole"])
-        return studio.locate(target, workspace, mount=mount, **options)
+        return studio.locate(target, workspace, mount=mount, **query)
 
     return work
 
@@ -77,11 +78,11 @@ def located(studio: Studio, target, options: dict):
 async def started(request: Request, power, max_lights, seed, mount, whole):
     """A locate of the request's paint started on the worker: its job entry (409 while another runs)."""
     studio, target = await painted_target(request)
-    options = locate_options(power, max_lights, seed, mount_choice(studio, mount, whole))
+    query = locate_query(power, max_lights, seed, mount_choice(studio, mount, whole))
     if int(target.intent.painted.sum()) == 0:
         raise bad("paint message: no face is painted (give a level, a minimum or a maximum)")
     try:
-        return studio.jobs.start(located(studio, target, options))
+        return studio.jobs.start(located(studio, target, query))
     except Busy as error:
         raise bad(error, 409)
 

@@ -85,7 +85,7 @@ def mount_choice(studio, mount: str | None, whole: str | None) -> dict | None:
     return chosen
 
 
-def locate_options(power, max_lights, seed, mount: dict | None) -> dict:
+def locate_query(power, max_lights, seed, mount: dict | None) -> dict:
     """A locate's query, checked: ``power`` (lm or None: chosen), ``max_lights``, ``seed``, ``mount``."""
     if power is not None and not (np.isfinite(power) and power > 0):
         raise bad(f"power = {power}; expected a positive number of lumens (or none: chosen)")

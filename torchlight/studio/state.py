@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import asyncio
+import dataclasses
 import time
 
 from torchlight.errors import TorchlightError
@@ -48,17 +49,16 @@ class Studio:
         """Lights for ``target`` (a :class:`PaintedFaces` on ``workspace``'s scene; ``mount``: a Mount or
         None, the default), with what the page shows; its ``error`` is its report's."""
         from torchlight.inverse.locate import locate
+        from torchlight.inverse.params import LocateParams
 
         t = time.perf_counter()
         painted = int(target.intent.painted.sum())
         if painted == 0:
             raise TorchlightError("paint message: no face is painted (give a level, a minimum or a maximum)")
-        options = {"seed": seed}
+        params = LocateParams(power=power, seed=seed, mounts=mount, luminaire=self.luminaire)
         if max_lights is not None:
-            options["max_lights"] = max_lights
-        if mount is not None:
-            options["mounts"] = mount
-        result = locate(workspace.scene, target, power, progress=False, luminaire=self.luminaire, **options)
+            params = dataclasses.replace(params, max_lights=max_lights)
+        result = locate(workspace.scene, target, params=params, progress=False)
         located = time.perf_counter() - t
         lights = result.lights
         completion = result.completion
