@@ -6,7 +6,7 @@ import torch
 
 from tests.test_locate import match
 from torchlight.examples import scenes
-from torchlight.inverse.interreflect import locate_interreflected
+from torchlight.inverse.interreflect import INDIRECT_NOISE, locate_interreflected
 from torchlight.forward.radiosity import simulate
 from torchlight.scene import Scene
 
@@ -131,3 +131,23 @@ def test_painted_intent_with_interreflections_gets_the_dense_optimum():
           f"dense ({len(grid)} places) {100 * dense:.1f} %; passes {[round(100 * e, 1) for e in errors]}")
     assert error <= 1.1 * dense
     assert max(errors) <= 1.2 * min(errors)  # no swing
+
+
+def test_params_and_keywords_are_one_run():
+    # locate_interreflected(params=...) is the keywords' run: a power in params is the run's power, an
+    # explicit power wins over it, and the loop's completion threshold is its own unless one is given.
+    from torchlight.inverse.params import LocateParams
+
+    built = scenes.room()
+    scene = Scene.from_mesh(built.mesh)
+    target = simulate(scene, built.lights, bounces=2, albedo=0.5, seed=1, progress=False)
+    common = dict(albedo=0.5, bounces=2, outer_passes=1, progress=False)
+    by_keywords = locate_interreflected(scene, target, 100.0, seed=2, **common)
+    by_params = locate_interreflected(scene, target, params=LocateParams(power=100.0, seed=2), **common)
+    overridden = locate_interreflected(scene, target, 100.0, params=LocateParams(power=50.0, seed=2), **common)
+    for found in (by_params, overridden):
+        assert torch.equal(found.lights.position, by_keywords.lights.position)
+        assert torch.equal(found.lights.power, by_keywords.lights.power)
+        assert found.result.params == by_keywords.result.params
+    assert by_keywords.result.params.power == 100.0 and by_keywords.result.params.seed == 2
+    assert by_keywords.result.params.complete_exact_above == INDIRECT_NOISE

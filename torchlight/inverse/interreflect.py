@@ -95,14 +95,14 @@ def forward_error(simulation: Simulation, points: VotePoints) -> float:
     return points.intent.relative_error(model, points.area)
 
 
-def locate_interreflected(scene, target: Target, power: float | None = None, *, albedo=0.7, bounces: int = 8, outer_passes: int = 4,
-                          tolerance: float = 0.01, estimate_rays: int = 1024, progress: bool | None = None,
-                          **options) -> InterreflectedResult:
+def locate_interreflected(scene, target: Target, power: float | None = None, *, params: LocateParams | None = None,
+                          albedo=0.7, bounces: int = 8, outer_passes: int = 4, tolerance: float = 0.01,
+                          estimate_rays: int = 1024, progress: bool | None = None, **options) -> InterreflectedResult:
     """Locates lights for a target that includes interreflected light.
 
     Args:
-        scene, target, power: as for :func:`torchlight.inverse.locate.locate` (power None: chosen on the first
-            pass, then kept).
+        scene, target, power, params: as for :func:`torchlight.inverse.locate.locate` (power None: chosen on
+            the first pass, then kept).
         albedo: surface reflectance in [0, 1), uniform or ``[F]`` per face.
         bounces: the interreflected bounces the target holds (and the forward simulations compute).
         outer_passes: most inverse/forward alternations.
@@ -111,8 +111,8 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
             (its noise goes straight into the direct target, so more than a forward solve uses).
-        **options: fields of :class:`torchlight.inverse.params.LocateParams` (``complete_exact_above``
-            defaults to ``INDIRECT_NOISE`` here), as for :func:`torchlight.inverse.locate.locate`.
+        **options: fields of :class:`torchlight.inverse.params.LocateParams`, replacing those of ``params``
+            (``complete_exact_above`` None is ``INDIRECT_NOISE`` here).
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
@@ -122,7 +122,11 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
                                         rays_per_patch=estimate_rays, texels=gather.texels)
     # The direct part is the target less an estimate of its indirect light, whose noise is several per
     # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
-    params = LocateParams(**{"complete_exact_above": INDIRECT_NOISE, **options})
+    params = replace(params if params is not None else LocateParams(), **options)
+    if params.complete_exact_above is None:
+        params = replace(params, complete_exact_above=INDIRECT_NOISE)
+    power = params.power if power is None else power  # as in locate: the argument wins, then params'
+    params = replace(params, power=None)  # (the sweep chooses with none; each run is given its power)
     # Every pass votes from the same points (same density and seed): look the full target up once.
     full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
                    fit_points=params.fit_points)

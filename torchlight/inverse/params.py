@@ -13,8 +13,8 @@ from torchlight.ops import CONTOUR_MODES
 
 # A target made by known lights (levels everywhere) that its lights miss by less than this is met up to its
 # own noise (a renderer's, an interpolation's): lights added to fit noise would be false positives. A light
-# the passes missed leaves 10-15 % (a 50 W wall light beside 200 W ones); the default of
-# LocateParams.complete_exact_above.
+# the passes missed leaves 10-15 % (a 50 W wall light beside 200 W ones); what
+# LocateParams.complete_exact_above None means for a direct-light target.
 EXACT_COMPLETE_ABOVE = 0.10
 
 
@@ -64,7 +64,8 @@ class LocateParams:
             own accuracy (0.2 %).
         fit_points: most painted texels the fit is judged on (a coarser lattice of them beyond).
         complete_exact_above: a target made by known lights is completed only while its lights miss it
-            by more than this (relative RMSE): below, what is left is the target's own noise.
+            by more than this (relative RMSE): below, what is left is the target's own noise. None: the
+            run's own (``EXACT_COMPLETE_ABOVE``; in the interreflection loop, its direct part's noise).
         snap: put the lights on a ceiling module of this many metres (centres of its cells), or None.
         power_cost: the price of light: emitting the flux the painted surfaces ask for costs this much of
             the squared relative error (:func:`torchlight.inverse.powers.power_cost`), so of setups that
@@ -106,7 +107,7 @@ class LocateParams:
     complete: bool = True
     min_gain: float = 0.002
     fit_points: int = 8192
-    complete_exact_above: float = EXACT_COMPLETE_ABOVE
+    complete_exact_above: float | None = None
     snap: float | None = None
     power_cost: float = 0.03
     refine_on: str = "fit"

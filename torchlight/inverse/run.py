@@ -15,7 +15,7 @@ from torchlight.forward.lights import Lights
 from torchlight.inverse.complete import Completion, complete
 from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
 from torchlight.inverse.mounts import Mount
-from torchlight.inverse.params import LocateParams
+from torchlight.inverse.params import EXACT_COMPLETE_ABOVE, LocateParams
 from torchlight.inverse.problem import Problem, prepare
 from torchlight.inverse.refine import refine, significance
 from torchlight.inverse.residual import ResidualVoting
@@ -84,6 +84,8 @@ def locate_at_power(scene, target, params: LocateParams, *, progress: bool | Non
     with its arguments; a power sweep's runs are these (``finish=False``)."""
     if params.power is None:
         raise ValueError("locate_at_power needs params.power (locate or choose_power choose one)")
+    if params.complete_exact_above is None:  # a direct-light target's (the interreflection loop sets its own)
+        params = replace(params, complete_exact_above=EXACT_COMPLETE_ABOVE)
     params.validate()
     t0 = time.perf_counter()
     prepared_here = problem is None
