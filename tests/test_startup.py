@@ -16,7 +16,7 @@ def test_import_changes_nothing_in_the_host_interpreter():
     # A library import must leave its host (a notebook, the studio, a user's script) as it was: no import
     # hooks, the collector as the host set it, nothing frozen, and neither torch nor open3d loaded yet.
     code = ("import gc, sys\n"
-            "hooks, modules = list(sys.meta_path), set(sys.modules)\n"
+            "hooks = list(sys.meta_path)\n"
             "import torchlight\n"
             "print(sys.meta_path == hooks, gc.isenabled(), gc.get_freeze_count(), 'torch' in sys.modules,\n"
             "      'open3d' in sys.modules)\n"
@@ -28,8 +28,8 @@ def test_import_changes_nothing_in_the_host_interpreter():
 
 def test_open3d_loads_where_a_ray_is_first_cast_and_is_the_real_module_for_every_importer():
     # import torchlight and the CLI's parser load no open3d (its 800 MB library: about 0.35 s); the first
-    # scene build does, the normal way: every open3d module in sys.modules is a plain module, none is torchlight's,
-    # and a later ``import open3d`` by anyone is the one torchlight uses.
+    # scene build does, the normal way: every open3d module in sys.modules is a plain module, none is
+    # torchlight's, and a later ``import open3d`` by anyone is the one torchlight uses.
     code = ("import sys, torchlight, torchlight.cli.parser\n"
             "from torchlight.forward.visibility import segments_visible\n"
             "print('open3d' in sys.modules)\n"
