@@ -14,7 +14,6 @@ import os
 import sys
 import time
 
-import torch
 
 from _report import write_json
 from compare_passes import match

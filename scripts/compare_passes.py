@@ -15,13 +15,15 @@ import sys
 import time
 
 import numpy as np
-import torch
 
-from _report import write_json
-from torchlight.examples import scenes
-from torchlight.inverse.locate import locate
-from torchlight.scene import Scene
-from torchlight.forward.simulated import SimulatedTarget
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout: tests.matching
+
+from _report import write_json  # noqa: E402
+from tests.matching import pairs, power_errors  # noqa: E402
+from torchlight.examples import scenes  # noqa: E402
+from torchlight.inverse.locate import locate  # noqa: E402
+from torchlight.scene import Scene  # noqa: E402
+from torchlight.forward.simulated import SimulatedTarget  # noqa: E402
 
 # The paper's single pass: every peak above the threshold is a light of the standard power.
 MODES = {"single pass": dict(passes=1, refine=False, fit_power=False),
@@ -31,17 +33,16 @@ MODES = {"single pass": dict(passes=1, refine=False, fit_power=False),
 
 
 def match(truth, found, radius=0.15):
-    from scipy.optimize import linear_sum_assignment  # test dependency: pip install -e .[test]
-
-    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
-    if d.size == 0:
+    """:func:`tests.matching.match` summed up for a table: recall, precision, the hits' median distance (m)
+    and their largest relative power error (NaN without a hit)."""
+    if len(truth) == 0 or len(found) == 0:
         return 0.0, 0.0, float("nan"), float("nan")
-    rows, cols = linear_sum_assignment(d)
-    hit = d[rows, cols] <= radius
+    _, _, distance = pairs(truth.position, found.position)
+    hit = distance <= radius
     if not hit.any():
         return 0.0, 0.0, float("nan"), float("nan")
-    power_error = np.abs(found.power[cols[hit]].numpy() / truth.power[rows[hit]].numpy() - 1).max()
-    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), float(np.median(d[rows, cols][hit])), float(power_error)
+    power_error = power_errors(truth, found, radius).max()
+    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), float(np.median(distance[hit])), float(power_error)
 
 
 def main():

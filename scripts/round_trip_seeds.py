@@ -19,13 +19,15 @@ import time
 
 import numpy as np
 import torch
-from scipy.optimize import linear_sum_assignment
 
-from _report import write_json
-from torchlight.forward.simulated import SimulatedTarget
-from torchlight.inverse.locate import locate
-from torchlight.examples import scenes
-from torchlight.scene import Scene
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout: tests.matching
+
+from _report import write_json  # noqa: E402
+from tests.matching import match, power_errors  # noqa: E402
+from torchlight.forward.simulated import SimulatedTarget  # noqa: E402
+from torchlight.inverse.locate import locate  # noqa: E402
+from torchlight.examples import scenes  # noqa: E402
+from torchlight.scene import Scene  # noqa: E402
 
 
 def office(lights_name: str, midair=None):
@@ -54,16 +56,6 @@ CASES = {
     "office 6 mixed powers": (office("6 mixed powers"), [100.0, None]),
     "dining stack": (dining_stack, [100.0]),
 }
-
-
-def match(truth, found, radius: float = 0.15):
-    """One-to-one (Hungarian) within ``radius`` m: recall, precision, matched distances (m), and the
-    matched lights' relative power errors."""
-    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
-    rows, cols = linear_sum_assignment(d)
-    hit = d[rows, cols] <= radius
-    power = np.abs(found.power[cols[hit]].numpy() / truth.power[rows[hit]].numpy() - 1)
-    return hit.sum() / len(truth), hit.sum() / max(1, len(found)), d[rows, cols][hit], power
 
 
 def main():
@@ -98,7 +90,8 @@ def main():
                 t = time.perf_counter()
                 result = locate(scene, target, power, progress=False, seed=seed)
                 seconds = time.perf_counter() - t
-                recall, precision, distances, power_error = match(truth, result.lights)
+                recall, precision, distances = match(truth, result.lights)
+                power_error = power_errors(truth, result.lights)
                 median = float(np.median(distances)) if len(distances) else float("inf")
                 holds = bool(recall == 1 and precision == 1 and median <= 0.02
                              and (not mixed or float(power_error.max(initial=0.0)) <= 0.10))

@@ -10,7 +10,7 @@ import pytest
 import torch
 from PIL import Image
 
-from tests.test_locate import match
+from tests.matching import match
 from torchlight import ops
 from torchlight.forward import direct
 from torchlight.forward.direct import irradiance, light_sample_points, transfer

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from tests.test_locate import match
+from tests.matching import match
 from torchlight.examples import scenes
 from torchlight.inverse.interreflect import INDIRECT_NOISE, locate_interreflected
 from torchlight.forward.radiosity import simulate

@@ -2,8 +2,8 @@
 import numpy as np
 import pytest
 import torch
-from scipy.optimize import linear_sum_assignment
 
+from tests.matching import match, pairs
 from torchlight.examples import scenes
 from torchlight.forward.direct import texel_irradiance
 from torchlight.errors import TorchlightError
@@ -12,14 +12,6 @@ from torchlight.inverse.locate import locate
 from torchlight.scene import Scene
 from torchlight.forward.simulated import SimulatedTarget
 from torchlight.intent.target import Target
-
-
-def match(truth: Lights, found: Lights, radius: float = 0.15):
-    """One-to-one matching (Hungarian): recall, precision, and the matched distances (m)."""
-    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
-    rows, cols = linear_sum_assignment(d)
-    hits = d[rows, cols] <= radius
-    return hits.sum() / len(truth), hits.sum() / max(1, len(found)), d[rows, cols][hits]
 
 
 CASES = {k: v for k, v in scenes.office_light_sets().items() if k in ("1 light", "4 lights", "8 lights")}
@@ -205,9 +197,8 @@ def test_later_passes_refit_only_the_lights_near_what_changed(monkeypatch):
     recall, precision, _ = match(truth, near.lights)
     assert recall == 1 and precision == 1
     assert len(near.lights) == len(every.lights)
-    d = torch.cdist(near.lights.position.double(), every.lights.position.double())
-    rows, cols = linear_sum_assignment(d.numpy())
-    assert float(d[rows, cols].max()) < 1e-4
+    rows, cols, distance = pairs(near.lights.position, every.lights.position)
+    assert float(distance.max()) < 1e-4
     ratio = near.lights.power[rows] / every.lights.power[cols]
     assert float((ratio - 1).abs().max()) < 1e-3
 

@@ -12,7 +12,7 @@ import pytest
 import torch
 
 from tests.photometry_files import ies_text
-from tests.test_locate import match
+from tests.matching import match
 from torchlight.errors import TorchlightError
 from torchlight.forward.direct import texel_irradiance
 from torchlight.forward.lights import Lights

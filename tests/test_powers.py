@@ -4,7 +4,7 @@ import pytest
 import torch
 from scipy.optimize import lsq_linear, nnls
 
-from tests.test_locate import match
+from tests.matching import match, power_errors
 from torchlight.examples import scenes
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
@@ -137,16 +137,6 @@ def test_refinement_recovers_power_and_position():
     assert float((fitted.position - truth.position).norm(dim=1).max()) < 0.01
 
 
-def powers_match(truth, found):
-    """Matched lights' relative power errors (Hungarian matching within 15 cm)."""
-    from scipy.optimize import linear_sum_assignment
-
-    d = torch.cdist(truth.position.double(), found.position.double()).numpy()
-    rows, cols = linear_sum_assignment(d)
-    ok = d[rows, cols] <= 0.15
-    return np.abs(found.power[cols[ok]].numpy() / truth.power[rows[ok]].numpy() - 1)
-
-
 @pytest.mark.parametrize("case", ["mixed powers", "6 mixed powers"])
 @pytest.mark.parametrize("power", [100.0, None])
 def test_mixed_powers_round_trip(case, power):
@@ -154,7 +144,7 @@ def test_mixed_powers_round_trip(case, power):
     scene = Scene.from_mesh(scenes.office().mesh)
     result = locate(scene, SimulatedTarget(scene, truth), power, progress=False)
     recall, precision, errors = match(truth, result.lights)
-    power_error = powers_match(truth, result.lights)
+    power_error = power_errors(truth, result.lights)
     chosen = result.power_choice["power"] if power is None else power
     print(f"\n{case}, standard power {chosen:.1f} W: recall {recall:.0%}, precision {precision:.0%}, "
           f"largest error {100 * errors.max():.1f} cm, powers {result.lights.power.round().tolist()}, "
@@ -173,7 +163,7 @@ def test_round_trip_at_seeds_that_once_missed(case, power, seed):
     result = locate(scene, SimulatedTarget(scene, truth), power, progress=False, seed=seed)
     recall, precision, errors = match(truth, result.lights)
     assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
-    assert powers_match(truth, result.lights).max() <= 0.10
+    assert power_errors(truth, result.lights).max() <= 0.10
 
 
 def test_same_power_keeps_the_standard_power():

@@ -201,7 +201,7 @@ def test_locate_on_radiance_target_with_interreflections(office_radiance_target,
     # The inverse loop on a target rendered by Radiance (-ab 2 without an ambient cache, rho = 0.5) at every
     # other texel centre of the office (desks and a partition occlude; a close pair and a wall light),
     # standard power not given.
-    from tests.test_locate import match
+    from tests.matching import match
     from torchlight.forward.radiosity import simulate
     from torchlight.inverse.interreflect import locate_interreflected
     from torchlight.intent.targets import SampleTarget
