@@ -330,6 +330,12 @@ def test_locate_with_bounces(room_files, tmp_path, capsys):
     found = torch.tensor([d["position"] for d in json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]])
     assert len(found) == 2
     assert torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15
+    # The report judges the lights' total light against the total target (not its direct part): the
+    # loop's last forward error, at the same samples.
+    last = [line for line in out.splitlines() if line.startswith("outer pass")][-1]
+    loop = float(last.split(",")[-1].split("%")[0].split()[-1]) / 100
+    report = json.loads((tmp_path / "found" / "report.json").read_text())
+    assert report["error"] < 0.05 and report["error"] == pytest.approx(loop, abs=0.01)
 
 
 def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):

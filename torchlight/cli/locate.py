@@ -111,7 +111,10 @@ def locate_report(scene, target, result, simulation=None):
     texel_model = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]] if simulation is not None else light_at(centre, normal)
     gains = result.completion.gains if result.completion is not None and len(result.completion.gains) == len(lights) else None
     if isinstance(target, SampleTarget):  # judged where its values are: at the run's own fit points
-        samples = result.fit_points if result.fit_points is not None else sample_fit_points(scene, target)
+        # The run's own fit points, but with the whole target: with interreflections the run's carry only
+        # the target's direct part (what its lights' direct light had to meet).
+        samples = (result.fit_points if result.fit_points is not None and simulation is None
+                   else sample_fit_points(scene, target, max_points=result.params.fit_points))
         regions = target.regions_at(samples.position, samples.normal)  # the rules named in the file, if any
         report = make_report(samples.intent, light_at(samples.position, samples.normal), samples.area, lights,
                              region=regions, names=target.region_names, units=getattr(target, "units", DEFAULT_UNITS),

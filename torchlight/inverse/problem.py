@@ -10,7 +10,8 @@ from torchlight.errors import TorchlightError
 from torchlight.intent.targets import SampleTarget
 from torchlight.inverse.mounts import Mount, make_mount
 from torchlight.inverse.params import LocateParams
-from torchlight.inverse.sampling import VotePoints, sample_fit_points, texel_points, vote_points
+from torchlight.inverse.sampling import (VotePoints, sample_fit_points, samples_dense_enough, texel_points,
+                                         vote_points, vote_points_at_samples)
 from torchlight.progress import checkpoint
 
 
@@ -46,11 +47,15 @@ def prepare(scene, target, *, density: float = LocateParams.density, seed: int =
     """
     checkpoint("sampling")
     timings = {}
-    points = vote_points_ if vote_points_ is not None else vote_points(scene, target, density=density, seed=seed,
-                                                                     timings=timings)
+    points = vote_points_ if vote_points_ is not None else sample_vote_points(scene, target, density, seed, timings)
     timings.setdefault("sampling", 0.0)
     timings.setdefault("target lookup", 0.0)
     t = time.perf_counter()
+    exact = points.intent.is_exact
+    if exact and vote_points_ is None and at_samples(scene, target, density):
+        # Votes at a grid's painted samples say nothing of where it does not reach: exact only where it
+        # paints every texel, as votes over every surface would have told.
+        exact = bool(target.texel_intent(scene).painted.all())
     fit = fit_points_of(scene, target, fit_points)
     timings["target lookup"] += time.perf_counter() - t
     votes = points.painted()
@@ -59,7 +64,7 @@ def prepare(scene, target, *, density: float = LocateParams.density, seed: int =
     t = time.perf_counter()
     mount = mounts if isinstance(mounts, Mount) else make_mount(scene, mounts)
     timings["mount"] = time.perf_counter() - t
-    return Problem(votes=votes, fit=fit, mount=mount, exact=points.intent.is_exact, timings=timings)
+    return Problem(votes=votes, fit=fit, mount=mount, exact=exact, timings=timings)
 
 
 def fit_points_of(scene, target, max_points: int) -> VotePoints:
@@ -70,7 +75,20 @@ def fit_points_of(scene, target, max_points: int) -> VotePoints:
     return texel_points(scene, target, max_points=max_points, painted_only=True)
 
 
+def at_samples(scene, target, density: float) -> bool:
+    """Whether a run votes at the target's own samples: a calculation grid at least ``density`` per m²."""
+    return isinstance(target, SampleTarget) and samples_dense_enough(scene, target, density)
+
+
 def sample_vote_points(scene, target, density: float, seed: int, timings: dict | None = None) -> VotePoints:
-    """Poisson-disc vote points (``density`` per m²) carrying the intent (all of them, unpainted ones
-    too); stage seconds into ``timings``. See :func:`torchlight.inverse.sampling.vote_points`."""
+    """Poisson-disc vote points (``density`` per m²) carrying the intent: a calculation grid's own samples
+    where it is that dense (:func:`torchlight.inverse.sampling.vote_points_at_samples`, painted ones),
+    else points over every surface with the intent looked up at each (all of them, unpainted ones too:
+    :func:`torchlight.inverse.sampling.vote_points`); stage seconds into ``timings``."""
+    if at_samples(scene, target, density):
+        timings = {} if timings is None else timings
+        t = time.perf_counter()
+        points = vote_points_at_samples(scene, target, density=density, seed=seed)
+        timings["sampling"] = time.perf_counter() - t
+        return points
     return vote_points(scene, target, density=density, seed=seed, timings=timings)

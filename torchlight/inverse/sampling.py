@@ -305,6 +305,55 @@ def sample_fit_points(scene, target, *, max_points: int = 16384) -> VotePoints:
     return VotePoints(position, normal, plane, target.intent.subset(index).to(device), area.float().to(device))
 
 
+def samples_dense_enough(scene, target, density: float) -> bool:
+    """Whether a samples target's painted samples are at least ``density`` per m² (their median
+    :meth:`spacing` at most ``1 / sqrt(density)``), the density raised for a small scene as
+    :func:`sample_surface` raises it: then :func:`vote_points_at_samples` votes at them."""
+    spacing = target.spacing()[target.intent.painted]
+    spacing = spacing[~torch.isnan(spacing)]
+    if len(spacing) == 0:
+        return False
+    total_area = float(scene.mesh.face_areas.sum())
+    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
+    return float(spacing.median()) <= 1.0 / math.sqrt(density)
+
+
+def vote_points_at_samples(scene, target, *, density: float = 20.0, seed: int = 0) -> VotePoints:
+    """Vote points at a samples target's own painted samples (a calculation grid), a Poisson-disc subset
+    of about ``density`` per m² (:func:`_disc_elimination`, seeded), each with its sample's values: a
+    grid read between its points blurs every shadow edge into a fringe of dim points that reach far
+    (on a 10 cm grid 6 % of the lit vote points lay where no light shines, and added a third more
+    vote pairs). Each kept sample stands for its plane's sampled area over the kept samples of it."""
+    from torchlight.forward.visibility import off_other_surfaces
+    from torchlight.scene.lookup import surface_plane
+
+    index = torch.nonzero(target.intent.painted)[:, 0]
+    position, normal = target.points[index], target.normals[index]
+    spacing = target.spacing()[index]
+    area = torch.where(torch.isnan(spacing), torch.full_like(spacing, scene.atlas.texel), spacing).double().pow(2)
+    # The discs and the areas go by the plane each sample is on as its normal and offset tell (to 1 %
+    # and 1 cm): the same planes as the mesh's, but a lookup for the kept samples alone.
+    offset = (position.double() * normal.double()).sum(1)
+    facing = (torch.round(normal.double() * 100).long() + 100) @ torch.tensor([201 * 201, 201, 1])
+    _, group = torch.unique(facing * 2 ** 39 + torch.round(offset * 100).long().clamp(-2 ** 38, 2 ** 38 - 1),
+                            return_inverse=True)
+    total_area = float(scene.mesh.face_areas.sum())
+    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
+    generator = torch.Generator().manual_seed(int(seed))
+    kept = _disc_elimination(position.double(), group, DISC_CONSTANT / math.sqrt(density), generator)
+    groups = int(group.max()) + 1
+    sampled = torch.zeros(groups, dtype=torch.float64).index_add_(0, group, area)
+    count = torch.zeros(groups, dtype=torch.float64).index_add_(0, group[kept], area.new_ones(int(kept.sum())))
+    index, position, normal = index[kept], position[kept], normal[kept]
+    area = (sampled / count.clamp_min(1))[group[kept]]
+    plane = surface_plane(scene, position, normal)
+    device = scene.device
+    # A grid point on a joint (the floor at a wall's foot) would start its shadow rays on the other surface.
+    position = off_other_surfaces(scene, position.to(device), normal.to(device))
+    return VotePoints(position, normal.to(device), plane.to(device), target.intent.subset(index).to(device),
+                      area.float().to(device))
+
+
 def uniform_surface_points(scene, count: int, seed: int = 0) -> tuple[torch.Tensor, torch.Tensor]:
     """``count`` seeded, area-uniform random points ``[N, 3]`` on the scene's mesh faces, with their faces'
     normals ``[N, 3]`` (float32): independent probes for checking against other simulators."""

@@ -2,28 +2,88 @@
 face closest to it, and the face under each covered texel."""
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import torch
 
 from torchlight._open3d import o3d
 
+PLANE_TOLERANCE = 2e-3  # m: how far off its plane a surface point may lie
+FACING_COSINE = 0.99  # a point's normal within about 8 degrees of its plane's
 
-def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance: float = 2e-3,
+
+def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance: float = PLANE_TOLERANCE,
                   chunk: int = 4096) -> torch.Tensor:
     """``[N]`` int64 the plane each surface point (``[N, 3]``, unit ``normals [N, 3]``) lies on, told by
     its normal: a plane facing the same way (within 8°) within ``tolerance`` m of it and whose bounding
-    rectangle holds it; where none does, the plane of the nearest face. A point on an edge (the floor at
-    the foot of a wall) belongs to the surface its normal says, not to whichever face is nearest."""
-    planes = scene.planes
-    solid = ~planes.midair.cpu()
-    origin, u, v, n = (t.cpu().double() for t in (planes.origin, planes.u, planes.v, planes.normal))
-    extent = planes.extent.cpu().double()
+    rectangle holds it (the nearest such, the first of equals); where none does, the plane of the nearest
+    face. A point on an edge (the floor at the foot of a wall) belongs to the surface its normal says,
+    not to whichever face is nearest."""
     p, pn = points.detach().cpu().double(), normals.detach().cpu().double()
+    hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(p.float().numpy()))
+    nearest = scene.face_plane.cpu()[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
+    # Most points lie on their nearest face's plane, and where no other plane's box of points it could
+    # hold meets that plane's, no other plane can hold them: the search below is for the rest alone.
+    out = nearest.clone()
+    unsure = ~(_holds(scene.planes, nearest, p, pn, tolerance) & ~_rivalled(scene, tolerance)[nearest])
+    if bool(unsure.any()):
+        held = _nearest_holding_plane(scene.planes, p[unsure], pn[unsure], tolerance, chunk)
+        out[unsure] = torch.where(held >= 0, held, nearest[unsure])
+    return out.to(points.device)
+
+
+def _frames(planes):
+    return tuple(t.cpu().double() for t in (planes.origin, planes.u, planes.v, planes.normal, planes.extent))
+
+
+def _holds(planes, k: torch.Tensor, p: torch.Tensor, pn: torch.Tensor, tolerance: float) -> torch.Tensor:
+    """``[N]`` bool: plane ``k[n]`` holds point ``p[n]`` with normal ``pn[n]`` (float64; see
+    :func:`surface_plane`)."""
+    origin, u, v, n, extent = (t[k] for t in _frames(planes))
+    rel = p - origin
+    x, y, h = (rel * u).sum(-1), (rel * v).sum(-1), (rel * n).sum(-1)
+    return ((pn * n).sum(-1) > FACING_COSINE) & ~planes.midair.cpu()[k] & (h.abs() < tolerance) \
+        & (x > -tolerance) & (y > -tolerance) & (x < extent[:, 0] + tolerance) & (y < extent[:, 1] + tolerance)
+
+
+def _rivalled(scene, tolerance: float) -> torch.Tensor:
+    """``[P]`` bool: another plane could hold a point this plane holds (their normals within twice the
+    8° of each other and the boxes of points they can hold overlapping), kept for the scene's planes."""
+    cached = scene.__dict__.get("_rivalled")
+    if cached is not None and cached[0] is scene.planes and cached[1] == tolerance:
+        return cached[2]
+    origin, u, v, n, extent = _frames(scene.planes)
+    # The corners of the box of points each plane can hold, and the world box around them.
+    xs = torch.stack([torch.full_like(extent[:, 0], -tolerance), extent[:, 0] + tolerance], 1)  # [P, 2]
+    ys = torch.stack([torch.full_like(extent[:, 1], -tolerance), extent[:, 1] + tolerance], 1)
+    hs = torch.tensor([-tolerance, tolerance], dtype=torch.float64)
+    corners = (origin[:, None, None, None] + xs[:, :, None, None, None] * u[:, None, None, None]
+               + ys[:, None, :, None, None] * v[:, None, None, None] + hs[None, None, None, :, None] * n[:, None, None, None])
+    corners = corners.reshape(len(n), 8, 3)
+    lo, hi = corners.amin(1) - tolerance, corners.amax(1) + tolerance
+    solid = ~scene.planes.midair.cpu()
+    both_facing = math.cos(2 * math.acos(FACING_COSINE)) - 1e-6
+    rivalled = torch.zeros(len(n), dtype=torch.bool)
+    for a in range(0, len(n), 1024):
+        rows = torch.arange(a, min(a + 1024, len(n)))
+        meet = ((lo[rows, None] <= hi[None]) & (lo[None] <= hi[rows, None])).all(-1) & ((n[rows] @ n.T) > both_facing)
+        meet &= solid[None] & solid[rows, None]
+        meet[torch.arange(len(rows)), rows] = False
+        rivalled[rows] = meet.any(1)
+    scene.__dict__["_rivalled"] = (scene.planes, tolerance, rivalled)
+    return rivalled
+
+
+def _nearest_holding_plane(planes, p: torch.Tensor, pn: torch.Tensor, tolerance: float, chunk: int) -> torch.Tensor:
+    """``[N]`` int64 the nearest plane holding each point (the first of equals), -1 where none does."""
+    origin, u, v, n, extent = _frames(planes)
+    solid = ~planes.midair.cpu()
     out = torch.full((len(p),), -1, dtype=torch.int64)
     for a in range(0, len(p), chunk):
         # Only the planes facing the point's way can hold it: in a room most face elsewhere, so the
         # distances are taken for those (point, plane) pairs alone.
-        i, k = torch.nonzero(((pn[a:a + chunk] @ n.T) > 0.99) & solid[None], as_tuple=True)  # by point, then plane
+        i, k = torch.nonzero(((pn[a:a + chunk] @ n.T) > FACING_COSINE) & solid[None], as_tuple=True)  # by point, then plane
         rel = p[a + i] - origin[k]
         x, y, h = (rel * u[k]).sum(-1), (rel * v[k]).sum(-1), (rel * n[k]).sum(-1)
         fits = (h.abs() < tolerance) & (x > -tolerance) & (y > -tolerance) & (x < extent[k, 0] + tolerance) \
@@ -34,11 +94,7 @@ def surface_plane(scene, points: torch.Tensor, normals: torch.Tensor, tolerance:
         tie = score == nearest[i]
         first = i.new_full(nearest.shape, len(n)).scatter_reduce(0, i[tie], k[tie], "amin")
         out[a:a + chunk] = torch.where(first < len(n), first, torch.full_like(first, -1))
-    missing = out < 0
-    if bool(missing.any()):
-        hit = scene.raycaster.compute_closest_points(o3d.core.Tensor(p[missing].float().numpy()))
-        out[missing] = scene.face_plane[torch.from_numpy(hit["primitive_ids"].numpy().astype(np.int64))]
-    return out.to(points.device)
+    return out
 
 
 def closest_faces(points: torch.Tensor, raycaster, face_ids: torch.Tensor | None = None):
