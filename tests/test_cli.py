@@ -131,6 +131,9 @@ def bad_inputs(tmp_path, room_files):
         ("NaN target", ["target", mesh, "--target", nan_csv], "nan.csv: every sample is unpainted"),
         ("missing property", ["target", mesh, "--target", "vertex:lux"], "room.ply: no vertex property 'lux'"),
         ("bad albedo", ["simulate", mesh, *L, "--albedo", "1.5"], "expected a reflectance in [0, 1)"),
+        ("maintenance above 1", ["locate", mesh, "--target", "builtin:office", "--maintenance", "1.5"],
+         "--maintenance = 1.5; expected a maintenance factor in (0, 1]"),
+        ("maintenance 0", ["simulate", mesh, *L, "--maintenance", "0"], "expected a positive number, got '0'"),
         ("unknown builtin", ["simulate", "builtin:castle"], "unknown built-in scene 'castle'"),
     ]
 

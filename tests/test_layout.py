@@ -29,9 +29,10 @@ LAYERS = {
                "scene.atlas", "scene.builder", "scene.lookup"]),
     "intent": ("What the designer wants on the surfaces: the Intent, targets from values, samples files and "
                "paint specs, the target a command line names (the example specs among them), the report of "
-               "how light meets it. No light transport: a target made by lights is the forward model's.",
+               "how light meets it, the maintenance factor. No light transport: a target made by lights is the "
+               "forward model's.",
                ["intent", "intent.intent", "intent.target", "intent.samples", "intent.targets", "intent.paint",
-                "intent.load", "intent.grid", "intent.report", "examples", "examples.specs"]),
+                "intent.load", "intent.grid", "intent.report", "intent.maintenance", "examples", "examples.specs"]),
     "forward": ("Light transport: lights and luminaires, visibility, direct light, radiosity; a simulation of "
                 "known lights is a target (`Simulation`, `SimulatedTarget`), so intents are below.",
                 ["forward", "forward.visibility", "forward.luminaire", "forward.lights", "forward.walls",

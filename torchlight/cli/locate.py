@@ -16,6 +16,7 @@ from torchlight.cli.arguments import (ALL_BOUNCES, DEFAULT_ALBEDO, add_midair, a
 from torchlight.cli.outputs import check_out, output_dir
 from torchlight.cli.paint import paint_facings, painted_atlas, warn_sideways_furniture
 from torchlight.errors import TorchlightError
+from torchlight.intent.maintenance import check_maintenance, initial_lights, maintained_flux
 from torchlight.io.json_file import write_json
 from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS
@@ -79,7 +80,8 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
                                                               if k != "stats"},
                "power_choice": outer.power_choice if outer is not None else result.power_choice,
-               "poor_answer": result.poor}
+               "poor_answer": result.poor,
+               "maintenance_factor": report.maintenance_factor if report is not None else 1.0}
     if outer is not None:
         summary["outer_passes"] = outer.passes
     write_json(os.path.join(folder, "locate.json"), summary)
@@ -166,6 +168,7 @@ def cmd_locate(args) -> None:
     from torchlight.intent.load import load_target
 
     device = device_argument(args.device)
+    check_maintenance(args.maintenance)
     names = variant_names(args.target)
     for name in names or []:  # before any work, as for --out itself
         check_out(os.path.join(args.out, name))
@@ -218,16 +221,24 @@ def _locate_one(scene, target, args, albedo, bounces: int):
 
     outer = None
     target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
+    # The run works in maintained flux (the target is maintained light): a given --power is initial.
+    factor = check_maintenance(args.maintenance)
+    power = maintained_flux(args.power, factor)
     if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
-        outer = locate_interreflected(scene, target, args.power, albedo=albedo, bounces=bounces,
+        outer = locate_interreflected(scene, target, power, albedo=albedo, bounces=bounces,
                                       progress=False, **locate_options(args))
         result, choice = outer.result, outer.power_choice
     else:
-        result = locate(scene, target, args.power, progress=False, **locate_options(args))
+        result = locate(scene, target, power, progress=False, **locate_options(args))
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
+    if factor != 1.0:  # what is handed back: each light's initial flux, the report's light maintained
+        report = report.with_maintenance(factor)
+        result = dataclasses.replace(result, lights=initial_lights(result.lights, factor))
+        if outer is not None:
+            outer = dataclasses.replace(outer, result=result)
     unit = report.power_unit
     print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
           f"{int(result.mount.planes.sum())} planes)")
@@ -237,9 +248,11 @@ def _locate_one(scene, target, args, albedo, bounces: int):
         for run in choice["sweep"]:
             print(f"  {run['power']:.4g} {unit}: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
     print_completion(result)
-    power = result.params.power
+    standard = f"{result.params.power:.4g} {unit}"
+    if factor != 1.0:
+        standard = f"{result.params.power / factor:.4g} {unit} initial ({standard} maintained)"
     how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
-    print(f"found {len(result.lights)} light(s), standard power {power:.4g} {unit}, {how}:")
+    print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
     print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights])
     print_result(result, direct_part=outer is not None)
     if outer is not None:

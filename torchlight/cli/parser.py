@@ -38,6 +38,9 @@ def build_parser() -> argparse.ArgumentParser:
                                                           "along its normal, C = 0 along its aim (lights.json) or the plane; "
                                                           "a light without power in lights.json emits the file's candela")
     sim.add_argument("--samples-per-side", type=positive(int), default=3, help="quadrature nodes per light edge (3)")
+    sim.add_argument("--maintenance", type=positive(float), default=1.0, metavar="MF",
+                     help="maintenance factor (e.g. 0.8): the lights' power is initial flux, the light written "
+                          "maintained, MF times theirs (1: none)")
     mesh_arguments(sim)
     run_arguments(sim)
     sim.set_defaults(func=cmd_simulate)
@@ -114,6 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--bounces", type=int, default=None,
                      help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
                           f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
+    loc.add_argument("--maintenance", type=positive(float), default=1.0, metavar="MF",
+                     help="maintenance factor (e.g. 0.8): the target is maintained illuminance, MF times what new "
+                          "luminaires give; lights.json's power is each light's initial flux (1: none)")
     mesh_arguments(loc)
     locate_arguments(loc)
     loc.set_defaults(func=cmd_locate)

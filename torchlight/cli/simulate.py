@@ -1,6 +1,7 @@
 """``torchlight simulate``: the light a set of lights gives a mesh."""
 from __future__ import annotations
 
+import dataclasses
 import os
 import sys
 import time
@@ -10,6 +11,7 @@ import torch
 
 from torchlight.cli.arguments import albedo_argument, device_argument, load_scene_and_lights, show_bars
 from torchlight.cli.outputs import output_dir, wrote
+from torchlight.intent.maintenance import check_maintenance
 from torchlight.progress import one_bar
 
 
@@ -24,8 +26,11 @@ def cmd_simulate(args) -> None:
     times = {}
     t0 = time.perf_counter()
     device = device_argument(args.device)
+    factor = check_maintenance(args.maintenance)
     scene, lights = load_scene_and_lights(args.mesh, args.lights, args, device=device, light_size=args.light_size,
                                           luminaire=args.luminaire)
+    if factor != 1.0:  # the light written is maintained: MF times what the lights' initial flux gives
+        lights = dataclasses.replace(lights, power=lights.power * factor)
     albedo = albedo_argument(args.albedo, scene)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
     if at is not None:
@@ -80,7 +85,11 @@ def cmd_simulate(args) -> None:
               "reverses them all)", file=sys.stderr)
     covered = E_texel[scene.atlas.mask]
     print(f"scene: {scene}")
-    print(f"lights: {len(lights)}, total flux {float(lights.power.sum()):.4g} lm")
+    if factor != 1.0:
+        print(f"lights: {len(lights)}, total flux {float(lights.power.sum()) / factor:.4g} lm initial, "
+              f"{float(lights.power.sum()):.4g} lm maintained (MF {factor:g}): the light below is maintained")
+    else:
+        print(f"lights: {len(lights)}, total flux {float(lights.power.sum()):.4g} lm")
     print(f"illuminance on surfaces: mean {float(covered.mean()):.4g}, max {float(covered.max()):.4g} lx"
           + (f"; at {len(E_at)} points: mean {float(E_at.mean()):.4g} lx" if at is not None else ""))
     e = sim.energy

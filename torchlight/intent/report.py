@@ -10,7 +10,7 @@ from texel to texel (a target made by known lights).
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import torch
 
@@ -68,11 +68,28 @@ class Report:
     within: float
     units: str = "lux"
     notes: list = field(default_factory=list)
+    maintenance_factor: float = 1.0
 
     def as_dict(self) -> dict:
-        return {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
-                "total_power": self.total_power, "lights": self.lights,
-                "regions": [asdict(r) for r in self.regions], "notes": self.notes}
+        out = {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
+               "total_power": self.total_power, "lights": self.lights,
+               "regions": [asdict(r) for r in self.regions], "notes": self.notes}
+        if self.maintenance_factor != 1.0:
+            out.update(maintenance_factor=self.maintenance_factor,
+                       total_power_maintained=self.total_power * self.maintenance_factor)
+        return out
+
+    def with_maintenance(self, factor: float) -> "Report":
+        """This report of lights in maintained flux (its illuminance maintained, as the run worked) with
+        each light's ``power`` and the ``total_power`` initial (``maintained_power`` beside it), the
+        factor said (:mod:`torchlight.intent.maintenance`)."""
+        if factor == 1.0:
+            return self
+        lights = [dict(light, power=light["power"] / factor, maintained_power=light["power"]) for light in self.lights]
+        note = (f"maintenance factor {factor:g}: the illuminance is maintained (the light after depreciation); "
+                f"each light's power is its initial flux, 1/{factor:g} of its maintained flux")
+        return replace(self, lights=lights, total_power=self.total_power / factor, notes=self.notes + [note],
+                       maintenance_factor=factor)
 
     @property
     def power_unit(self) -> str:
@@ -81,15 +98,20 @@ class Report:
     def summary(self) -> list[str]:
         """Lines for the console: the totals, then one per region."""
         e = unit_names(self.units)["illuminance"]
-        lines = [f"{len(self.lights)} light(s), {self.total_power:.4g} {self.power_unit} in all; painted-area error "
-                 f"{100 * self.error:.1f} % (relative RMSE), {100 * self.within:.0f} % of the painted area within ±20 %"]
+        flux = f"{self.total_power:.4g} {self.power_unit} in all"
+        if self.maintenance_factor != 1.0:
+            flux = (f"{self.total_power:.4g} {self.power_unit} initial in all ({self.total_power * self.maintenance_factor:.4g} "
+                    f"{self.power_unit} maintained, MF {self.maintenance_factor:g})")
+        lines = [f"{len(self.lights)} light(s), {flux}; painted-area error {100 * self.error:.1f} % (relative RMSE), "
+                 f"{100 * self.within:.0f} % of the painted area within ±20 %"]
+        maintained = " (maintained)" if self.maintenance_factor != 1.0 else ""
         for r in self.regions:
             violations = []
             if r.below > 0:
                 violations.append(f"{100 * r.below:.0f} % below its minimum")
             if r.above > 0:
                 violations.append(f"{100 * r.above:.0f} % above its maximum")
-            lines.append(f"  {r.name}: painted {r.painted}; achieved mean {r.mean:.4g} {e} (min {r.min:.4g}, max {r.max:.4g}, "
+            lines.append(f"  {r.name}: painted {r.painted}; achieved{maintained} mean {r.mean:.4g} {e} (min {r.min:.4g}, max {r.max:.4g}, "
                          f"U0 {r.u0:.2f}), {100 * r.within:.0f} % within ±20 %"
                          + (f"; {', '.join(violations)} (worst by {r.worst:.3g} {e})" if violations else ""))
         return lines
