@@ -34,6 +34,27 @@ def test_nnls_matches_scipy(seed):
         np.linalg.norm(columns.numpy() @ theirs - target.numpy()), rel=1e-9, abs=1e-9)
 
 
+@pytest.mark.parametrize("seed", range(8))
+def test_powers_within_a_dimming_range_match_scipy(seed):
+    """A dimmable product's powers: the intent's least squares with every power in [lower, upper], from
+    no guess and from one, against scipy's bounded least squares; pinned (lower = upper) is exact."""
+    g = torch.Generator().manual_seed(seed)
+    lights = 2 + seed
+    columns = torch.rand(120, lights, generator=g, dtype=torch.float64).pow(2)
+    truth = 2 * torch.rand(lights, generator=g, dtype=torch.float64)
+    target = columns @ truth + 0.3 * torch.randn(120, generator=g, dtype=torch.float64)
+    intent, area = Intent.exact(target.float()), torch.ones(120, dtype=torch.float64)
+    lower, upper = 0.5, (1.5 if seed % 2 else None)
+    theirs = lsq_linear(columns.numpy(), target.numpy(), bounds=(lower, np.inf if upper is None else upper), tol=1e-12).x
+    best = np.linalg.norm(columns.numpy() @ theirs - target.numpy())
+    for start in (None, 2 * torch.rand(lights, generator=g, dtype=torch.float64)):
+        ours = powers.intent_powers(columns, intent, area, lower=lower, upper=upper, start=start).numpy()
+        assert (ours >= lower).all() and (upper is None or (ours <= upper).all())
+        assert np.linalg.norm(columns.numpy() @ ours - target.numpy()) == pytest.approx(best, rel=1e-9)
+    pinned = powers.intent_powers(columns, intent, area, lower=1.25, upper=1.25)
+    assert torch.equal(pinned, torch.full((lights,), 1.25, dtype=torch.float64))
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_nnls_from_a_guess_reaches_the_same_optimum(seed):
     # A guess (the powers before a light was added or removed: some zero, some off) changes where the active

@@ -16,6 +16,7 @@ from torchlight.cli.arguments import (ALL_BOUNCES, DEFAULT_ALBEDO, add_midair, a
 from torchlight.cli.outputs import check_out, output_dir
 from torchlight.cli.paint import paint_facings, painted_atlas, warn_sideways_furniture
 from torchlight.errors import TorchlightError
+from torchlight.forward.product import Product, dimming_argument
 from torchlight.intent.maintenance import check_maintenance, initial_lights, maintained_flux
 from torchlight.io.json_file import write_json
 from torchlight.progress import one_bar
@@ -32,13 +33,15 @@ def locate_options(args) -> dict:
     return options
 
 
-def print_lights(lights, truth=None, unit: str = "lm", gains=None) -> None:
+def print_lights(lights, truth=None, unit: str = "lm", gains=None, product=None) -> None:
     """One line per light; with ``truth``, each found light's nearest true light and the distance; with
-    ``gains``, how much higher the painted error would be without it."""
+    ``gains``, how much higher the painted error would be without it; with ``product``, the product it
+    is at its output and watts."""
     for k in range(len(lights)):
         p, n = lights.position[k].tolist(), lights.normal[k].tolist()
+        flux = f"{float(lights.power[k]):.4g} {unit}" if product is None else product.describe(float(lights.power[k]))
         line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
-                f"{n[2]:.2f}), {float(lights.power[k]):.4g} {unit}, plane {int(lights.plane[k])}"
+                f"{n[2]:.2f}), {flux}, plane {int(lights.plane[k])}"
                 f"{' (mid-air)' if bool(lights.midair[k]) else ''}, {float(lights.votes[k]):.0f} votes")
         if gains is not None and gains[k] is not None:
             line += f"; buys {100 * gains[k]:.1f} % of painted error"
@@ -67,7 +70,9 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
                           mesh: str | None = None, target: str | None = None) -> None:
     from torchlight.io.render import render_report, render_votes
 
-    result.lights.to_json(os.path.join(folder, "lights.json"))
+    keys = ("product", "output", "watts", "maintained_power")
+    extra = None if report is None else [{k: light[k] for k in keys if k in light} for light in report.lights]
+    result.lights.to_json(os.path.join(folder, "lights.json"), extra=extra)
     render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
                  title=f"votes (first pass), {len(result.lights)} lights found")
     completion = result.completion
@@ -169,6 +174,9 @@ def cmd_locate(args) -> None:
 
     device = device_argument(args.device)
     check_maintenance(args.maintenance)
+    dimming = dimming_argument(args.dimming)
+    if args.dimming is not None and args.luminaire is None:
+        raise TorchlightError("--dimming bounds a product's output: give its photometry with --luminaire FILE")
     names = variant_names(args.target)
     for name in names or []:  # before any work, as for --out itself
         check_out(os.path.join(args.out, name))
@@ -192,6 +200,10 @@ def cmd_locate(args) -> None:
         print(f"target read as total light: direct and {bounces} interreflected bounces at albedo {args.albedo or DEFAULT_ALBEDO} "
               f"({why})")
     print(f"scene: {scene}")
+    options = locate_options(args)
+    # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming.
+    product = (None if options["luminaire"] is None else
+               Product(options["luminaire"], args.power or options["luminaire"].flux, dimming))
     located = []
     bars = show_bars(args)
     # One bar for every variant; what they print waits until it is gone (the bar and the lines share the
@@ -203,7 +215,7 @@ def cmd_locate(args) -> None:
                 if job is not None:
                     job.begin_part(k, len(targets), names[k])
                 print(f"variant {k + 1} of {len(targets)}: {spec} -> {os.path.join(args.out, names[k])}")
-            located.append(_locate_one(scene, target, args, albedo, bounces))
+            located.append(_locate_one(scene, target, args, albedo, bounces, options, product))
     if printed is not None:
         sys.stdout.write(printed.getvalue())
     with output_dir(args.out) as tmp:
@@ -214,9 +226,10 @@ def cmd_locate(args) -> None:
                                   target=args.target[k])
 
 
-def _locate_one(scene, target, args, albedo, bounces: int):
+def _locate_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None = None):
     """One target's locate (and its interreflection loop), printed: ``(result, outer, report, painted,
-    achieved)`` for :func:`write_locate_outputs` (under the caller's progress bar)."""
+    achieved)`` for :func:`write_locate_outputs` (under the caller's progress bar). ``options``: the
+    :class:`LocateParams` fields of the command line; ``product``: the luminaire every light is."""
     from torchlight.inverse.locate import locate
 
     outer = None
@@ -224,14 +237,15 @@ def _locate_one(scene, target, args, albedo, bounces: int):
     # The run works in maintained flux (the target is maintained light): a given --power is initial.
     factor = check_maintenance(args.maintenance)
     power = maintained_flux(args.power, factor)
+    if product is not None:
+        options = dict(options, flux_range=product.flux_range(factor))
     if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
-        outer = locate_interreflected(scene, target, power, albedo=albedo, bounces=bounces,
-                                      progress=False, **locate_options(args))
+        outer = locate_interreflected(scene, target, power, albedo=albedo, bounces=bounces, progress=False, **options)
         result, choice = outer.result, outer.power_choice
     else:
-        result = locate(scene, target, power, progress=False, **locate_options(args))
+        result = locate(scene, target, power, progress=False, **options)
         choice = result.power_choice
     report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
     if factor != 1.0:  # what is handed back: each light's initial flux, the report's light maintained
@@ -239,6 +253,8 @@ def _locate_one(scene, target, args, albedo, bounces: int):
         result = dataclasses.replace(result, lights=initial_lights(result.lights, factor))
         if outer is not None:
             outer = dataclasses.replace(outer, result=result)
+    if product is not None:
+        report = report.with_products([product] * len(result.lights), result.lights.power.tolist())
     unit = report.power_unit
     print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
           f"{int(result.mount.planes.sum())} planes)")
@@ -252,8 +268,15 @@ def _locate_one(scene, target, args, albedo, bounces: int):
     if factor != 1.0:
         standard = f"{result.params.power / factor:.4g} {unit} initial ({standard} maintained)"
     how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
-    print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
-    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights])
+    if product is not None:
+        low, high = product.dimming
+        how = (f"each {product.name} at its full output, {product.rated_flux:.4g} {unit}" if low == high == 1 else
+               f"each {product.name} dimmed within {100 * low:.0f}-{100 * high:.0f} % of {product.rated_flux:.4g} {unit}")
+        how += f" (votes at {standard})"
+        print(f"found {len(result.lights)} light(s), {how}:")
+    else:
+        print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
+    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product)
     print_result(result, direct_part=outer is not None)
     if outer is not None:
         for p in outer.passes:

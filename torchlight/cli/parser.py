@@ -81,9 +81,10 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--light-size", type=float, default=D.light_size,
                          help=f"light square edge in the forward model, m ({D.light_size:g})")
         cmd.add_argument("--luminaire", metavar="FILE", default=None,
-                         help="the standard light is this manufacturer's luminaire (an .ies or .ldt file; --power is its "
-                              "flux), aimed along the normal of the surface it is on with C0 along the plane's first "
-                              "axis (default: a Lambertian square of --light-size)")
+                         help="every light is this manufacturer's luminaire (an .ies or .ldt file) at its output: the "
+                              "file's flux, or --power (locate: dimmed only within --dimming), aimed along the normal of "
+                              "the surface it is on with C0 along the plane's first axis (default: a Lambertian square "
+                              "of --light-size, each light's flux fitted)")
         cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default=D.contour,
                          help="contour rasterization: exact iso-lines, or the paper's deformed ellipse from the vote "
                               f"table (ellipse) or fitted per vote (ellipse-fit) ({D.contour})")
@@ -117,6 +118,9 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--bounces", type=int, default=None,
                      help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
                           f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
+    loc.add_argument("--dimming", default=None, metavar="MIN:MAX",
+                     help="with --luminaire: each light's output within these fractions of full output (e.g. "
+                          "0.2:1; default 1:1, every light at full output: the count and the places do the work)")
     loc.add_argument("--maintenance", type=positive(float), default=1.0, metavar="MF",
                      help="maintenance factor (e.g. 0.8): the target is maintained illuminance, MF times what new "
                           "luminaires give; lights.json's power is each light's initial flux (1: none)")

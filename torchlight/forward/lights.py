@@ -94,8 +94,9 @@ class Lights:
         return replace(self, size=torch.full_like(self.power, float(size)))
 
     # -- lights.json ------------------------------------------------------------------------------------
-    def to_json(self, path: str) -> None:
-        """Writes ``{"lights": [{"position", "normal", "power", "size", ...optional}]}``."""
+    def to_json(self, path: str, extra: list[dict] | None = None) -> None:
+        """Writes ``{"lights": [{"position", "normal", "power", "size", ...optional}]}``; ``extra [L]``:
+        more fields of each light (its product, output and watts)."""
         entries = []
         for k in range(len(self)):
             entry = {"position": [round(float(x), 6) for x in self.position[k]],
@@ -110,6 +111,8 @@ class Lights:
             if self.luminaire is not None:
                 entry["luminaire"] = os.path.abspath(self.luminaire.name)
                 entry["aim"] = [round(float(x), 6) for x in self.aims()[k]]
+            if extra is not None:
+                entry.update(extra[k])
             entries.append(entry)
         tmp = f"{path}.tmp"
         with open(tmp, "w", encoding="utf-8") as f:

@@ -69,15 +69,28 @@ class Report:
     units: str = "lux"
     notes: list = field(default_factory=list)
     maintenance_factor: float = 1.0
+    total_watts: float | None = None
 
     def as_dict(self) -> dict:
         out = {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
                "total_power": self.total_power, "lights": self.lights,
                "regions": [asdict(r) for r in self.regions], "notes": self.notes}
+        if any("product" in light for light in self.lights):
+            out["total_watts"] = self.total_watts
         if self.maintenance_factor != 1.0:
             out.update(maintenance_factor=self.maintenance_factor,
                        total_power_maintained=self.total_power * self.maintenance_factor)
         return out
+
+    def with_products(self, products: list, initial: list) -> "Report":
+        """This report with each light's product (``products [L]``, :class:`torchlight.forward.product.Product`),
+        its output (a fraction of full output) and input watts at its ``initial [L]`` flux (lm), and the
+        total watts (None where a product's file gives none)."""
+        lights = [dict(light, product=p.name, output=p.output(f), watts=_finite_or_none(p.watts(f)))
+                  for light, p, f in zip(self.lights, products, initial)]
+        watts = [light["watts"] for light in lights]
+        total = None if any(w is None for w in watts) else float(sum(watts))
+        return replace(self, lights=lights, total_watts=total)
 
     def with_maintenance(self, factor: float) -> "Report":
         """This report of lights in maintained flux (its illuminance maintained, as the run worked) with
@@ -102,6 +115,8 @@ class Report:
         if self.maintenance_factor != 1.0:
             flux = (f"{self.total_power:.4g} {self.power_unit} initial in all ({self.total_power * self.maintenance_factor:.4g} "
                     f"{self.power_unit} maintained, MF {self.maintenance_factor:g})")
+        if self.total_watts is not None:
+            flux += f", {self.total_watts:.4g} W"
         lines = [f"{len(self.lights)} light(s), {flux}; painted-area error {100 * self.error:.1f} % (relative RMSE), "
                  f"{100 * self.within:.0f} % of the painted area within ±20 %"]
         maintained = " (maintained)" if self.maintenance_factor != 1.0 else ""
@@ -115,6 +130,10 @@ class Report:
                          f"U0 {r.u0:.2f}), {100 * r.within:.0f} % within ±20 %"
                          + (f"; {', '.join(violations)} (worst by {r.worst:.3g} {e})" if violations else ""))
         return lines
+
+
+def _finite_or_none(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
 
 
 def painted_text(level: float, lower: float, upper: float, unit: str) -> str:

@@ -115,7 +115,9 @@ class _Set:
         ``start``: a guess (the set's flux with a light added or removed: the same answer, sooner)."""
         if columns.shape[1] == 0:
             return columns.new_zeros(0)
-        return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost, start=start)
+        low, high = self.p.flux_range if self.p.flux_range is not None else (None, None)
+        return intent_powers(columns, self.points.intent, self.points.area, cost=self.cost, start=start, lower=low,
+                             upper=high)
 
     def flux_with(self, base: torch.Tensor, added: int) -> torch.Tensor:
         """The guess for the lights of ``base`` (``[L]`` bool) and ``added`` more: their flux, then 0."""
@@ -277,7 +279,10 @@ def complete(scene, votes, fit, lights: Lights, params, mount, *, texel_mask=Non
     # polish (the places are chosen: millimetres buy nothing here).
     _prune(state, report, state.least(reachable))
     checkpoint("polish")
-    lights = refine(scene, decide, state.lights, params, mount, drop=False, rounds=2, tolerance=1e-3)
+    # A product's lights are not polished: at their output two would be drawn onto one place (where the
+    # intent asks for more light), and the places chosen are 0.3 m apart at least.
+    lights = state.lights if params.flux_range is not None else \
+        refine(scene, decide, state.lights, params, mount, drop=False, rounds=2, tolerance=1e-3)
     at_fit = _Set(fit, lights, columns(fit, lights), params)
     _prune(at_fit, report, at_fit.least(reachable))  # the rule for adding: far from the mount's reach, small gains count
     report.gains = at_fit.gains(at_fit.error_of)

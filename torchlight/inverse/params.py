@@ -78,6 +78,10 @@ class LocateParams:
             (:class:`torchlight.forward.luminaire.Luminaire`, ``power`` its flux), aimed along the normal of
             the plane it is on with its C = 0 along the plane's ``u``; None: a Lambertian square of
             ``light_size``. Exact contours only.
+        flux_range: ``(lowest, highest)`` lm of every light in the answer: a product at its output
+            (equal: every light at it; a dimmable one between its lowest and full output), or None: each
+            light's own flux, free. The votes still go by ``power``; the completion then adds, moves and
+            prunes lights within the range, so the count and the places do the work.
     """
 
     power: float | None = None
@@ -113,6 +117,7 @@ class LocateParams:
     refine_on: str = "fit"
     finish: bool = True
     luminaire: Luminaire | None = None
+    flux_range: tuple[float, float] | None = None
 
     def validate(self) -> None:
         if self.power is not None and not (isinstance(self.power, (int, float)) and math.isfinite(self.power)
@@ -137,5 +142,10 @@ class LocateParams:
         if self.luminaire is not None and self.contour != "exact":
             raise TorchlightError(f"contour {self.contour!r} is the Lambertian light's ellipse; a luminaire votes with "
                                   "exact contours (contour='exact')")
+        if self.flux_range is not None:
+            low, high = (float(x) for x in self.flux_range)
+            if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= high):
+                raise TorchlightError(f"flux_range must be (lowest, highest) lm with 0 < lowest <= highest, got "
+                                      f"{self.flux_range!r}")
         if self.snap is not None and not (math.isfinite(self.snap) and self.snap > 0):
             raise TorchlightError(f"snap must be a positive module size in metres, got {self.snap!r}")

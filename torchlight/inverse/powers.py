@@ -26,9 +26,13 @@ def nonnegative_least_squares(columns: torch.Tensor, target: torch.Tensor, upper
 
 
 def _bounded_normal(gram: np.ndarray, rhs: np.ndarray, upper: float | None, cost: float,
-                    start: torch.Tensor | None) -> np.ndarray:
+                    start: torch.Tensor | None, lower: float | None = None) -> np.ndarray:
     """:func:`nonnegative_least_squares` on its normal equations (``gram = CᵀC [L, L]``, ``rhs = Cᵀt
-    [L]``, float64): what both it and :func:`intent_powers` solve."""
+    [L]``, float64): what both it and :func:`intent_powers` solve. With ``lower`` (> 0) every value is
+    at least that too (a dimmable product: no light below its lowest output); ``lower == upper`` pins
+    them all."""
+    if lower is not None:
+        return _box_least_squares(gram, rhs, lower, upper, cost, start)
     guess = None if start is None else np.clip(start.double().cpu().numpy(), 0.0, upper if upper is not None else np.inf)
     x = np.zeros(len(rhs))
     held = np.zeros(len(rhs), dtype=bool)
@@ -45,6 +49,49 @@ def _bounded_normal(gram: np.ndarray, rhs: np.ndarray, upper: float | None, cost
         held |= over
         x[held] = upper
     return x
+
+
+def _box_least_squares(gram: np.ndarray, rhs: np.ndarray, lower: float, upper: float | None, cost: float,
+                       start: torch.Tensor | None) -> np.ndarray:
+    """``x`` minimising ``½ xᵀ gram x - rhsᵀ x + cost · Σ x`` with ``lower <= x <= upper``: a primal
+    active set (Lawson and Hanson's, with two bounds: Stark and Parker's BVLS, on the normal equations).
+    The free variables are solved for with the others at their bounds; a step that would cross a bound
+    stops there and holds that variable; at a feasible solution, the bound variable whose gradient
+    points inside most is freed. It ends optimal: the free ones stationary, the bound ones pushed out."""
+    n = len(rhs)
+    high = np.inf if upper is None else float(upper)
+    if lower >= high:
+        return np.full(n, high)
+    lo, hi = np.full(n, float(lower)), np.full(n, high)
+    q = rhs - cost
+    x = np.clip(start.double().cpu().numpy(), lo, hi) if start is not None else lo.copy()
+    free = (x > lo) & (x < hi)
+    for _ in range(20 * n + 50):
+        z = x.copy()
+        if free.any():
+            fixed = ~free
+            z[free] = _solve(gram[np.ix_(free, free)], q[free] - gram[np.ix_(free, fixed)] @ x[fixed])
+        crossing = free & ((z < lo) | (z > hi))
+        if not crossing.any():
+            x = z
+            g = gram @ x - q
+            # The bound variable whose gradient points inside most goes free; none: optimal.
+            pull = np.where(~free & (x <= lo), -g, np.where(~free & (x >= hi), g, 0.0))
+            k = int(np.argmax(pull))
+            if pull[k] <= 1e-12 * max(1.0, float(np.abs(q).max())):
+                break
+            free[k] = True
+            continue
+        # Along the step to z, the first variable to reach a bound is held there.
+        d = z - x
+        with np.errstate(divide="ignore", invalid="ignore"):
+            room = np.where(d > 0, (hi - x) / d, np.where(d < 0, (lo - x) / d, np.inf))
+        room = np.where(crossing, room, np.inf)
+        k = int(np.argmin(room))
+        x = np.clip(x + float(np.clip(room[k], 0.0, 1.0)) * d, lo, hi)
+        x[k] = hi[k] if d[k] > 0 else lo[k]
+        free[k] = False
+    return np.clip(x, lo, hi)
 
 
 def _solve(gram: np.ndarray, rhs: np.ndarray) -> np.ndarray:
@@ -195,16 +242,19 @@ def _normal_equations(wide: torch.Tensor, w: torch.Tensor, goal: torch.Tensor, l
 
 
 def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: float | None = None,
-                  cost: float = 0.0, rounds: int = 8, start: torch.Tensor | None = None) -> torch.Tensor:
+                  cost: float = 0.0, rounds: int = 8, start: torch.Tensor | None = None,
+                  lower: float | None = None) -> torch.Tensor:
     """``α [L] >= 0`` minimising the area-weighted penalty of ``intent`` (levels squared, bounds as
     squared hinges) at the model ``columns @ α`` (``columns [S, L]`` each light at the standard power,
     ``area [S]`` m² per point), plus ``cost · Σ α`` (energy, see :func:`power_cost`), each at most
-    ``upper``; ``start [L]``: a guess of them (see :func:`nonnegative_least_squares`).
+    ``upper`` and at least ``lower``; ``start [L]``: a guess of them (see :func:`nonnegative_least_squares`).
 
     The penalty is a weighted square near any model (:meth:`Intent.linearised`), so this alternates
     that square's non-negative least squares with re-linearising, until no bound changes side. For an
     intent painted exactly everywhere it is one weighted NNLS.
     """
+    if lower is not None and upper is not None and lower >= upper:  # pinned: nothing to fit
+        return torch.full((columns.shape[1],), float(upper), dtype=columns.dtype, device=columns.device)
     area = torch.as_tensor(area, dtype=torch.float64, device=columns.device).expand(columns.shape[0])
     model = torch.zeros(columns.shape[0], dtype=columns.dtype, device=columns.device)
     alpha = torch.zeros(columns.shape[1], dtype=columns.dtype, device=columns.device)
@@ -221,7 +271,7 @@ def intent_powers(columns: torch.Tensor, intent, area: torch.Tensor, upper: floa
         w = omega.double() * area
         gram, rhs = _normal_equations(wide, w, goal.double(), None if gram is None else (gram, weights))
         weights = w
-        alpha = torch.as_tensor(_bounded_normal(gram.cpu().numpy(), rhs.cpu().numpy(), upper, cost, guess),
+        alpha = torch.as_tensor(_bounded_normal(gram.cpu().numpy(), rhs.cpu().numpy(), upper, cost, guess, lower),
                                 dtype=columns.dtype, device=columns.device)
         model, guess = columns @ alpha, alpha
     return alpha

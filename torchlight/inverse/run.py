@@ -175,6 +175,8 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         t = time.perf_counter()
         lights = _refine_and_drop_noise(scene, fit, lights, params, problem.mount, exact=problem.exact)
         timings["refinement"] = timings.get("refinement", 0.0) + time.perf_counter() - t
+    if params.flux_range is not None and len(lights):  # a product: every light within its output
+        lights = within_flux_range(lights, params.flux_range)
     t = time.perf_counter()
     error = _error(scene, fit, lights, params)
     timings["evaluation"] = timings.get("evaluation", 0.0) + time.perf_counter() - t
@@ -199,7 +201,8 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         timings["completion"] = time.perf_counter() - t
     if params.snap is not None and len(lights):
         t = time.perf_counter()
-        lights = snap_to_modules(scene, problem.fit, lights, params.snap, problem.mount, params.samples_per_side)
+        lights = snap_to_modules(scene, problem.fit, lights, params.snap, problem.mount, params.samples_per_side,
+                                 params.flux_range)
         timings["snap"] = time.perf_counter() - t
     if params.snap is not None:
         t = time.perf_counter()
@@ -207,9 +210,17 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         timings["evaluation"] += time.perf_counter() - t
     elif result.completion is not None:  # judged by the completion at the fit points, as _error would
         error = result.completion.error_after
+    if params.flux_range is not None and len(lights):
+        lights = within_flux_range(lights, params.flux_range)  # (the fits hold them there: float rounding)
     result.lights, result.forward_error = lights, error
     result.poor = poor_fit(error, problem.exact, result.completion)
     return result
+
+
+def within_flux_range(lights: Lights, flux_range: tuple[float, float]) -> Lights:
+    """``lights`` with every power clamped to ``flux_range`` (lm): a product's lights at its output."""
+    low, high = flux_range
+    return replace(lights, power=lights.power.clamp(float(low), float(high)))
 
 
 def poor_fit(error: float, exact: bool, completion=None, explained: float = EXACT_EXPLAINED) -> str | None:

@@ -29,7 +29,8 @@ def module_centres(scene, lights: Lights, module: float) -> torch.Tensor:
     return torch.where(planes.midair[lights.plane][:, None], lights.position, snapped)
 
 
-def snap_to_modules(scene, fit, lights: Lights, module: float, mount, samples_per_side: int = 3) -> Lights:
+def snap_to_modules(scene, fit, lights: Lights, module: float, mount, samples_per_side: int = 3,
+                    flux_range: tuple[float, float] | None = None) -> Lights:
     """Moves every light to its module centre (kept on the mount), merges lights that land in one cell
     (powers summed) and fits the powers again on the intent at ``fit`` (:class:`VotePoints`)."""
     position = mount.keep_on(scene, module_centres(scene, lights, module), lights.plane, margin=0.5 * float(lights.size.max()))
@@ -45,5 +46,6 @@ def snap_to_modules(scene, fit, lights: Lights, module: float, mount, samples_pe
     unit = replace(lights, power=torch.ones_like(lights.power))
     columns = irradiance(fit.position, fit.normal, unit, scene=scene, samples_per_side=samples_per_side,
                          per_light=True, progress=False)
-    flux = intent_powers(columns, fit.intent, fit.area)
+    low, high = flux_range if flux_range is not None else (None, None)
+    flux = intent_powers(columns, fit.intent, fit.area, lower=low, upper=high)
     return replace(lights, power=flux.to(lights.power)).subset(flux > 0)
