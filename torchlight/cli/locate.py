@@ -27,7 +27,7 @@ def locate_options(args) -> dict:
     options = dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
                    light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
                    fit_power=not args.same_power, mounts=tuple(args.mount) if args.mount else None, snap=args.snap,
-                   min_gain=args.min_gain, luminaire=luminaire_argument(args.luminaire))
+                   min_gain=args.min_gain, luminaire=luminaire_argument(args.luminaire), layout=args.layout)
     if args.max_lights is not None:
         options["max_lights"] = args.max_lights
     return options
@@ -58,7 +58,7 @@ def print_result(result, direct_part: bool = False) -> None:
     print(f"vote points: {stats['vote_points']} ({stats['voting_points']} lit), pairs {stats['pairs']}, "
           f"candidates {stats['candidates']}, rays {stats['rays']}, passes {stats['passes']}")
     stages = ["sampling", "target lookup", "mount", "culling + contour raster", "visibility", "accumulation",
-              "extraction", "residual passes", "refinement", "exchange", "power sweep", "completion", "snap"]
+              "extraction", "residual passes", "refinement", "exchange", "power sweep", "completion", "array", "snap"]
     print("time: " + ", ".join(f"{k} {t[k]:.2f} s" for k in stages if k in t) + f"; total {t['total']:.2f} s")
     part = " on the direct part (the target less its interreflected light)" if direct_part else ""
     print(f"painted-area error at the fit points{part}: {100 * result.forward_error:.2f} % relative RMSE")
@@ -85,7 +85,7 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
                "completion": None if completion is None else {k: v for k, v in dataclasses.asdict(completion).items()
                                                               if k != "stats"},
                "power_choice": outer.power_choice if outer is not None else result.power_choice,
-               "poor_answer": result.poor,
+               "poor_answer": result.poor, "layout": result.layout,
                "maintenance_factor": report.maintenance_factor if report is not None else 1.0}
     if outer is not None:
         summary["outer_passes"] = outer.passes
@@ -276,6 +276,9 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         print(f"found {len(result.lights)} light(s), {how}:")
     else:
         print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
+    if result.layout is not None:
+        print(f"layout: {result.layout} (the regular array met the target better, each light's price counted)"
+              if result.params.layout == "free" else f"layout: {result.layout}")
     print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product)
     print_result(result, direct_part=outer is not None)
     if outer is not None:

@@ -12,7 +12,7 @@ from torchlight.cli.paint import cmd_paint, cmd_target
 from torchlight.cli.scenes import cmd_scene, cmd_scenes
 from torchlight.cli.simulate import cmd_simulate
 from torchlight.cli.studio import cmd_studio
-from torchlight.inverse.params import LocateParams
+from torchlight.inverse.params import LAYOUTS, LocateParams
 from torchlight.ops import CONTOUR_MODES
 from torchlight.units import LENGTH_UNITS
 
@@ -97,6 +97,10 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--snap", type=positive(float), default=None, metavar="M",
                          help="put the lights in the middle of the cells of a ceiling module of M metres (e.g. 0.6)")
         cmd.add_argument("--max-lights", type=positive(int), default=None, metavar="N", help=f"at most N lights ({D.max_lights})")
+        cmd.add_argument("--layout", choices=list(LAYOUTS), default=D.layout,
+                         help="free: lights where the votes put them (with --luminaire, a regular array instead where it "
+                              "does better); array: the best regular array (rows x columns, equal spacing) on the "
+                              f"largest ceiling ({D.layout})")
         cmd.add_argument("--min-gain", type=float, default=D.min_gain,
                          help="a light is added or kept only if it lowers the painted-area relative RMSE by at least "
                               f"this much ({D.min_gain:g}: a fifth of a percentage point, the forward model's own accuracy)")

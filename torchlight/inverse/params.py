@@ -18,6 +18,9 @@ from torchlight.ops import CONTOUR_MODES
 EXACT_COMPLETE_ABOVE = 0.10
 
 
+LAYOUTS = ("free", "array")
+
+
 @dataclass
 class LocateParams:
     """Parameters of a locate run (:func:`torchlight.inverse.locate.locate`), each with its default.
@@ -82,6 +85,10 @@ class LocateParams:
             (equal: every light at it; a dimmable one between its lowest and full output), or None: each
             light's own flux, free. The votes still go by ``power``; the completion then adds, moves and
             prunes lights within the range, so the count and the places do the work.
+        layout: ``"free"`` (lights where the votes and the completion put them; with a ``flux_range``
+            the best regular array instead where it meets the intent better, each light's price
+            counted) or ``"array"`` (the best regular array on the largest ceiling:
+            :mod:`torchlight.inverse.array`).
     """
 
     power: float | None = None
@@ -118,6 +125,7 @@ class LocateParams:
     finish: bool = True
     luminaire: Luminaire | None = None
     flux_range: tuple[float, float] | None = None
+    layout: str = "free"
 
     def validate(self) -> None:
         if self.power is not None and not (isinstance(self.power, (int, float)) and math.isfinite(self.power)
@@ -147,5 +155,7 @@ class LocateParams:
             if not (math.isfinite(low) and math.isfinite(high) and 0 < low <= high):
                 raise TorchlightError(f"flux_range must be (lowest, highest) lm with 0 < lowest <= highest, got "
                                       f"{self.flux_range!r}")
+        if self.layout not in LAYOUTS:
+            raise TorchlightError(f"layout {self.layout!r} is not available; choose one of {', '.join(LAYOUTS)}")
         if self.snap is not None and not (math.isfinite(self.snap) and self.snap > 0):
             raise TorchlightError(f"snap must be a positive module size in metres, got {self.snap!r}")

@@ -12,6 +12,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
+from torchlight.inverse.array import best_array
 from torchlight.inverse.complete import Completion, complete
 from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
 from torchlight.inverse.mounts import Mount
@@ -55,6 +56,7 @@ class LocateResult:
             light buys (``gains``), or None when it did not run.
         exchange: what :func:`torchlight.inverse.exchange.exchange` changed (a target made by known
             lights that the refined lights missed), or None when it did not run.
+        layout: the regular array the lights are (:mod:`torchlight.inverse.array`), or None.
         poor: why the answer cannot explain its target (its error far above what is reachable), or
             None: a run that returns a poor fit says so instead of passing it off as the answer.
         power_choice: how the standard power was chosen when none was given (see
@@ -76,6 +78,7 @@ class LocateResult:
     exchange: Exchange | None = None
     power_choice: dict | None = None  # PowerChoice.as_dict(): standard_power is above this module
     poor: str | None = None
+    layout: str | None = None
 
 
 def locate_at_power(scene, target, params: LocateParams, *, progress: bool | None = None,
@@ -170,7 +173,7 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     # The completion fits every light's power (not in the paper's same-power mode) and refines at its
     # end; a painted intent goes straight to it, a target made by known lights is refined first (and
     # then is usually met: nothing to complete).
-    completes = params.complete and params.passes > 1 and params.refine and params.fit_power
+    completes = params.complete and params.passes > 1 and params.refine and params.fit_power and params.layout != "array"
     if unrefined and params.refine and len(lights) and (problem.exact or not completes):
         t = time.perf_counter()
         lights = _refine_and_drop_noise(scene, fit, lights, params, problem.mount, exact=problem.exact)
@@ -180,7 +183,8 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
     t = time.perf_counter()
     error = _error(scene, fit, lights, params)
     timings["evaluation"] = timings.get("evaluation", 0.0) + time.perf_counter() - t
-    if problem.exact and params.refine and params.passes > 1 and len(lights) and error > EXCHANGE_ABOVE:
+    if problem.exact and params.refine and params.passes > 1 and len(lights) and error > EXCHANGE_ABOVE \
+            and params.layout != "array":
         # Refined lights that miss a target made by lights sit in a local minimum (lights between the true
         # ones, a pendant at its stack's other end): another set, one light different, may not.
         t = time.perf_counter()
@@ -199,6 +203,20 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         for key in ("pairs", "candidates", "rays"):
             result.stats[key] += getattr(result.completion.stats, key)
         timings["completion"] = time.perf_counter() - t
+    if params.layout == "array" or (params.flux_range is not None and not problem.exact):
+        # A regular array of the product (or of one flux): the answer where asked for, else where it meets
+        # the intent better than the free layout, each light's price counted.
+        t = time.perf_counter()
+        array = best_array(scene, fit, params, problem.mount)
+        if array is None and params.layout == "array":
+            raise TorchlightError("--layout array: the mount has no ceiling a regular array fits on (every place of "
+                                  "one must be mountable)")
+        price = lambda error, count: error + params.min_gain * count  # noqa: E731
+        if array is not None and (params.layout == "array" or price(array.error, len(array.lights))
+                                  < price(error, len(lights))):
+            lights, error, result.layout = array.lights, array.error, array.describe()
+            result.completion = None
+        timings["array"] = time.perf_counter() - t
     if params.snap is not None and len(lights):
         t = time.perf_counter()
         lights = snap_to_modules(scene, problem.fit, lights, params.snap, problem.mount, params.samples_per_side,

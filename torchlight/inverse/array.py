@@ -1,0 +1,111 @@
+"""Regular arrays: rows × columns of one luminaire at equal spacing on a ceiling, aligned with its axes
+(each light in the middle of its cell: half a spacing from the edges), the layout designers usually
+hand in. Every array up to ``MAX_ALONG × MAX_ACROSS`` on the largest ceiling of the mount is judged
+with the same forward model as any other set; the best is the one with the least error after each
+light's price (``min_gain``, what the completion asks a light to buy)."""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from torchlight.forward.direct import irradiance
+from torchlight.inverse.lightset import standard_lights
+from torchlight.inverse.powers import intent_powers
+from torchlight.inverse.sampling import decision_points
+
+MAX_ALONG, MAX_ACROSS = 8, 6  # lights along the ceiling's longer and shorter side, at most
+DECISION_POINTS = 2048  # about as many fit points as the arrays are ranked on
+FACING_DOWN = -0.9  # a ceiling's normal: z below this
+
+
+@dataclass
+class ArrayLayout:
+    """One regular array: ``along × across`` lights on ``plane``, their places and powers (lm), and its
+    relative error at the fit points."""
+
+    plane: int
+    along: int
+    across: int
+    lights: object
+    error: float
+
+    def describe(self) -> str:
+        return f"a regular array of {self.along} × {self.across} on plane {self.plane}"
+
+
+def ceiling_plane(scene, mount) -> int | None:
+    """The mount's largest plane facing down (a ceiling), or None."""
+    planes = scene.planes
+    down = (planes.normal[:, 2] < FACING_DOWN) & ~planes.midair & mount.planes
+    if not bool(down.any()):
+        return None
+    area = torch.zeros(scene.num_planes, dtype=torch.float64).index_add_(
+        0, scene.atlas.texel_plane[mount.texels].cpu(), scene.atlas.texel_area(torch.float64)[mount.texels].cpu())
+    area[~down.cpu()] = -1.0
+    return int(area.argmax())
+
+
+def array_places(scene, mount, plane: int, along: int, across: int) -> torch.Tensor | None:
+    """``[along·across, 3]`` the middles of the cells of an ``along × across`` array over ``plane``'s
+    bounding rectangle (``along`` on its longer side), or None where one is off the mount."""
+    planes = scene.planes
+    origin, u, v, extent = (t[plane].double().cpu() for t in (planes.origin, planes.u, planes.v, planes.extent))
+    nu, nv = (along, across) if float(extent[0]) >= float(extent[1]) else (across, along)
+    x = (torch.arange(nu, dtype=torch.float64) + 0.5) / nu * extent[0]
+    y = (torch.arange(nv, dtype=torch.float64) + 0.5) / nv * extent[1]
+    gx, gy = torch.meshgrid(x, y, indexing="ij")
+    places = origin + gx.reshape(-1, 1) * u + gy.reshape(-1, 1) * v
+    atlas = scene.atlas
+    col, row = (t.floor().long() for t in atlas.plane_texels(planes, plane, places.to(planes.origin)))
+    (r0, c0), (h, w) = atlas.offset[plane].tolist(), atlas.shape[plane].tolist()
+    if bool(((row < 0) | (row >= h) | (col < 0) | (col >= w)).any()):
+        return None
+    if not bool(mount.texels[row.cpu() + r0, col.cpu() + c0].all()):
+        return None
+    return places.float()
+
+
+def best_array(scene, fit, params, mount) -> ArrayLayout | None:
+    """The regular array (on the mount's largest ceiling, up to ``MAX_ALONG × MAX_ACROSS``) of the least
+    error plus ``params.min_gain`` per light at ``fit``'s decision points, every light at one flux: the
+    product's output within ``params.flux_range``, or one flux fitted to the intent; its error then at
+    every fit point. None where the mount has no ceiling or no array fits on it."""
+    plane = ceiling_plane(scene, mount)
+    if plane is None:
+        return None
+    layouts = [(a, c, p) for a in range(1, MAX_ALONG + 1) for c in range(1, min(a, MAX_ACROSS) + 1)
+               if (p := array_places(scene, mount, plane, a, c)) is not None]
+    if not layouts:
+        return None
+    decide = decision_points(scene, fit, DECISION_POINTS)
+    places = torch.cat([p for _, _, p in layouts])
+    unit = standard_lights(scene, places.to(fit.position.device), torch.full((len(places),), plane),
+                           1.0, params.light_size, luminaire=params.luminaire)
+    columns = irradiance(decide.position, decide.normal, unit, scene=scene, samples_per_side=params.samples_per_side,
+                         per_light=True, progress=False).double()
+    best, start = None, 0
+    for along, across, p in layouts:
+        block = columns[:, start:start + len(p)]
+        start += len(p)
+        flux = _array_flux(block, decide, params)
+        error = decide.intent.relative_error((block @ flux).float(), decide.area)
+        cost = error + params.min_gain * len(p)
+        if best is None or cost < best[0]:
+            best = (cost, along, across, p, flux)
+    _, along, across, p, flux = best
+    lights = standard_lights(scene, p.to(fit.position.device), torch.full((len(p),), plane), flux.float(),
+                             params.light_size, luminaire=params.luminaire)
+    model = fit.light_of(scene, lights, params.samples_per_side).sum(1)
+    return ArrayLayout(plane, along, across, lights, fit.intent.relative_error(model, fit.area))
+
+
+def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:
+    """``[N]`` lm of an array's lights (``block [D, N]`` their light per lm): within the product's
+    ``flux_range`` each, or one flux for all fitted to the intent."""
+    if params.flux_range is not None:
+        low, high = params.flux_range
+        return intent_powers(block, points.intent, points.area, lower=float(low), upper=float(high))
+    one = intent_powers(block.sum(1, keepdim=True), points.intent, points.area)
+    return one.expand(block.shape[1]).clone() if math.isfinite(float(one[0])) else torch.zeros(block.shape[1])
