@@ -32,13 +32,14 @@ LAYERS = {
                "how light meets it, the maintenance factor. No light transport: a target made by lights is the "
                "forward model's.",
                ["intent", "intent.intent", "intent.target", "intent.samples", "intent.targets", "intent.paint",
-                "intent.load", "intent.grid", "intent.report", "intent.maintenance", "examples", "examples.specs"]),
+                "intent.load", "intent.grid", "intent.requirements", "intent.report", "intent.maintenance",
+                "examples", "examples.specs"]),
     "forward": ("Light transport: lights, luminaires and the products they are, visibility, direct light, "
                 "radiosity; a simulation of known lights is a target (`Simulation`, `SimulatedTarget`), so "
                 "intents are below.",
                 ["forward", "forward.visibility", "forward.luminaire", "forward.lights", "forward.walls",
                  "forward.direct", "forward.hemisphere", "forward.escape", "forward.final_gather",
-                 "forward.radiosity", "forward.simulated", "forward.product"]),
+                 "forward.radiosity", "forward.simulated", "forward.product", "forward.glare"]),
     "examples": ("The built-in scenes, each with the known lights that light it.", ["examples.scenes"]),
     "inverse": ("Where lights must go: vote points, votes, peaks, refinement, completion, powers, the power "
                 "sweep, interreflections in the loop, diagnosis. Writes no file and draws no picture.",

@@ -66,7 +66,7 @@ def test_every_paint_spec_key_is_in_the_reference():
     from torchlight.intent.paint import PAINTS, RULE_KEYS, SELECTORS
 
     reference = read(os.path.join(ROOT, "docs", "guide", "paint-spec.md")).split("## Every key of a paint spec")[1]
-    keys = set(RULE_KEYS) | set(SELECTORS) | set(PAINTS) | {"rules", "units", "description"}
+    keys = set(RULE_KEYS) | set(SELECTORS) | set(PAINTS) | {"rules", "units", "description", "observers", "ugr_max"}
     missing = sorted(k for k in keys - {"select"} if f"| `{k}` |" not in reference)
     assert not missing, f"not in docs/guide/paint-spec.md's key tables: {missing}"
 

@@ -134,6 +134,24 @@ def locate_report(scene, target, result, simulation=None):
     return report, painted_atlas(scene, texel_intent), achieved
 
 
+def glare_rows(scene, observers, lights, albedo) -> list[dict]:
+    """The UGR (CIE 117) at each observer of the lights as handed back (initial flux), the background
+    luminance from their light with interreflections at ``albedo`` (:mod:`torchlight.forward.glare`)."""
+    from torchlight.forward.glare import background_luminance, glare_terms, ugr
+    from torchlight.forward.radiosity import simulate
+
+    simulation = simulate(scene, lights, bounces=ALL_BOUNCES, albedo=albedo, progress=False)
+    rows = []
+    for k, observer in enumerate(observers):
+        eye, view = torch.tensor(observer.eye), torch.tensor(observer.view)
+        background = background_luminance(simulation, eye, view)
+        value = ugr(glare_terms(eye, view, lights, scene), background)
+        rows.append({"observer": f"observer {k}", "eye": list(observer.eye), "view": list(observer.view),
+                     "ugr": None if math.isinf(value) else value, "ugr_max": observer.ugr_max,
+                     "background": background})
+    return rows
+
+
 def print_completion(result) -> None:
     c = result.completion
     if c is None:
@@ -255,6 +273,8 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
             outer = dataclasses.replace(outer, result=result)
     if product is not None:
         report = report.with_products([product] * len(result.lights), result.lights.power.tolist())
+    if getattr(target, "observers", None):
+        report = report.with_glare(glare_rows(scene, target.observers, result.lights, albedo))
     unit = report.power_unit
     print(f"mount: {result.mount.describe()} ({int(result.mount.texels.sum())} texels on "
           f"{int(result.mount.planes.sum())} planes)")

@@ -16,6 +16,17 @@ SPECS: dict[str, dict] = {
             {"name": "desks", "select": {"part": "desk top"}, "level": 500},
         ],
     },
+    "office-requirements": {
+        "scene": "office",
+        "description": "EN 12464-1 for an office: desks Em >= 500 lx and U0 >= 0.6, the floor 300 lx and 0.4, walls "
+                       "75 lx and 0.1, the ceiling 50 lx and 0.1",
+        "rules": [
+            {"name": "floor", "select": {"part": "floor"}, "mean_min": 300, "uniformity": 0.4},
+            {"name": "desks", "select": {"part": "desk top"}, "mean_min": 500, "uniformity": 0.6},
+            {"name": "walls", "select": {"part": "walls"}, "mean_min": 75, "uniformity": 0.1},
+            {"name": "ceiling", "select": {"part": "ceiling"}, "mean_min": 50, "uniformity": 0.1},
+        ],
+    },
     "gallery": {
         "scene": "gallery",
         "description": "the walls washed at 200 lx between 0.8 and 2.4 m (where art hangs), the floor at most 150 lx",

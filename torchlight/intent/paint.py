@@ -27,6 +27,11 @@ and paints them with one of ``"level": E`` (optionally with ``"min"`` / ``"max"`
 (at least), ``"max": E`` (at most), ``"range": [E0, E1]``, or ``"unpainted": true`` (erases earlier
 paint). ``"weight"`` (default 1) says how much the rule's points count, ``"name"`` labels it in the
 report. Later rules win where they overlap. Levels are irradiance: lux with lumens, W/m² with watts.
+
+Requirements as the standard writes them (:mod:`torchlight.intent.requirements`): ``"mean_min": E``
+(the region's mean at least E, EN 12464-1's Ēm) and ``"uniformity": U0`` (Emin / Ē over the region at
+least U0), beside or instead of a level; without one the fit aims at ``mean_min`` with ``U0 ·
+mean_min`` as the minimum. The report's compliance table judges them.
 """
 from __future__ import annotations
 
@@ -40,14 +45,15 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.intent.intent import Intent
+from torchlight.intent.requirements import Requirement, observers_of
 from torchlight.intent.target import Target
 from torchlight.scene.lookup import faces_on_planes, surface_plane, texel_faces
 
 FACING_COS = math.cos(math.radians(30))  # "up" / "down": the normal within 30° of the axis
 FACING_SIN = math.sin(math.radians(30))  # "walls": within 30° of horizontal
 SELECTORS = ("all", "part", "plane", "box", "height", "facing", "faces")
-PAINTS = ("level", "min", "max", "range", "unpainted")
-RULE_KEYS = set(SELECTORS) | set(PAINTS) | {"select", "weight", "name"}
+PAINTS = ("level", "min", "max", "range", "mean_min", "unpainted")
+RULE_KEYS = set(SELECTORS) | set(PAINTS) | {"select", "weight", "name", "uniformity"}
 
 
 @dataclass
@@ -61,6 +67,15 @@ class PaintRule:
     upper: float
     weight: float
     unpainted: bool
+    mean_min: float = float("nan")  # a requirement: the region's mean at least this (EN 12464-1's Em)
+    uniformity: float = float("nan")  # a requirement: Emin / Emean over the region at least this (U0)
+
+    @property
+    def requirement(self) -> Requirement | None:
+        """What the rule requires of its region as the standard writes it, or None."""
+        if math.isnan(self.mean_min) and math.isnan(self.uniformity):
+            return None
+        return Requirement(self.name, self.mean_min, self.uniformity)
 
 
 class PaintSpec(Target):
@@ -79,6 +94,7 @@ class PaintSpec(Target):
         self.scene, self.where = scene, where
         self.units = _units(spec, where)
         self.rules = [_parse_rule(rule, k, where) for k, rule in enumerate(_rules(spec, where))]
+        self.observers = observers_of(spec, where)  # where glare (UGR) is rated
         for k, rule in enumerate(self.rules):
             _check_selection(scene, rule.select, f"{where}: rules[{k}] ({rule.name})")
         # Every rule must select some surface, and something must stay painted.
@@ -95,6 +111,11 @@ class PaintSpec(Target):
         painted = torch.tensor([not r.unpainted for r in self.rules] + [False])[winner]  # -1 -> the last: False
         if not bool(painted.any()):
             raise TorchlightError(f"{where}: the spec leaves every surface unpainted: nothing to light")
+
+    @property
+    def requirements(self) -> list[Requirement]:
+        """The rules' requirements (``mean_min``, ``uniformity``), in the spec's order."""
+        return [rule.requirement for rule in self.rules if rule.requirement is not None]
 
     @classmethod
     def from_file(cls, scene, path: str) -> "PaintSpec":
@@ -158,6 +179,13 @@ class PaintSpec(Target):
         intent, _ = self._paint(p, normals.detach().float().cpu(), face, self.scene.face_plane[face])
         return intent.to(points.device)
 
+    def regions_at(self, points, normals) -> torch.Tensor:
+        """``[N]`` int64 the rule that paints each surface point (as :meth:`intent_at` judges it), -1 where
+        none does."""
+        p = points.detach().float().cpu()
+        face, _ = faces_on_planes(self.scene, p, surface_plane(self.scene, p, normals.detach().float().cpu()))
+        return self._paint(p, normals.detach().float().cpu(), face, self.scene.face_plane[face])[1]
+
     def intent_at_faces(self) -> Intent:
         """The intent per mesh face (``[F]``, the order of ``scene.mesh.faces``), judged at each face's
         centroid: what the studio paints."""
@@ -210,10 +238,10 @@ def _units(spec, where: str) -> str:
 
 def _rules(spec, where: str) -> list:
     rules = spec.get("rules")
-    unknown = sorted(set(spec) - {"rules", "units", "description"})
+    unknown = sorted(set(spec) - {"rules", "units", "description", "observers", "ugr_max"})
     if unknown:
         raise TorchlightError(f"{where}: unknown key(s) {', '.join(map(repr, unknown))}; expected \"rules\", \"units\", "
-                              "\"description\"")
+                              "\"description\", \"observers\", \"ugr_max\"")
     if not isinstance(rules, list) or not rules:
         raise TorchlightError(f"{where}: \"rules\" must be a non-empty list of rules")
     return rules
@@ -234,7 +262,7 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
     unknown = sorted(set(rule) - RULE_KEYS)
     if unknown:
         raise TorchlightError(f"{at}: unknown key(s) {', '.join(map(repr, unknown))}; expected \"select\", one of "
-                              f"{', '.join(PAINTS)}, \"weight\", \"name\"")
+                              f"{', '.join(PAINTS)}, \"uniformity\", \"weight\", \"name\"")
     name = rule.get("name", f"rule {k}")
     if not isinstance(name, str):
         raise TorchlightError(f"{at}.name = {name!r}; expected a string")
@@ -250,7 +278,8 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
     select = _parse_select(select, at)
     given = [key for key in PAINTS if key in rule]
     if not given:
-        raise TorchlightError(f"{at}: paints nothing; give one of \"level\", \"min\", \"max\", \"range\" or \"unpainted\"")
+        raise TorchlightError(f"{at}: paints nothing; give one of \"level\", \"min\", \"max\", \"range\", \"mean_min\" or "
+                              "\"unpainted\"")
     nan = float("nan")
     level = lower = upper = nan
     unpainted = False
@@ -269,6 +298,20 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
         lower = _number(rule["min"], f"{at}.min")
     if "max" in rule:
         upper = _number(rule["max"], f"{at}.max")
+    mean_min = uniformity = nan
+    if "mean_min" in rule:
+        mean_min = _number(rule["mean_min"], f"{at}.mean_min")
+    if "uniformity" in rule:
+        uniformity = _number(rule["uniformity"], f"{at}.uniformity")
+        if uniformity > 1:
+            raise TorchlightError(f"{at}.uniformity = {uniformity:g}; expected Emin / Emean in [0, 1]")
+    if unpainted and not (math.isnan(mean_min) and math.isnan(uniformity)):
+        raise TorchlightError(f"{at}: \"unpainted\": true erases paint and takes no requirement")
+    # A mean required and no level: the fit aims at it, and at the uniformity's share of it everywhere.
+    if not math.isnan(mean_min) and math.isnan(level) and math.isnan(lower) and math.isnan(upper):
+        level = mean_min
+        if not math.isnan(uniformity):
+            lower = uniformity * mean_min
     if lower > upper:  # NaN compares False
         raise TorchlightError(f"{at}: the minimum {lower:g} is above the maximum {upper:g}")
     if not math.isnan(level) and (level < lower or level > upper):  # NaN bounds compare False
@@ -276,7 +319,8 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
     weight = _number(rule.get("weight", 1.0), f"{at}.weight")
     if not unpainted and weight == 0:
         raise TorchlightError(f"{at}.weight = 0 paints nothing; use \"unpainted\": true to erase")
-    return PaintRule(name=name, select=select, level=level, lower=lower, upper=upper, weight=weight, unpainted=unpainted)
+    return PaintRule(name=name, select=select, level=level, lower=lower, upper=upper, weight=weight, unpainted=unpainted,
+                     mean_min=mean_min, uniformity=uniformity)
 
 
 def _parse_select(select: dict, at: str) -> dict:

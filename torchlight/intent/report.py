@@ -15,6 +15,7 @@ from dataclasses import asdict, dataclass, field, replace
 import torch
 
 from torchlight.intent.intent import Intent
+from torchlight.intent.requirements import compliance, compliance_lines
 from torchlight.units import DEFAULT_UNITS, unit_names
 
 TOLERANCE = 0.2  # within ±20 % of the level (and at most 20 % past a bound) counts as met
@@ -70,17 +71,34 @@ class Report:
     notes: list = field(default_factory=list)
     maintenance_factor: float = 1.0
     total_watts: float | None = None
+    compliance: list = field(default_factory=list)
+    glare: list = field(default_factory=list)
 
     def as_dict(self) -> dict:
-        out = {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
+        out = {"compliance": self.compliance} if self.compliance else {}
+        out |= {"units": self.units, "power_unit": self.power_unit, "error": self.error, "within": self.within,
                "total_power": self.total_power, "lights": self.lights,
                "regions": [asdict(r) for r in self.regions], "notes": self.notes}
+        if self.glare:
+            out["glare"] = self.glare
         if any("product" in light for light in self.lights):
             out["total_watts"] = self.total_watts
         if self.maintenance_factor != 1.0:
             out.update(maintenance_factor=self.maintenance_factor,
                        total_power_maintained=self.total_power * self.maintenance_factor)
         return out
+
+    def with_glare(self, rows: list[dict]) -> "Report":
+        """This report with the UGR at each observer (``rows``: ``observer``, ``eye``, ``view``, ``ugr``,
+        ``ugr_max``, ``background``) and, where an observer has a ``ugr_max``, a compliance row for it."""
+        compliance = list(self.compliance)
+        for row in rows:
+            if math.isfinite(row["ugr_max"]):
+                achieved = row["ugr"]
+                passes = achieved is not None and (math.isnan(achieved) or achieved <= row["ugr_max"] + 1e-9)
+                compliance.append({"region": row["observer"], "requirement": "ugr", "text": f"UGR <= {row['ugr_max']:g}",
+                                   "required": row["ugr_max"], "achieved": achieved, "pass": bool(passes)})
+        return replace(self, glare=rows, compliance=compliance)
 
     def with_products(self, products: list, initial: list) -> "Report":
         """This report with each light's product (``products [L]``, :class:`torchlight.forward.product.Product`),
@@ -117,7 +135,8 @@ class Report:
                     f"{self.power_unit} maintained, MF {self.maintenance_factor:g})")
         if self.total_watts is not None:
             flux += f", {self.total_watts:.4g} W"
-        lines = [f"{len(self.lights)} light(s), {flux}; painted-area error {100 * self.error:.1f} % (relative RMSE), "
+        lines = compliance_lines(self.compliance, unit=e)
+        lines += [f"{len(self.lights)} light(s), {flux}; painted-area error {100 * self.error:.1f} % (relative RMSE), "
                  f"{100 * self.within:.0f} % of the painted area within ±20 %"]
         maintained = " (maintained)" if self.maintenance_factor != 1.0 else ""
         for r in self.regions:
@@ -235,6 +254,10 @@ def surface_report(scene, target, model: torch.Tensor, lights, *, gains: list | 
     regions = target.regions_at_texels() if hasattr(target, "regions_at_texels") else None
     report = make_report(intent, model, area, lights, region=regions, names=getattr(target, "region_names", None),
                          units=getattr(target, "units", DEFAULT_UNITS), gains=gains)
+    requirements = getattr(target, "requirements", None)
+    if requirements:  # judged on the regions' points, as the report's means and U0 are
+        report = replace(report, compliance=compliance(requirements, report.regions,
+                                                       unit_names(report.units)["illuminance"]))
     return report, intent
 
 

@@ -18,6 +18,9 @@ from torchlight.inverse.sampling import decision_points
 MAX_ALONG, MAX_ACROSS = 8, 6  # lights along the ceiling's longer and shorter side, at most
 DECISION_POINTS = 2048  # about as many fit points as the arrays are ranked on
 FACING_DOWN = -0.9  # a ceiling's normal: z below this
+# Requirements are judged on a share of the fit points: an array must meet them there by this much, so
+# that the report, at every texel, finds them met too (a mean dimmed onto its bound there read 0.3 % low).
+MARGIN = 0.02
 
 
 @dataclass
@@ -67,11 +70,13 @@ def array_places(scene, mount, plane: int, along: int, across: int) -> torch.Ten
     return places.float()
 
 
-def best_array(scene, fit, params, mount) -> ArrayLayout | None:
+def best_array(scene, fit, params, mount, requirements=None) -> ArrayLayout | None:
     """The regular array (on the mount's largest ceiling, up to ``MAX_ALONG × MAX_ACROSS``) of the least
     error plus ``params.min_gain`` per light at ``fit``'s decision points, every light at one flux: the
     product's output within ``params.flux_range``, or one flux fitted to the intent; its error then at
-    every fit point. None where the mount has no ceiling or no array fits on it."""
+    every fit point. With ``requirements`` (``points -> PointRequirements``), the array that meets every
+    one with the fewest lights, then the least flux (a dimmable product dimmed as far as they allow),
+    where any does. None where the mount has no ceiling or no array fits on it."""
     plane = ceiling_plane(scene, mount)
     if plane is None:
         return None
@@ -85,7 +90,8 @@ def best_array(scene, fit, params, mount) -> ArrayLayout | None:
                            1.0, params.light_size, luminaire=params.luminaire)
     columns = irradiance(decide.position, decide.normal, unit, scene=scene, samples_per_side=params.samples_per_side,
                          per_light=True, progress=False).double()
-    best, start = None, 0
+    judge = None if requirements is None else requirements(decide)
+    best, meeting, start = None, None, 0
     for along, across, p in layouts:
         block = columns[:, start:start + len(p)]
         start += len(p)
@@ -94,7 +100,12 @@ def best_array(scene, fit, params, mount) -> ArrayLayout | None:
         cost = error + params.min_gain * len(p)
         if best is None or cost < best[0]:
             best = (cost, along, across, p, flux)
-    _, along, across, p, flux = best
+        if judge is not None:
+            met = _meeting_flux(judge, block, flux, decide.area, params)
+            key = None if met is None else (len(p), round(float(met.sum()), 3), error)
+            if key is not None and (meeting is None or key < meeting[0]):  # fewest, least flux, then best fit
+                meeting = (key, along, across, p, met)
+    _, along, across, p, flux = meeting if meeting is not None else best
     lights = standard_lights(scene, p.to(fit.position.device), torch.full((len(p),), plane), flux.float(),
                              params.light_size, luminaire=params.luminaire)
     model = fit.light_of(scene, lights, params.samples_per_side).sum(1)
@@ -109,3 +120,23 @@ def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:
         return intent_powers(block, points.intent, points.area, lower=float(low), upper=float(high))
     one = intent_powers(block.sum(1, keepdim=True), points.intent, points.area)
     return one.expand(block.shape[1]).clone() if math.isfinite(float(one[0])) else torch.zeros(block.shape[1])
+
+
+def _meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params) -> torch.Tensor | None:
+    """The least flux ``[N]`` (lm) with which the array (``block [D, N]``, light per lm) meets every
+    requirement of ``judge``: its fitted ``flux`` or all lights alike (at full output), dimmed (or raised)
+    together within the product's range; None where neither does."""
+    low, high = params.flux_range if params.flux_range is not None else (0.0, math.inf)
+    starts = [flux] + ([torch.full_like(flux, float(high))] if math.isfinite(high) else [])
+    best = None
+    for start in starts:
+        scale, worst = judge.shortfall(block @ start, area)
+        if not (math.isfinite(scale) and worst >= 1 + MARGIN - 1e-9):
+            continue
+        scaled = start * max(scale * (1 + MARGIN), 0.0)
+        if bool((scaled > high * (1 + 1e-9)).any()):
+            continue  # more light than the product gives
+        scaled = scaled.clamp(float(low), float(high))
+        if judge.met(block @ scaled, area, MARGIN) and (best is None or float(scaled.sum()) < float(best.sum())):
+            best = scaled
+    return best

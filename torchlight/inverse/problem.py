@@ -7,6 +7,7 @@ import time
 from dataclasses import dataclass, field
 
 from torchlight.errors import TorchlightError
+from torchlight.intent.requirements import PointRequirements
 from torchlight.intent.targets import SampleTarget
 from torchlight.inverse.mounts import Mount, make_mount
 from torchlight.inverse.params import LocateParams
@@ -32,6 +33,11 @@ class Problem:
     mount: Mount
     exact: bool = True
     timings: dict = field(default_factory=dict)
+    requirements: object = None  # points -> PointRequirements there: a spec's requirements, or None
+
+    def requirements_at(self, points: VotePoints) -> PointRequirements | None:
+        """The target's requirements judged at ``points`` (their regions looked up), or None."""
+        return None if self.requirements is None else self.requirements(points)
 
     def on(self, which: str) -> VotePoints:
         """The points ``"votes"`` or ``"fit"``."""
@@ -64,7 +70,18 @@ def prepare(scene, target, *, density: float = LocateParams.density, seed: int =
     t = time.perf_counter()
     mount = mounts if isinstance(mounts, Mount) else make_mount(scene, mounts)
     timings["mount"] = time.perf_counter() - t
-    return Problem(votes=votes, fit=fit, mount=mount, exact=exact, timings=timings)
+    return Problem(votes=votes, fit=fit, mount=mount, exact=exact, timings=timings,
+                   requirements=requirements_of(target))
+
+
+def requirements_of(target):
+    """``points -> PointRequirements`` for a target with requirements (a paint spec's ``mean_min`` and
+    ``uniformity``), else None."""
+    requirements = getattr(target, "requirements", None)
+    if not requirements or not hasattr(target, "regions_at"):
+        return None
+    names = [rule.name for rule in target.rules]
+    return lambda points: PointRequirements.of(requirements, names, target.regions_at(points.position, points.normal))
 
 
 def fit_points_of(scene, target, max_points: int) -> VotePoints:

@@ -12,7 +12,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.inverse.array import best_array
+from torchlight.inverse.array import MARGIN as ARRAY_MARGIN, best_array
 from torchlight.inverse.complete import Completion, complete
 from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
 from torchlight.inverse.mounts import Mount
@@ -207,13 +207,21 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         # A regular array of the product (or of one flux): the answer where asked for, else where it meets
         # the intent better than the free layout, each light's price counted.
         t = time.perf_counter()
-        array = best_array(scene, fit, params, problem.mount)
+        array = best_array(scene, fit, params, problem.mount, problem.requirements)
         if array is None and params.layout == "array":
             raise TorchlightError("--layout array: the mount has no ceiling a regular array fits on (every place of "
                                   "one must be mountable)")
         price = lambda error, count: error + params.min_gain * count  # noqa: E731
-        if array is not None and (params.layout == "array" or price(array.error, len(array.lights))
-                                  < price(error, len(lights))):
+        judge = problem.requirements_at(fit)
+        if judge is not None and array is not None:  # requirements: what meets them with the fewest lights wins
+            meets = lambda trial: judge.met(fit.light_of(scene, trial, params.samples_per_side).sum(1), fit.area,  # noqa: E731
+                                            ARRAY_MARGIN)
+            array_meets, free_meets = meets(array.lights), len(lights) > 0 and meets(lights)
+            better = (array_meets and (not free_meets or len(array.lights) <= len(lights))) or \
+                (not array_meets and not free_meets and price(array.error, len(array.lights)) < price(error, len(lights)))
+        else:
+            better = array is not None and price(array.error, len(array.lights)) < price(error, len(lights))
+        if array is not None and (params.layout == "array" or better):
             lights, error, result.layout = array.lights, array.error, array.describe()
             result.completion = None
         timings["array"] = time.perf_counter() - t
