@@ -169,7 +169,7 @@ def test_locate_round_trip_through_files(room_files, tmp_path):
         out = tmp_path / f"loc-{len(os.listdir(tmp_path))}"
         result = run("locate", mesh, "--target", target, "--power", "100", "--out", out, "--quiet")
         assert result.returncode == 0, result.stderr
-        assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "report.json", "report.png", "votes.png"]
+        assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "plan.png", "report.json", "report.png", "votes.png"]
         data = json.loads((out / "lights.json").read_text())["lights"]
         assert len(data) == 2 and all({"votes", "plane", "midair"} <= set(d) for d in data)
         found = torch.tensor([d["position"] for d in data])

@@ -26,7 +26,7 @@ LAYERS = {
     "scene": ("The room's model: a mesh as read, its planes, the texel atlas, mid-air planes, the occluders, "
               "and where a surface point lies (its plane, its face, its texel). Knows nothing of light.",
               ["scene", "scene.scene", "scene.mesh", "scene.ply", "scene.rows", "scene.planes", "scene.orient",
-               "scene.atlas", "scene.builder", "scene.lookup"]),
+               "scene.atlas", "scene.builder", "scene.lookup", "scene.reflectance"]),
     "intent": ("What the designer wants on the surfaces: the Intent, targets from values, samples files and "
                "paint specs, the target a command line names (the example specs among them), the report of "
                "how light meets it, the maintenance factor. No light transport: a target made by lights is the "
@@ -49,7 +49,7 @@ LAYERS = {
                  "inverse.problem", "inverse.run", "inverse.standard_power", "inverse.locate", "inverse.interreflect",
                  "inverse.diagnose"]),
     "io": ("The edges: pictures, Radiance and glTF exports, strict JSON files.",
-           ["io", "io.render", "io.radiance", "io.gltf", "io.json_file"]),
+           ["io", "io.render", "io.plan", "io.radiance", "io.gltf", "io.json_file"]),
     "studio": ("The browser studio: its state, requests and routes, the server.",
                ["studio", "studio.jobs", "studio.messages", "studio.painted", "studio.workspace", "studio.state",
                 "studio.requests", "studio.scene_routes", "studio.locate_routes", "studio.file_routes",

@@ -151,6 +151,30 @@ def albedo_argument(text: str, scene):
     return check_albedo(value, len(scene.mesh.faces), where="--albedo")
 
 
+def surface_albedo(args, scene) -> tuple[object, list[str]]:
+    """The surfaces' reflectance for a command: ``--albedo`` where given; else the mesh file's
+    reflectances (an OBJ's materials, a glTF's base colours, a PLY's ``reflectance``) with the class
+    defaults where it gives none and ``--reflectance`` over them, when either is there; else
+    :data:`DEFAULT_ALBEDO`. Returns it (a number, or ``[F]`` per face) and lines saying where from."""
+    from torchlight.scene.reflectance import has_reflectances, reflectance_overrides, scene_reflectance
+
+    overrides = reflectance_overrides(getattr(args, "reflectance", None))
+    if args.albedo is not None:
+        if overrides:
+            raise TorchlightError("--reflectance and --albedo both set the surfaces' reflectance; give one")
+        return albedo_argument(args.albedo, scene), []
+    if overrides or has_reflectances(scene):
+        values, lines = scene_reflectance(scene, overrides)
+        return check_albedo_values(values, scene), lines
+    return albedo_argument(DEFAULT_ALBEDO, scene), []
+
+
+def check_albedo_values(values, scene):
+    from torchlight.forward.radiosity import check_albedo
+
+    return check_albedo(values, len(scene.mesh.faces), where=f"{scene.mesh.source}: reflectances")
+
+
 def add_midair(scene, specs) -> None:
     """``--midair Z`` (one plane) or ``--midair Z0:Z1:STEP`` (a stack), each repeatable."""
     for spec in specs or []:

@@ -11,8 +11,8 @@ import sys
 
 import torch
 
-from torchlight.cli.arguments import (ALL_BOUNCES, DEFAULT_ALBEDO, add_midair, albedo_argument, device_argument,
-                                      load_scene, luminaire_argument, show_bars)
+from torchlight.cli.arguments import (ALL_BOUNCES, DEFAULT_ALBEDO, add_midair, device_argument, load_scene,
+                                      luminaire_argument, show_bars, surface_albedo)
 from torchlight.cli.outputs import check_out, output_dir
 from torchlight.cli.paint import paint_facings, painted_atlas, warn_sideways_furniture
 from torchlight.errors import TorchlightError
@@ -68,7 +68,9 @@ def print_result(result, direct_part: bool = False) -> None:
 
 def write_locate_outputs(folder: str, scene, result, outer=None, report=None, painted=None, achieved=None,
                           mesh: str | None = None, target: str | None = None) -> None:
+    from torchlight.io.plan import render_plan
     from torchlight.io.render import render_report, render_votes
+    from torchlight.units import unit_names
 
     keys = ("product", "output", "watts", "maintained_power")
     extra = None if report is None else [{k: light[k] for k in keys if k in light} for light in report.lights]
@@ -93,6 +95,8 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
     if report is not None:
         write_json(os.path.join(folder, "report.json"), report.as_dict())
         render_report(scene, report, painted, achieved, os.path.join(folder, "report.png"), lights=result.lights)
+        render_plan(scene, achieved, result.lights, os.path.join(folder, "plan.png"), compliance=report.compliance,
+                    unit=unit_names(report.units)["illuminance"])
 
 
 def locate_report(scene, target, result, simulation=None):
@@ -204,7 +208,7 @@ def cmd_locate(args) -> None:
     if bounces < 0:
         raise TorchlightError(f"--bounces must be >= 0, got {bounces}")
     add_midair(scene, args.midair)
-    albedo = albedo_argument(args.albedo if args.albedo is not None else DEFAULT_ALBEDO, scene)
+    albedo, reflectance_lines = surface_albedo(args, scene)
     # Every variant is read before any is located: a bad one stops the run before minutes of work.
     targets = [load_target(spec, scene, albedo=albedo) for spec in args.target]
     for target in targets:
@@ -215,9 +219,12 @@ def cmd_locate(args) -> None:
         print(f"target read as direct light only ({why}; give --albedo R for total light with interreflections)")
     else:
         why = f"--bounces {bounces}" if args.bounces is not None else "--albedo given; --bounces 0 reads it as direct light"
-        print(f"target read as total light: direct and {bounces} interreflected bounces at albedo {args.albedo or DEFAULT_ALBEDO} "
-              f"({why})")
+        at = f"albedo {args.albedo}" if args.albedo is not None else (
+            "the surfaces' reflectances" if reflectance_lines else f"albedo {DEFAULT_ALBEDO}")
+        print(f"target read as total light: direct and {bounces} interreflected bounces at {at} ({why})")
     print(f"scene: {scene}")
+    for line in reflectance_lines:
+        print(line)
     options = locate_options(args)
     # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming.
     product = (None if options["luminaire"] is None else

@@ -29,7 +29,11 @@ def build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--lights", help="lights.json (optional for builtin: scenes)")
     sim.add_argument("--out", required=True, help="output folder")
     sim.add_argument("--at", help="CSV of points x,y,z,nx,ny,nz: samples.csv then holds E at these, in order")
-    sim.add_argument("--albedo", default="0.7", help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property (0.7)")
+    sim.add_argument("--albedo", default=None, help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property "
+                                                    "(default: the mesh's materials where it has them, else 0.7)")
+    sim.add_argument("--reflectance", action="append", metavar="CLASS=R",
+                     help="a reflectance for a class of surface: ceiling, walls, floor, furniture or part:NAME (repeatable; "
+                          "over the mesh's materials and the defaults 0.7, 0.5, 0.2, 0.5)")
     sim.add_argument("--bounces", type=int, default=0, help="interreflected bounces (0 = direct light only)")
     sim.add_argument("--patch-texels", type=positive(int), default=4, help="patch edge for the indirect part, texels (4)")
     sim.add_argument("--rays-per-patch", type=positive(int), default=256, help="gather rays per patch (256)")
@@ -122,6 +126,9 @@ def build_parser() -> argparse.ArgumentParser:
     loc.add_argument("--bounces", type=int, default=None,
                      help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
                           f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
+    loc.add_argument("--reflectance", action="append", metavar="CLASS=R",
+                     help="a reflectance for a class of surface: ceiling, walls, floor, furniture or part:NAME (repeatable; "
+                          "over the mesh's materials and the defaults 0.7, 0.5, 0.2, 0.5)")
     loc.add_argument("--dimming", default=None, metavar="MIN:MAX",
                      help="with --luminaire: each light's output within these fractions of full output (e.g. "
                           "0.2:1; default 1:1, every light at full output: the count and the places do the work)")

@@ -9,7 +9,7 @@ import time
 import numpy as np
 import torch
 
-from torchlight.cli.arguments import albedo_argument, device_argument, load_scene_and_lights, show_bars
+from torchlight.cli.arguments import device_argument, load_scene_and_lights, show_bars, surface_albedo
 from torchlight.cli.outputs import output_dir, wrote
 from torchlight.intent.maintenance import check_maintenance
 from torchlight.progress import one_bar
@@ -31,7 +31,7 @@ def cmd_simulate(args) -> None:
                                           luminaire=args.luminaire)
     if factor != 1.0:  # the light written is maintained: MF times what the lights' initial flux gives
         lights = dataclasses.replace(lights, power=lights.power * factor)
-    albedo = albedo_argument(args.albedo, scene)
+    albedo, reflectance_lines = surface_albedo(args, scene)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
     if at is not None:
         at["points"] = points_in_scene_unit(at["points"], scene, args.at)
@@ -85,6 +85,8 @@ def cmd_simulate(args) -> None:
               "reverses them all)", file=sys.stderr)
     covered = E_texel[scene.atlas.mask]
     print(f"scene: {scene}")
+    for line in reflectance_lines:
+        print(line)
     if factor != 1.0:
         print(f"lights: {len(lights)}, total flux {float(lights.power.sum()) / factor:.4g} lm initial, "
               f"{float(lights.power.sum()):.4g} lm maintained (MF {factor:g}): the light below is maintained")

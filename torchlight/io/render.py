@@ -91,21 +91,33 @@ def _font(size: int):
         return ImageFont.load_default()
 
 
+def nice_ticks(top: float, count: int = 5) -> list[float]:
+    """Round values for a scale up to ``top``, about ``count`` of them (up to a quarter more): steps of
+    1, 2, 2.5 or 5 times a power of ten, from one step up to ``top`` (512 lx: 100, 200, 300, 400, 500)."""
+    if not (math.isfinite(top) and top > 0):
+        return []
+    raw = top / count / 1.25
+    power = 10 ** math.floor(math.log10(raw))
+    step = next(m * power for m in (1, 2, 2.5, 5, 10) if m * power >= raw * (1 - 1e-9))
+    return [round(k * step, 10) for k in range(1, int(top / step + 1e-9) + 1)]
+
+
 def colour_bar(image: Image.Image, vmax: float, label: str, x0: int, y0: int, height: int, *, colours=turbo,
                symmetric: bool = False) -> None:
-    """Draws a vertical colour bar for ``0 .. vmax`` (``-vmax .. vmax`` if ``symmetric``) with ticks and
-    ``label`` on ``image``."""
+    """Draws a vertical colour bar for ``0 .. vmax`` (``-vmax .. vmax`` if ``symmetric``) with ticks at
+    round values (:func:`nice_ticks`) and ``label`` on ``image``."""
     draw = ImageDraw.Draw(image)
     low = -1.0 if symmetric else 0.0
     bar = (colours(np.linspace(1, low, height))[:, None, :].repeat(18, 1) * 255).astype(np.uint8)
     image.paste(Image.fromarray(bar), (x0, y0))
     draw.rectangle([x0 - 1, y0 - 1, x0 + 18, y0 + height], outline=(230, 230, 230))
     font = _font(14)
-    for k in range(6):
-        value = vmax * (low + (1 - low) * k / 5)
-        y = y0 + height - round(height * k / 5)
+    ticks = nice_ticks(vmax)
+    values = ([-t for t in reversed(ticks)] if symmetric else []) + [0.0] + ticks
+    for value in values:
+        y = y0 + height - round(height * (value / vmax - low) / (1 - low)) if vmax > 0 else y0 + height
         draw.line([x0 + 18, y, x0 + 24, y], fill=(230, 230, 230))
-        draw.text((x0 + 28, y - 8), f"{value:.3g}", fill=(230, 230, 230), font=font)
+        draw.text((x0 + 28, y - 8), f"{value:g}", fill=(230, 230, 230), font=font)
     draw.text((x0 - 10, y0 - 28), label, fill=(230, 230, 230), font=font)
 
 

@@ -126,6 +126,7 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     if isinstance(source, MeshData):
         return source
     input_parts: dict[str, np.ndarray] = {}
+    file_face_properties: dict[str, np.ndarray] = {}  # read from an OBJ's materials or a glTF's
     if _is_trimesh(source):
         mesh, name = source, "<trimesh>"
         # Named parts of a mesh built in code (torchlight.scene.builder.MeshBuilder): name -> [F] bool.
@@ -148,9 +149,9 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
 
         try:
             if suffix == ".obj":
-                mesh, input_parts = read_obj(name)
+                mesh, input_parts, file_face_properties = read_obj(name)
             elif suffix in (".gltf", ".glb"):
-                mesh, input_parts = _read_gltf(name)
+                mesh, input_parts, file_face_properties = _read_gltf(name)
             else:
                 mesh = trimesh.load(name, process=False, maintain_order=True, force="mesh")
         except TorchlightError:
@@ -165,8 +166,9 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
     colours = getattr(getattr(mesh, "visual", None), "vertex_colors", None)
     if getattr(mesh.visual, "kind", None) != "vertex" or colours is None or len(colours) != len(vertices):
         colours = None
-    return _mesh_data(name, vertices, faces, _ply_vertex_properties(mesh, len(vertices)),
-                      _ply_face_properties(mesh, len(faces)), colours, input_parts, min_area, unit)
+    face_properties = _ply_face_properties(mesh, len(faces)) | file_face_properties
+    return _mesh_data(name, vertices, faces, _ply_vertex_properties(mesh, len(vertices)), face_properties, colours,
+                      input_parts, min_area, unit)
 
 
 def _is_trimesh(source) -> bool:
@@ -203,11 +205,14 @@ def _mesh_data(name, vertices, faces, props, face_props, colours, input_parts, m
                     parts={k: v[keep] for k, v in input_parts.items()}, source=name, unit=unit)
 
 
-def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
-    """A Wavefront OBJ in file order (vertices as listed, polygons split into fans in order) and its
-    parts: every object (``o``) and group (``g``) name -> ``[F]`` bool over the triangles. Vertex colours
+def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """A Wavefront OBJ in file order (vertices as listed, polygons split into fans in order), its parts
+    (every object ``o`` and group ``g`` name -> ``[F]`` bool over the triangles) and its face properties:
+    ``reflectance`` ``[F]`` from the ``Kd`` of each face's ``usemtl`` material in its ``mtllib`` files
+    (the colour's luminance, 0.2126 R + 0.7152 G + 0.0722 B; NaN where a face has none). Vertex colours
     (``v x y z r g b``, in [0, 1]) are kept."""
     vertices, colours, faces, face_names, names = [], [], [], [], ("", "")
+    libraries, face_material, material = [], [], None
     with open(path, encoding="utf-8", errors="replace") as f:
         text = f.read().replace("\\\n", " ")
     for number, line in enumerate(text.splitlines(), start=1):
@@ -226,6 +231,11 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
                 for k in range(1, len(index) - 1):
                     faces.append([index[0], index[k], index[k + 1]])
                     face_names.append(names)
+                    face_material.append(material)
+            elif key == "mtllib":
+                libraries.append(" ".join(args))
+            elif key == "usemtl":
+                material = " ".join(args)
             elif key == "o":
                 names = (" ".join(args), "")
             elif key == "g":
@@ -248,12 +258,57 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
         for part in (obj, group):
             for name in part.split():  # "g a b" puts the faces in groups a and b
                 parts.setdefault(name, np.zeros(len(faces), dtype=bool))[k] = True
-    return mesh, parts
+    properties = {}
+    if any(m is not None for m in face_material):
+        diffuse = _mtl_diffuse(path, libraries)
+        properties["reflectance"] = np.array([luminance(diffuse[m]) if m in diffuse else np.nan for m in face_material])
+    return mesh, parts, properties
 
 
-def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
-    """A glTF/GLB scene's meshes placed by their nodes and joined, and its parts: each node name and
-    each mesh name (with trimesh's de-duplicating ``_N`` suffix also without it) -> ``[F]`` bool."""
+def luminance(rgb) -> float:
+    """A linear RGB reflectance's luminance (Rec. 709 weights): what a grey surface of it reflects."""
+    r, g, b = (float(x) for x in rgb[:3])
+    return 0.2126 * r + 0.7152 * g + 0.0722 * b
+
+
+def _mtl_diffuse(obj_path: str, libraries: list[str]) -> dict[str, tuple]:
+    """Every material's ``Kd`` in the OBJ's ``mtllib`` files (beside it), name -> (r, g, b); a file that
+    is missing or unreadable is said in one warning."""
+    out: dict[str, tuple] = {}
+    for library in libraries:
+        path = os.path.join(os.path.dirname(obj_path), library)
+        try:
+            with open(path, encoding="utf-8", errors="replace") as f:
+                lines = f.read().splitlines()
+        except OSError:
+            warnings.warn(f"{obj_path}: its material library {library!r} is not there: the faces that use it get "
+                          "default reflectances", stacklevel=3)
+            continue
+        name = None
+        for number, line in enumerate(lines, start=1):
+            tokens = line.split("#", 1)[0].split()
+            if not tokens:
+                continue
+            if tokens[0] == "newmtl":
+                name = " ".join(tokens[1:])
+            elif tokens[0] == "Kd" and name is not None:
+                try:
+                    rgb = tuple(float(x) for x in tokens[1:4])
+                except ValueError:
+                    raise TorchlightError(f"{path}: line {number}: Kd = {' '.join(tokens[1:])!r}; expected three numbers "
+                                          "in [0, 1]") from None
+                if len(rgb) != 3 or not all(0 <= x <= 1 for x in rgb):
+                    raise TorchlightError(f"{path}: line {number}: Kd = {' '.join(tokens[1:])!r}; expected three numbers "
+                                          "in [0, 1]")
+                out[name] = rgb
+    return out
+
+
+def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[str, np.ndarray]]:
+    """A glTF/GLB scene's meshes placed by their nodes and joined, its parts (each node name and each
+    mesh name, with trimesh's de-duplicating ``_N`` suffix also without it -> ``[F]`` bool) and its face
+    properties: ``reflectance`` ``[F]``, each mesh's material's ``baseColorFactor`` times the mean of its
+    base colour texture (linear), as a luminance (NaN where a mesh has no material)."""
     import trimesh
 
     scene = trimesh.load(path, force="scene")
@@ -271,7 +326,29 @@ def _read_gltf(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray]]:
         for name, faces in _extras_parts(m.metadata.get("parts"), len(m.faces)).items():  # torchlight's own export
             parts.setdefault(name, np.zeros(total, dtype=bool))[start + faces] = True
         start += len(m.faces)
-    return trimesh.util.concatenate(pieces), parts
+    reflectance = np.concatenate([np.full(len(m.faces), _gltf_reflectance(m)) for m in pieces])
+    properties = {"reflectance": reflectance} if np.isfinite(reflectance).any() else {}
+    return trimesh.util.concatenate(pieces), parts, properties
+
+
+def _gltf_reflectance(piece) -> float:
+    """A glTF mesh's base colour as a reflectance: its factor (linear) times its texture's mean (sRGB
+    decoded), the luminance of that; NaN without a material."""
+    material = getattr(getattr(piece, "visual", None), "material", None)
+    if material is None:
+        return float("nan")
+    factor = getattr(material, "baseColorFactor", None)
+    colour = np.ones(3) if factor is None else np.asarray(factor, dtype=np.float64)[:3]
+    if factor is not None and np.asarray(factor).dtype == np.uint8:
+        colour = colour / 255.0
+    texture = getattr(material, "baseColorTexture", None)
+    if texture is not None:
+        srgb = np.asarray(texture.convert("RGB"), dtype=np.float64).reshape(-1, 3) / 255.0
+        linear = np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4)
+        colour = colour * linear.mean(0)
+    elif factor is None:
+        return float("nan")
+    return luminance(np.clip(colour, 0.0, 1.0))
 
 
 def _extras_parts(parts, count: int) -> dict[str, np.ndarray]:
