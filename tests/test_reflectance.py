@@ -19,7 +19,7 @@ def _box_obj(folder, materials=True):
     """The room box (6 x 4 x 3 m, normals in) as an OBJ: floor, ceiling and walls as objects, each with
     its material."""
     box = scenes.room().mesh
-    normals, centroid = box.face_normals, box.triangles_center
+    normals = box.face_normals
     kind = np.where(normals[:, 2] > 0.9, 0, np.where(normals[:, 2] < -0.9, 1, 2))
     names, kd = ["floor", "ceiling", "walls"], {"floor": (0.3, 0.2, 0.1), "ceiling": (0.9, 0.9, 0.9),
                                                  "walls": (0.6, 0.6, 0.5)}

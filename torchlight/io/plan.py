@@ -3,8 +3,6 @@ on the surfaces below in false colour with isolux lines at round values, every l
 ``lights.json`` and dimensioned to the walls in metres, and the compliance table where there is one."""
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import torch
 from PIL import Image, ImageDraw
