@@ -7,7 +7,7 @@ import numpy as np
 import torch
 from PIL import Image, ImageDraw
 
-from torchlight.io.render import PNG_COMPRESSION, _font, nice_ticks, turbo
+from torchlight.io.render import PNG_COMPRESSION, _font, _front_hits, nice_ticks, turbo
 from torchlight.scene.atlas import BilinearTaps
 
 MARGIN = 70  # px around the plan for the dimension chains
@@ -44,7 +44,7 @@ def render_plan(scene, achieved: torch.Tensor, lights, path: str, *, compliance:
     eye = np.zeros((height * width, 3))
     eye[:, a], eye[:, b], eye[:, axis] = gx.reshape(-1), gy.reshape(-1), hi[axis] + 1.0
     down = np.repeat(-up[None], len(eye), 0)
-    prim, point = _front_hits_from(scene, eye, down)
+    prim, point = _front_hits(scene.raycaster, eye, down)
     hit = prim >= 0
     values = np.full(len(prim), np.nan)
     if hit.any():
@@ -97,32 +97,6 @@ def render_plan(scene, achieved: torch.Tensor, lights, path: str, *, compliance:
             draw.text((x0, y), f"{row['region'][:14]:<14} {text:<16} {achieved_text:>6} "
                       f"{'pass' if row['pass'] else 'FAIL'}", fill=colour, font=small)
     canvas.save(path, compress_level=PNG_COMPRESSION)
-
-
-def _front_hits_from(scene, eyes: np.ndarray, dirs: np.ndarray, max_layers: int = 8):
-    """The first front face each ray ``eyes [R, 3] + t dirs [R, 3]`` reaches (back faces seen through, as
-    :func:`torchlight.io.render._front_hits` does from one eye): primitive ids ``[R]`` (-1: none), points."""
-    from torchlight._open3d import o3d
-
-    origin = eyes.astype(np.float64).copy()
-    prim = np.full(len(eyes), -1, dtype=np.int64)
-    point = np.zeros((len(eyes), 3))
-    todo = np.arange(len(eyes))
-    for _ in range(max_layers):
-        if len(todo) == 0:
-            break
-        hit = scene.raycaster.cast_rays(o3d.core.Tensor(np.concatenate([origin[todo], dirs[todo]], 1).astype(np.float32)))
-        t = hit["t_hit"].numpy()
-        ids = hit["primitive_ids"].numpy().astype(np.int64)
-        found = np.isfinite(t)
-        front = found & ((hit["primitive_normals"].numpy() * dirs[todo]).sum(1) < 0)
-        done = todo[front]
-        prim[done] = ids[front]
-        point[done] = origin[done] + t[front, None] * dirs[done]
-        back = todo[found & ~front]
-        origin[back] = origin[back] + (t[found & ~front, None] + 1e-4) * dirs[back]
-        todo = back
-    return prim, point
 
 
 def _distinct(values: np.ndarray, tolerance: float = 0.005) -> list[float]:

@@ -58,10 +58,11 @@ def _camera_rays(eye, target, up, width, height, fov_deg):
 
 
 def _front_hits(raycaster, eye, dirs, max_layers: int = 8):
-    """First hit of each ray on a face that faces the camera (back faces are seen through, which opens
-    rooms like a doll's house). Returns primitive ids ``[R]`` (-1 for none) and hit points ``[R, 3]``."""
+    """First hit of each ray from ``eye`` (``[3]``, or ``[R, 3]`` one per ray) along ``dirs [R, 3]`` on a
+    face that faces it (back faces are seen through, which opens rooms like a doll's house). Returns
+    primitive ids ``[R]`` (-1 for none) and hit points ``[R, 3]``."""
     count = len(dirs)
-    origin = np.repeat(eye[None].astype(np.float32), count, 0)
+    origin = np.broadcast_to(np.asarray(eye, dtype=np.float32), (count, 3)).copy()
     prim = np.full(count, -1, dtype=np.int64)
     point = np.zeros((count, 3))
     todo = np.arange(count)
