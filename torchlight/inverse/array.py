@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import torch
 
 from torchlight.forward.direct import irradiance
+from torchlight.errors import TorchlightError
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.powers import intent_powers
 from torchlight.inverse.sampling import decision_points
@@ -110,6 +111,39 @@ def best_array(scene, fit, params, mount, requirements=None) -> ArrayLayout | No
                              params.light_size, luminaire=params.luminaire)
     model = fit.light_of(scene, lights, params.samples_per_side).sum(1)
     return ArrayLayout(plane, along, across, lights, fit.intent.relative_error(model, fit.area))
+
+
+def array_instead(scene, problem, lights, error: float, params) -> ArrayLayout | None:
+    """The best regular array where it is the answer, else None (the free layout ``lights`` of relative
+    ``error`` at the fit points stays): always with ``params.layout == "array"``; otherwise where, of
+    the two, it alone meets the problem's requirements, or meets them with no more lights, or (neither
+    meeting them, or none asked) scores better with each light's price (``min_gain``) counted.
+
+    Raises:
+        TorchlightError: ``layout == "array"`` and no array fits on the mount's ceiling.
+    """
+    fit = problem.fit
+    array = best_array(scene, fit, params, problem.mount, problem.requirements)
+    if array is None:
+        if params.layout == "array":
+            raise TorchlightError("--layout array: the mount has no ceiling a regular array fits on (every place of "
+                                  "one must be mountable)")
+        return None
+    if params.layout == "array":
+        return array
+    price = lambda e, count: e + params.min_gain * count  # noqa: E731
+    cheaper = price(array.error, len(array.lights)) < price(error, len(lights))
+    judge = problem.requirements_at(fit)
+    if judge is None:
+        return array if cheaper else None
+    meets = lambda trial: len(trial) > 0 and judge.met(fit.light_of(scene, trial, params.samples_per_side).sum(1),  # noqa: E731
+                                                       fit.area, MARGIN)
+    array_meets, free_meets = meets(array.lights), meets(lights)
+    if array_meets != free_meets:
+        return array if array_meets else None
+    if array_meets:
+        return array if len(array.lights) <= len(lights) else None
+    return array if cheaper else None
 
 
 def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:

@@ -12,7 +12,7 @@ import torch
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
-from torchlight.inverse.array import MARGIN as ARRAY_MARGIN, best_array
+from torchlight.inverse.array import array_instead
 from torchlight.inverse.complete import Completion, complete
 from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
 from torchlight.inverse.mounts import Mount
@@ -203,27 +203,12 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         for key in ("pairs", "candidates", "rays"):
             result.stats[key] += getattr(result.completion.stats, key)
         timings["completion"] = time.perf_counter() - t
+        error = result.completion.error_after  # judged by the completion at the fit points, as _error would
     if params.layout == "array" or (params.flux_range is not None and not problem.exact):
-        # A regular array of the product (or of one flux): the answer where asked for, else where it meets
-        # the intent better than the free layout, each light's price counted.
         t = time.perf_counter()
-        array = best_array(scene, fit, params, problem.mount, problem.requirements)
-        if array is None and params.layout == "array":
-            raise TorchlightError("--layout array: the mount has no ceiling a regular array fits on (every place of "
-                                  "one must be mountable)")
-        price = lambda error, count: error + params.min_gain * count  # noqa: E731
-        judge = problem.requirements_at(fit)
-        if judge is not None and array is not None:  # requirements: what meets them with the fewest lights wins
-            meets = lambda trial: judge.met(fit.light_of(scene, trial, params.samples_per_side).sum(1), fit.area,  # noqa: E731
-                                            ARRAY_MARGIN)
-            array_meets, free_meets = meets(array.lights), len(lights) > 0 and meets(lights)
-            better = (array_meets and (not free_meets or len(array.lights) <= len(lights))) or \
-                (not array_meets and not free_meets and price(array.error, len(array.lights)) < price(error, len(lights)))
-        else:
-            better = array is not None and price(array.error, len(array.lights)) < price(error, len(lights))
-        if array is not None and (params.layout == "array" or better):
-            lights, error, result.layout = array.lights, array.error, array.describe()
-            result.completion = None
+        array = array_instead(scene, problem, lights, error, params)
+        if array is not None:
+            lights, error, result.layout, result.completion = array.lights, array.error, array.describe(), None
         timings["array"] = time.perf_counter() - t
     if params.snap is not None and len(lights):
         t = time.perf_counter()
@@ -234,8 +219,6 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         t = time.perf_counter()
         error = _error(scene, fit, lights, params)
         timings["evaluation"] += time.perf_counter() - t
-    elif result.completion is not None:  # judged by the completion at the fit points, as _error would
-        error = result.completion.error_after
     if params.flux_range is not None and len(lights):
         lights = within_flux_range(lights, params.flux_range)  # (the fits hold them there: float rounding)
     result.lights, result.forward_error = lights, error
