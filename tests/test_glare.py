@@ -93,3 +93,20 @@ def test_locate_rates_glare_at_the_spec_observers(tmp_path, capsys):
     checks = [c for c in report["compliance"] if c["requirement"] == "ugr"]
     assert [c["pass"] for c in checks] == [rows[0]["ugr"] <= 30, rows[1]["ugr"] <= 10]
     assert "UGR <= 30" in out and "UGR <= 10" in out
+
+
+def test_glare_with_a_point_luminaire_is_refused_before_the_run(tmp_path, capsys):
+    import json
+
+    from tests.photometry_files import ies_text
+    from torchlight.cli import main
+    from torchlight.examples import scenes
+
+    scenes.room().mesh.export(tmp_path / "room.ply")
+    (tmp_path / "point.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=500.0))  # no luminous opening
+    spec = {"rules": [{"select": {"facing": "up"}, "level": 150}], "observers": [{"eye": [1, 2, 1.2], "view": [1, 0, 0]}]}
+    (tmp_path / "spec.json").write_text(json.dumps(spec))
+    code = main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "spec.json"), "--luminaire",
+                 str(tmp_path / "point.ies"), "--out", str(tmp_path / "out")])
+    assert code == 2 and "UGR needs the luminaire's luminous area" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()

@@ -226,6 +226,10 @@ def cmd_locate(args) -> None:
     for line in reflectance_lines:
         print(line)
     options = locate_options(args)
+    opening = None if options["luminaire"] is None else options["luminaire"].opening
+    if opening is not None and any(getattr(t, "observers", None) for t in targets) and opening.width * opening.length <= 0:
+        raise TorchlightError(f"{options['luminaire'].name}: the spec asks for glare (observers), and UGR needs the "
+                              "luminaire's luminous area: the file gives a point (no luminous opening)")
     # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming.
     product = (None if options["luminaire"] is None else
                Product(options["luminaire"], args.power or options["luminaire"].flux, dimming))
