@@ -60,3 +60,17 @@ def ldt_text(*, symmetry: int = 1, shape_symmetry: str = "rotational", lamp_flux
              "1", "1", "LED", number(lamp_flux), "3000K", "90", number(20.0), *["0.5"] * 10,
              *[number(c) for c in c_all], *[number(g) for g in gamma], *[number(v) for v in per_klm.reshape(-1)]]
     return "\r\n".join(lines) + "\r\n"
+
+
+def downlight_room(folder, spec: dict, flux: float = 1000.0, watts: float = 10.0):
+    """``folder`` with the built-in 6 x 4 x 3 m room (``room.ply``), a downlight of about ``flux`` lm and
+    ``watts`` W (``down.ies``, cos² γ: Φ = 2π I0 / 3) and ``spec`` (``floor.json``): what the product,
+    array and requirement tests locate on."""
+    import json
+
+    from torchlight.examples import scenes
+
+    (folder / "down.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=flux * 3 / (2 * math.pi), watts=watts))
+    scenes.room().mesh.export(folder / "room.ply")
+    (folder / "floor.json").write_text(json.dumps(spec))
+    return folder

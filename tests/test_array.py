@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from tests.photometry_files import ies_text
+from tests.photometry_files import downlight_room
 from torchlight.cli import main
 from torchlight.examples import scenes
 from torchlight.forward.direct import irradiance
@@ -22,11 +22,7 @@ SPEC = {"rules": [{"name": "floor", "select": {"facing": "up"}, "level": 200}]}
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("array")
-    (folder / "down.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=1000.0 * 3 / (2 * np.pi), watts=10.0))
-    scenes.room().mesh.export(folder / "room.ply")
-    (folder / "floor.json").write_text(json.dumps(SPEC))
-    return folder
+    return downlight_room(tmp_path_factory.mktemp("array"), SPEC)
 
 
 def test_places_are_the_middles_of_equal_cells():

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from tests.matching import pairs
-from tests.photometry_files import ies_text
+from tests.photometry_files import downlight_room
 from torchlight.cli import main
 from torchlight.examples import scenes
 
@@ -17,13 +17,8 @@ FLUX, WATTS = 1000.0, 10.0  # the downlight's, about (cos² γ: peak · 2π / 3 
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("products")
-    (folder / "down.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=FLUX * 3 / (2 * np.pi), watts=WATTS))
-    built = scenes.room()
-    built.mesh.export(folder / "room.ply")
-    (folder / "floor.json").write_text(json.dumps({"rules": [{"name": "floor", "select": {"facing": "up"},
-                                                              "level": 200}]}))
-    return folder
+    return downlight_room(tmp_path_factory.mktemp("products"),
+                          {"rules": [{"name": "floor", "select": {"facing": "up"}, "level": 200}]}, FLUX, WATTS)
 
 
 def _lights(folder):
@@ -82,5 +77,5 @@ def test_bad_dimming_is_one_line(room, tmp_path, capsys, extra, message):
     code = main(["locate", str(room / "room.ply"), "--target", str(room / "floor.json"), *extra,
                  "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
-    assert code == 2 and err.strip() == f"torchlight: error: {message}" + err.strip().split(message, 1)[1]
+    assert code == 2 and err.strip().startswith(f"torchlight: error: {message}")
     assert not (tmp_path / "out").exists()

@@ -83,7 +83,7 @@ def test_classes_and_defaults_on_the_office():
 
 
 def test_simulate_uses_the_materials_and_the_overrides(tmp_path, capsys):
-    kd = _box_obj(tmp_path)
+    _box_obj(tmp_path)
     lights = tmp_path / "lights.json"
     lights.write_text(json.dumps({"lights": [{"position": [3, 2, 3], "normal": [0, 0, -1], "power": 1000}]}))
     base = ["simulate", str(tmp_path / "room.obj"), "--lights", str(lights), "--bounces", "2", "--quiet"]
@@ -98,4 +98,3 @@ def test_simulate_uses_the_materials_and_the_overrides(tmp_path, capsys):
     assert c.mean() < a.mean()  # a darker ceiling returns less light
     code = main([*base, "--reflectance", "ceiling=0.2", "--albedo", "0.5", "--out", str(tmp_path / "both")])
     assert code == 2 and "--reflectance and --albedo both set" in capsys.readouterr().err
-    assert kd

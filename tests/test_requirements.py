@@ -3,11 +3,10 @@ the compliance table judged on the report's points, and a regular array of a pro
 requirement with the fewest luminaires (every smaller array fails by the forward model)."""
 import json
 
-import numpy as np
 import pytest
 import torch
 
-from tests.photometry_files import ies_text
+from tests.photometry_files import downlight_room
 from torchlight.cli import main
 from torchlight.errors import TorchlightError
 from torchlight.examples import scenes
@@ -26,11 +25,7 @@ REQUIRED = {"rules": [{"name": "floor", "select": {"facing": "up"}, "mean_min": 
 
 @pytest.fixture(scope="module")
 def room(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("requirements")
-    (folder / "down.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=1000.0 * 3 / (2 * np.pi), watts=10.0))
-    scenes.room().mesh.export(folder / "room.ply")
-    (folder / "floor.json").write_text(json.dumps(REQUIRED))
-    return folder
+    return downlight_room(tmp_path_factory.mktemp("requirements"), REQUIRED)
 
 
 def test_rules_take_requirements_and_aim_at_them():

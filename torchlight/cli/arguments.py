@@ -164,15 +164,8 @@ def surface_albedo(args, scene) -> tuple[object, list[str]]:
             raise TorchlightError("--reflectance and --albedo both set the surfaces' reflectance; give one")
         return albedo_argument(args.albedo, scene), []
     if overrides or has_reflectances(scene):
-        values, lines = scene_reflectance(scene, overrides)
-        return check_albedo_values(values, scene), lines
+        return scene_reflectance(scene, overrides)  # (each in [0, 1), as scene_reflectance checks)
     return albedo_argument(DEFAULT_ALBEDO, scene), []
-
-
-def check_albedo_values(values, scene):
-    from torchlight.forward.radiosity import check_albedo
-
-    return check_albedo(values, len(scene.mesh.faces), where=f"{scene.mesh.source}: reflectances")
 
 
 def add_midair(scene, specs) -> None:

@@ -153,7 +153,7 @@ def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:
         low, high = params.flux_range
         return intent_powers(block, points.intent, points.area, lower=float(low), upper=float(high))
     one = intent_powers(block.sum(1, keepdim=True), points.intent, points.area)
-    return one.expand(block.shape[1]).clone() if math.isfinite(float(one[0])) else torch.zeros(block.shape[1])
+    return one.expand(block.shape[1]).clone()
 
 
 def _meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params) -> torch.Tensor | None:

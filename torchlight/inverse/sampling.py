@@ -116,6 +116,12 @@ def _disc_elimination(points: torch.Tensor, plane: torch.Tensor, radius: float, 
     return ops.poisson_disc(points.float(), plane, torch.argsort(priority), radius)
 
 
+def vote_density(scene, density: float) -> float:
+    """The vote points per m² a run uses: ``density``, raised where the scene would get fewer than
+    :data:`MIN_VOTE_POINTS` (to at most one per texel)."""
+    return max(density, min(MIN_VOTE_POINTS / float(scene.mesh.face_areas.sum()), 1.0 / scene.texel ** 2))
+
+
 def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
     """Poisson-disc points over all mesh planes: ``(position [S, 3], normal [S, 3], plane [S], area)``,
     ``area`` being the m² each point stands for. The density is raised where it would give fewer than
@@ -124,7 +130,7 @@ def sample_surface(scene, *, density: float = 20.0, seed: int = 0):
         raise TorchlightError(f"density must be a positive number of vote points per m², got {density}")
     generator = torch.Generator().manual_seed(int(seed))
     total_area = float(scene.mesh.face_areas.sum())
-    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
+    density = vote_density(scene, density)
     wanted = max(1, round(density * total_area))
     if wanted > MAX_VOTE_POINTS:
         raise TorchlightError(f"density {density:g}/m² over {total_area:.0f} m² asks for {wanted} vote points, more than "
@@ -313,9 +319,7 @@ def samples_dense_enough(scene, target, density: float) -> bool:
     spacing = spacing[~torch.isnan(spacing)]
     if len(spacing) == 0:
         return False
-    total_area = float(scene.mesh.face_areas.sum())
-    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
-    return float(spacing.median()) <= 1.0 / math.sqrt(density)
+    return float(spacing.median()) <= 1.0 / math.sqrt(vote_density(scene, density))
 
 
 def vote_points_at_samples(scene, target, *, density: float = 20.0, seed: int = 0) -> VotePoints:
@@ -337,8 +341,7 @@ def vote_points_at_samples(scene, target, *, density: float = 20.0, seed: int = 
     facing = (torch.round(normal.double() * 100).long() + 100) @ torch.tensor([201 * 201, 201, 1])
     _, group = torch.unique(facing * 2 ** 39 + torch.round(offset * 100).long().clamp(-2 ** 38, 2 ** 38 - 1),
                             return_inverse=True)
-    total_area = float(scene.mesh.face_areas.sum())
-    density = max(density, min(MIN_VOTE_POINTS / total_area, 1.0 / scene.texel ** 2))
+    density = vote_density(scene, density)
     generator = torch.Generator().manual_seed(int(seed))
     kept = _disc_elimination(position.double(), group, DISC_CONSTANT / math.sqrt(density), generator)
     groups = int(group.max()) + 1

@@ -68,9 +68,9 @@ def scene_reflectance(scene, overrides: dict[str, float] | None = None) -> tuple
     mesh = scene.mesh
     values = mesh.face_properties.get("reflectance")
     given = np.full(len(mesh.faces), np.nan) if values is None else np.asarray(values, dtype=np.float64)[mesh.face_index]
-    if np.isfinite(given).any() and ((given[np.isfinite(given)] < 0) | (given[np.isfinite(given)] >= 1)).any():
-        bad = float(given[np.isfinite(given) & ((given < 0) | (given >= 1))][0])
-        raise TorchlightError(f"{mesh.source}: a face's reflectance is {bad:g}; expected one in [0, 1)")
+    bad = np.isfinite(given) & ((given < 0) | (given >= 1))
+    if bad.any():
+        raise TorchlightError(f"{mesh.source}: a face's reflectance is {float(given[bad][0]):g}; expected one in [0, 1)")
     classes = surface_classes(scene)
     out = given.copy()
     missing = ~np.isfinite(out)
