@@ -26,20 +26,23 @@ import sys
 import tempfile
 import time
 
+import numpy as np
 import torch
 
 from _report import write_json
 
-sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))  # the checkout: tests
-from tests.photometry_files import ies_text  # noqa: E402
-
 
 def product_ies(path: str, flux: float) -> None:
-    """A rotationally symmetric downlight of ``flux`` lm: I = I0 cos^1.5 γ (Φ = 2π I0 / 2.5), a 0.6 m
-    square opening, 1 W per 100 lm (the tests' IES writer)."""
+    """A rotationally symmetric downlight of ``flux`` lm: I = I0 cos^1.5 γ (Φ = 2π I0 / 2.5), 25 W."""
+    peak = flux * 2.5 / (2 * math.pi)
+    gamma = np.arange(0, 91, 2.5)
+    candela = peak * np.cos(np.radians(gamma)) ** 1.5
+    numbers = [1, -1, 1, len(gamma), 1, 1, 2, 0.6, 0.6, 0.0, 1, 1, round(flux / 100, 3)]
+    numbers += list(gamma) + [0.0] + [round(float(c), 4) for c in candela]
     with open(path, "w") as f:
-        f.write(ies_text(lumens=-1, exponent=1.5, peak=flux * 2.5 / (2 * math.pi), watts=round(flux / 100, 3),
-                         opening=(0.6, 0.6, 0.0)))
+        f.write("IESNA:LM-63-2002\n[TEST] bench_design's product\n[MANUFAC] torchlight\nTILT=NONE\n")
+        text = [f"{x:g}" for x in numbers]
+        f.write("\n".join(" ".join(text[k:k + 10]) for k in range(0, len(text), 10)) + "\n")
 
 
 def main() -> int:
