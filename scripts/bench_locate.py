@@ -182,7 +182,9 @@ def whole_command(args) -> int:
         samples = write_known_lights_grid(built, grid, args.texel)
 
         def locate_command(grids):
-            return ([sys.executable, "-m", "torchlight", "locate", mesh] + [a for g in grids for a in ("--target", g)]
+            # The grid is the known lights' direct light: read as such (the paper's problem).
+            return ([sys.executable, "-m", "torchlight", "locate", mesh, "--direct-only"]
+                    + [a for g in grids for a in ("--target", g)]
                     + ["--out", os.path.join(tmp, "out"), "--quiet", "--device", args.device]
                     + ([] if power == "auto" else ["--power", power]))
 

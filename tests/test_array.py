@@ -67,7 +67,7 @@ def test_best_array_is_the_best_of_every_array_by_the_forward_model(room):
 
 
 def test_cli_layout_array_and_a_mount_without_ceiling(room, tmp_path, capsys):
-    args = ["locate", str(room / "room.ply"), "--target", str(room / "floor.json"), "--luminaire",
+    args = ["locate", "--direct-only", str(room / "room.ply"), "--target", str(room / "floor.json"), "--luminaire",
             str(room / "down.ies"), "--quiet"]
     assert main([*args, "--layout", "array", "--out", str(tmp_path / "array")]) == 0
     out = capsys.readouterr().out

@@ -131,7 +131,7 @@ def bad_inputs(tmp_path, room_files):
         ("NaN target", ["target", mesh, "--target", nan_csv], "nan.csv: every sample is unpainted"),
         ("missing property", ["target", mesh, "--target", "vertex:lux"], "room.ply: no vertex property 'lux'"),
         ("bad albedo", ["simulate", mesh, *L, "--albedo", "1.5"], "expected a reflectance in [0, 1)"),
-        ("maintenance above 1", ["locate", mesh, "--target", "builtin:office", "--maintenance", "1.5"],
+        ("maintenance above 1", ["locate", "--direct-only", mesh, "--target", "builtin:office", "--maintenance", "1.5"],
          "--maintenance = 1.5; expected a maintenance factor in (0, 1]"),
         ("maintenance 0", ["simulate", mesh, *L, "--maintenance", "0"], "expected a positive number, got '0'"),
         ("unknown builtin", ["simulate", "builtin:castle"], "unknown built-in scene 'castle'"),
@@ -167,7 +167,7 @@ def test_locate_round_trip_through_files(room_files, tmp_path):
     truth = scenes.room().lights
     for target, mesh in ((sim / "samples.csv", room_files / "room.ply"), ("vertex:irradiance", sim / "irradiance.ply")):
         out = tmp_path / f"loc-{len(os.listdir(tmp_path))}"
-        result = run("locate", mesh, "--target", target, "--power", "100", "--out", out, "--quiet")
+        result = run("locate", "--direct-only", mesh, "--target", target, "--power", "100", "--out", out, "--quiet")
         assert result.returncode == 0, result.stderr
         assert sorted(os.listdir(out)) == ["lights.json", "locate.json", "plan.png", "report.json", "report.png", "votes.png"]
         data = json.loads((out / "lights.json").read_text())["lights"]
@@ -233,7 +233,7 @@ def test_every_command_names_every_file_it_wrote(room_files, tmp_path, command):
     argv = {"simulate": ["simulate", room_files / "room.ply", "--lights", room_files / "lights.json"],
             "target": ["target", "builtin:room", "--target", "builtin:accent"],
             "paint": ["paint", "builtin:room", "--spec", "builtin:accent"],
-            "locate-variants": ["locate", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory"]}[command]
+            "locate-variants": ["locate", "--direct-only", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory"]}[command]
     result = run(*argv, "--out", out, "--quiet")  # --quiet: every command takes it
     assert result.returncode == 0, result.stderr
     assert_wrote_names_every_file(result.stdout, out)
@@ -255,7 +255,7 @@ def test_locate_bad_input(room_files, tmp_path, capsys):
     for extra, message in cases:
         out = tmp_path / "o"
         try:
-            code = main(["locate", str(mesh), *map(str, extra), "--out", str(out)])
+            code = main(["locate", "--direct-only", str(mesh), *map(str, extra), "--out", str(out)])
         except SystemExit as exit_:
             code = exit_.code
         assert code != 0 and message in capsys.readouterr().err, message
@@ -305,11 +305,11 @@ def test_simulate_bad_radiosity_input(tmp_path, capsys):
         assert not (tmp_path / "o").exists()
 
 
-def test_locate_reads_a_target_without_albedo_as_direct_light(room_files, tmp_path, capsys):
+def test_locate_reads_a_target_as_direct_light_when_told(room_files, tmp_path, capsys):
     sim = tmp_path / "sim"
     assert main(["simulate", str(room_files / "room.ply"), "--lights", str(room_files / "lights.json"), "--quiet",
                  "--out", str(sim)]) == 0
-    for extra, says in (([], "(no --albedo"), (["--albedo", "0.5", "--bounces", "0"], "(--bounces 0")):
+    for extra, says in ((["--direct-only"], "(--direct-only)"), (["--albedo", "0.5", "--bounces", "0"], "(--bounces 0)")):
         capsys.readouterr()
         assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
                      "--out", str(tmp_path / "direct"), "--quiet", *extra]) == 0
@@ -317,6 +317,9 @@ def test_locate_reads_a_target_without_albedo_as_direct_light(room_files, tmp_pa
         assert f"target read as direct light only {says}" in out and "outer pass" not in out
         found = json.loads((tmp_path / "direct" / "lights.json").read_text())["lights"]
         assert len(found) == 2
+    assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--direct-only",
+                 "--bounces", "2", "--out", str(tmp_path / "both")]) == 2
+    assert "--direct-only and --bounces 2 contradict each other" in capsys.readouterr().err
 
 
 def test_locate_with_bounces(room_files, tmp_path, capsys):
@@ -328,7 +331,7 @@ def test_locate_with_bounces(room_files, tmp_path, capsys):
     assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
                  "--out", str(tmp_path / "found"), "--albedo", "0.5", "--quiet"]) == 0
     out = capsys.readouterr().out
-    assert "target read as total light: direct and 8 interreflected bounces at albedo 0.5" in out
+    assert "target read as the finished room's light: direct and 8 interreflected bounces at albedo 0.5" in out
     assert "outer pass 1:" in out and "forward error with interreflections" in out
     found = torch.tensor([d["position"] for d in json.loads((tmp_path / "found" / "lights.json").read_text())["lights"]])
     assert len(found) == 2
@@ -351,7 +354,7 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
     assert main(["simulate", str(tmp_path / "room.ply"), "--lights", str(tmp_path / "truth.json"), "--quiet",
                  "--out", str(tmp_path / "sim")]) == 0
     capsys.readouterr()
-    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
+    assert main(["locate", "--direct-only", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
                  "--out", str(tmp_path / "found"), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert "chosen (no --power)" in out and "forward error at each power tried" in out
@@ -366,7 +369,7 @@ def test_locate_without_power_and_lights_of_different_power(tmp_path, capsys):
     order = d.argmin(1)
     torch.testing.assert_close(power[order], truth.power, rtol=0.1, atol=0)
     # --same-power keeps every light at the standard power.
-    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
+    assert main(["locate", "--direct-only", str(tmp_path / "room.ply"), "--target", str(tmp_path / "sim" / "samples.csv"),
                  "--out", str(tmp_path / "same"), "--power", "100", "--same-power", "--quiet"]) == 0
     same = json.loads((tmp_path / "same" / "lights.json").read_text())["lights"]
     assert all(entry["power"] == 100.0 for entry in same)
@@ -382,13 +385,13 @@ def test_locate_with_the_papers_ellipses(room_files, tmp_path, capsys):
                  "--quiet"]) == 0
     for mode in ("ellipse", "ellipse-fit"):
         out = tmp_path / mode
-        assert main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
+        assert main(["locate", "--direct-only", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
                      "--contour", mode, "--out", str(out), "--quiet"]) == 0
         assert json.loads((out / "locate.json").read_text())["params"]["contour"] == mode
         found = torch.tensor([d["position"] for d in json.loads((out / "lights.json").read_text())["lights"]])
         assert len(found) == 2 and torch.cdist(scenes.room().lights.position, found).min(1).values.max() < 0.15
     with pytest.raises(SystemExit):
-        main(["locate", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--contour", "spline"])
+        main(["locate", "--direct-only", str(room_files / "room.ply"), "--target", str(sim / "samples.csv"), "--contour", "spline"])
 
 
 def test_rough_edges_end_in_one_line_before_any_work(room_files, tmp_path):
@@ -407,7 +410,7 @@ def test_rough_edges_end_in_one_line_before_any_work(room_files, tmp_path):
     # So for every option that sizes the work: gather rays, vote points.
     for args, fits in ((["simulate", room_files / "room.ply", "--lights", room_files / "lights.json", "--bounces", "1",
                          "--rays-per-patch", "1000000000"], "rays per patch fit"),
-                       (["locate", "builtin:office", "--target", "builtin:office", "--power", "100",
+                       (["locate", "--direct-only", "builtin:office", "--target", "builtin:office", "--power", "100",
                          "--density", "1e8"], "a density of at most")):
         result = run(*args, "--out", tmp_path / "big")
         assert result.returncode == 2 and fits in result.stderr and "Traceback" not in result.stderr, result.stderr
@@ -426,7 +429,7 @@ def test_lights_outside_the_scene_are_warned_about(room_files, tmp_path):
 
 def test_no_progress_bars_into_a_log(tmp_path):
     # Not a terminal (a pipe, as in a log): no bar at all, not even without --quiet.
-    result = run("locate", "builtin:office", "--target", "builtin:office", "--out", tmp_path / "out")
+    result = run("locate", "--direct-only", "builtin:office", "--target", "builtin:office", "--out", tmp_path / "out")
     assert result.returncode == 0, result.stderr
     assert "%|" not in result.stderr and "chunk" not in result.stderr and "voting" not in result.stderr, result.stderr
 
@@ -445,7 +448,7 @@ def test_one_progress_bar_on_a_terminal(tmp_path, command, bar):
 def test_variants_share_one_progress_bar_and_print_after_it(tmp_path):
     # Two variants in one run: one bar that never goes back (not a bar per variant, each from 0 %), naming
     # the variant it is on; what the variants print comes once the bar is gone, not through it.
-    text = on_a_terminal(["locate", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory",
+    text = on_a_terminal(["locate", "--direct-only", "builtin:room", "--target", "builtin:accent", "--target", "builtin:contradictory",
                           "--out", str(tmp_path / "out")])
     lines = [line for line in text.replace("\r", "\n").splitlines() if "%|" in line]
     percent = [int(re.search(r"(\d+)%\|", line).group(1)) for line in lines]
@@ -486,20 +489,20 @@ def test_locate_variants_in_one_run_write_what_each_run_alone_writes(room_files,
                  "--out", str(sim)]) == 0
     targets = ["builtin:accent", "builtin:contradictory", str(sim / "samples.csv")]
     capsys.readouterr()
-    assert main(["locate", "builtin:room", *[a for t in targets for a in ("--target", t)],
+    assert main(["locate", "--direct-only", "builtin:room", *[a for t in targets for a in ("--target", t)],
                  "--out", str(tmp_path / "all"), "--quiet"]) == 0
     out = capsys.readouterr().out
     assert out.count("variant ") == 3 and f"variant 3 of 3: {targets[2]}" in out
     assert sorted(os.listdir(tmp_path / "all")) == ["accent", "contradictory", "samples"]
     for k, (target, name) in enumerate(zip(targets, ["accent", "contradictory", "samples"])):
         alone = tmp_path / f"alone{k}"
-        assert main(["locate", "builtin:room", "--target", target, "--out", str(alone), "--quiet"]) == 0
+        assert main(["locate", "--direct-only", "builtin:room", "--target", target, "--out", str(alone), "--quiet"]) == 0
         for file in ("lights.json", "report.json", "report.png", "votes.png"):
             assert (tmp_path / "all" / name / file).read_bytes() == (alone / file).read_bytes(), (name, file)
         said = json.loads((tmp_path / "all" / name / "locate.json").read_text())["target"]
         assert said == (target if target.startswith("builtin:") else os.path.abspath(target))
     # Run again into the same folder: the variants' files are replaced.
-    assert main(["locate", "builtin:room", *[a for t in targets[:2] for a in ("--target", t)],
+    assert main(["locate", "--direct-only", "builtin:room", *[a for t in targets[:2] for a in ("--target", t)],
                  "--out", str(tmp_path / "all"), "--quiet"]) == 0
     assert sorted(os.listdir(tmp_path / "all" / "accent")) == sorted(os.listdir(tmp_path / "alone0"))
 
@@ -516,7 +519,7 @@ def test_locate_variants_are_all_read_before_any_is_located(room_files, tmp_path
              ([str(sim / "samples.csv"), str(tmp_path / "missing.csv")], "missing.csv: samples file not found")]
     for targets, message in cases:
         capsys.readouterr()
-        code = main(["locate", str(room_files / "room.ply"), *[a for t in targets for a in ("--target", t)],
+        code = main(["locate", "--direct-only", str(room_files / "room.ply"), *[a for t in targets for a in ("--target", t)],
                      "--power", "100", "--out", str(tmp_path / "o"), "--quiet"])
         assert code == 2
         err = capsys.readouterr().err

@@ -53,7 +53,7 @@ def read_glb(path: str) -> tuple[dict, dict]:
 @pytest.fixture(scope="module")
 def located(tmp_path_factory):
     out = tmp_path_factory.mktemp("located")
-    assert main(["locate", "builtin:office", "--target", "builtin:office", "--out", str(out), "--quiet"]) == 0
+    assert main(["locate", "--direct-only", "builtin:office", "--target", "builtin:office", "--out", str(out), "--quiet"]) == 0
     return out
 
 
@@ -167,7 +167,7 @@ def located_luminaires(tmp_path_factory):
     truth.to_json(str(out / "truth.json"))
     assert main(["simulate", "builtin:office", "--lights", str(out / "truth.json"), "--luminaire", str(ies),
                  "--out", str(out / "sim"), "--quiet"]) == 0
-    assert main(["locate", "builtin:office", "--target", str(out / "sim" / "samples.csv"), "--luminaire", str(ies),
+    assert main(["locate", "--direct-only", "builtin:office", "--target", str(out / "sim" / "samples.csv"), "--luminaire", str(ies),
                  "--power", "100", "--out", str(out / "found"), "--quiet"]) == 0
     return out / "found"
 

@@ -78,7 +78,7 @@ def test_locate_rates_glare_at_the_spec_observers(tmp_path, capsys):
             "observers": [{"eye": [1.0, 2.0, 1.2], "view": [1, 0, 0]}, {"eye": [5.0, 2.0, 1.2], "view": [-1, 0, 0],
                                                                          "ugr_max": 10}]}
     (tmp_path / "spec.json").write_text(json.dumps(spec))
-    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "spec.json"), "--power", "6000",
+    assert main(["locate", "--direct-only", str(tmp_path / "room.ply"), "--target", str(tmp_path / "spec.json"), "--power", "6000",
                  "--out", str(tmp_path / "out"), "--quiet"]) == 0
     out = capsys.readouterr().out
     report = json.loads((tmp_path / "out" / "report.json").read_text())
@@ -106,7 +106,7 @@ def test_glare_with_a_point_luminaire_is_refused_before_the_run(tmp_path, capsys
     (tmp_path / "point.ies").write_text(ies_text(lumens=-1, exponent=2.0, peak=500.0))  # no luminous opening
     spec = {"rules": [{"select": {"facing": "up"}, "level": 150}], "observers": [{"eye": [1, 2, 1.2], "view": [1, 0, 0]}]}
     (tmp_path / "spec.json").write_text(json.dumps(spec))
-    code = main(["locate", str(tmp_path / "room.ply"), "--target", str(tmp_path / "spec.json"), "--luminaire",
+    code = main(["locate", "--direct-only", str(tmp_path / "room.ply"), "--target", str(tmp_path / "spec.json"), "--luminaire",
                  str(tmp_path / "point.ies"), "--out", str(tmp_path / "out")])
     assert code == 2 and "UGR needs the luminaire's luminous area" in capsys.readouterr().err
     assert not (tmp_path / "out").exists()

@@ -63,7 +63,7 @@ def test_the_true_lights_explain_a_grid_where_it_was_computed(office_grid):
 def test_locate_on_a_grid_finds_every_light_and_no_other(office_grid, tmp_path):
     folder, scene, truth, offset = office_grid
     out = tmp_path / "out"
-    assert main(["locate", str(folder / "office.ply"), "--target", str(folder / "samples.csv"), "--power", "100",
+    assert main(["locate", "--direct-only", str(folder / "office.ply"), "--target", str(folder / "samples.csv"), "--power", "100",
                  "--out", str(out), "--quiet"]) == 0
     found = torch.tensor([light["position"] for light in json.loads((out / "lights.json").read_text())["lights"]])
     distance = torch.cdist(truth.position, found)

@@ -32,14 +32,14 @@ LAYERS = {
                "how light meets it, the maintenance factor. No light transport: a target made by lights is the "
                "forward model's.",
                ["intent", "intent.intent", "intent.target", "intent.samples", "intent.targets", "intent.paint",
-                "intent.load", "intent.grid", "intent.requirements", "intent.report", "intent.maintenance",
+                "intent.load", "intent.grid", "intent.requirements", "intent.calculation_grid", "intent.report", "intent.maintenance",
                 "examples", "examples.specs"]),
     "forward": ("Light transport: lights, luminaires and the products they are, visibility, direct light, "
                 "radiosity; a simulation of known lights is a target (`Simulation`, `SimulatedTarget`), so "
                 "intents are below.",
                 ["forward", "forward.visibility", "forward.luminaire", "forward.lights", "forward.walls",
                  "forward.direct", "forward.hemisphere", "forward.escape", "forward.final_gather",
-                 "forward.radiosity", "forward.simulated", "forward.product", "forward.glare"]),
+                 "forward.radiosity", "forward.transport", "forward.simulated", "forward.product", "forward.glare"]),
     "examples": ("The built-in scenes, each with the known lights that light it.", ["examples.scenes"]),
     "inverse": ("Where lights must go: vote points, votes, peaks, refinement, completion, powers, the power "
                 "sweep, interreflections in the loop, diagnosis. Writes no file and draws no picture.",
@@ -47,7 +47,7 @@ LAYERS = {
                  "inverse.lightset", "inverse.baseline", "inverse.mounts", "inverse.refine", "inverse.residual",
                  "inverse.snap", "inverse.array", "inverse.complete", "inverse.exchange", "inverse.params",
                  "inverse.problem", "inverse.run", "inverse.standard_power", "inverse.locate", "inverse.interreflect",
-                 "inverse.diagnose"]),
+                 "inverse.design", "inverse.diagnose"]),
     "io": ("The edges: pictures, Radiance and glTF exports, strict JSON files.",
            ["io", "io.render", "io.plan", "io.radiance", "io.gltf", "io.json_file"]),
     "studio": ("The browser studio: its state, requests and routes, the server.",

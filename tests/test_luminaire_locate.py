@@ -133,7 +133,7 @@ def test_cli_simulates_and_locates_with_a_luminaire(tmp_path):
     truth.to_json(str(tmp_path / "truth.json"))
     run = cli("simulate", "builtin:office", "--lights", "truth.json", "--luminaire", ies, "--out", "sim", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
-    run = cli("locate", "builtin:office", "--target", "sim/samples.csv", "--luminaire", ies, "--power", "100",
+    run = cli("locate", "--direct-only", "builtin:office", "--target", "sim/samples.csv", "--luminaire", ies, "--power", "100",
               "--out", "found", "--quiet", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     with open(tmp_path / "found" / "lights.json", encoding="utf-8") as f:
@@ -147,11 +147,11 @@ def test_cli_simulates_and_locates_with_a_luminaire(tmp_path):
         assert json.load(f)["params"]["luminaire"] == os.path.abspath(ies)
     # A bad luminaire file: one line naming it, exit 2, nothing written.
     (tmp_path / "bad.ies").write_text("IESNA:LM-63-2002\nTILT=NONE\n1 1000 1 x\n")
-    run = cli("locate", "builtin:office", "--target", "sim/samples.csv", "--luminaire", "bad.ies", "--power", "100",
+    run = cli("locate", "--direct-only", "builtin:office", "--target", "sim/samples.csv", "--luminaire", "bad.ies", "--power", "100",
               "--out", "bad", "--quiet", cwd=tmp_path)
     assert run.returncode == 2 and "bad.ies" in run.stderr and "Traceback" not in run.stderr
     assert not (tmp_path / "bad").exists()
-    run = cli("locate", "builtin:office", "--target", "sim/samples.csv", "--luminaire", ies, "--contour", "ellipse",
+    run = cli("locate", "--direct-only", "builtin:office", "--target", "sim/samples.csv", "--luminaire", ies, "--contour", "ellipse",
               "--power", "100", "--out", "ellipse", "--quiet", cwd=tmp_path)
     assert run.returncode == 2 and "exact contours" in run.stderr
 

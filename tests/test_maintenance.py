@@ -22,7 +22,7 @@ def test_maintained_target_asks_initial_flux_over_mf_and_simulates_back(tmp_path
                  "--quiet"]) == 0
     target = str(tmp_path / "sim" / "samples.csv")
     # The truth's light as the maintained target at MF 0.8: lights of 125 lm where the truth's are.
-    assert main(["locate", mesh, "--target", target, "--maintenance", "0.8", "--out", str(tmp_path / "mf"),
+    assert main(["locate", "--direct-only", mesh, "--target", target, "--maintenance", "0.8", "--out", str(tmp_path / "mf"),
                  "--quiet"]) == 0
     out = capsys.readouterr().out
     found = json.loads((tmp_path / "mf" / "lights.json").read_text())["lights"]

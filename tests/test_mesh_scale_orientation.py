@@ -56,7 +56,7 @@ def test_box_in_millimetres_with_unit_mm_is_the_box_in_metres(box, tmp_path):
         scale = 1000.0 if unit == "mm" else 1.0
         assert 0.5 * scale < samples["y"].max() < 0.6 * scale  # texel centres up to the ceiling, in the unit
         # The box is 0.55 m tall: no ceiling or wall of it is 1.8 m up, so the default mount holds nothing.
-        result = run("locate", box / name, "--unit", unit, "--up", "y", "--target", sim / "samples.csv",
+        result = run("locate", "--direct-only", box / name, "--unit", unit, "--up", "y", "--target", sim / "samples.csv",
                      "--light-size", "0.1", "--mount", "any", "--out", loc, "--quiet")
         assert result.returncode == 0, result.stderr
         found[unit] = lights_of(loc)
@@ -94,7 +94,7 @@ def test_irradiance_ply_is_subdivided_to_the_texel(box, tmp_path):
     brightest = mesh.vertices[floor][np.argmax(irradiance[floor])]
     assert np.hypot(brightest[0] - 0.278, brightest[2] - 0.2795) < 0.1
     # And it is a target that finds the light at the default density (the input's 60 vertices found none).
-    result = run("locate", sim / "irradiance.ply", "--up", "y", "--target", "vertex:irradiance", "--light-size", "0.1",
+    result = run("locate", "--direct-only", sim / "irradiance.ply", "--up", "y", "--target", "vertex:irradiance", "--light-size", "0.1",
                  "--mount", "any", "--out", tmp_path / "loc", "--quiet")
     assert result.returncode == 0, result.stderr
     position, power = lights_of(tmp_path / "loc")
@@ -117,7 +117,7 @@ def test_office_with_flipped_or_doubled_faces_round_trips_like_the_office(varian
         result = run("simulate", tmp_path / f"{name}.ply", "--lights", tmp_path / "lights.json", "--out", sim, "--quiet")
         assert result.returncode == 0, result.stderr
         assert ("faced away from the room" in result.stderr) == (name == "flipped")
-        result = run("locate", tmp_path / f"{name}.ply", "--target", sim / "samples.csv", "--power", "100",
+        result = run("locate", "--direct-only", tmp_path / f"{name}.ply", "--target", sim / "samples.csv", "--power", "100",
                      "--out", loc, "--quiet")
         assert result.returncode == 0, result.stderr
         found[name] = lights_of(loc)[0]

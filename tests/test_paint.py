@@ -231,7 +231,7 @@ def test_paint_counts_faces_by_facing_and_warns_of_the_sides_of_furniture(tmp_pa
 def test_bad_specs_give_one_line_exit_2_and_nothing_written(tmp_path, capsys):
     (tmp_path / "h.json").write_text("{\"rules\": [")
     for name, target, extra, message in bad_specs(tmp_path):
-        for command in (["locate", "builtin:office", "--target", target, *extra],
+        for command in (["locate", "--direct-only", "builtin:office", "--target", target, *extra],
                         ["paint", "builtin:office", "--spec", target] if target.endswith(".json") and not extra else None):
             if command is None:
                 continue
@@ -285,7 +285,7 @@ def test_wall_lights_keep_their_centres_at_1_8_m(tmp_path):
     spec.write_text(json.dumps({"rules": [
         {"name": "low band", "select": {"facing": "walls", "box": [[1, -0.01, 0.1], [5, 0.05, 0.9]]}, "level": 300}]}))
     out = tmp_path / "out"
-    assert main(["locate", str(scene_file), "--target", str(spec), "--mount", "walls", "--out", str(out), "--quiet"]) == 0
+    assert main(["locate", "--direct-only", str(scene_file), "--target", str(spec), "--mount", "walls", "--out", str(out), "--quiet"]) == 0
     lights = json.loads((out / "lights.json").read_text())["lights"]
     assert lights
     assert min(light["position"][2] for light in lights) >= 1.8 - 1e-5
@@ -298,7 +298,7 @@ def test_default_mount_that_admits_no_place_says_so(tmp_path, capsys):
     spec = tmp_path / "floor.json"
     spec.write_text(json.dumps({"rules": [{"select": {"facing": "up", "height": [0, 0.01]}, "level": 300}]}))
     out = tmp_path / "out"
-    assert main(["locate", str(model), "--target", str(spec), "--out", str(out), "--quiet", "--texel", "0.02"]) == 2
+    assert main(["locate", "--direct-only", str(model), "--target", str(spec), "--out", str(out), "--quiet", "--texel", "0.02"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "default mount" in err[0] and "--unit" in err[0] and "0.5 m tall" in err[0], err
     assert not out.exists()
@@ -319,7 +319,7 @@ def test_mount_refuses_what_holds_nothing(office):
 
 def test_locate_takes_a_spec_and_reports_per_rule(tmp_path, capsys):
     out = tmp_path / "accent"
-    assert main(["locate", "builtin:room", "--target", "builtin:accent", "--out", str(out), "--quiet"]) == 0
+    assert main(["locate", "--direct-only", "builtin:room", "--target", "builtin:accent", "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr().out
     report = strict_json(out / "report.json")  # regions with bounds and no level: null, not NaN
     assert [r["name"] for r in report["regions"]] == ["floor", "back wall", "accent"]

@@ -50,7 +50,7 @@ def test_locate_writes_the_plan(tmp_path, capsys):
     built.lights.to_json(str(tmp_path / "lights.json"))
     assert main(["simulate", str(tmp_path / "room.ply"), "--lights", str(tmp_path / "lights.json"), "--out", str(sim),
                  "--quiet"]) == 0
-    assert main(["locate", str(tmp_path / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
+    assert main(["locate", "--direct-only", str(tmp_path / "room.ply"), "--target", str(sim / "samples.csv"), "--power", "100",
                  "--out", str(tmp_path / "out"), "--quiet"]) == 0
     assert "plan.png" in capsys.readouterr().out
     assert Image.open(tmp_path / "out" / "plan.png").size[0] > 600

@@ -38,7 +38,7 @@ def test_a_product_at_its_output_round_trips_and_names_itself(room, tmp_path, ca
     mesh, ies = str(room / "room.ply"), str(room / "down.ies")
     assert main(["simulate", mesh, "--lights", str(tmp_path / "truth.json"), "--luminaire", ies,
                  "--out", str(tmp_path / "sim"), "--quiet"]) == 0
-    assert main(["locate", mesh, "--target", str(tmp_path / "sim" / "samples.csv"), "--luminaire", ies,
+    assert main(["locate", "--direct-only", mesh, "--target", str(tmp_path / "sim" / "samples.csv"), "--luminaire", ies,
                  "--out", str(tmp_path / "found"), "--quiet"]) == 0
     out = capsys.readouterr().out
     found = _lights(tmp_path / "found")
@@ -55,7 +55,7 @@ def test_a_product_at_its_output_round_trips_and_names_itself(room, tmp_path, ca
 def test_full_output_and_dimming_are_honoured_on_a_painted_floor(room, tmp_path, capsys):
     mesh, ies = str(room / "room.ply"), str(room / "down.ies")
     for name, extra, low in (("full", [], 1.0), ("dimmed", ["--dimming", "0.2:1"], 0.2)):
-        assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", ies, *extra,
+        assert main(["locate", "--direct-only", mesh, "--target", str(room / "floor.json"), "--luminaire", ies, *extra,
                      "--out", str(tmp_path / name), "--quiet"]) == 0
         power = np.array([light["power"] for light in _lights(tmp_path / name)])
         assert len(power) >= 4  # 4,800 lm asked on the floor: no one product meets it
@@ -74,7 +74,7 @@ def test_full_output_and_dimming_are_honoured_on_a_painted_floor(room, tmp_path,
 ])
 def test_bad_dimming_is_one_line(room, tmp_path, capsys, extra, message):
     extra = [e.format(ies=room / "down.ies") for e in extra]
-    code = main(["locate", str(room / "room.ply"), "--target", str(room / "floor.json"), *extra,
+    code = main(["locate", "--direct-only", str(room / "room.ply"), "--target", str(room / "floor.json"), *extra,
                  "--out", str(tmp_path / "out")])
     err = capsys.readouterr().err
     assert code == 2 and err.strip().startswith(f"torchlight: error: {message}")

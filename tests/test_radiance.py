@@ -228,3 +228,41 @@ def test_locate_on_radiance_target_with_interreflections(office_radiance_target,
     assert abs(chosen / 100.0 - 1) <= 0.15
     # Every light found: not a poor answer (its direct part's error, 3.6 %, is within that part's own noise).
     assert found.result.poor is None, found.result.poor
+
+
+def test_a_design_for_requirements_holds_under_radiance(tmp_path):
+    """A design located with the default reading (all bounces at the class reflectances), exported with
+    `export --radiance` and rendered by `rtrace -ab 8 -aa 0` at the requirements' calculation points:
+    each requirement's achieved figure within 3 % of Radiance's, and each still met by its light."""
+    import json
+
+    from tests.photometry_files import downlight_room
+    from torchlight.cli import main
+    from torchlight.intent.calculation_grid import calculation_grid
+    from torchlight.intent.paint import PaintSpec
+    from torchlight.io.radiance import WHITE_EFFICACY
+
+    spec = {"rules": [{"name": "floor", "select": {"facing": "up"}, "mean_min": 150, "uniformity": 0.4},
+                      {"name": "ceiling", "select": {"facing": "down"}, "mean_min": 20}]}
+    room = downlight_room(tmp_path, spec)
+    assert main(["locate", str(room / "room.ply"), "--target", str(room / "floor.json"), "--luminaire",
+                 str(room / "down.ies"), "--out", str(tmp_path / "design"), "--quiet"]) == 0
+    assert main(["export", str(tmp_path / "design"), "--radiance", str(tmp_path / "design.rad")]) == 0
+    scene = Scene.from_mesh(str(room / "room.ply"))
+    grid = calculation_grid(scene, PaintSpec(scene, spec))
+    points, normals = grid.position.double().numpy(), grid.normal.double().numpy()
+    # -aa 0: no ambient cache, every point its own Monte Carlo gather of all eight bounces.
+    params = ["-ab", "8", "-aa", "0", "-ad", "256", "-as", "0", "-lw", "1e-4", "-ds", "0.01", "-dj", "0", "-dt", "0",
+              "-dc", "1", "-dr", "0", "-st", "0", "-u-"]
+    e = WHITE_EFFICACY * rtrace_irradiance((tmp_path / "design.rad").read_text(), points + 1e-3 * normals, normals,
+                                           params=params)
+    area = grid.area.double().numpy()
+    rows = json.loads((tmp_path / "design" / "report.json").read_text())["compliance"]
+    assert len(rows) == 3
+    for row in rows:
+        own = (grid.region == grid.names.index(row["region"])).numpy()
+        mean = float((e[own] * area[own]).sum() / area[own].sum())
+        theirs = mean if row["requirement"] == "mean" else float(e[own].min()) / mean
+        print(f"{row['region']} {row['requirement']}: torchlight {row['achieved']:.4g}, Radiance {theirs:.4g}")
+        assert row["achieved"] == pytest.approx(theirs, rel=0.03), row
+        assert row["pass"] and theirs >= row["required"]

@@ -2,6 +2,7 @@
 the compliance table judged on the report's points, and a regular array of a product that meets every
 requirement with the fewest luminaires (every smaller array fails by the forward model)."""
 import json
+import math
 
 import pytest
 import torch
@@ -14,11 +15,15 @@ from torchlight.forward.direct import irradiance
 from torchlight.forward.luminaire import Luminaire
 from torchlight.intent.paint import PaintSpec
 from torchlight.intent.samples import read_samples
+from torchlight.forward.radiosity import simulate
+from torchlight.intent.calculation_grid import calculation_grid
 from torchlight.inverse.array import MAX_ACROSS, MAX_ALONG, array_places, best_array
+from torchlight.inverse.design import grid_requirements
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.params import LocateParams
 from torchlight.inverse.problem import prepare
 from torchlight.scene import Scene
+from torchlight.scene.reflectance import scene_reflectance
 
 REQUIRED = {"rules": [{"name": "floor", "select": {"facing": "up"}, "mean_min": 150, "uniformity": 0.4}]}
 
@@ -43,28 +48,32 @@ def test_rules_take_requirements_and_aim_at_them():
 
 def test_compliance_table_against_the_simulated_light_and_the_fewest_luminaires(room, tmp_path, capsys):
     mesh, ies = str(room / "room.ply"), str(room / "down.ies")
-    assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", ies, "--layout", "array",
+    assert main(["locate", "--direct-only", mesh, "--target", str(room / "floor.json"), "--luminaire", ies,
                  "--out", str(tmp_path / "req"), "--quiet"]) == 0
     out = capsys.readouterr().out
     report = json.loads((tmp_path / "req" / "report.json").read_text())
     assert list(report)[0] == "compliance" and "compliance: 2 of 2 requirements met" in out
     rows = {row["requirement"]: row for row in report["compliance"]}
     assert rows["mean"]["pass"] and rows["uniformity"]["pass"]
-    # The achieved figures are the found lights' light on the floor's texels, simulated again.
-    assert main(["simulate", mesh, "--lights", str(tmp_path / "req" / "lights.json"), "--luminaire", ies,
-                 "--out", str(tmp_path / "sim"), "--quiet"]) == 0
-    samples = read_samples(str(tmp_path / "sim" / "samples.csv"))
-    floor = (samples["normals"][:, 2] > 0.9) & (samples["points"][:, 2] < 0.01)
-    e = samples["irradiance"][floor]
-    assert rows["mean"]["achieved"] == pytest.approx(float(e.mean()), rel=0.01)
-    assert rows["uniformity"]["achieved"] == pytest.approx(float(e.min() / e.mean()), abs=0.02)
-    # No array with fewer luminaires meets both, by the forward model at the fit points.
+    # The achieved figures are the found lights' light at the floor's calculation points, computed again
+    # from lights.json.
     found = json.loads((tmp_path / "req" / "lights.json").read_text())["lights"]
     scene = Scene.from_mesh(mesh)
-    problem = prepare(scene, PaintSpec(scene, REQUIRED))
+    spec = PaintSpec(scene, REQUIRED)
+    grid = calculation_grid(scene, spec)
     luminaire = Luminaire.from_file(ies)
-    judge = problem.requirements_at(problem.fit)
     plane = int(found[0]["plane"])
+    handed = standard_lights(scene, torch.tensor([f["position"] for f in found]), torch.full((len(found),), plane),
+                             torch.tensor([f["power"] for f in found]), 0.2, luminaire=luminaire)
+    e = irradiance(grid.position, grid.normal, handed, scene=scene, progress=False).double()
+    a = grid.area.double()
+    mean = float((e * a).sum() / a.sum())
+    assert rows["mean"]["achieved"] == pytest.approx(mean, rel=1e-3)
+    assert rows["uniformity"]["achieved"] == pytest.approx(float(e.min()) / mean, abs=1e-3)
+    assert mean >= 150 and float(e.min()) / mean >= 0.4
+    # No array with fewer luminaires meets both, by the same forward model at the same points.
+    problem = prepare(scene, spec)
+    judge = grid_requirements(grid)
     fewer = 0
     for along in range(1, MAX_ALONG + 1):
         for across in range(1, min(along, MAX_ACROSS) + 1):
@@ -73,10 +82,43 @@ def test_compliance_table_against_the_simulated_light_and_the_fewest_luminaires(
             places = array_places(scene, problem.mount, plane, along, across)
             lights = standard_lights(scene, places, torch.full((len(places),), plane), luminaire.flux, 0.2,
                                      luminaire=luminaire)
-            model = irradiance(problem.fit.position, problem.fit.normal, lights, scene=scene, progress=False)
-            assert not judge.met(model, problem.fit.area), (along, across)
+            model = irradiance(grid.position, grid.normal, lights, scene=scene, progress=False)
+            assert not judge.met(model, grid.area), (along, across)
             fewer += 1
     assert fewer > 0
+
+
+def test_the_finished_rooms_light_meets_a_ceiling_requirement_direct_light_cannot(room, tmp_path, capsys):
+    """Downlights give a ceiling no direct light: only the default reading (interreflections at the
+    class reflectances) can meet a ceiling requirement, and its figures are the light `simulate` gives
+    the handed-back luminaires with all bounces at those reflectances."""
+    mesh, ies = str(room / "room.ply"), str(room / "down.ies")
+    spec = {"rules": REQUIRED["rules"] + [{"name": "ceiling", "select": {"facing": "down"}, "mean_min": 20}]}
+    (tmp_path / "spec.json").write_text(json.dumps(spec))
+    base = ["locate", mesh, "--target", str(tmp_path / "spec.json"), "--luminaire", ies, "--quiet"]
+    assert main([*base, "--out", str(tmp_path / "total")]) == 0
+    out = capsys.readouterr().out
+    assert "finished room's light" in out and "ceiling 0.7, walls 0.5, floor 0.2" in out
+    assert "compliance: 3 of 3 requirements met" in out
+    assert main([*base, "--direct-only", "--out", str(tmp_path / "direct")]) == 0
+    rows = json.loads((tmp_path / "direct" / "report.json").read_text())["compliance"]
+    assert [r["pass"] for r in rows if r["region"] == "ceiling"] == [False]
+    # simulate's radiosity of the handed-back lights at the ceiling's calculation points.
+    scene = Scene.from_mesh(mesh)
+    grid = calculation_grid(scene, PaintSpec(scene, spec))
+    found = json.loads((tmp_path / "total" / "lights.json").read_text())["lights"]
+    plane = int(found[0]["plane"])
+    lights = standard_lights(scene, torch.tensor([f["position"] for f in found]), torch.full((len(found),), plane),
+                             torch.tensor([f["power"] for f in found]), 0.2, luminaire=Luminaire.from_file(ies))
+    albedo, _ = scene_reflectance(scene)
+    e = simulate(scene, lights, bounces=8, albedo=albedo, progress=False).at(grid.position, grid.normal).double()
+    report = json.loads((tmp_path / "total" / "report.json").read_text())
+    for row in report["compliance"]:
+        own = grid.region == grid.names.index(row["region"])
+        mean = float((e[own] * grid.area[own]).sum() / grid.area[own].sum())
+        achieved = mean if row["requirement"] == "mean" else float(e[own].min()) / mean
+        assert row["achieved"] == pytest.approx(achieved, rel=0.01), row
+        assert row["pass"] == (achieved >= row["required"])
 
 
 def test_dimming_meets_the_requirements_with_less_power(room, tmp_path, capsys):
@@ -96,3 +138,35 @@ def test_dimming_meets_the_requirements_with_less_power(room, tmp_path, capsys):
     assert len(dimmed.lights) <= len(full.lights)
     assert float(dimmed.lights.power.sum()) < float(full.lights.power.sum())
     assert bool((dimmed.lights.power >= 0.2 * luminaire.flux - 1e-3).all())
+
+
+def test_a_catalogue_keeps_the_best_product_and_dimming_holds_every_light(room, tmp_path, capsys):
+    """Two products: the catalogue run hands back the one that meets the requirements with the fewest
+    luminaires (then the least watts), as each product's own run finds them; every light is that one
+    product, within --dimming's range exactly."""
+    from tests.photometry_files import ies_text
+
+    mesh, small = str(room / "room.ply"), str(room / "down.ies")
+    large = tmp_path / "large.ies"
+    large.write_text(ies_text(lumens=-1, exponent=2.0, peak=2500 * 3 / (2 * math.pi), watts=22.0))
+    runs = {}
+    for name, files in (("small", [small]), ("large", [str(large)]), ("both", [small, str(large)])):
+        extra = [a for f in files for a in ("--luminaire", f)] + (["--one-product"] if name == "both" else [])
+        assert main(["locate", mesh, "--target", str(room / "floor.json"), *extra, "--dimming", "0.5:1",
+                     "--out", str(tmp_path / name), "--quiet"]) == 0
+        report = json.loads((tmp_path / name / "report.json").read_text())
+        runs[name] = report
+        assert all(row["pass"] for row in report["compliance"]), name
+    alone = {k: (len(runs[k]["lights"]), runs[k]["total_watts"]) for k in ("small", "large")}
+    best = min(alone, key=alone.get)
+    both = runs["both"]["lights"]
+    assert (len(both), runs["both"]["total_watts"]) == alone[best]
+    assert {light["product"] for light in both} == {"down.ies" if best == "small" else "large.ies"}
+    rated = Luminaire.from_file(small if best == "small" else str(large)).flux
+    for light in both:
+        assert 0.5 * rated * (1 - 1e-6) <= light["power"] <= rated * (1 + 1e-6)
+        assert 0.5 - 1e-6 <= light["output"] <= 1 + 1e-6
+    assert "<- chosen" in capsys.readouterr().out
+    assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", small, "--one-product",
+                 "--out", str(tmp_path / "one")]) == 2
+    assert "--one-product chooses among products" in capsys.readouterr().err

@@ -151,11 +151,11 @@ def albedo_argument(text: str, scene):
     return check_albedo(value, len(scene.mesh.faces), where="--albedo")
 
 
-def surface_albedo(args, scene) -> tuple[object, list[str]]:
+def surface_albedo(args, scene, classes: bool = False) -> tuple[object, list[str]]:
     """The surfaces' reflectance for a command: ``--albedo`` where given; else the mesh file's
     reflectances (an OBJ's materials, a glTF's base colours, a PLY's ``reflectance``) with the class
-    defaults where it gives none and ``--reflectance`` over them, when either is there; else
-    :data:`DEFAULT_ALBEDO`. Returns it (a number, or ``[F]`` per face) and lines saying where from."""
+    defaults where it gives none and ``--reflectance`` over them, when either is there (always with
+    ``classes``: the finished room's surfaces); else :data:`DEFAULT_ALBEDO`. Returns it (a number, or ``[F]`` per face) and lines saying where from."""
     from torchlight.scene.reflectance import has_reflectances, reflectance_overrides, scene_reflectance
 
     overrides = reflectance_overrides(getattr(args, "reflectance", None))
@@ -163,7 +163,7 @@ def surface_albedo(args, scene) -> tuple[object, list[str]]:
         if overrides:
             raise TorchlightError("--reflectance and --albedo both set the surfaces' reflectance; give one")
         return albedo_argument(args.albedo, scene), []
-    if overrides or has_reflectances(scene):
+    if classes or overrides or has_reflectances(scene):
         return scene_reflectance(scene, overrides)  # (each in [0, 1), as scene_reflectance checks)
     return albedo_argument(DEFAULT_ALBEDO, scene), []
 

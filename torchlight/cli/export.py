@@ -4,9 +4,10 @@ from __future__ import annotations
 import json
 import os
 
+import numpy as np
 import torch
 
-from torchlight.cli.arguments import albedo_argument, load_scene_and_lights, show_bars
+from torchlight.cli.arguments import load_scene_and_lights, show_bars, surface_albedo
 from torchlight.cli.outputs import write_file
 from torchlight.errors import TorchlightError
 from torchlight.progress import one_bar
@@ -32,7 +33,7 @@ def cmd_export(args) -> None:
         if not mesh_arg:
             raise TorchlightError(f"{args.dir}: no locate.json naming its mesh; give --mesh MESH")
     scene, lights = load_scene_and_lights(mesh_arg, lights_path, args, device=torch.device("cpu"), light_size=None)
-    albedo = albedo_argument(args.albedo, scene)
+    albedo, _ = surface_albedo(args, scene, classes=True)  # the mesh's reflectances, the class defaults
     mesh = scene.mesh
     written = []
     if args.gltf:
@@ -48,15 +49,17 @@ def cmd_export(args) -> None:
     if args.radiance:
         from torchlight.io.radiance import luminaire_data, scene_to_rad
 
-        if not isinstance(albedo, float):
-            raise TorchlightError("export --radiance: give one --albedo for all surfaces (per-face albedo comes later)")
+        per_face = albedo
+        if not isinstance(albedo, float):  # the kept faces' reflectances onto the file's faces (others grey)
+            per_face = np.full(len(mesh.input_faces), 0.5)
+            per_face[mesh.face_index] = albedo
         data_file = None
         if lights.luminaire is not None:  # the distribution beside the scene, named by its absolute path
             data_file = os.path.splitext(os.path.abspath(args.radiance))[0] + ".dat"
             if any(c.isspace() for c in data_file):
                 raise TorchlightError(f"export --radiance {args.radiance}: Radiance cannot name a data file whose path "
                                       "has spaces; write it elsewhere")
-        text = scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=albedo, data_file=data_file)
+        text = scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=per_face, data_file=data_file)
         if data_file is not None:
             write_file(data_file, luminaire_data(lights.luminaire).encode())
             written.append(data_file)

@@ -11,13 +11,15 @@ import sys
 
 import torch
 
-from torchlight.cli.arguments import (ALL_BOUNCES, DEFAULT_ALBEDO, add_midair, device_argument, load_scene,
+from torchlight.cli.arguments import (ALL_BOUNCES, add_midair, device_argument, load_scene,
                                       luminaire_argument, show_bars, surface_albedo)
 from torchlight.cli.outputs import check_out, output_dir
 from torchlight.cli.paint import paint_facings, painted_atlas, warn_sideways_furniture
 from torchlight.errors import TorchlightError
 from torchlight.forward.product import Product, dimming_argument
 from torchlight.intent.maintenance import check_maintenance, initial_lights, maintained_flux
+from torchlight.inverse.design import locate_design, requirements_only
+from torchlight.inverse.params import LocateParams
 from torchlight.io.json_file import write_json
 from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS
@@ -27,10 +29,17 @@ def locate_options(args) -> dict:
     options = dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
                    light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
                    fit_power=not args.same_power, mounts=tuple(args.mount) if args.mount else None, snap=args.snap,
-                   min_gain=args.min_gain, luminaire=luminaire_argument(args.luminaire), layout=args.layout)
+                   min_gain=args.min_gain, luminaire=luminaire_argument(catalogue_files(args)[0] if catalogue_files(args)
+                                                                        else None), layout=args.layout)
     if args.max_lights is not None:
         options["max_lights"] = args.max_lights
     return options
+
+
+def catalogue_files(args) -> list[str]:
+    """The ``--luminaire`` files given (locate takes several: a catalogue)."""
+    files = args.luminaire
+    return [] if files is None else [files] if isinstance(files, str) else list(files)
 
 
 def print_lights(lights, truth=None, unit: str = "lm", gains=None, product=None) -> None:
@@ -75,8 +84,9 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
     keys = ("product", "output", "watts", "maintained_power")
     extra = None if report is None else [{k: light[k] for k in keys if k in light} for light in report.lights]
     result.lights.to_json(os.path.join(folder, "lights.json"), extra=extra)
-    render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
-                 title=f"votes (first pass), {len(result.lights)} lights found")
+    if result.stats.get("passes"):  # (a design for requirements casts no votes)
+        render_votes(scene, result.votes, os.path.join(folder, "votes.png"), lights=result.lights,
+                     title=f"votes (first pass), {len(result.lights)} lights found")
     completion = result.completion
     params = dataclasses.asdict(dataclasses.replace(result.params, luminaire=None))
     params["luminaire"] = None if result.params.luminaire is None else os.path.abspath(result.params.luminaire.name)
@@ -105,7 +115,10 @@ def locate_report(scene, target, result, simulation=None):
     samples target (the lights' direct light, or ``simulation`` with interreflections), with the painted
     and achieved atlases (at the texels)."""
     from torchlight.forward.direct import irradiance
+    from torchlight.intent.calculation_grid import calculation_grid
     from torchlight.intent.report import make_report, surface_intent, surface_report
+    from torchlight.intent.requirements import compliance
+    from torchlight.units import unit_names
     from torchlight.intent.targets import SampleTarget
     from torchlight.inverse.sampling import sample_fit_points
 
@@ -133,9 +146,25 @@ def locate_report(scene, target, result, simulation=None):
         texel_intent = surface_intent(scene, target)
     else:
         report, texel_intent = surface_report(scene, target, texel_model, lights, gains=gains)
+    grid = calculation_grid(scene, target)
+    if grid is not None and len(grid):  # requirements are judged at their calculation points
+        report = dataclasses.replace(report, compliance=compliance(
+            grid.requirements, grid.regions(light_at(grid.position, grid.normal)),
+            unit_names(report.units)["illuminance"]))
     achieved = torch.zeros(scene.atlas.size, device=centre.device)
     achieved[rc[:, 0], rc[:, 1]] = texel_model.to(achieved)
     return report, painted_atlas(scene, texel_intent), achieved
+
+
+def catalogue_key(report, result, product) -> tuple:
+    """What ranks a catalogue's runs (the least first): requirements not met, then luminaires, then
+    watts (lm where a file gives none); without requirements, the painted error plus each light's price
+    (``min_gain``, as the completion prices it)."""
+    failed = sum(not row["pass"] for row in report.compliance)
+    if report.compliance:
+        watts = product.watts(float(result.lights.power.sum())) if product is not None else math.nan
+        return (failed, len(result.lights), watts if math.isfinite(watts) else float(result.lights.power.sum()))
+    return (0, report.error + result.params.min_gain * len(result.lights), 0.0)
 
 
 def glare_rows(scene, observers, lights, albedo) -> list[dict]:
@@ -203,36 +232,41 @@ def cmd_locate(args) -> None:
     for name in names or []:  # before any work, as for --out itself
         check_out(os.path.join(args.out, name))
     scene = load_scene(args.mesh, args, device)
-    # A target given with an albedo is what one sees, total light: interreflections unless --bounces says.
-    bounces = args.bounces if args.bounces is not None else (ALL_BOUNCES if args.albedo is not None else 0)
+    # The target is the finished room's light (direct and interreflected) unless --direct-only says.
+    direct_only = getattr(args, "direct_only", False)
+    if direct_only and args.bounces not in (None, 0):
+        raise TorchlightError(f"--direct-only and --bounces {args.bounces} contradict each other; give one")
+    bounces = 0 if direct_only else (args.bounces if args.bounces is not None else ALL_BOUNCES)
     if bounces < 0:
         raise TorchlightError(f"--bounces must be >= 0, got {bounces}")
     add_midair(scene, args.midair)
-    albedo, reflectance_lines = surface_albedo(args, scene)
+    albedo, reflectance_lines = surface_albedo(args, scene, classes=bounces > 0)
     # Every variant is read before any is located: a bad one stops the run before minutes of work.
     targets = [load_target(spec, scene, albedo=albedo) for spec in args.target]
     for target in targets:
         if hasattr(target, "rules_at_faces"):  # a paint spec: say where it paints the sides of furniture
             warn_sideways_furniture(target, paint_facings(scene, target))
     if bounces == 0:
-        why = "--bounces 0" if args.bounces == 0 else "no --albedo"
-        print(f"target read as direct light only ({why}; give --albedo R for total light with interreflections)")
+        print(f"target read as direct light only ({'--direct-only' if direct_only else '--bounces 0'})")
     else:
-        why = f"--bounces {bounces}" if args.bounces is not None else "--albedo given; --bounces 0 reads it as direct light"
-        at = f"albedo {args.albedo}" if args.albedo is not None else (
-            "the surfaces' reflectances" if reflectance_lines else f"albedo {DEFAULT_ALBEDO}")
-        print(f"target read as total light: direct and {bounces} interreflected bounces at {at} ({why})")
+        at = f"albedo {args.albedo}" if args.albedo is not None else "the surfaces' reflectances"
+        print(f"target read as the finished room's light: direct and {bounces} interreflected bounces at {at} "
+              "(--direct-only reads it as direct light)")
     print(f"scene: {scene}")
     for line in reflectance_lines:
         print(line)
     options = locate_options(args)
-    opening = None if options["luminaire"] is None else options["luminaire"].opening
-    if opening is not None and any(getattr(t, "observers", None) for t in targets) and opening.width * opening.length <= 0:
-        raise TorchlightError(f"{options['luminaire'].name}: the spec asks for glare (observers), and UGR needs the "
-                              "luminaire's luminous area: the file gives a point (no luminous opening)")
-    # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming.
-    product = (None if options["luminaire"] is None else
-               Product(options["luminaire"], args.power or options["luminaire"].flux, dimming))
+    # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming;
+    # several (a catalogue) are each tried.
+    luminaires = [luminaire_argument(path) for path in catalogue_files(args)]
+    if getattr(args, "one_product", False) and len(luminaires) < 2:
+        raise TorchlightError("--one-product chooses among products: give two or more --luminaire FILE")
+    for luminaire in luminaires:
+        opening = luminaire.opening
+        if any(getattr(t, "observers", None) for t in targets) and opening.width * opening.length <= 0:
+            raise TorchlightError(f"{luminaire.name}: the spec asks for glare (observers), and UGR needs the "
+                                  "luminaire's luminous area: the file gives a point (no luminous opening)")
+    products = [Product(luminaire, args.power or luminaire.flux, dimming) for luminaire in luminaires] or None
     located = []
     bars = show_bars(args)
     # One bar for every variant; what they print waits until it is gone (the bar and the lines share the
@@ -244,7 +278,7 @@ def cmd_locate(args) -> None:
                 if job is not None:
                     job.begin_part(k, len(targets), names[k])
                 print(f"variant {k + 1} of {len(targets)}: {spec} -> {os.path.join(args.out, names[k])}")
-            located.append(_locate_one(scene, target, args, albedo, bounces, options, product))
+            located.append(_locate_one(scene, target, args, albedo, bounces, options, products))
     if printed is not None:
         sys.stdout.write(printed.getvalue())
     with output_dir(args.out) as tmp:
@@ -255,28 +289,53 @@ def cmd_locate(args) -> None:
                                   target=args.target[k])
 
 
-def _locate_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None = None):
-    """One target's locate (and its interreflection loop), printed: ``(result, outer, report, painted,
-    achieved)`` for :func:`write_locate_outputs` (under the caller's progress bar). ``options``: the
-    :class:`LocateParams` fields of the command line; ``product``: the luminaire every light is."""
+def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None):
+    """``(result, outer, simulation, choice)``: one target's locate with one product (or the standard
+    light): the design of a spec of requirements only, else the voting run (in the interreflection
+    loop where the target is total light)."""
     from torchlight.inverse.locate import locate
 
     outer = None
-    target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
-    # The run works in maintained flux (the target is maintained light): a given --power is initial.
     factor = check_maintenance(args.maintenance)
-    power = maintained_flux(args.power, factor)
+    power = maintained_flux(args.power, factor)  # the run works in maintained flux: a given --power is initial
     if product is not None:
-        options = dict(options, flux_range=product.flux_range(factor))
-    if bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
+        options = dict(options, luminaire=product.luminaire, flux_range=product.flux_range(factor))
+    simulation = None
+    if requirements_only(target):  # a count and a layout to find, no shape to explain
+        result, simulation = locate_design(scene, target, LocateParams(**dict(options, power=power)), albedo, bounces)
+        choice = None
+    elif bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
 
         outer = locate_interreflected(scene, target, power, albedo=albedo, bounces=bounces, progress=False, **options)
-        result, choice = outer.result, outer.power_choice
+        result, choice, simulation = outer.result, outer.power_choice, outer.simulation
     else:
         result = locate(scene, target, power, progress=False, **options)
         choice = result.power_choice
-    report, painted, achieved = locate_report(scene, target, result, outer.simulation if outer is not None else None)
+    return result, outer, simulation, choice
+
+
+def _locate_one(scene, target, args, albedo, bounces: int, options: dict, products: list | None = None):
+    """One target's locate (and its interreflection loop), printed: ``(result, outer, report, painted,
+    achieved)`` for :func:`write_locate_outputs` (under the caller's progress bar). ``options``: the
+    :class:`LocateParams` fields of the command line; ``products``: the luminaires a light may be (a
+    catalogue: each is tried, all lights one product, and the best kept), or None for the standard light."""
+    target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
+    factor = check_maintenance(args.maintenance)
+    runs = []
+    for product in products or [None]:
+        result, outer, simulation, choice = _run_one(scene, target, args, albedo, bounces, options, product)
+        report, painted, achieved = locate_report(scene, target, result, simulation)
+        runs.append((catalogue_key(report, result, product), product, result, outer, choice, report, painted, achieved))
+    _, product, result, outer, choice, report, painted, achieved = min(runs, key=lambda run: run[0])
+    if len(runs) > 1:
+        print("catalogue: each product tried for every light, the best kept (fewest luminaires meeting every "
+              "requirement, then the least watts; without requirements the least painted error with each light's "
+              "price):")
+        for key, p, r, *_, rep, _, _ in runs:
+            met = sum(row["pass"] for row in rep.compliance)
+            print(f"  {p.name}: {len(r.lights)} luminaire(s), {met} of {len(rep.compliance)} requirements met, "
+                  f"painted error {100 * rep.error:.1f} %" + ("  <- chosen" if p is product else ""))
     if factor != 1.0:  # what is handed back: each light's initial flux, the report's light maintained
         report = report.with_maintenance(factor)
         result = dataclasses.replace(result, lights=initial_lights(result.lights, factor))
@@ -295,23 +354,37 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         for run in choice["sweep"]:
             print(f"  {run['power']:.4g} {unit}: {run['lights']} light(s), {100 * run['forward_error']:.2f} %")
     print_completion(result)
-    standard = f"{result.params.power:.4g} {unit}"
-    if factor != 1.0:
-        standard = f"{result.params.power / factor:.4g} {unit} initial ({standard} maintained)"
+    power = result.params.power
+    standard = "" if power is None else f"{power:.4g} {unit}"
+    if factor != 1.0 and power is not None:
+        standard = f"{power / factor:.4g} {unit} initial ({standard} maintained)"
     how = "each fitted to its own power" if result.params.fit_power else "all at the standard power"
     if product is not None:
         low, high = product.dimming
         how = (f"each {product.name} at its full output, {product.rated_flux:.4g} {unit}" if low == high == 1 else
                f"each {product.name} dimmed within {100 * low:.0f}-{100 * high:.0f} % of {product.rated_flux:.4g} {unit}")
-        how += f" (votes at {standard})"
+        if power is not None:
+            how += f" (votes at {standard})"
+        print(f"found {len(result.lights)} light(s), {how}:")
+    elif power is None:
         print(f"found {len(result.lights)} light(s), {how}:")
     else:
         print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
-    if result.layout is not None:
+    if result.layout is not None and not result.stats.get("passes"):
+        print(f"layout: {result.layout}: the fewest luminaires meeting every requirement, of "
+              f"{result.stats['arrays']} regular arrays ({result.stats['arrays_meeting']} meeting) judged at "
+              f"{result.stats['grid_points']} calculation points")
+    elif result.layout is not None:
         print(f"layout: {result.layout} (the regular array met the target better, each light's price counted)"
               if result.params.layout == "free" else f"layout: {result.layout}")
     print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product)
-    print_result(result, direct_part=outer is not None)
+    if result.stats.get("passes"):
+        print_result(result, direct_part=outer is not None)
+    else:
+        print(f"time: {', '.join(f'{k} {v:.2f} s' for k, v in result.timings.items() if k != 'total')}; "
+              f"total {result.timings['total']:.2f} s")
+        if result.poor is not None:
+            print(f"a poor answer: {result.poor}")
     if outer is not None:
         for p in outer.passes:
             before = "-" if p["error_before"] is None else f"{100 * p['error_before']:.2f} %"

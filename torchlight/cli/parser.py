@@ -72,7 +72,7 @@ def build_parser() -> argparse.ArgumentParser:
     scn.add_argument("--out", required=True)
     scn.set_defaults(func=cmd_scene)
 
-    def locate_arguments(cmd, with_power=True):
+    def locate_arguments(cmd, with_power=True, catalogue=False):
         if with_power:
             cmd.add_argument("--power", type=positive(float), default=None,
                              help="the standard luminaire's flux, lm (omitted: chosen by a sweep scored by forward error)")
@@ -84,11 +84,12 @@ def build_parser() -> argparse.ArgumentParser:
         cmd.add_argument("--seed", type=int, default=D.seed, help=f"seed of the vote points ({D.seed})")
         cmd.add_argument("--light-size", type=float, default=D.light_size,
                          help=f"light square edge in the forward model, m ({D.light_size:g})")
-        cmd.add_argument("--luminaire", metavar="FILE", default=None,
+        cmd.add_argument("--luminaire", metavar="FILE", default=None, action="append" if catalogue else "store",
                          help="every light is this manufacturer's luminaire (an .ies or .ldt file) at its output: the "
                               "file's flux, or --power (locate: dimmed only within --dimming), aimed along the normal of "
                               "the surface it is on with C0 along the plane's first axis (default: a Lambertian square "
-                              "of --light-size, each light's flux fitted)")
+                              "of --light-size, each light's flux fitted)"
+                              + ("; repeat it for a catalogue: each product is tried and the best kept" if catalogue else ""))
         cmd.add_argument("--contour", choices=list(CONTOUR_MODES), default=D.contour,
                          help="contour rasterization: exact iso-lines, or the paper's deformed ellipse from the vote "
                               f"table (ellipse) or fitted per vote (ellipse-fit) ({D.contour})")
@@ -120,23 +121,27 @@ def build_parser() -> argparse.ArgumentParser:
                      help="add a non-occluding horizontal plane at height Z (lights face down), or a stack of them "
                           "from Z0 to Z1 every STEP m (a light's height is where it is in focus); repeatable")
     loc.add_argument("--albedo", default=None,
-                     help="surface reflectance in [0, 1), or face:NAME for a per-face PLY property: converts painted "
-                          "colours (0.7 when not given); given, the target is read as total light, interreflections "
-                          f"included ({ALL_BOUNCES} bounces unless --bounces says otherwise)")
+                     help="one surface reflectance in [0, 1) for every surface, or face:NAME for a per-face PLY "
+                          "property, instead of the mesh's reflectances and the class defaults")
     loc.add_argument("--bounces", type=int, default=None,
-                     help="the target includes this many interreflected bounces: take them out in a loop (0 = direct "
-                          f"only, the paper's reading; default {ALL_BOUNCES} with --albedo, else 0)")
+                     help=f"the interreflected bounces the target holds (default {ALL_BOUNCES}: all of them, the "
+                          "finished room's light; 0 is --direct-only)")
+    loc.add_argument("--direct-only", action="store_true",
+                     help="read the target as direct light only (the paper's reading), no interreflections")
     loc.add_argument("--reflectance", action="append", metavar="CLASS=R",
                      help="a reflectance for a class of surface: ceiling, walls, floor, furniture or part:NAME (repeatable; "
                           "over the mesh's materials and the defaults 0.7, 0.5, 0.2, 0.5)")
     loc.add_argument("--dimming", default=None, metavar="MIN:MAX",
                      help="with --luminaire: each light's output within these fractions of full output (e.g. "
                           "0.2:1; default 1:1, every light at full output: the count and the places do the work)")
+    loc.add_argument("--one-product", action="store_true",
+                     help="with several --luminaire: one product for every light, the best of them (what a catalogue "
+                          "run does today: designs that mix products come later)")
     loc.add_argument("--maintenance", type=positive(float), default=1.0, metavar="MF",
                      help="maintenance factor (e.g. 0.8): the target is maintained illuminance, MF times what new "
                           "luminaires give; lights.json's power is each light's initial flux (1: none)")
     mesh_arguments(loc)
-    locate_arguments(loc)
+    locate_arguments(loc, catalogue=True)
     loc.set_defaults(func=cmd_locate)
 
     dia = sub.add_parser("diagnose", help="is a standard power too small, too large or fine? the paper's reading of "
@@ -184,7 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
                                                         "as KHR_lights_punctual spots in candela: binary for .glb, "
                                                         "JSON with the buffer embedded for .gltf")
     exp.add_argument("--radiance", metavar="FILE.rad", help="the surfaces (albedo) and lights as Radiance scene text")
-    exp.add_argument("--albedo", default="0.5", help="surface reflectance for Radiance and the bounces (0.5)")
+    exp.add_argument("--albedo", default=None, help="one surface reflectance for Radiance and the bounces (default: the "
+                     "mesh's reflectances, the class defaults ceiling 0.7, walls 0.5, floor 0.2, furniture 0.5 where it gives none)")
     exp.add_argument("--bounces", type=int, default=0, help="interreflected bounces in the glTF's illuminance (0)")
     mesh_arguments(exp)
     exp.add_argument("--quiet", action="store_true", help="no progress bars")

@@ -31,7 +31,7 @@ def cmd_simulate(args) -> None:
                                           luminaire=args.luminaire)
     if factor != 1.0:  # the light written is maintained: MF times what the lights' initial flux gives
         lights = dataclasses.replace(lights, power=lights.power * factor)
-    albedo, reflectance_lines = surface_albedo(args, scene)
+    albedo, reflectance_lines = surface_albedo(args, scene, classes=args.bounces > 0)
     at = read_points_csv(args.at, require_irradiance=False) if args.at else None
     if at is not None:
         at["points"] = points_in_scene_unit(at["points"], scene, args.at)

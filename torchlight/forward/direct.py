@@ -266,7 +266,7 @@ def node_irradiance(points, normals, samples, weights, lights: Lights, visible=N
 
 def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, scene=None,
                visible: torch.Tensor | None = None, samples_per_side: int = 3, penumbra_samples_per_side: int = 16,
-               progress: bool | None = None, per_light: bool = False) -> torch.Tensor:
+               progress: bool | None = None, per_light: bool = False, point_form: bool = False) -> torch.Tensor:
     """Direct irradiance at receivers.
 
     Args:
@@ -278,6 +278,8 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
         penumbra_samples_per_side: where ``scene`` casts shadows and a receiver sees only part of a light
             (penumbra), that light is integrated again with this many nodes per edge (0 = never).
         per_light: return ``[N, L]`` contributions instead of their sum.
+        point_form: a luminaire's opening seen as its centre by every receiver (a square's form is
+            ``samples_per_side=1``).
 
     Returns:
         ``[N]`` (or ``[N, L]``) irradiance in W/m² (power unit per m²).
@@ -292,7 +294,7 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
             raise TorchlightError("irradiance: held visibility is for Lambertian lights; a luminaire traces its own")
         return luminaire_irradiance(points, normals, lights.position.to(points), lights.normal.to(points),
                                     lights.aims().to(points), lights.power.to(points), lights.luminaire, scene=scene,
-                                    per_light=per_light)
+                                    per_light=per_light, point_form=point_form)
     if scene is not None and visible is None:
         e = _shadowed_irradiance(points, normals, lights, scene, samples_per_side, penumbra_samples_per_side, progress)
         return e if per_light else e.sum(-1)

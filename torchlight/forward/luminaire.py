@@ -111,7 +111,7 @@ def per_lumen(d: torch.Tensor, normal: torch.Tensor, axis: torch.Tensor, aim: to
 
 def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: torch.Tensor, axis: torch.Tensor,
                          aim: torch.Tensor, flux: torch.Tensor, luminaire: Luminaire, *, scene=None,
-                         per_light: bool = False) -> torch.Tensor:
+                         per_light: bool = False, point_form: bool = False) -> torch.Tensor:
     """Direct illuminance of ``L`` luminaires of one kind at ``N`` receivers.
 
     Args:
@@ -121,34 +121,55 @@ def luminaire_irradiance(points: torch.Tensor, normals: torch.Tensor, position: 
         flux: ``[L]`` each luminaire's flux, lm (W gives W/m²).
         luminaire: their :class:`Luminaire`; scene: casts shadows when given.
         per_light: ``[N, L]`` contributions instead of their sum.
+        point_form: every receiver sees the opening's centre only (near ones too): what smooth light,
+            gathered over patches, can take.
 
     Returns:
         ``[N]`` (or ``[N, L]``) illuminance, lx.
     """
     dtype = points.dtype
     axis, aim, across = photometric_frame(axis, aim)
-    nodes = luminaire.opening_nodes().to(dtype)  # [K, 2]
+    nodes = (torch.zeros(1, 2) if point_form else luminaire.opening_nodes()).to(dtype)  # [K, 2]
     size = luminaire.opening.size
     N, L, K = points.shape[0], position.shape[0], nodes.shape[0]
     out = points.new_zeros(N, L)
-    rows = max(1, CHUNK_PAIRS // max(1, L * K))
+    rows = max(1, CHUNK_PAIRS // max(1, L))
     for a in range(0, N, rows):
         p, n = points[a:a + rows], normals[a:a + rows]  # [n, 3]
-        centre = position[None] - p[:, None]  # [n, L, 3] receiver -> luminaire centre
-        near = centre.norm(dim=-1) < NEAR * size  # [n, L]: integrate the opening there
-        source = (position[:, None] + nodes[None, :, :1] * aim[:, None] + nodes[None, :, 1:] * across[:, None])  # [L, K, 3]
-        # Far receivers see the centre only: node 0 standing for the whole opening (weight 1).
-        weight = torch.where(near[..., None], torch.full((1, 1, K), 1.0 / K, dtype=dtype),
-                             torch.cat([torch.ones(1, 1, 1, dtype=dtype), torch.zeros(1, 1, K - 1, dtype=dtype)], -1))
-        here = torch.where(near[..., None, None], source[None], position[None, :, None])  # [n, L, K, 3]
-        e = per_lumen(p[:, None, None] - here, n[:, None, None], axis[None, :, None], aim[None, :, None],
-                      across[None, :, None], luminaire) * weight
+        d = p[:, None] - position[None]  # [n, L, 3] luminaire centre -> receiver
+        # Far receivers see the centre only; near ones (closer than NEAR opening sizes) integrate the opening.
+        near = d.norm(dim=-1) < NEAR * size if K > 1 else torch.zeros(d.shape[:2], dtype=torch.bool, device=d.device)
+        e = per_lumen(d, n[:, None], axis[None], aim[None], across[None], luminaire)
+        e = torch.where(near, torch.zeros((), dtype=dtype), e)
         if scene is not None:
-            lit = (e > 0).reshape(-1)
-            start = (here + SURFACE_OFFSET * axis[None, :, None]).reshape(-1, 3)
-            end = (p[:, None, None] + SURFACE_OFFSET * n[:, None, None]).expand_as(here).reshape(-1, 3)
-            visible = torch.zeros_like(lit)
-            visible[lit] = segments_visible(scene.raycaster, start[lit], end[lit])
-            e = e * visible.reshape(e.shape)
-        out[a:a + rows] = e.sum(-1) * flux[None].to(dtype)
+            e = e * _seen(scene, position[None].expand_as(d), axis[None].expand_as(d), p[:, None].expand_as(d),
+                          n[:, None].expand_as(d), e > 0)
+        if bool(near.any()):
+            i, j = torch.nonzero(near, as_tuple=True)
+            parts = []
+            for b in range(0, len(i), max(1, CHUNK_PAIRS // K)):  # [P, K] receiver-node pairs at a time
+                ii, jj = i[b:b + CHUNK_PAIRS // K], j[b:b + CHUNK_PAIRS // K]
+                source = (position[jj][:, None] + nodes[None, :, :1] * aim[jj][:, None]
+                          + nodes[None, :, 1:] * across[jj][:, None])  # [P, K, 3]
+                en = per_lumen(p[ii][:, None] - source, n[ii][:, None], axis[jj][:, None], aim[jj][:, None],
+                               across[jj][:, None], luminaire) / K
+                if scene is not None:
+                    en = en * _seen(scene, source, axis[jj][:, None].expand_as(source),
+                                    p[ii][:, None].expand_as(source), n[ii][:, None].expand_as(source), en > 0)
+                parts.append(en.sum(-1))
+            e = e.index_put((i, j), torch.cat(parts))
+        out[a:a + rows] = e * flux[None].to(dtype)
     return out if per_light else out.sum(-1)
+
+
+def _seen(scene, source: torch.Tensor, axis: torch.Tensor, receiver: torch.Tensor, normal: torch.Tensor,
+          lit: torch.Tensor) -> torch.Tensor:
+    """``[...]`` float 1 where the segment from ``source`` (just off the luminaire, along its ``axis``) to
+    ``receiver`` (just off its surface, along ``normal``) is clear, for the ``lit`` pairs (0 elsewhere);
+    all ``[..., 3]``."""
+    start = (source + SURFACE_OFFSET * axis).reshape(-1, 3)
+    end = (receiver + SURFACE_OFFSET * normal).reshape(-1, 3)
+    flat = lit.reshape(-1)
+    visible = torch.zeros_like(flat)
+    visible[flat] = segments_visible(scene.raycaster, start[flat].detach(), end[flat].detach())
+    return visible.reshape(lit.shape).to(source.dtype)

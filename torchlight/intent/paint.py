@@ -69,6 +69,7 @@ class PaintRule:
     unpainted: bool
     mean_min: float = float("nan")  # a requirement: the region's mean at least this (EN 12464-1's Em)
     uniformity: float = float("nan")  # a requirement: Emin / Emean over the region at least this (U0)
+    paints_own: bool = True  # a level or bound of its own (False: only what its requirement implies)
 
     @property
     def requirement(self) -> Requirement | None:
@@ -308,7 +309,8 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
     if unpainted and not (math.isnan(mean_min) and math.isnan(uniformity)):
         raise TorchlightError(f"{at}: \"unpainted\": true erases paint and takes no requirement")
     # A mean required and no level: the fit aims at it, and at the uniformity's share of it everywhere.
-    if not math.isnan(mean_min) and math.isnan(level) and math.isnan(lower) and math.isnan(upper):
+    paints_own = not (math.isnan(level) and math.isnan(lower) and math.isnan(upper))
+    if not math.isnan(mean_min) and not paints_own:
         level = mean_min
         if not math.isnan(uniformity):
             lower = uniformity * mean_min
@@ -320,7 +322,7 @@ def _parse_rule(rule, k: int, where: str) -> PaintRule:
     if not unpainted and weight == 0:
         raise TorchlightError(f"{at}.weight = 0 paints nothing; use \"unpainted\": true to erase")
     return PaintRule(name=name, select=select, level=level, lower=lower, upper=upper, weight=weight, unpainted=unpainted,
-                     mean_min=mean_min, uniformity=uniformity)
+                     mean_min=mean_min, uniformity=uniformity, paints_own=paints_own)
 
 
 def _parse_select(select: dict, at: str) -> dict:

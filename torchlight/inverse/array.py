@@ -71,6 +71,16 @@ def array_places(scene, mount, plane: int, along: int, across: int) -> torch.Ten
     return places.float()
 
 
+def array_layouts(scene, mount) -> tuple[int | None, list]:
+    """``(plane, layouts)``: the mount's largest ceiling (None: none) and every array that fits on it,
+    ``(along, across, places [along·across, 3])`` up to ``MAX_ALONG × MAX_ACROSS``."""
+    plane = ceiling_plane(scene, mount)
+    if plane is None:
+        return None, []
+    return plane, [(a, c, p) for a in range(1, MAX_ALONG + 1) for c in range(1, min(a, MAX_ACROSS) + 1)
+                   if (p := array_places(scene, mount, plane, a, c)) is not None]
+
+
 def best_array(scene, fit, params, mount, requirements=None) -> ArrayLayout | None:
     """The regular array (on the mount's largest ceiling, up to ``MAX_ALONG × MAX_ACROSS``) of the least
     error plus ``params.min_gain`` per light at ``fit``'s decision points, every light at one flux: the
@@ -78,11 +88,7 @@ def best_array(scene, fit, params, mount, requirements=None) -> ArrayLayout | No
     every fit point. With ``requirements`` (``points -> PointRequirements``), the array that meets every
     one with the fewest lights, then the least flux (a dimmable product dimmed as far as they allow),
     where any does. None where the mount has no ceiling or no array fits on it."""
-    plane = ceiling_plane(scene, mount)
-    if plane is None:
-        return None
-    layouts = [(a, c, p) for a in range(1, MAX_ALONG + 1) for c in range(1, min(a, MAX_ACROSS) + 1)
-               if (p := array_places(scene, mount, plane, a, c)) is not None]
+    plane, layouts = array_layouts(scene, mount)
     if not layouts:
         return None
     decide = decision_points(scene, fit, DECISION_POINTS)
@@ -102,7 +108,7 @@ def best_array(scene, fit, params, mount, requirements=None) -> ArrayLayout | No
         if best is None or cost < best[0]:
             best = (cost, along, across, p, flux)
         if judge is not None:
-            met = _meeting_flux(judge, block, flux, decide.area, params)
+            met = meeting_flux(judge, block, flux, decide.area, params)
             key = None if met is None else (len(p), round(float(met.sum()), 3), error)
             if key is not None and (meeting is None or key < meeting[0]):  # fewest, least flux, then best fit
                 meeting = (key, along, across, p, met)
@@ -156,7 +162,7 @@ def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:
     return one.expand(block.shape[1]).clone()
 
 
-def _meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params) -> torch.Tensor | None:
+def meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params) -> torch.Tensor | None:
     """The least flux ``[N]`` (lm) with which the array (``block [D, N]``, light per lm) meets every
     requirement of ``judge``: its fitted ``flux`` or all lights alike (at full output), dimmed (or raised)
     together within the product's range; None where neither does."""

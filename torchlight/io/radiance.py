@@ -32,19 +32,23 @@ from torchlight.scene.planes import tangent_frame
 WHITE_EFFICACY = 179.0
 
 
-def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo: float = 0.5,
+def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo=0.5,
                  light_lift: float = 1e-3, efficacy: float = WHITE_EFFICACY, data_file: str | None = None) -> str:
-    """Radiance scene text: every face a grey ``plastic`` polygon of reflectance ``albedo``, every light
-    a one-sided ``light`` square (counter-clockwise seen from its front), or, for luminaires, their
-    ``brightdata`` on the opening (:func:`luminaire_to_rad`; ``data_file`` the path the scene names for
-    :func:`luminaire_data`'s text). Light in lm is written divided by ``efficacy``."""
+    """Radiance scene text: every face a grey ``plastic`` polygon of reflectance ``albedo`` (one for all,
+    or ``[len(faces)]`` one per face), every light a one-sided ``light`` square (counter-clockwise seen
+    from its front), or, for luminaires, their ``brightdata`` on the opening (:func:`luminaire_to_rad`;
+    ``data_file`` the path the scene names for :func:`luminaire_data`'s text). Light in lm is written
+    divided by ``efficacy``."""
     lines = [f"# torchlight scene: {len(faces)} faces, {len(lights)} lights; light values are lm / {efficacy:g}"
              + (" (Radiance's white efficacy: illuminance in lx = 179 x rtrace -I irradiance)"
-                if efficacy == WHITE_EFFICACY else ""),
-             f"void plastic surface 0 0 5 {albedo:g} {albedo:g} {albedo:g} 0 0"]
+                if efficacy == WHITE_EFFICACY else "")]
+    per_face = np.broadcast_to(np.round(np.asarray(albedo, dtype=np.float64), 4), (len(faces),))
+    values, material = np.unique(per_face, return_inverse=True)
+    names = ["surface"] if len(values) == 1 else [f"surface_{k}" for k in range(len(values))]
+    lines += [f"void plastic {name} 0 0 5 {rho:g} {rho:g} {rho:g} 0 0" for name, rho in zip(names, values)]
     for k, face in enumerate(faces):
         coords = " ".join(f"{x:.9g}" for x in vertices[face].reshape(-1))
-        lines.append(f"surface polygon face{k} 0 0 9 {coords}")
+        lines.append(f"{names[material[k]]} polygon face{k} 0 0 9 {coords}")
     if lights.luminaire is not None:
         if data_file is None:
             raise TorchlightError("Radiance export: luminaires need a data file for their distribution (data_file)")
