@@ -37,6 +37,10 @@ class Luminaire:
         self.gamma = torch.tensor(shape.gamma, dtype=torch.float64)
         self.table = torch.tensor(shape.candela, dtype=torch.float64)  # [NC, NG]
         self.opening = photometry.opening
+        # Most files are rotationally symmetric on an evenly spaced γ grid: then a lookup needs neither the
+        # C interpolation nor a search (the same values, a third of the time).
+        self.symmetric = bool((self.table == self.table[:1]).all())  # the same at every C
+        self._c_step, self._gamma_step = _even_step(self.c), _even_step(self.gamma)
 
     @classmethod
     def from_file(cls, path: str) -> "Luminaire":
@@ -47,12 +51,15 @@ class Luminaire:
     def intensity(self, c: torch.Tensor, gamma: torch.Tensor) -> torch.Tensor:
         """I₁ at ``c``, ``gamma`` (degrees, same shape), cd/lm: bilinear on the grid, as the file's own
         readers interpolate."""
-        c64, g64 = torch.remainder(c.double(), 360.0), gamma.double().clamp(0.0, 180.0)
-        i = (torch.searchsorted(self.c, c64.reshape(-1), right=True) - 1).clamp(0, len(self.c) - 2).reshape(c64.shape)
-        j = (torch.searchsorted(self.gamma, g64.reshape(-1), right=True) - 1).clamp(0, len(self.gamma) - 2).reshape(g64.shape)
-        tc = (c64 - self.c[i]) / (self.c[i + 1] - self.c[i])
+        g64 = gamma.double().clamp(0.0, 180.0)
+        j = _interval(self.gamma, g64, self._gamma_step)
         tg = (g64 - self.gamma[j]) / (self.gamma[j + 1] - self.gamma[j])
         t = self.table
+        if self.symmetric:
+            return (t[0, j] * (1 - tg) + t[0, j + 1] * tg).to(c.dtype)
+        c64 = torch.remainder(c.double(), 360.0)
+        i = _interval(self.c, c64, self._c_step)
+        tc = (c64 - self.c[i]) / (self.c[i + 1] - self.c[i])
         low = t[i, j] * (1 - tg) + t[i, j + 1] * tg
         high = t[i + 1, j] * (1 - tg) + t[i + 1, j + 1] * tg
         return (low * (1 - tc) + high * tc).to(c.dtype)
@@ -82,6 +89,23 @@ class Luminaire:
         return torch.stack([0.5 * o.length * radius * torch.cos(angle), 0.5 * o.width * radius * torch.sin(angle)], 1)
 
 
+def _even_step(grid: torch.Tensor) -> float | None:
+    """The spacing of an evenly spaced grid (degrees), or None."""
+    if len(grid) < 2:
+        return None
+    step = (grid[1:] - grid[:-1])
+    return float(step[0]) if bool(torch.allclose(step, step[0], rtol=0, atol=1e-9)) and float(step[0]) > 0 else None
+
+
+def _interval(grid: torch.Tensor, x: torch.Tensor, step: float | None) -> torch.Tensor:
+    """``[...]`` int64 the grid interval each of ``x`` falls in (clamped to the grid's ends)."""
+    if step is not None:
+        k = torch.floor((x - grid[0]) / step).long()
+    else:
+        k = torch.searchsorted(grid, x.reshape(-1), right=True).reshape(x.shape) - 1
+    return k.clamp(0, len(grid) - 2)
+
+
 def photometric_frame(axis: torch.Tensor, aim: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
     """``[..., 3]`` unit γ = 0, C = 0 and C = 90 directions of luminaires with ``axis`` and ``aim`` (the
     aim made perpendicular to the axis)."""
@@ -104,7 +128,8 @@ def per_lumen(d: torch.Tensor, normal: torch.Tensor, axis: torch.Tensor, aim: to
     # acos' is infinite at ±1: a hair inside, so a receiver right under the light has a finite gradient.
     cos_gamma = (unit * axis).sum(-1).clamp(-1.0 + 1e-7, 1.0 - 1e-7)
     gamma = torch.rad2deg(torch.acos(cos_gamma))
-    c = torch.rad2deg(torch.atan2((unit * across).sum(-1), (unit * aim).sum(-1) + 1e-12))
+    # (a table the same at every C needs no C: any will do)
+    c = gamma if luminaire.symmetric else torch.rad2deg(torch.atan2((unit * across).sum(-1), (unit * aim).sum(-1) + 1e-12))
     cos_receiver = (-(unit * normal).sum(-1)).clamp_min(0.0)
     return luminaire.intensity(c, gamma) * cos_receiver / dist.pow(2)
 
