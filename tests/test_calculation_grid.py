@@ -48,3 +48,22 @@ def test_office_grids_cells_band_and_furniture():
     # Each point stands for its cell: the ceiling's points add up to its area.
     own = grid.region == grid.names.index("ceiling")
     assert float(grid.area[own].sum()) == pytest.approx(48.0, rel=1e-6)
+
+
+def test_strips_get_no_grid_where_the_region_has_walls():
+    """The corridor's door jambs (0.1 m strips facing into their niches) get no points: every wall point
+    lies on a wall at least 0.25 m wide, facing into the corridor."""
+    import torch
+
+    from torchlight.intent.paint import PaintSpec
+
+    scene = Scene.from_mesh(scenes.get("corridor").mesh)
+    spec = PaintSpec(scene, {"rules": [{"name": "walls", "select": {"facing": "walls"}, "mean_min": 50}]})
+    grid = calculation_grid(scene, spec)
+    from torchlight.scene.lookup import surface_plane
+
+    planes = surface_plane(scene, grid.position, grid.normal)
+    extent = scene.planes.extent[planes]
+    assert len(grid) > 50 and bool((extent.min(1).values >= 0.25).all())
+    centre = torch.tensor([8.0, 1.1, 1.3])
+    assert bool((((centre - grid.position) * grid.normal).sum(1) > 0).all())  # every point faces the corridor

@@ -170,3 +170,26 @@ def test_a_catalogue_keeps_the_best_product_and_dimming_holds_every_light(room, 
     assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", small, "--one-product",
                  "--out", str(tmp_path / "one")]) == 2
     assert "--one-product chooses among products" in capsys.readouterr().err
+
+
+def test_evenly_spaced_layouts_cover_every_ceiling_on_the_mount():
+    """The design's layouts at one spacing put lights on the mount's ceilings (the teaser's is not a
+    rectangle: its bounding rectangle's cells off the mount get none), each on a mount texel, about one
+    per spacing² of mounted ceiling."""
+    from torchlight.inverse.array import on_mount
+    from torchlight.inverse.design import SPACINGS, candidate_layouts, ceiling_planes
+    from torchlight.inverse.mounts import make_mount
+
+    scene = Scene.from_mesh(scenes.get("teaser").mesh)
+    mount = make_mount(scene, None)
+    ceilings = ceiling_planes(scene, mount)
+    atlas = scene.atlas
+    mounted = sum(float(atlas.texel_area()[mount.texels & (atlas.texel_plane == k)].sum()) for k in ceilings)
+    spaced = [layout for layout in candidate_layouts(scene, mount) if "spacing" in layout.text]
+    assert len(spaced) >= len(SPACINGS) // 2
+    for layout in spaced:
+        assert set(layout.planes.tolist()) <= set(ceilings)
+        for plane in set(layout.planes.tolist()):
+            assert bool(on_mount(scene, mount, plane, layout.places[layout.planes == plane]).all())
+        spacing = float(layout.text.split(" m spacing")[0].split(" at ")[-1])
+        assert len(layout.places) == pytest.approx(mounted / spacing ** 2, rel=0.4), layout.text

@@ -372,7 +372,7 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         print(f"found {len(result.lights)} light(s), standard power {standard}, {how}:")
     if result.layout is not None and not result.stats.get("passes"):
         print(f"layout: {result.layout}: the fewest luminaires meeting every requirement, of "
-              f"{result.stats['arrays']} regular arrays ({result.stats['arrays_meeting']} meeting) judged at "
+              f"{result.stats['layouts']} layouts ({result.stats['layouts_meeting']} meeting) judged at "
               f"{result.stats['grid_points']} calculation points")
     elif result.layout is not None:
         print(f"layout: {result.layout} (the regular array met the target better, each light's price counted)"

@@ -6,8 +6,9 @@ figures compare with other tools: on each plane of a region a grid of cell centr
 Floor grids leave out a 0.5 m band at the walls (the standard's band for task and floor grids) and
 the floor that furniture covers (nobody sees the floor under a desk); every grid leaves out what
 furniture stands against (the wall behind a shelf: its first hit straight out is the inside of a
-piece of furniture). Each point stands for its cell's
-area: a region's Ēm is their area-weighted mean, its U0 the smallest point over it.
+piece of furniture), and strips narrower than 0.25 m (a door's jamb) where the region has wider
+surfaces. Each point stands for its cell's area: a region's Ēm is their area-weighted mean, its U0
+the smallest point over it.
 """
 from __future__ import annotations
 
@@ -24,6 +25,7 @@ from torchlight.scene.reflectance import CLASSES, surface_classes
 WALL_BAND = 0.5  # m of a floor grid left out along its edges
 MAX_SPACING = 10.0  # m, the standard's largest spacing
 FURNITURE_ABOVE = 2.0  # m: a floor point with furniture this close straight above it is covered
+MIN_SIDE = 0.25  # m: a region's part narrower than this gets no grid (where the region has wider ones)
 
 
 def spacing(longer_side: float) -> float:
@@ -90,8 +92,11 @@ def calculation_grid(scene, target) -> CalculationGrid | None:
     positions, normals, areas, regions, floors = [], [], [], [], []
     for k, name in enumerate(names):
         chosen = (rule == rule_names.index(name)) & ~midair
-        for plane in torch.unique(texel_plane[chosen]).tolist():
-            own = chosen & (texel_plane == plane)
+        parts = [chosen & (texel_plane == plane) for plane in torch.unique(texel_plane[chosen]).tolist()]
+        # Strips (a door's jamb, a shelf's edge) are no surface to lay a grid on, where the region has others.
+        wide = [own for own in parts if _shorter_side(scene, rc[own]) >= MIN_SIDE]
+        for own in wide or parts:
+            plane = int(texel_plane[own][0])
             on_floor = bool(floor[own].float().mean() > 0.5)
             position, area = _plane_grid(scene, plane, rc[own], band=on_floor)
             positions.append(position)
@@ -105,6 +110,11 @@ def calculation_grid(scene, target) -> CalculationGrid | None:
     distance, inside = _furniture_in_front(scene, position, normal)
     keep = ~inside & ~(on_floor & (distance < FURNITURE_ABOVE))
     return CalculationGrid(position[keep], normal[keep].contiguous(), area[keep], region[keep], list(requirements))
+
+
+def _shorter_side(scene, rc: torch.Tensor) -> float:
+    """The shorter side (m) of the bounding rectangle of texels ``rc [T, 2]`` of one plane."""
+    return (float(min(rc[:, 0].max() - rc[:, 0].min(), rc[:, 1].max() - rc[:, 1].min())) + 1) * scene.atlas.texel
 
 
 def _plane_grid(scene, plane: int, rc: torch.Tensor, band: bool) -> tuple[torch.Tensor, torch.Tensor]:

@@ -98,6 +98,20 @@ class PointRequirements:
                 worst = min(worst, u0 / float(self.uniformity[k]))
         return scale, worst
 
+    def count_met(self, model: torch.Tensor, area: torch.Tensor) -> int:
+        """How many of the requirements (each mean, each uniformity) ``model`` meets at the points."""
+        count = 0
+        m, a = model.double().cpu(), area.double().cpu()
+        for k in range(len(self.mean_min)):
+            pts = self.region == k
+            if not bool(pts.any()):
+                continue
+            mean = float((a[pts] * m[pts]).sum() / a[pts].sum().clamp_min(1e-30))
+            count += int(not math.isnan(float(self.mean_min[k])) and mean >= float(self.mean_min[k]))
+            u = float(self.uniformity[k])
+            count += int(not math.isnan(u) and mean > 0 and float(m[pts].min()) / mean >= u)
+        return count
+
     def met(self, model: torch.Tensor, area: torch.Tensor, margin: float = 0.0) -> bool:
         """Whether ``model`` meets every requirement at the points, by ``margin`` (a fraction) at least."""
         scale, worst = self.shortfall(model, area)

@@ -54,21 +54,32 @@ def ceiling_plane(scene, mount) -> int | None:
 def array_places(scene, mount, plane: int, along: int, across: int) -> torch.Tensor | None:
     """``[along·across, 3]`` the middles of the cells of an ``along × across`` array over ``plane``'s
     bounding rectangle (``along`` on its longer side), or None where one is off the mount."""
+    extent = scene.planes.extent[plane]
+    nu, nv = (along, across) if float(extent[0]) >= float(extent[1]) else (across, along)
+    places = grid_places(scene, plane, nu, nv)
+    return places if bool(on_mount(scene, mount, plane, places).all()) else None
+
+
+def grid_places(scene, plane: int, nu: int, nv: int) -> torch.Tensor:
+    """``[nu·nv, 3]`` float32 the middles of ``nu × nv`` equal cells over ``plane``'s bounding rectangle
+    (``nu`` along its first axis)."""
     planes = scene.planes
     origin, u, v, extent = (t[plane].double().cpu() for t in (planes.origin, planes.u, planes.v, planes.extent))
-    nu, nv = (along, across) if float(extent[0]) >= float(extent[1]) else (across, along)
     x = (torch.arange(nu, dtype=torch.float64) + 0.5) / nu * extent[0]
     y = (torch.arange(nv, dtype=torch.float64) + 0.5) / nv * extent[1]
     gx, gy = torch.meshgrid(x, y, indexing="ij")
-    places = origin + gx.reshape(-1, 1) * u + gy.reshape(-1, 1) * v
+    return (origin + gx.reshape(-1, 1) * u + gy.reshape(-1, 1) * v).float()
+
+
+def on_mount(scene, mount, plane: int, places: torch.Tensor) -> torch.Tensor:
+    """``[N]`` bool: each of ``places`` (on ``plane``) falls on a texel of the mount."""
     atlas = scene.atlas
-    col, row = (t.floor().long() for t in atlas.plane_texels(planes, plane, places.to(planes.origin)))
+    col, row = (t.floor().long().cpu() for t in atlas.plane_texels(scene.planes, plane, places.to(scene.planes.origin)))
     (r0, c0), (h, w) = atlas.offset[plane].tolist(), atlas.shape[plane].tolist()
-    if bool(((row < 0) | (row >= h) | (col < 0) | (col >= w)).any()):
-        return None
-    if not bool(mount.texels[row.cpu() + r0, col.cpu() + c0].all()):
-        return None
-    return places.float()
+    inside = (row >= 0) & (row < h) & (col >= 0) & (col < w)
+    out = torch.zeros(len(places), dtype=torch.bool)
+    out[inside] = mount.texels.cpu()[row[inside] + r0, col[inside] + c0]
+    return out
 
 
 def array_layouts(scene, mount) -> tuple[int | None, list]:

@@ -3,12 +3,14 @@ region, EN 12464-1), then the least flux, in the finished room's light.
 
 A spec that only states requirements (``mean_min``, ``uniformity``; no level, no bound of its own) has
 no shape to explain: what it asks is a count and a layout. So every regular array of the light (rows ×
-columns up to 8 × 6 on the mount's largest ceiling, :mod:`torchlight.inverse.array`) is judged at the
+columns up to 8 × 6 on the mount's largest ceiling, :mod:`torchlight.inverse.array`), and layouts at one
+spacing over every ceiling of the mount (0.8 to 4.3 m), is judged at the
 requirements' calculation points (:mod:`torchlight.intent.calculation_grid`) by its direct light plus
 its interreflected light (:class:`torchlight.forward.transport.Transport`; none with ``--direct-only``),
 each at the least flux that meets them within the product's output. Lights are taken out of the
 meeting arrays with the fewest lights (and a few more) one at a time while the rest still meet every
-requirement (fewer luminaires, no longer a strict array); the fewest lights win, then the least flux.
+requirement (fewer luminaires, no longer a strict array); the fewest lights win, then the least flux,
+then the fewest taken out, then the most uniform.
 The winner is checked by the caller's full model (``verify``: a radiosity simulation at the same
 points); where that disagrees, the next one is.
 """
@@ -27,12 +29,14 @@ from torchlight.forward.radiosity import make_gather, simulate
 from torchlight.forward.transport import Transport
 from torchlight.intent.calculation_grid import calculation_grid
 from torchlight.intent.requirements import PointRequirements
-from torchlight.inverse.array import meeting_flux, array_layouts
+from torchlight.inverse.array import FACING_DOWN, array_layouts, grid_places, meeting_flux, on_mount
 from torchlight.inverse.lightset import standard_lights
 from torchlight.inverse.problem import prepare
 from torchlight.inverse.run import LocateResult
 
 VERIFIED = 3  # candidates the full model checks at most
+SPACINGS = tuple(round(0.8 * 1.15 ** k, 2) for k in range(13))  # m, 0.8 to 4.3: the evenly spaced layouts
+MIN_CEILING = 1.0  # m²: a smaller plane facing down is no ceiling to light a room from
 THIN_SLACK = 2  # arrays of up to this many lights more than the fewest meeting are thinned too
 
 
@@ -42,16 +46,16 @@ class Design:
 
     Attributes:
         lights: the luminaires (flux in lm, maintained where the run works maintained).
-        layout: in words (an array, or an array less some lights).
+        layout: in words (an array or an evenly spaced layout, perhaps less some lights).
         meets: every requirement met (by the full model where ``verify`` was given).
-        arrays: regular arrays judged; meeting: of them, how many meet every requirement.
+        layouts: layouts judged; meeting: of them, how many meet every requirement.
         seconds: per stage.
     """
 
     lights: Lights
     layout: str
     meets: bool
-    arrays: int
+    layouts: int
     meeting: int
     seconds: dict = field(default_factory=dict)
 
@@ -65,21 +69,77 @@ def requirements_only(target) -> bool:
     return all(rule.unpainted or (rule.requirement is not None and not rule.paints_own) for rule in rules)
 
 
+@dataclass
+class Layout:
+    """A candidate layout: ``places [N, 3]`` on ``planes [N]``, in words."""
+
+    text: str
+    places: torch.Tensor
+    planes: torch.Tensor
+
+
+def candidate_layouts(scene, mount) -> list[Layout]:
+    """Every regular array (rows × columns up to 8 × 6) on the mount's largest ceiling, and layouts at one
+    spacing over every ceiling of the mount (each ceiling's bounding rectangle cut into near-square cells
+    of that spacing, a light in the middle of each cell on the mount): rooms of several ceilings, or of
+    one that is not a rectangle, get lights everywhere at once."""
+    plane, arrays = array_layouts(scene, mount)
+    layouts = [Layout(f"a regular array of {a} × {c} on plane {plane}", p, torch.full((len(p),), plane))
+               for a, c, p in arrays]
+    ceilings = ceiling_planes(scene, mount)
+    if not ceilings:
+        return layouts
+    for spacing in SPACINGS:
+        parts = [(k, spaced_places(scene, mount, k, spacing)) for k in ceilings]
+        parts = [(k, p) for k, p in parts if p is not None and len(p)]
+        if not parts or (len(parts) == 1 and parts[0][0] == plane and _is_array(scene, parts[0][0], parts[0][1], arrays)):
+            continue  # nothing there, or one of the arrays already
+        places = torch.cat([p for _, p in parts])
+        planes = torch.cat([torch.full((len(p),), k) for k, p in parts])
+        where = "" if len(parts) == 1 else f" on {len(parts)} ceilings"
+        layouts.append(Layout(f"{len(places)} luminaires at {spacing:g} m spacing{where}", places, planes))
+    return layouts
+
+
+def ceiling_planes(scene, mount) -> list[int]:
+    """The mount's planes facing down (ceilings, not mid-air) with at least ``MIN_CEILING`` m² on it."""
+    planes = scene.planes
+    down = ((planes.normal[:, 2] < FACING_DOWN) & ~planes.midair & mount.planes).cpu()
+    area = torch.zeros(scene.num_planes, dtype=torch.float64).index_add_(
+        0, scene.atlas.texel_plane[mount.texels].cpu(), scene.atlas.texel_area(torch.float64)[mount.texels].cpu())
+    return [k for k in range(scene.num_planes) if bool(down[k]) and float(area[k]) >= MIN_CEILING]
+
+
+def spaced_places(scene, mount, plane: int, spacing: float) -> torch.Tensor | None:
+    """``[N, 3]`` the middles of near-square cells of about ``spacing`` m over ``plane``'s bounding
+    rectangle, those on the mount; None where none is."""
+    extent = scene.planes.extent[plane].double().cpu()
+    along, across = (max(1, round(float(e) / spacing)) for e in extent)
+    places = grid_places(scene, plane, along, across)
+    keep = on_mount(scene, mount, plane, places)
+    return places[keep] if bool(keep.any()) else None
+
+
+def _is_array(scene, plane, places, arrays) -> bool:
+    return any(len(p) == len(places) and torch.allclose(p, places) for _, _, p in arrays)
+
+
 def design(scene, grid, params, mount, transport=None, verify=None) -> Design | None:
     """The design of the fewest lights (``params.luminaire``, or the square of ``params.light_size``)
     meeting every requirement at the calculation ``grid``
     (:class:`torchlight.intent.calculation_grid.CalculationGrid`) with ``params.flux_range`` (None: any
-    one flux), on the ``mount``'s largest ceiling; ``transport`` adds interreflected light; ``verify``
-    (lights -> bool) is the full model's word. None where the mount has no ceiling an array fits on."""
+    one flux), laid out on the ``mount``'s ceilings (:func:`candidate_layouts`); ``transport`` adds
+    interreflected light; ``verify`` (lights -> bool) is the full model's word. None where the mount has
+    no ceiling."""
     seconds = {}
     t = time.perf_counter()
-    plane, layouts = array_layouts(scene, mount)
+    layouts = candidate_layouts(scene, mount)
     if not layouts:
         return None
-    places = torch.cat([p for _, _, p in layouts])
+    places = torch.cat([layout.places for layout in layouts])
+    planes = torch.cat([layout.planes for layout in layouts])
     device = grid.position.device
-    unit = standard_lights(scene, places.to(device), torch.full((len(places),), plane), 1.0, params.light_size,
-                           luminaire=params.luminaire)
+    unit = standard_lights(scene, places.to(device), planes, 1.0, params.light_size, luminaire=params.luminaire)
     columns = irradiance(grid.position, grid.normal, unit, scene=scene, samples_per_side=params.samples_per_side,
                          per_light=True, progress=False).double().cpu()
     seconds["direct"] = time.perf_counter() - t
@@ -91,44 +151,46 @@ def design(scene, grid, params, mount, transport=None, verify=None) -> Design | 
     judge = grid_requirements(grid)
     area = grid.area.double()
     candidates, start = [], 0
-    for along, across, p in layouts:
-        index = torch.arange(start, start + len(p))
-        start += len(p)
+    for layout in layouts:
+        index = torch.arange(start, start + len(layout.places))
+        start += len(layout.places)
         flux = meeting_flux(judge, columns[:, index], _start_flux(columns[:, index], judge, area, params), area, params)
-        candidates.append((along, across, index, flux))
-    meeting = [c for c in candidates if c[3] is not None]
+        candidates.append((layout, index, flux))
+    meeting = [c for c in candidates if c[2] is not None]
     seconds["arrays"] = time.perf_counter() - t
 
     def lights_of(index, flux):
-        return standard_lights(scene, places[index].to(device), torch.full((len(index),), plane), flux.float().to(device),
+        return standard_lights(scene, places[index].to(device), planes[index], flux.float().to(device),
                                params.light_size, luminaire=params.luminaire)
 
     t = time.perf_counter()
-    # The arrays of the fewest lights, and a few more (one of them may do without more of its lights),
+    # The layouts of the fewest lights, and a few more (one of them may do without more of its lights),
     # each thinned; the fewest lights after that, then the least flux.
-    fewest = min((len(c[2]) for c in meeting), default=0)
+    fewest = min((len(c[1]) for c in meeting), default=0)
     thinned = []
-    for along, across, index, flux in meeting:
+    for layout, index, flux in meeting:
         if len(index) <= fewest + THIN_SLACK:
             kept, kept_flux, removed = _thinned(judge, columns, index, flux, area, params)
-            thinned.append((len(kept), float(kept_flux.sum()), along, across, kept, kept_flux, removed))
-    thinned.sort(key=lambda c: c[:2])
+            _, worst = judge.shortfall(columns[:, kept] @ kept_flux, area)
+            thinned.append((len(kept), round(float(kept_flux.sum()), 3), removed, -round(worst, 3), layout.text, kept,
+                            kept_flux))
+    # Equal counts and flux: the regular layout (the fewest lights taken out), then the most uniform.
+    thinned.sort(key=lambda c: c[:4])
     seconds["thinning"] = time.perf_counter() - t
     t = time.perf_counter()
-    for _, _, along, across, index, flux, removed in thinned[:VERIFIED]:
-        text = f"a regular array of {along} × {across} on plane {plane}"
+    for _, _, removed, _, text, index, flux in thinned[:VERIFIED]:
         if removed:
             text += f", less {removed} light{'s' if removed > 1 else ''} it needs not"
         lights = lights_of(index, flux)
         if verify is None or verify(lights):
             seconds["verify"] = time.perf_counter() - t
             return Design(lights, text, True, len(layouts), len(meeting), seconds)
-    # None meets: the array that comes closest at full output, said so.
-    along, across, index, _ = min(candidates, key=lambda c: (_shortfall(judge, columns[:, c[2]], area, params), len(c[2])))
+    # None meets: the layout that comes closest at full output (the most requirements met, then the
+    # smallest shortfall), said so.
+    layout, index, _ = min(candidates, key=lambda c: _closeness(judge, columns[:, c[1]], area, params) + (len(c[1]),))
     flux = torch.full((len(index),), _high(params), dtype=torch.float64)
     seconds["verify"] = time.perf_counter() - t
-    return Design(lights_of(index, flux), f"a regular array of {along} × {across} on plane {plane}", False,
-                  len(layouts), len(meeting), seconds)
+    return Design(lights_of(index, flux), layout.text, False, len(layouts), len(meeting), seconds)
 
 
 def locate_design(scene, target, params, albedo, bounces: int):
@@ -172,7 +234,7 @@ def locate_design(scene, target, params, albedo, bounces: int):
     timings["total"] = time.perf_counter() - t0
     empty = torch.zeros(scene.atlas.size)
     stats = {"vote_points": 0, "voting_points": 0, "fit_points": len(fit), "pairs": 0, "candidates": 0, "rays": 0,
-             "passes": 0, "arrays": chosen.arrays, "arrays_meeting": chosen.meeting, "grid_points": len(grid)}
+             "passes": 0, "layouts": chosen.layouts, "layouts_meeting": chosen.meeting, "grid_points": len(grid)}
     result = LocateResult(lights=chosen.lights, votes=empty, last_votes=empty, params=params, timings=timings,
                           stats=stats, passes=[], forward_error=fit.intent.relative_error(model, fit.area),
                           vote_points=problem.votes, fit_points=fit, mount=problem.mount, layout=chosen.layout,
@@ -204,11 +266,12 @@ def _start_flux(block: torch.Tensor, judge, area: torch.Tensor, params) -> torch
     return torch.full((block.shape[1],), scale if math.isfinite(scale) else 0.0, dtype=torch.float64)
 
 
-def _shortfall(judge, block: torch.Tensor, area: torch.Tensor, params) -> float:
-    """How far an array at full output is from meeting every requirement: the larger of the flux factor
-    its means need and the inverse of its worst uniformity ratio (1: just met)."""
-    scale, worst = judge.shortfall(block @ _start_flux(block, judge, area, params), area)
-    return max(scale, 1.0 / max(worst, 1e-9))
+def _closeness(judge, block: torch.Tensor, area: torch.Tensor, params) -> tuple[int, float]:
+    """How far a layout at full output is from meeting every requirement: ``(-requirements met, the
+    larger of the flux factor its means need and the inverse of its worst uniformity ratio)``."""
+    model = block @ _start_flux(block, judge, area, params)
+    scale, worst = judge.shortfall(model, area)
+    return -judge.count_met(model, area), max(scale, 1.0 / max(worst, 1e-9))
 
 
 def _thinned(judge, columns: torch.Tensor, index: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params):
