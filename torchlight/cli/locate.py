@@ -118,9 +118,9 @@ def locate_report(scene, target, result, simulation=None):
     from torchlight.intent.calculation_grid import calculation_grid
     from torchlight.intent.report import make_report, surface_intent, surface_report
     from torchlight.intent.requirements import compliance
-    from torchlight.units import unit_names
     from torchlight.intent.targets import SampleTarget
     from torchlight.inverse.sampling import sample_fit_points
+    from torchlight.units import unit_names
 
     rc, centre, normal = scene.texel_points()
     lights = result.lights
