@@ -14,7 +14,6 @@ from torchlight.examples import scenes
 from torchlight.forward.direct import irradiance
 from torchlight.forward.luminaire import Luminaire
 from torchlight.intent.paint import PaintSpec
-from torchlight.intent.samples import read_samples
 from torchlight.forward.radiosity import simulate
 from torchlight.intent.calculation_grid import calculation_grid
 from torchlight.inverse.array import MAX_ACROSS, MAX_ALONG, array_places, best_array
