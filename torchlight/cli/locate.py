@@ -42,16 +42,16 @@ def catalogue_files(args) -> list[str]:
     return [] if files is None else [files] if isinstance(files, str) else list(files)
 
 
-def print_lights(lights, truth=None, unit: str = "lm", gains=None, product=None) -> None:
+def print_lights(lights, truth=None, unit: str = "lm", gains=None, product=None, votes: bool = True) -> None:
     """One line per light; with ``truth``, each found light's nearest true light and the distance; with
     ``gains``, how much higher the painted error would be without it; with ``product``, the product it
-    is at its output and watts."""
+    is at its output and watts; ``votes``: each light's votes (not for a design, which casts none)."""
     for k in range(len(lights)):
         p, n = lights.position[k].tolist(), lights.normal[k].tolist()
         flux = f"{float(lights.power[k]):.4g} {unit}" if product is None else product.describe(float(lights.power[k]))
         line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
                 f"{n[2]:.2f}), {flux}, plane {int(lights.plane[k])}"
-                f"{' (mid-air)' if bool(lights.midair[k]) else ''}, {float(lights.votes[k]):.0f} votes")
+                f"{' (mid-air)' if bool(lights.midair[k]) else ''}" + (f", {float(lights.votes[k]):.0f} votes" if votes else ""))
         if gains is not None and gains[k] is not None:
             line += f"; buys {100 * gains[k]:.1f} % of painted error"
         if truth is not None and len(truth):
@@ -289,10 +289,10 @@ def cmd_locate(args) -> None:
                                   target=args.target[k])
 
 
-def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None):
+def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None, shared: dict):
     """``(result, outer, simulation, choice)``: one target's locate with one product (or the standard
     light): the design of a spec of requirements only, else the voting run (in the interreflection
-    loop where the target is total light)."""
+    loop where the target is total light); ``shared``: what one target's runs share (the gather rays)."""
     from torchlight.inverse.locate import locate
 
     outer = None
@@ -302,7 +302,8 @@ def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: 
         options = dict(options, luminaire=product.luminaire, flux_range=product.flux_range(factor))
     simulation = None
     if requirements_only(target):  # a count and a layout to find, no shape to explain
-        result, simulation = locate_design(scene, target, LocateParams(**dict(options, power=power)), albedo, bounces)
+        result, simulation = locate_design(scene, target, LocateParams(**dict(options, power=power)), albedo, bounces,
+                                           shared)
         choice = None
     elif bounces > 0:  # the target carries interreflected light: alternate inverse and forward passes
         from torchlight.inverse.interreflect import locate_interreflected
@@ -322,9 +323,9 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
     catalogue: each is tried, all lights one product, and the best kept), or None for the standard light."""
     target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
     factor = check_maintenance(args.maintenance)
-    runs = []
+    runs, shared = [], {}
     for product in products or [None]:
-        result, outer, simulation, choice = _run_one(scene, target, args, albedo, bounces, options, product)
+        result, outer, simulation, choice = _run_one(scene, target, args, albedo, bounces, options, product, shared)
         report, painted, achieved = locate_report(scene, target, result, simulation)
         runs.append((catalogue_key(report, result, product), product, result, outer, choice, report, painted, achieved))
     _, product, result, outer, choice, report, painted, achieved = min(runs, key=lambda run: run[0])
@@ -377,7 +378,8 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
     elif result.layout is not None:
         print(f"layout: {result.layout} (the regular array met the target better, each light's price counted)"
               if result.params.layout == "free" else f"layout: {result.layout}")
-    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product)
+    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product,
+                 votes=bool(result.stats.get("passes")))
     if result.stats.get("passes"):
         print_result(result, direct_part=outer is not None)
     else:

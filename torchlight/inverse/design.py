@@ -193,19 +193,25 @@ def design(scene, grid, params, mount, transport=None, verify=None) -> Design | 
     return Design(lights_of(index, flux), layout.text, False, len(layouts), len(meeting), seconds)
 
 
-def locate_design(scene, target, params, albedo, bounces: int):
+def locate_design(scene, target, params, albedo, bounces: int, shared: dict | None = None):
     """``(result, simulation)``: the :func:`design` of the fewest lights meeting ``target``'s
     requirements at their calculation points, under ``params`` (its luminaire, ``flux_range``, mount),
     as a :class:`LocateResult` (no votes: ``stats["passes"]`` 0), and its light simulated with ``bounces``
-    interreflected bounces at ``albedo`` (None with none: the design is in direct light)."""
+    interreflected bounces at ``albedo`` (None with none: the design is in direct light). ``shared``: a
+    dict the designs of one scene and albedo share their gather rays through (a catalogue's products)."""
     t0 = time.perf_counter()
     problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
                       fit_points=params.fit_points)
     grid = calculation_grid(scene, target)
     if grid is None or len(grid) == 0:
         raise TorchlightError("the spec's requirements select no surface a calculation grid can be laid on")
-    gather = make_gather(scene, albedo) if bounces > 0 else None
-    transport = None if gather is None else Transport.of(scene, gather)
+    gather = transport = None
+    if bounces > 0:
+        shared = {} if shared is None else shared
+        if "gather" not in shared:
+            shared["gather"] = make_gather(scene, albedo)
+            shared["transport"] = Transport.of(scene, shared["gather"])
+        gather, transport = shared["gather"], shared["transport"]
     judge = grid_requirements(grid)
     simulated = {}
 
