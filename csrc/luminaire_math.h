@@ -28,6 +28,7 @@ struct PhotometricTable {
   const double* value;
   int64_t nc, ng;
   double peak;
+  bool symmetric = false;  // every C row the same (rotational symmetry): the lookup needs no C
 };
 
 // The largest i in [0, n - 2] with x[i] <= v (x increasing), by bisection.
@@ -41,8 +42,11 @@ C10_HOST_DEVICE inline int64_t bracket(const double* x, int64_t n, double v) {
 }
 
 C10_HOST_DEVICE inline double table_intensity(const PhotometricTable& t, double c_deg, double gamma_deg) {
-  const int64_t i = bracket(t.c, t.nc, c_deg), j = bracket(t.gamma, t.ng, gamma_deg);
-  const double tc = (c_deg - t.c[i]) / (t.c[i + 1] - t.c[i]), tg = (gamma_deg - t.gamma[j]) / (t.gamma[j + 1] - t.gamma[j]);
+  const int64_t j = bracket(t.gamma, t.ng, gamma_deg);
+  const double tg = (gamma_deg - t.gamma[j]) / (t.gamma[j + 1] - t.gamma[j]);
+  if (t.symmetric) return t.value[j] * (1.0 - tg) + t.value[j + 1] * tg;
+  const int64_t i = bracket(t.c, t.nc, c_deg);
+  const double tc = (c_deg - t.c[i]) / (t.c[i + 1] - t.c[i]);
   const double* a = t.value + i * t.ng;
   const double* b = t.value + (i + 1) * t.ng;
   const double low = a[j] * (1.0 - tg) + a[j + 1] * tg, high = b[j] * (1.0 - tg) + b[j + 1] * tg;
@@ -60,8 +64,11 @@ C10_HOST_DEVICE inline double luminaire_illuminance(Vec3 s, Vec3 n_s, Vec3 c, Ve
   double cg = front / r;
   cg = cg > 1.0 ? 1.0 : cg;
   const double gamma = acos(cg) * (180.0 / M_PI);
-  double cdeg = atan2(-dot(d, v), dot(d, u)) * (180.0 / M_PI);
-  cdeg = cdeg < 0.0 ? cdeg + 360.0 : cdeg;
+  double cdeg = 0.0;
+  if (!t.symmetric) {
+    cdeg = atan2(-dot(d, v), dot(d, u)) * (180.0 / M_PI);
+    cdeg = cdeg < 0.0 ? cdeg + 360.0 : cdeg;
+  }
   return power * table_intensity(t, cdeg, gamma) * cos_s / r2;
 }
 

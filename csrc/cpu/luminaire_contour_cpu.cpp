@@ -45,8 +45,9 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> luminaire_contour_candidates_cpu(
   const at::Tensor plane_frame = plane_frame_in.contiguous(), plane_grid = plane_grid_in.contiguous();
   const at::Tensor plane_allowed = plane_allowed_in.contiguous(), texel_mask = texel_mask_in.contiguous();
   const at::Tensor c_grid = c_grid_in.contiguous(), gamma_grid = gamma_grid_in.contiguous(), table = table_in.contiguous();
+  const bool symmetric = table.eq(table.narrow(0, 0, 1)).all().item<bool>();
   const PhotometricTable t{c_grid.data_ptr<double>(), gamma_grid.data_ptr<double>(), table.data_ptr<double>(),
-                           c_grid.size(0), gamma_grid.size(0), table.max().item<double>()};
+                           c_grid.size(0), gamma_grid.size(0), table.max().item<double>(), symmetric};
   const int64_t S = vote_pos.size(0), P = plane_frame.size(0), W = texel_mask.size(1);
   const VoteInputs in{vote_pos.data_ptr<float>(), vote_normal.data_ptr<float>(), vote_irr.data_ptr<float>(),
                       vote_plane.data_ptr<int64_t>(), plane_frame.data_ptr<float>(), plane_grid.data_ptr<int64_t>(),
