@@ -192,3 +192,22 @@ def test_evenly_spaced_layouts_cover_every_ceiling_on_the_mount():
             assert bool(on_mount(scene, mount, plane, layout.places[layout.planes == plane]).all())
         spacing = float(layout.text.split(" m spacing")[0].split(" at ")[-1])
         assert len(layout.places) == pytest.approx(mounted / spacing ** 2, rel=0.4), layout.text
+
+
+def test_a_design_says_when_nothing_meets_and_refuses_a_mount_without_ceiling(room, tmp_path, capsys):
+    mesh, ies = str(room / "room.ply"), str(room / "down.ies")
+    (tmp_path / "bright.json").write_text(json.dumps(
+        {"rules": [{"name": "floor", "select": {"facing": "up"}, "mean_min": 5000, "uniformity": 0.4}]}))
+    assert main(["locate", mesh, "--target", str(tmp_path / "bright.json"), "--luminaire", ies,
+                 "--out", str(tmp_path / "poor"), "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "a poor answer: no layout of these luminaires meets every requirement" in out
+    report = json.loads((tmp_path / "poor" / "report.json").read_text())
+    assert not report["compliance"][0]["pass"] and report["compliance"][0]["achieved"] < 5000
+    summary = json.loads((tmp_path / "poor" / "locate.json").read_text())
+    assert summary["poor_answer"] is not None
+    assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", ies, "--mount", "walls",
+                 "--out", str(tmp_path / "walls"), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "the mount holds no ceiling" in err and "Traceback" not in err
+    assert not (tmp_path / "walls").exists()

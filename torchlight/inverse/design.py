@@ -228,10 +228,10 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
 
     chosen = design(scene, grid, params, problem.mount, transport, verify)
     if chosen is None:
-        raise TorchlightError("no regular array fits on the mount's ceiling: a design for requirements lays its "
-                              "luminaires out on the largest ceiling the mount allows (see --mount)")
-    simulation = simulated.get("last") if chosen.meets else light_at_grid(chosen.lights)[1]
-    if simulation is not None and not torch.equal(simulation.lights.position, chosen.lights.position):
+        raise TorchlightError("the mount holds no ceiling: a design for requirements lays its luminaires out on the "
+                              "ceilings the mount allows (see --mount)")
+    simulation = simulated.get("last")  # the last one verified: the chosen design's, where it met them
+    if simulation is None or not torch.equal(simulation.lights.position, chosen.lights.position):
         simulation = light_at_grid(chosen.lights)[1]
     fit = problem.fit
     model = simulation.at(fit.position, fit.normal) if simulation is not None else _direct_at(
@@ -245,7 +245,7 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
                           stats=stats, passes=[], forward_error=fit.intent.relative_error(model, fit.area),
                           vote_points=problem.votes, fit_points=fit, mount=problem.mount, layout=chosen.layout,
                           poor=None if chosen.meets else "no layout of these luminaires meets every requirement: the "
-                          "closest array is handed back (see the compliance table)")
+                          "closest layout is handed back (see the compliance table)")
     return result, simulation
 
 
