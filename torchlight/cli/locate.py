@@ -25,12 +25,15 @@ from torchlight.progress import one_bar
 from torchlight.units import DEFAULT_UNITS
 
 
-def locate_options(args) -> dict:
+def locate_options(args, luminaire=False) -> dict:
+    """The :class:`LocateParams` fields of the command line (``luminaire``: the one already read, else
+    the ``--luminaire`` file's)."""
+    if luminaire is False:
+        luminaire = luminaire_argument(catalogue_files(args)[0] if catalogue_files(args) else None)
     options = dict(density=args.density, threshold=args.threshold, passes=args.passes, seed=args.seed,
                    light_size=args.light_size, refine=not args.no_refine, contour=args.contour,
                    fit_power=not args.same_power, mounts=tuple(args.mount) if args.mount else None, snap=args.snap,
-                   min_gain=args.min_gain, luminaire=luminaire_argument(catalogue_files(args)[0] if catalogue_files(args)
-                                                                        else None), layout=args.layout)
+                   min_gain=args.min_gain, luminaire=luminaire, layout=args.layout)
     if args.max_lights is not None:
         options["max_lights"] = args.max_lights
     return options
@@ -255,10 +258,10 @@ def cmd_locate(args) -> None:
     print(f"scene: {scene}")
     for line in reflectance_lines:
         print(line)
-    options = locate_options(args)
     # A luminaire is a product: every light emits its flux (the file's, or --power), dimmed within --dimming;
-    # several (a catalogue) are each tried.
+    # several (a catalogue) are each tried. Each file is read once, here.
     luminaires = [luminaire_argument(path) for path in catalogue_files(args)]
+    options = locate_options(args, luminaires[0] if luminaires else None)
     if getattr(args, "one_product", False) and len(luminaires) < 2:
         raise TorchlightError("--one-product chooses among products: give two or more --luminaire FILE")
     for luminaire in luminaires:

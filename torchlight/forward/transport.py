@@ -78,16 +78,6 @@ class Transport:
                 break
         return indirect
 
-    def columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor,
-                direct: torch.Tensor | None = None, samples_per_side: int = 3) -> torch.Tensor:
-        """``[N, L]`` total irradiance at surface points ``[N, 3]`` (unit ``normals [N, 3]``) from each
-        light alone at its power: its direct light (``direct [N, L]`` where already known) plus its
-        interreflected light read from the patch map."""
-        if direct is None:
-            direct = irradiance(points, normals, lights, scene=scene, samples_per_side=samples_per_side,
-                                per_light=True, progress=False)
-        return direct.double() + self.indirect_columns(scene, lights, points, normals).to(direct.device)
-
     def indirect_columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """``[N, L]`` float64 interreflected irradiance at the points from each light alone."""
         count = len(self.gather.patches.area)

@@ -92,7 +92,7 @@ def candidate_layouts(scene, mount) -> list[Layout]:
     for spacing in SPACINGS:
         parts = [(k, spaced_places(scene, mount, k, spacing)) for k in ceilings]
         parts = [(k, p) for k, p in parts if p is not None and len(p)]
-        if not parts or (len(parts) == 1 and parts[0][0] == plane and _is_array(scene, parts[0][0], parts[0][1], arrays)):
+        if not parts or (len(parts) == 1 and parts[0][0] == plane and _is_array(parts[0][1], arrays)):
             continue  # nothing there, or one of the arrays already
         places = torch.cat([p for _, p in parts])
         planes = torch.cat([torch.full((len(p),), k) for k, p in parts])
@@ -120,7 +120,8 @@ def spaced_places(scene, mount, plane: int, spacing: float) -> torch.Tensor | No
     return places[keep] if bool(keep.any()) else None
 
 
-def _is_array(scene, plane, places, arrays) -> bool:
+def _is_array(places, arrays) -> bool:
+    """Whether ``places`` are those of one of ``arrays`` (``(along, across, places)``)."""
     return any(len(p) == len(places) and torch.allclose(p, places) for _, _, p in arrays)
 
 
