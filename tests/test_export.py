@@ -209,6 +209,36 @@ def test_radiance_export_of_an_opening_renders_as_torchlight_simulates(tmp_path,
     assert len(relative) > 300 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
 
 
+def test_radiance_export_of_a_mix_of_products_renders_as_torchlight_simulates(tmp_path, capsys):
+    # A catalogue's mixed design: two products, each light on its own product's data file. Written by
+    # `export` from a lights.json that names both files, rendered by rtrace against torchlight's direct
+    # light, which reads each light by its own photometry.
+    from tests.photometry_files import ies_text
+
+    narrow, wide = tmp_path / "narrow.ies", tmp_path / "wide.ies"
+    narrow.write_text(ies_text(exponent=6.0, gamma=np.arange(0, 90.01, 1.0), lumens=3000.0, peak=3000.0 * 7 / (2 * math.pi)))
+    wide.write_text(ies_text(exponent=1.0, gamma=np.arange(0, 90.01, 1.0), lumens=1500.0, peak=1500.0 / math.pi))
+    entries = [{"position": p, "normal": [0, 0, -1], "power": w, "luminaire": str(f)} for p, w, f in (
+        ([1.5, 1.5, 2.999], 3000.0, narrow), ([3.5, 2.5, 2.999], 1500.0, wide), ([2.0, 3.0, 2.999], 2000.0, narrow))]
+    folder = tmp_path / "design"
+    folder.mkdir()
+    (folder / "lights.json").write_text(json.dumps({"lights": entries}))
+    lights = Lights.from_json(str(folder / "lights.json"))
+    assert lights.mixed and lights.kind.tolist() == [0, 1, 0]
+    rad = tmp_path / "mixed.rad"
+    assert main(["export", str(folder), "--mesh", "builtin:room", "--radiance", str(rad), "--albedo", "0.5"]) == 0
+    assert "mixed_1.dat" in capsys.readouterr().out and (tmp_path / "mixed_2.dat").exists()
+    text = rad.read_text()
+    assert text.count("mixed_1.dat") == 2 and text.count("mixed_2.dat") == 1
+    scene = Scene.from_mesh(scenes.room().mesh)
+    relative = against_rtrace(scene, lights, text, 3, 0.02, "mixed products")
+    assert len(relative) > 300 and np.percentile(relative, 95) <= 0.02, np.percentile(relative, [50, 95])
+    # Written back, each light names its own file.
+    lights.to_json(str(tmp_path / "again.json"))
+    again = json.loads((tmp_path / "again.json").read_text())["lights"]
+    assert [e["luminaire"] for e in again] == [str(narrow), str(wide), str(narrow)]
+
+
 def test_gltf_of_luminaires_states_their_peak_candela(located_luminaires, tmp_path):
     # Each spot's intensity is its luminaire's peak in candela at its own flux: the file's largest
     # candela value (the analytic shape it was written from, at the stored angles) per lumen of the file.

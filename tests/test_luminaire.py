@@ -110,11 +110,16 @@ def test_lights_that_are_luminaires_in_lights_json_and_the_cli(tmp_path, capsys)
                  str(tmp_path / "a"), "--quiet"]) == 0
     assert "total flux 2250 lm" in capsys.readouterr().out
     assert main(["simulate", "builtin:room", "--luminaire", str(path), "--out", str(tmp_path / "b"), "--quiet"]) == 0
-    # Two kinds in one set, or a file named in a message (the studio), are refused in one line.
+    # Two kinds in one set (a catalogue's mixed design) are read, each file once: a missing one is refused
+    # in one line; a file named in a message (the studio) is refused.
     entries[1]["luminaire"] = "other.ies"
     (tmp_path / "mixed.json").write_text(json.dumps({"lights": entries}))
     assert main(["simulate", "builtin:room", "--lights", str(tmp_path / "mixed.json"), "--out", str(tmp_path / "c")]) == 2
-    assert "the same file for every light" in capsys.readouterr().err
+    assert "other.ies: photometric file not found" in capsys.readouterr().err
+    (tmp_path / "other.ies").write_text(path.read_text())
+    assert main(["simulate", "builtin:room", "--lights", str(tmp_path / "mixed.json"), "--out", str(tmp_path / "c"),
+                 "--quiet"]) == 0
+    assert "total flux 2250 lm" in capsys.readouterr().out
     with pytest.raises(TorchlightError, match="not accepted here"):
         Lights.from_dict({"lights": entries}, "message")
 

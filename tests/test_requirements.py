@@ -140,9 +140,9 @@ def test_dimming_meets_the_requirements_with_less_power(room, tmp_path, capsys):
 
 
 def test_a_catalogue_keeps_the_best_product_and_dimming_holds_every_light(room, tmp_path, capsys):
-    """Two products: the catalogue run hands back the one that meets the requirements with the fewest
+    """Two products: the --one-product run hands back the one that meets the requirements with the fewest
     luminaires (then the least watts), as each product's own run finds them; every light is that one
-    product, within --dimming's range exactly."""
+    product, within --dimming's range exactly; a mixed run does no worse, each light within its range."""
     from tests.photometry_files import ies_text
 
     mesh, small = str(room / "room.ply"), str(room / "down.ies")
@@ -166,9 +166,66 @@ def test_a_catalogue_keeps_the_best_product_and_dimming_holds_every_light(room, 
         assert 0.5 * rated * (1 - 1e-6) <= light["power"] <= rated * (1 + 1e-6)
         assert 0.5 - 1e-6 <= light["output"] <= 1 + 1e-6
     assert "<- chosen" in capsys.readouterr().out
+    # Without --one-product a light may be either product: no more luminaires or watts, each light within
+    # its own product's range.
+    assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", small, "--luminaire", str(large),
+                 "--dimming", "0.5:1", "--out", str(tmp_path / "mixed"), "--quiet"]) == 0
+    mixed = json.loads((tmp_path / "mixed" / "report.json").read_text())
+    assert all(row["pass"] for row in mixed["compliance"])
+    assert (len(mixed["lights"]), mixed["total_watts"]) <= (len(both), runs["both"]["total_watts"] * (1 + 1e-9))
+    own = {"down.ies": Luminaire.from_file(small).flux, "large.ies": Luminaire.from_file(str(large)).flux}
+    for light in mixed["lights"]:
+        assert 0.5 * own[light["product"]] * (1 - 1e-6) <= light["power"] <= own[light["product"]] * (1 + 1e-6)
     assert main(["locate", mesh, "--target", str(room / "floor.json"), "--luminaire", small, "--one-product",
                  "--out", str(tmp_path / "one")]) == 2
     assert "--one-product chooses among products" in capsys.readouterr().err
+
+
+def test_a_catalogue_mixes_products_where_that_saves_watts_and_every_light_is_its_own(tmp_path, capsys):
+    """Two products and no --one-product: the design may make each light either product. It meets every
+    requirement with no more luminaires, and no more watts, than the best one product (--one-product, the
+    same run); each light's flux is its own product's full output; and the compliance figures are the
+    light of each product's lights simulated apart (single-product sets) and added: radiosity is linear."""
+    from tests.photometry_files import ies_text
+
+    small, large = tmp_path / "small.ies", tmp_path / "large.ies"
+    for path, flux in ((small, 2500), (large, 4000)):  # 0.6 m square panels, 100 lm/W
+        path.write_text(ies_text(lumens=-1, exponent=1.5, peak=flux * 2.5 / (2 * math.pi), watts=flux / 100,
+                                 opening=(0.6, 0.6, 0.0)))
+    base = ["locate", "builtin:office", "--target", "builtin:office-requirements", "--luminaire", str(small),
+            "--luminaire", str(large), "--maintenance", "0.8", "--quiet"]
+    assert main([*base, "--one-product", "--out", str(tmp_path / "one")]) == 0
+    assert main([*base, "--out", str(tmp_path / "mixed")]) == 0
+    out = capsys.readouterr().out
+    one, mixed = (json.loads((tmp_path / name / "report.json").read_text()) for name in ("one", "mixed"))
+    assert all(row["pass"] for row in one["compliance"]) and all(row["pass"] for row in mixed["compliance"])
+    assert (len(mixed["lights"]), mixed["total_watts"]) < (len(one["lights"]), one["total_watts"])
+    found = json.loads((tmp_path / "mixed" / "lights.json").read_text())["lights"]
+    assert {light["product"] for light in found} == {"small.ies", "large.ies"}, out  # this catalogue does mix
+    assert "mixed" in out and "each one of the catalogue's products" in out
+    rated = {str(f): Luminaire.from_file(str(f)).flux for f in (small, large)}
+    for light in found:
+        assert light["power"] == pytest.approx(rated[light["luminaire"]], rel=1e-5)
+        assert light["product"] == light["luminaire"].rsplit("/", 1)[-1]
+    # Each product's lights apart, simulated with the same reflectances and added, at the grid.
+    scene = Scene.from_mesh(scenes.get("office").mesh)
+    from torchlight.examples.specs import builtin_spec
+
+    spec = PaintSpec(scene, builtin_spec("office-requirements"))
+    grid = calculation_grid(scene, spec)
+    albedo, _ = scene_reflectance(scene)
+    e = torch.zeros(len(grid), dtype=torch.float64)
+    for path in (small, large):
+        own = [f for f in found if f["luminaire"] == str(path)]
+        lights = standard_lights(scene, torch.tensor([f["position"] for f in own]),
+                                 torch.tensor([f["plane"] for f in own]), 0.8 * torch.tensor([f["power"] for f in own]),
+                                 0.2, luminaire=Luminaire.from_file(str(path)))
+        e += simulate(scene, lights, bounces=8, albedo=albedo, progress=False).at(grid.position, grid.normal).double()
+    for row in mixed["compliance"]:
+        own = grid.region == grid.names.index(row["region"])
+        mean = float((e[own] * grid.area[own]).sum() / grid.area[own].sum())
+        achieved = mean if row["requirement"] == "mean" else float(e[own].min()) / mean
+        assert row["achieved"] == pytest.approx(achieved, rel=0.01), row
 
 
 def test_evenly_spaced_layouts_cover_every_ceiling_on_the_mount():

@@ -53,15 +53,17 @@ def cmd_export(args) -> None:
         if not isinstance(albedo, float):  # the kept faces' reflectances onto the file's faces (others grey)
             per_face = np.full(len(mesh.input_faces), 0.5)
             per_face[mesh.face_index] = albedo
-        data_file = None
-        if lights.luminaire is not None:  # the distribution beside the scene, named by its absolute path
-            data_file = os.path.splitext(os.path.abspath(args.radiance))[0] + ".dat"
-            if any(c.isspace() for c in data_file):
-                raise TorchlightError(f"export --radiance {args.radiance}: Radiance cannot name a data file whose path "
-                                      "has spaces; write it elsewhere")
-        text = scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=per_face, data_file=data_file)
-        if data_file is not None:
-            write_file(data_file, luminaire_data(lights.luminaire).encode())
+        kinds = [] if lights.luminaire is None else list(lights.luminaire) if lights.mixed else [lights.luminaire]
+        # Each distribution beside the scene, named by its absolute path (one per product of a mixed design).
+        stem = os.path.splitext(os.path.abspath(args.radiance))[0]
+        data_files = [f"{stem}.dat"] if len(kinds) == 1 else [f"{stem}_{j + 1}.dat" for j in range(len(kinds))]
+        if kinds and any(c.isspace() for c in stem):
+            raise TorchlightError(f"export --radiance {args.radiance}: Radiance cannot name a data file whose path "
+                                  "has spaces; write it elsewhere")
+        text = scene_to_rad(mesh.vertices, mesh.input_faces, lights, albedo=per_face,
+                            data_file=data_files[:len(kinds)] or None)
+        for data_file, luminaire in zip(data_files, kinds):
+            write_file(data_file, luminaire_data(luminaire).encode())
             written.append(data_file)
         write_file(args.radiance, text.encode())
         written.append(args.radiance + " (illuminance in lx = 179 x rtrace -I)")

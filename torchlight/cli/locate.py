@@ -45,13 +45,13 @@ def catalogue_files(args) -> list[str]:
     return [] if files is None else [files] if isinstance(files, str) else list(files)
 
 
-def print_lights(lights, truth=None, unit: str = "lm", gains=None, product=None, votes: bool = True) -> None:
+def print_lights(lights, truth=None, unit: str = "lm", gains=None, products=None, votes: bool = True) -> None:
     """One line per light; with ``truth``, each found light's nearest true light and the distance; with
-    ``gains``, how much higher the painted error would be without it; with ``product``, the product it
-    is at its output and watts; ``votes``: each light's votes (not for a design, which casts none)."""
+    ``gains``, how much higher the painted error would be without it; with ``products [L]``, the product
+    each is, at its output and watts; ``votes``: each light's votes (not for a design, which casts none)."""
     for k in range(len(lights)):
         p, n = lights.position[k].tolist(), lights.normal[k].tolist()
-        flux = f"{float(lights.power[k]):.4g} {unit}" if product is None else product.describe(float(lights.power[k]))
+        flux = f"{float(lights.power[k]):.4g} {unit}" if products is None else products[k].describe(float(lights.power[k]))
         line = (f"  light {k}: position ({p[0]:.3f}, {p[1]:.3f}, {p[2]:.3f}) m, normal ({n[0]:.2f}, {n[1]:.2f}, "
                 f"{n[2]:.2f}), {flux}, plane {int(lights.plane[k])}"
                 f"{' (mid-air)' if bool(lights.midair[k]) else ''}" + (f", {float(lights.votes[k]):.0f} votes" if votes else ""))
@@ -93,6 +93,8 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
     completion = result.completion
     params = dataclasses.asdict(dataclasses.replace(result.params, luminaire=None))
     params["luminaire"] = None if result.params.luminaire is None else os.path.abspath(result.params.luminaire.name)
+    if result.lights.mixed:  # a catalogue's mixed design: every product it holds
+        params["luminaire"] = [os.path.abspath(luminaire.name) for luminaire in result.lights.luminaire]
     where = lambda spec: spec if spec is None or spec.startswith(("builtin:", "vertex:")) else os.path.abspath(spec)  # noqa: E731
     summary = {"mesh": where(mesh), "target": where(target), "params": params, "timings": result.timings,
                "stats": result.stats, "passes": result.passes, "forward_error": result.forward_error,
@@ -332,21 +334,35 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         report, painted, achieved = locate_report(scene, target, result, simulation)
         runs.append((catalogue_key(report, result, product), product, result, outer, choice, report, painted, achieved))
     _, product, result, outer, choice, report, painted, achieved = min(runs, key=lambda run: run[0])
+    kind = None  # each light's product where a design mixes them
+    if len(runs) > 1 and not getattr(args, "one_product", False) and requirements_only(target) and result.poor is None:
+        from torchlight.inverse.mixing import locate_mixed
+
+        mixed = locate_mixed(scene, target, result, products.index(product), products, factor, albedo, bounces, shared)
+        if mixed is not None:
+            result, simulation, kind = mixed
+            report, painted, achieved = locate_report(scene, target, result, simulation)
     if len(runs) > 1:
         print("catalogue: each product tried for every light, the best kept (fewest luminaires meeting every "
               "requirement, then the least watts; without requirements the least painted error with each light's "
-              "price):")
+              "price)" + (", then mixed (each light one of the products)" if kind is not None else "") + ":")
         for key, p, r, *_, rep, _, _ in runs:
             met = sum(row["pass"] for row in rep.compliance)
             print(f"  {p.name}: {len(r.lights)} luminaire(s), {met} of {len(rep.compliance)} requirements met, "
-                  f"painted error {100 * rep.error:.1f} %" + ("  <- chosen" if p is product else ""))
+                  f"painted error {100 * rep.error:.1f} %" + ("  <- chosen" if p is product and kind is None else ""))
+        if kind is not None:
+            met = sum(row["pass"] for row in report.compliance)
+            print(f"  mixed, from {product.name}'s: {len(result.lights)} luminaire(s), {met} of "
+                  f"{len(report.compliance)} requirements met  <- chosen")
+    each = None if product is None else [product] * len(result.lights) if kind is None else \
+        [products[k] for k in kind.tolist()]
     if factor != 1.0:  # what is handed back: each light's initial flux, the report's light maintained
         report = report.with_maintenance(factor)
         result = dataclasses.replace(result, lights=initial_lights(result.lights, factor))
         if outer is not None:
             outer = dataclasses.replace(outer, result=result)
     if product is not None:
-        report = report.with_products([product] * len(result.lights), result.lights.power.tolist())
+        report = report.with_products(each, result.lights.power.tolist())
     if getattr(target, "observers", None):
         report = report.with_glare(glare_rows(scene, target.observers, result.lights, albedo))
     unit = report.power_unit
@@ -367,6 +383,9 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         low, high = product.dimming
         how = (f"each {product.name} at its full output, {product.rated_flux:.4g} {unit}" if low == high == 1 else
                f"each {product.name} dimmed within {100 * low:.0f}-{100 * high:.0f} % of {product.rated_flux:.4g} {unit}")
+        if kind is not None:
+            how = ("each one of the catalogue's products at its full output" if low == high == 1 else
+                   f"each one of the catalogue's products dimmed within {100 * low:.0f}-{100 * high:.0f} % of its output")
         if power is not None:
             how += f" (votes at {standard})"
         print(f"found {len(result.lights)} light(s), {how}:")
@@ -381,7 +400,7 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
     elif result.layout is not None:
         print(f"layout: {result.layout} (the regular array met the target better, each light's price counted)"
               if result.params.layout == "free" else f"layout: {result.layout}")
-    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], product=product,
+    print_lights(result.lights, unit=unit, gains=[light["buys"] for light in report.lights], products=each,
                  votes=bool(result.stats.get("passes")))
     if result.stats.get("passes"):
         print_result(result, direct_part=outer is not None)

@@ -135,8 +135,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="with --luminaire: each light's output within these fractions of full output (e.g. "
                           "0.2:1; default 1:1, every light at full output: the count and the places do the work)")
     loc.add_argument("--one-product", action="store_true",
-                     help="with several --luminaire: one product for every light, the best of them (what a catalogue "
-                          "run does today: designs that mix products come later)")
+                     help="with several --luminaire: one product for every light, the best of them (without it a "
+                          "design for requirements may make each light any of the products; a painted target keeps one)")
     loc.add_argument("--maintenance", type=positive(float), default=1.0, metavar="MF",
                      help="maintenance factor (e.g. 0.8): the target is maintained illuminance, MF times what new "
                           "luminaires give; lights.json's power is each light's initial flux (1: none)")

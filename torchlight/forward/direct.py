@@ -287,6 +287,13 @@ def irradiance(points: torch.Tensor, normals: torch.Tensor, lights: Lights, *, s
     Lights that are a manufacturer's luminaire (``lights.luminaire``) shine by its photometry
     (:func:`torchlight.forward.luminaire.luminaire_irradiance`; the quadrature options are the square's).
     """
+    if lights.mixed:  # a catalogue's design: each product's lights by its own photometry
+        columns = points.new_zeros((points.shape[0], len(lights)))
+        for index, part in lights.kinds():
+            columns[:, index.to(points.device)] = irradiance(
+                points, normals, part, scene=scene, visible=visible, samples_per_side=samples_per_side,
+                progress=progress, per_light=True, point_form=point_form)
+        return columns if per_light else columns.sum(-1)
     if lights.luminaire is not None:
         from torchlight.forward.luminaire import luminaire_irradiance
 

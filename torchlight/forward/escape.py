@@ -66,6 +66,11 @@ def escaped_share(scene, lights, rays: int = ESCAPE_RAYS, seed: int = 0) -> torc
     face (light that no surface of the scene receives)."""
     if len(lights) == 0:
         return torch.zeros(0, dtype=torch.float64)
+    if lights.mixed:  # each product's lights with its own distribution
+        share = torch.zeros(len(lights), dtype=torch.float64)
+        for index, part in lights.kinds():
+            share[index.cpu()] = escaped_share(scene, part, rays, seed)
+        return share
     directions, shares = emission(lights, rays, seed)
     start = emitting_points(lights, rays, seed)
     batch = torch.cat([start, directions], -1).reshape(-1, 6).float().numpy()

@@ -57,6 +57,12 @@ def glare_terms(eye: torch.Tensor, view: torch.Tensor, lights, scene=None) -> to
 
 def _intensity_and_area(lights, unit: torch.Tensor, cos_gamma: torch.Tensor):
     """Each light's intensity towards ``unit`` (cd) and its luminous area seen from there (m²)."""
+    if lights.mixed:  # each product's lights by its own photometry and opening
+        intensity, area = (torch.zeros(len(lights), dtype=torch.float64) for _ in range(2))
+        for index, part in lights.kinds():
+            index = index.cpu()
+            intensity[index], area[index] = _intensity_and_area(part, unit[index], cos_gamma[index])
+        return intensity, area
     power = lights.power.double().cpu()
     if lights.luminaire is None:  # a Lambertian square of edge `size`
         area = lights.size.double().cpu().pow(2)

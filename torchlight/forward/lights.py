@@ -32,7 +32,9 @@ class Lights:
         aim: ``[L, 3]`` a luminaire's C = 0 direction, or None (then the plane's first in-plane axis,
             :func:`torchlight.scene.planes.tangent_frame`: +x for a downlight).
         luminaire: the :class:`torchlight.forward.luminaire.Luminaire` all of them are, or None
-            (Lambertian squares).
+            (Lambertian squares); a set that mixes products (a catalogue's design) holds a tuple of
+            them, and ``kind`` says which each light is.
+        kind: ``[L]`` int64 index into ``luminaire`` where it is a tuple, else None.
     """
 
     position: torch.Tensor
@@ -43,7 +45,8 @@ class Lights:
     plane: torch.Tensor | None = None
     midair: torch.Tensor | None = None
     aim: torch.Tensor | None = None
-    luminaire: object | None = None  # a Luminaire: one kind per set, not indexed with the lights
+    luminaire: object | None = None  # a Luminaire (or a tuple of them, with kind): not indexed with the lights
+    kind: torch.Tensor | None = None
 
     def __post_init__(self):
         count = self.position.shape[0]
@@ -56,6 +59,11 @@ class Lights:
                 raise TorchlightError(f"lights: {name} must have shape [{count}], got {tuple(value.shape)}")
         if self.aim is not None and self.aim.shape != (count, 3):
             raise TorchlightError(f"lights: aim must be [{count}, 3], got {tuple(self.aim.shape)}")
+        if isinstance(self.luminaire, tuple) != (self.kind is not None):
+            raise TorchlightError("lights: a tuple of luminaires needs a kind per light, and a kind a tuple")
+        if self.kind is not None and (self.kind.shape != (count,) or (count and not (
+                0 <= int(self.kind.min()) and int(self.kind.max()) < len(self.luminaire)))):
+            raise TorchlightError(f"lights: kind must be [{count}] indices into the {len(self.luminaire)} luminaires")
 
     def __len__(self) -> int:
         return self.position.shape[0]
@@ -71,6 +79,52 @@ class Lights:
         power = as_tensor(power).reshape(-1).expand(count).clone()
         size = as_tensor(size).reshape(-1).expand(count).clone()
         return cls(position, normal.contiguous(), power, size, **extra)
+
+    @classmethod
+    def mixture(cls, parts: list["Lights"]) -> "Lights":
+        """One set of ``parts`` (each one luminaire, or Lambertian squares for all), in order: a set that
+        mixes products where their luminaires differ (``kind`` says which each light is)."""
+        parts = [part for part in parts if len(part)] or parts[:1]
+        kinds = []
+        for part in parts:
+            if part.mixed or (part.luminaire is None) != (parts[0].luminaire is None):
+                raise TorchlightError("lights: a mixture is of sets of one luminaire each")
+            if not any(part.luminaire is k for k in kinds):
+                kinds.append(part.luminaire)
+        joined = {f: torch.cat([getattr(p, f) for p in parts]) for f in ("position", "normal", "power", "size")}
+        for name in ("votes", "plane", "midair"):
+            if all(getattr(p, name) is not None for p in parts):
+                joined[name] = torch.cat([getattr(p, name) for p in parts])
+        if parts[0].luminaire is None:
+            return cls(**joined)
+        joined["aim"] = torch.cat([p.aims() for p in parts])
+        if len(kinds) == 1:
+            return cls(**joined, luminaire=kinds[0])
+        kind = torch.cat([torch.full((len(p),), next(j for j, k in enumerate(kinds) if k is p.luminaire),
+                                     dtype=torch.int64) for p in parts])
+        return cls(**joined, luminaire=tuple(kinds), kind=kind)
+
+    @property
+    def mixed(self) -> bool:
+        """Whether the lights are of several luminaires (``luminaire`` a tuple)."""
+        return isinstance(self.luminaire, tuple)
+
+    def luminaire_of(self, k: int):
+        """Light ``k``'s luminaire (None for a Lambertian square)."""
+        return self.luminaire[int(self.kind[k])] if self.mixed else self.luminaire
+
+    def kinds(self) -> list[tuple[torch.Tensor, "Lights"]]:
+        """``[(index [M], lights)]``: the lights of each luminaire as a set of that one luminaire, and
+        where they are in this set (one entry for a set of one kind)."""
+        if not self.mixed:
+            return [(torch.arange(len(self), device=self.position.device), self)]
+        out = []
+        for j, luminaire in enumerate(self.luminaire):
+            index = (self.kind == j).nonzero()[:, 0]
+            if len(index):
+                part = replace(self.subset(index), luminaire=luminaire, kind=None)
+                out.append((index.to(self.position.device), part))
+        return out
 
     def _tensors(self):
         return [f.name for f in fields(self) if f.name != "luminaire" and getattr(self, f.name) is not None]
@@ -109,7 +163,7 @@ class Lights:
             if self.midair is not None:
                 entry["midair"] = bool(self.midair[k])
             if self.luminaire is not None:
-                entry["luminaire"] = os.path.abspath(self.luminaire.name)
+                entry["luminaire"] = os.path.abspath(self.luminaire_of(k).name)
                 entry["aim"] = [round(float(x), 6) for x in self.aims()[k]]
             if extra is not None:
                 entry.update(extra[k])
@@ -206,23 +260,30 @@ class Lights:
                 raise TorchlightError(f"{path}: '{name}' is given for some lights but not all")
             return torch.tensor(values, dtype=dtype)
 
+        kind = None
         if files and luminaire is None:
-            if len(files) != count or len(set(files)) > 1:
-                raise TorchlightError(f"{path}: 'luminaire' must name the same file for every light (one kind of "
-                                      "luminaire per set)")
+            if len(files) != count:
+                raise TorchlightError(f"{path}: 'luminaire' is given for some lights but not all (a luminaire for "
+                                      "every light, or none)")
             from torchlight.forward.luminaire import Luminaire
 
-            luminaire = Luminaire.from_file(os.path.join(os.path.dirname(os.path.abspath(path)), files[0]))
+            folder = os.path.dirname(os.path.abspath(path))
+            names = list(dict.fromkeys(files))  # each file read once, in the order they come
+            read = tuple(Luminaire.from_file(os.path.join(folder, name)) for name in names)
+            luminaire = read[0] if len(read) == 1 else read  # several: a catalogue's mixed design
+            if len(read) > 1:
+                kind = torch.tensor([names.index(f) for f in files], dtype=torch.int64)
         missing = [k for k, p in enumerate(pwr) if math.isnan(p)]
         if missing and luminaire is None:
             raise TorchlightError(f"{path}: lights[{missing[0]}].power is missing; expected a number (the light's flux, "
                                   "lm; only a luminaire's light may leave it out, to emit its file's candela)")
-        pwr = [luminaire.flux if math.isnan(p) else p for p in pwr]
+        flux_of = lambda k: (luminaire[int(kind[k])] if kind is not None else luminaire).flux  # noqa: E731
+        pwr = [flux_of(k) if math.isnan(p) else p for k, p in enumerate(pwr)]
         lights = cls.create(torch.tensor(pos, dtype=torch.float32).reshape(-1, 3),
                             torch.tensor(nrm, dtype=torch.float32).reshape(-1, 3),
                             torch.tensor(pwr, dtype=torch.float32), torch.tensor(siz, dtype=torch.float32),
                             votes=optional(votes, torch.float32, "votes"), plane=optional(plane, torch.int64, "plane"),
-                            midair=optional(midair, torch.bool, "midair"), luminaire=luminaire)
+                            midair=optional(midair, torch.bool, "midair"), luminaire=luminaire, kind=kind)
         if any(a is not None for a in aim):  # an aim where given, the plane's first axis elsewhere
             default = lights.aims()
             given = torch.stack([torch.tensor(a, dtype=torch.float32) if a is not None else default[k]

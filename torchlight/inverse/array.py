@@ -173,12 +173,18 @@ def _array_flux(block: torch.Tensor, points, params) -> torch.Tensor:
     return one.expand(block.shape[1]).clone()
 
 
-def meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params) -> torch.Tensor | None:
+def meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Tensor, params,
+                 bounds: tuple[torch.Tensor, torch.Tensor] | None = None) -> torch.Tensor | None:
     """The least flux ``[N]`` (lm) with which the array (``block [D, N]``, light per lm) meets every
-    requirement of ``judge``: its fitted ``flux`` or all lights alike (at full output), dimmed (or raised)
-    together within the product's range; None where neither does."""
-    low, high = params.flux_range if params.flux_range is not None else (0.0, math.inf)
-    starts = [flux] + ([torch.full_like(flux, float(high))] if math.isfinite(high) else [])
+    requirement of ``judge``: its fitted ``flux`` or all lights at full output, dimmed (or raised)
+    together within the product's range (``params.flux_range``, or each light's own ``bounds``: lowest
+    and highest ``[N]`` lm, a mix of products); None where neither does."""
+    if bounds is None:
+        low, high = params.flux_range if params.flux_range is not None else (0.0, math.inf)
+        low, high = (torch.full_like(flux, float(x)) for x in (low, high))
+    else:
+        low, high = (b.to(flux) for b in bounds)
+    starts = [flux] + ([high.clone()] if bool(torch.isfinite(high).all()) else [])
     best = None
     for start in starts:
         scale, worst = judge.shortfall(block @ start, area)
@@ -187,7 +193,7 @@ def meeting_flux(judge, block: torch.Tensor, flux: torch.Tensor, area: torch.Ten
         scaled = start * max(scale * (1 + MARGIN), 0.0)
         if bool((scaled > high * (1 + 1e-9)).any()):
             continue  # more light than the product gives
-        scaled = scaled.clamp(float(low), float(high))
+        scaled = torch.minimum(torch.maximum(scaled, low), high)
         if judge.met(block @ scaled, area, MARGIN) and (best is None or float(scaled.sum()) < float(best.sum())):
             best = scaled
     return best

@@ -30,6 +30,9 @@ def peak_candela(lights) -> np.ndarray:
     """``[L]`` each light's largest intensity, cd (lm lights; W/sr for W): Φ/π for a Lambertian square,
     Φ times the luminaire's per-lumen peak for a luminaire."""
     power = lights.power.detach().double().cpu().numpy()
+    if lights.mixed:
+        peak = np.array([float(lights.luminaire_of(k).table.max()) for k in range(len(lights))])
+        return power * peak
     if lights.luminaire is not None:
         return power * float(lights.luminaire.table.max())
     return power / math.pi

@@ -19,6 +19,7 @@ import math
 import os
 import subprocess
 import tempfile
+from dataclasses import replace
 
 import numpy as np
 import torch
@@ -33,11 +34,12 @@ WHITE_EFFICACY = 179.0
 
 
 def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, albedo=0.5,
-                 light_lift: float = 1e-3, efficacy: float = WHITE_EFFICACY, data_file: str | None = None) -> str:
+                 light_lift: float = 1e-3, efficacy: float = WHITE_EFFICACY, data_file: str | list[str] | None = None) -> str:
     """Radiance scene text: every face a grey ``plastic`` polygon of reflectance ``albedo`` (one for all,
     or ``[len(faces)]`` one per face), every light a one-sided ``light`` square (counter-clockwise seen
     from its front), or, for luminaires, their ``brightdata`` on the opening (:func:`luminaire_to_rad`;
-    ``data_file`` the path the scene names for :func:`luminaire_data`'s text). Light in lm is written
+    ``data_file`` the path the scene names for :func:`luminaire_data`'s text; a set that mixes products
+    names one per luminaire, in the order of ``lights.luminaire``). Light in lm is written
     divided by ``efficacy``."""
     lines = [f"# torchlight scene: {len(faces)} faces, {len(lights)} lights; light values are lm / {efficacy:g}"
              + (" (Radiance's white efficacy: illuminance in lx = 179 x rtrace -I irradiance)"
@@ -50,9 +52,16 @@ def scene_to_rad(vertices: np.ndarray, faces: np.ndarray, lights: Lights, *, alb
         coords = " ".join(f"{x:.9g}" for x in vertices[face].reshape(-1))
         lines.append(f"{names[material[k]]} polygon face{k} 0 0 9 {coords}")
     if lights.luminaire is not None:
-        if data_file is None:
-            raise TorchlightError("Radiance export: luminaires need a data file for their distribution (data_file)")
-        lines += luminaire_to_rad(lights, data_file, efficacy=efficacy, light_lift=light_lift)
+        files = [data_file] if isinstance(data_file, str) else list(data_file or [])
+        if len(files) != (len(lights.luminaire) if lights.mixed else 1):
+            raise TorchlightError("Radiance export: luminaires need a data file for their distribution (data_file), "
+                                  "one per luminaire")
+        if not lights.mixed:
+            return "\n".join(lines + luminaire_to_rad(lights, files[0], efficacy=efficacy, light_lift=light_lift)) + "\n"
+        for j, luminaire in enumerate(lights.luminaire):  # each product's lights on its own data file
+            index = (lights.kind == j).nonzero()[:, 0]
+            part = replace(lights.subset(index), luminaire=luminaire, kind=None)
+            lines += luminaire_to_rad(part, files[j], efficacy=efficacy, light_lift=light_lift, numbers=index.tolist())
         return "\n".join(lines) + "\n"
     normal = lights.normal.detach().double().cpu()
     u, v = tangent_frame(normal, torch.tensor([0.0, 0.0, 1.0], dtype=torch.float64))
@@ -89,12 +98,13 @@ def luminaire_data(luminaire) -> str:
 
 
 def luminaire_to_rad(lights: Lights, data_file: str, *, efficacy: float = WHITE_EFFICACY,
-                     light_lift: float = 1e-3) -> list[str]:
+                     light_lift: float = 1e-3, numbers: list[int] | None = None) -> list[str]:
     """Radiance lines for luminaires (``lights.luminaire``), one ``brightdata`` each (its flux over the
     opening's area and ``efficacy`` the multiplier of ``data_file``'s cd/lm), the distribution turned
     into place: Radiance's source frame (light along -z, C = 0 along +x, C = 90 along +y) onto the
     light's axis, aim and ``aim x axis``. The opening sits ``light_lift`` m (plus a sphere's radius)
-    along the axis from the light's position."""
+    along the axis from the light's position; ``numbers``: the lights' numbers in the names (``lum3``;
+    default 0, 1, ...)."""
     from torchlight.forward.luminaire import photometric_frame
 
     opening = lights.luminaire.opening
@@ -110,6 +120,7 @@ def luminaire_to_rad(lights: Lights, data_file: str, *, efficacy: float = WHITE_
         area = opening.length * opening.width
     lines = []
     for k in range(len(lights)):
+        n = k if numbers is None else numbers[k]
         rotation = torch.stack([aim[k], across[k], -axis[k]], 1).numpy()  # columns: the source frame's axes
         rx, ry, rz = _euler_xyz(rotation)
         lift = light_lift + (0.0 if flat else POINT_RADIUS)
@@ -117,20 +128,20 @@ def luminaire_to_rad(lights: Lights, data_file: str, *, efficacy: float = WHITE_
         transform = f"-rx {rx:.9g} -ry {ry:.9g} -rz {rz:.9g} -t " + " ".join(f"{x:.9g}" for x in centre)
         multiplier = float(lights.power[k]) / (efficacy * area)
         correction = "flatcorr" if flat else "corr"
-        lines.append(f"void brightdata lum{k}_dist {5 + len(transform.split())} {correction} {data_file} source.cal "
+        lines.append(f"void brightdata lum{n}_dist {5 + len(transform.split())} {correction} {data_file} source.cal "
                      f"src_phi src_theta {transform} 0 1 {multiplier:.9g}")
-        lines.append(f"lum{k}_dist light lum{k}_light 0 0 3 1 1 1")
+        lines.append(f"lum{n}_dist light lum{n}_light 0 0 3 1 1 1")
         if not flat:
-            lines.append(f"lum{k}_light sphere lum{k} 0 0 4 " + " ".join(f"{x:.9g}" for x in centre) + f" {POINT_RADIUS:g}")
+            lines.append(f"lum{n}_light sphere lum{n} 0 0 4 " + " ".join(f"{x:.9g}" for x in centre) + f" {POINT_RADIUS:g}")
         elif round_:  # a circle; an ellipse as the circle of its area (Radiance samples many-sided polygons poorly)
-            lines.append(f"lum{k}_light ring lum{k} 0 0 8 " + " ".join(f"{x:.9g}" for x in centre) + " "
+            lines.append(f"lum{n}_light ring lum{n} 0 0 8 " + " ".join(f"{x:.9g}" for x in centre) + " "
                          + " ".join(f"{x:.9g}" for x in axis[k].numpy())
                          + f" 0 {0.5 * math.sqrt(opening.length * opening.width):.9g}")
         else:  # a rectangle, counter-clockwise seen from the front (the axis side)
             a = 0.5 * opening.length * np.array([-1, 1, 1, -1])
             b = 0.5 * opening.width * np.array([1, 1, -1, -1])
             corners = centre[None] + a[:, None] * aim[k].numpy() + b[:, None] * across[k].numpy()
-            lines.append(f"lum{k}_light polygon lum{k} 0 0 {corners.size} " + " ".join(f"{x:.9g}" for x in corners.reshape(-1)))
+            lines.append(f"lum{n}_light polygon lum{n} 0 0 {corners.size} " + " ".join(f"{x:.9g}" for x in corners.reshape(-1)))
     return lines
 
 

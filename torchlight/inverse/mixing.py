@@ -1,0 +1,178 @@
+"""A catalogue's mixed design: each luminaire one of the products.
+
+The design of one product (:mod:`torchlight.inverse.design`) meets every requirement with the fewest of
+its luminaires. Its places can often do with a lesser product at some of them (where the requirements
+leave light to spare), or with fewer places where a stronger product stands at others. So, from the
+best one-product design of a catalogue, single changes are tried and the one that lowers (luminaires,
+watts) most is kept, until none does: a light taken out, a light taken out with one other made a
+stronger product, or a light made another product. Each light's output stays within its own product's
+range (its dimming), every change is judged at the requirements' calculation points by direct plus
+interreflected light, as the design was, and the result is checked by the full model (``verify``).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import torch
+
+from torchlight.forward.direct import irradiance
+from torchlight.forward.lights import Lights
+from torchlight.inverse.array import meeting_flux
+from torchlight.inverse.lightset import standard_lights
+
+MOST_CHANGES = 64  # changes kept at most (each lowers the luminaires or the watts: the search ends anyway)
+
+
+@dataclass
+class Mixed:
+    """What :func:`mix_products` chose: ``lights`` (maintained lm, a mixed set where products differ),
+    ``kind [L]`` each light's product (an index into the catalogue) and the ``changes`` made."""
+
+    lights: Lights
+    kind: torch.Tensor
+    changes: list
+
+
+def mix_products(scene, grid, judge, design: Lights, first: int, products: list, factor: float, params,
+                 transport=None, verify=None) -> Mixed | None:
+    """The mixed design grown from ``design`` (lights of ``products[first]``, maintained lm) by single
+    changes (module doc), each light's output within its product's range at maintenance ``factor``;
+    ``grid`` and ``judge`` the requirements' calculation points and their judge
+    (:func:`torchlight.inverse.design.grid_requirements`); ``transport`` adds interreflected light;
+    ``verify`` (lights -> bool) is the full model's word. None where no change helps, or the full model
+    does not confirm the mixed design."""
+    if len(design) == 0 or len(products) < 2:
+        return None
+    device = grid.position.device
+    places, planes = design.position.to(device), design.plane
+    area = grid.area.double()
+    columns = []  # [P] of [D, N]: each product's light per lm at every place of the design
+    for product in products:
+        unit = standard_lights(scene, places, planes, 1.0, params.light_size, luminaire=product.luminaire)
+        block = irradiance(grid.position, grid.normal, unit, scene=scene, samples_per_side=params.samples_per_side,
+                           per_light=True, progress=False).double().cpu()
+        if transport is not None:
+            block = block + transport.indirect_columns(scene, unit, grid.position, grid.normal)
+        columns.append(block)
+    ranges = torch.tensor([product.flux_range(factor) for product in products], dtype=torch.float64)  # [P, 2]
+    # What a light costs per maintained lm: its product's watts (its initial lm where a file gives none).
+    rated = [product.full_watts / product.rated_flux for product in products]
+    rate = torch.tensor([r / factor if all(math.isfinite(x) for x in rated) else 1.0 / factor for r in rated],
+                        dtype=torch.float64)
+
+    def judged(active: list[int], kind: list[int]):
+        """``(flux, watts)`` of the lights at ``active`` places, each of product ``kind[i]``; None unmet."""
+        block = torch.stack([columns[kind[i]][:, i] for i in active], 1)
+        bounds = ranges[[kind[i] for i in active]].unbind(1)
+        flux = meeting_flux(judge, block, bounds[1].clone(), area, params, bounds=bounds)
+        if flux is None:
+            return None
+        return flux, float((rate[[kind[i] for i in active]] * flux).sum())
+
+    active, kind = list(range(len(design))), [first] * len(design)
+    start = judged(active, kind)
+    if start is None:  # the columns' model does not see the design meet them: nothing to grow from
+        return None
+    best, changes = (len(active), start[1], start[0]), []
+    for _ in range(MOST_CHANGES):
+        trials = []
+        for i in active:  # a light taken out
+            trials.append(([j for j in active if j != i], kind, f"light at place {i} taken out"))
+        for i in active:  # a light made another product
+            for p in range(len(products)):
+                if p != kind[i]:
+                    trials.append((active, kind[:i] + [p] + kind[i + 1:], f"place {i} made {products[p].name}"))
+        found = _best(trials, judged, best)
+        if found is None:  # a light taken out with another made a stronger product
+            pairs = []
+            for i in active:
+                rest = [j for j in active if j != i]
+                for j in rest:
+                    for p in range(len(products)):
+                        if p != kind[j] and ranges[p, 1] > ranges[kind[j], 1]:
+                            pairs.append((rest, kind[:j] + [p] + kind[j + 1:],
+                                          f"light at place {i} taken out, place {j} made {products[p].name}"))
+            found = _best(pairs, judged, best)
+        if found is None:
+            break
+        active, kind, flux, watts, text = found
+        best = (len(active), watts, flux)
+        changes.append(text)
+    if not changes:
+        return None
+    parts = [standard_lights(scene, places[i:i + 1], planes[i:i + 1], best[2][k:k + 1].float().to(device),
+                             params.light_size, luminaire=products[kind[i]].luminaire) for k, i in enumerate(active)]
+    lights = Lights.mixture(parts)
+    if verify is not None and not verify(lights):
+        return None
+    return Mixed(lights, torch.tensor([kind[i] for i in active], dtype=torch.int64), changes)
+
+
+def _best(trials, judged, best):
+    """Of ``trials`` (``(active, kind, text)``), the one of the fewest lights, then the least watts, that
+    meets every requirement and beats ``best`` (``(count, watts, flux)``): ``(active, kind, flux, watts,
+    text)``, or None."""
+    found = None
+    for active, kind, text in trials:
+        if not active:
+            continue
+        met = judged(active, kind)
+        if met is None:
+            continue
+        key = (len(active), met[1])
+        if key < (best[0], best[1] * (1 - 1e-6)) and (found is None or key < (len(found[0]), found[3])):
+            found = (active, kind, met[0], met[1], text)
+    return found
+
+
+def locate_mixed(scene, target, result, first: int, products: list, factor: float, albedo, bounces: int,
+                 shared: dict | None = None):
+    """``(result, simulation, kind)``: a requirements design ``result`` (a :class:`LocateResult` of
+    ``products[first]``, from :func:`torchlight.inverse.design.locate_design`) grown into a mixed design
+    of the catalogue (:func:`mix_products`), its light simulated with ``bounces`` interreflected bounces
+    at ``albedo`` (none: direct light), ``kind [L]`` each light's product; None where mixing does not
+    help. ``shared``: the gather rays of the one-product designs (made here where absent)."""
+    from dataclasses import replace
+
+    from torchlight.forward.radiosity import make_gather, simulate
+    from torchlight.forward.transport import Transport
+    from torchlight.intent.calculation_grid import calculation_grid
+    from torchlight.inverse.design import grid_requirements
+
+    grid = calculation_grid(scene, target)
+    if grid is None or len(grid) == 0:
+        return None
+    gather = transport = None
+    if bounces > 0:
+        shared = {} if shared is None else shared
+        if "gather" not in shared:
+            shared["gather"] = make_gather(scene, albedo)
+            shared["transport"] = Transport.of(scene, shared["gather"])
+        gather, transport = shared["gather"], shared["transport"]
+    judge = grid_requirements(grid)
+    simulated = {}
+
+    def verify(lights):
+        if gather is None:
+            values = irradiance(grid.position, grid.normal, lights, scene=scene, progress=False)
+        else:
+            simulated["last"] = simulate(scene, lights, bounces=bounces, albedo=albedo, gather=gather, progress=False)
+            values = simulated["last"].at(grid.position, grid.normal)
+        return judge.met(values, grid.area)
+
+    mixed = mix_products(scene, grid, judge, result.lights, first, products, factor, result.params, transport, verify)
+    if mixed is None:
+        return None
+    counts = {}
+    for k in mixed.kind.tolist():
+        counts[products[k].name] = counts.get(products[k].name, 0) + 1
+    layout = (f"{result.layout}, mixed: " + ", ".join(f"{n} × {name}" for name, n in counts.items()))
+    fit = result.fit_points
+    simulation = simulated.get("last")
+    model = simulation.at(fit.position, fit.normal) if simulation is not None else irradiance(
+        fit.position, fit.normal, mixed.lights, scene=scene, progress=False)
+    stats = dict(result.stats, mixing_changes=len(mixed.changes))
+    mixed_result = replace(result, lights=mixed.lights, layout=layout, stats=stats,
+                           forward_error=fit.intent.relative_error(model, fit.area))
+    return mixed_result, simulation, mixed.kind
