@@ -8,7 +8,11 @@
 // with I1 the intensity per lumen (cd/lm) on a type C table, bilinear as the file readers interpolate,
 // and no light behind the plane (<d, n_c> <= 0). Vote point s with target E_s votes for the texels of P
 // whose corners straddle E(s, .) = E_s. No closed form bounds E's level sets (a batwing's are not
-// convex), so the kernels test every corner within the reach r <= sqrt(power * I1_max / E_s).
+// convex), so the kernels test every corner within the reach r <= sqrt(power * I1_max / E_s), or, with
+// the table's envelope (the largest intensity at gamma or beyond), within the smallest radius rho on the
+// plane beyond which power * envelope(gamma(rho)) / (h^2 + rho^2) < E_s: a downlight's light falls off
+// with gamma as well as with distance, and its reach is a fraction of the first (the same corners
+// straddle the contour: outside either reach E < E_s).
 // Double precision; no torch header here (see host_device.h).
 #pragma once
 
@@ -29,6 +33,10 @@ struct PhotometricTable {
   int64_t nc, ng;
   double peak;
   bool symmetric = false;  // every C row the same (rotational symmetry): the lookup needs no C
+  // envelope[j]: the largest value at any C and any gamma[j'], j' >= j (an intensity between gamma[j] and
+  // gamma[j + 1] is at most envelope[j]); null: the peak bounds every angle. Only for a table whose
+  // angles span gamma 0..90 (a plane's points lie in front of it: no lookup outside the table).
+  const double* envelope = nullptr;
 };
 
 // The largest i in [0, n - 2] with x[i] <= v (x increasing), by bisection.
@@ -92,6 +100,15 @@ C10_HOST_DEVICE inline bool setup_luminaire_pair(Vec3 s, Vec3 n_s, double e_targ
   if (reach2 <= h * h) return false;
   if (!rectangle_in_front(s, n_s, origin, u, v, cols * texel, rows * texel)) return false;
   out->radius = sqrt(reach2 - h * h);
+  if (t.envelope != nullptr) {  // the envelope's reach: bisect the bound, which falls as rho grows
+    double lo = 0.0, hi = out->radius;
+    for (int step = 0; step < 40 && hi - lo > 1e-4 * texel; ++step) {
+      const double mid = 0.5 * (lo + hi), r2 = h * h + mid * mid;
+      const double gamma = acos(fmin(1.0, h / sqrt(r2))) * (180.0 / M_PI);
+      if (power * t.envelope[bracket(t.gamma, t.ng, gamma)] / r2 < e_target) hi = mid; else lo = mid;
+    }
+    out->radius = fmin(out->radius, hi * (1.0 + 1e-6) + 1e-9);  // a hair more: rounding never drops a corner
+  }
   out->foot_x = dot(rel, u);
   out->foot_y = dot(rel, v);
   corner_range(out->foot_x, out->radius, texel, cols, &out->i0, &out->i1);

@@ -25,7 +25,7 @@ LAYERS = {
               "reference", "photometry", "photometry.distribution", "photometry.ies", "photometry.ldt"]),
     "scene": ("The room's model: a mesh as read, its planes, the texel atlas, mid-air planes, the occluders, "
               "and where a surface point lies (its plane, its face, its texel). Knows nothing of light.",
-              ["scene", "scene.scene", "scene.mesh", "scene.ply", "scene.rows", "scene.planes", "scene.orient",
+              ["scene", "scene.scene", "scene.polygons", "scene.mesh", "scene.ply", "scene.rows", "scene.planes", "scene.orient",
                "scene.atlas", "scene.builder", "scene.lookup", "scene.reflectance"]),
     "intent": ("What the designer wants on the surfaces: the Intent, targets from values, samples files and "
                "paint specs, the target a command line names (the example specs among them), the report of "
@@ -47,7 +47,7 @@ LAYERS = {
                  "inverse.lightset", "inverse.baseline", "inverse.mounts", "inverse.refine", "inverse.residual",
                  "inverse.snap", "inverse.array", "inverse.complete", "inverse.exchange", "inverse.params",
                  "inverse.problem", "inverse.run", "inverse.standard_power", "inverse.locate", "inverse.interreflect",
-                 "inverse.design", "inverse.diagnose"]),
+                 "inverse.design", "inverse.mixing", "inverse.diagnose"]),
     "io": ("The edges: pictures, Radiance and glTF exports, strict JSON files.",
            ["io", "io.render", "io.plan", "io.radiance", "io.gltf", "io.json_file"]),
     "studio": ("The browser studio: its state, requests and routes, the server.",

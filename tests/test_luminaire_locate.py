@@ -25,6 +25,8 @@ from torchlight.examples import scenes
 from torchlight.scene import Scene
 
 FLUX = 2000.0  # lm, each luminaire's
+# The office's light sets hang luminaires on its walls too: named, as a luminaire's default mount is its ceilings.
+WALLS_TOO = ("ceiling", "walls")
 BEAMS = {"wide": 2.0, "narrow": 20.0}  # I = peak · cos^n γ: about 45° and 15° from the axis to half the peak
 
 
@@ -47,7 +49,7 @@ def round_trip(truth: Lights, luminaire, seed: int = 0):
     scene = Scene.from_mesh(scenes.office().mesh)  # desks and a partition wall cast hard shadows
     truth = replace(truth, power=torch.full_like(truth.power, FLUX), luminaire=luminaire)
     target = SimulatedTarget(scene, truth)
-    result = locate(scene, target, FLUX, progress=False, luminaire=luminaire, seed=seed)
+    result = locate(scene, target, FLUX, progress=False, luminaire=luminaire, seed=seed, mounts=WALLS_TOO)
     mask = scene.atlas.mask
     E_target, E_found = target.at_texels(scene), texel_irradiance(scene, result.lights)
     return truth, result, float((E_found - E_target)[mask].norm() / E_target[mask].norm())
@@ -110,7 +112,8 @@ def test_unknown_flux_is_found(luminaires):
     scene = Scene.from_mesh(scenes.office().mesh)
     truth = replace(scenes.office_light_sets()["4 lights"], luminaire=luminaires["wide"])
     truth = replace(truth, power=torch.full_like(truth.power, FLUX))
-    result = locate(scene, SimulatedTarget(scene, truth), None, progress=False, luminaire=luminaires["wide"])
+    result = locate(scene, SimulatedTarget(scene, truth), None, progress=False, luminaire=luminaires["wide"],
+                    mounts=WALLS_TOO)
     recall, precision, errors = match(truth, result.lights)
     assert recall == 1 and precision == 1 and np.median(errors) <= 0.02
     assert torch.allclose(result.lights.power, torch.full_like(result.lights.power, FLUX), rtol=0.02)
@@ -134,7 +137,7 @@ def test_cli_simulates_and_locates_with_a_luminaire(tmp_path):
     run = cli("simulate", "builtin:office", "--lights", "truth.json", "--luminaire", ies, "--out", "sim", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     run = cli("locate", "--direct-only", "builtin:office", "--target", "sim/samples.csv", "--luminaire", ies, "--power", "100",
-              "--out", "found", "--quiet", cwd=tmp_path)
+              "--mount", "ceiling", "--mount", "walls", "--out", "found", "--quiet", cwd=tmp_path)
     assert run.returncode == 0, run.stderr
     with open(tmp_path / "found" / "lights.json", encoding="utf-8") as f:
         entries = json.load(f)["lights"]
@@ -164,7 +167,8 @@ def test_a_narrow_beam_meets_a_painted_accent_better_than_the_lambertian_light(l
     errors = {}
     for name, luminaire in (("lambertian", None), ("narrow", luminaires["narrow"])):
         scene = Scene.from_mesh(scenes.get("room").mesh)
-        result = locate(scene, load_target("builtin:accent", scene), None, progress=False, luminaire=luminaire)
+        result = locate(scene, load_target("builtin:accent", scene), None, progress=False, luminaire=luminaire,
+                        mounts=WALLS_TOO)  # both on the same mount
         errors[name] = result.forward_error
     print(f"\naccent: painted error {100 * errors['lambertian']:.1f} % with the Lambertian light, "
           f"{100 * errors['narrow']:.1f} % with the narrow beam")

@@ -268,3 +268,18 @@ def test_a_design_says_when_nothing_meets_and_refuses_a_mount_without_ceiling(ro
     err = capsys.readouterr().err
     assert "the mount holds no ceiling" in err and "Traceback" not in err
     assert not (tmp_path / "walls").exists()
+
+
+def test_a_room_open_at_the_top_is_refused_with_its_cause(room, tmp_path, capsys):
+    """A box without its ceiling, in metres: the default mount holds nothing, and the message says the
+    scene has no ceiling (not that its unit may be wrong)."""
+    corners = [(0, 0), (5, 0), (5, 4), (0, 4)]
+    lines = [f"v {x} {y} {z}" for z in (0, 3) for x, y in corners]
+    # Wound counter-clockwise seen from inside: the floor up, the walls in.
+    lines += ["g floor", "f 1 2 3 4", "g walls"] + [f"f {a + 1} {a + 5} {(a + 1) % 4 + 5} {(a + 1) % 4 + 1}" for a in range(4)]
+    (tmp_path / "open.obj").write_text("\n".join(lines) + "\n")
+    assert main(["locate", str(tmp_path / "open.obj"), "--target", str(room / "floor.json"), "--luminaire",
+                 str(room / "down.ies"), "--out", str(tmp_path / "out"), "--quiet"]) == 2
+    error = [line for line in capsys.readouterr().err.splitlines() if "error" in line]
+    assert len(error) == 1 and "has no ceiling" in error[0] and "--unit" not in error[0], error
+    assert not (tmp_path / "out").exists()

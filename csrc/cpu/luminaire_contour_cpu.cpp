@@ -46,8 +46,19 @@ std::tuple<at::Tensor, at::Tensor, at::Tensor> luminaire_contour_candidates_cpu(
   const at::Tensor plane_allowed = plane_allowed_in.contiguous(), texel_mask = texel_mask_in.contiguous();
   const at::Tensor c_grid = c_grid_in.contiguous(), gamma_grid = gamma_grid_in.contiguous(), table = table_in.contiguous();
   const bool symmetric = table.eq(table.narrow(0, 0, 1)).all().item<bool>();
-  const PhotometricTable t{c_grid.data_ptr<double>(), gamma_grid.data_ptr<double>(), table.data_ptr<double>(),
-                           c_grid.size(0), gamma_grid.size(0), table.max().item<double>(), symmetric};
+  PhotometricTable t{c_grid.data_ptr<double>(), gamma_grid.data_ptr<double>(), table.data_ptr<double>(),
+                     c_grid.size(0), gamma_grid.size(0), table.max().item<double>(), symmetric};
+  // The envelope over gamma (luminaire_math.h), where the table spans gamma 0..90.
+  const int64_t NG = gamma_grid.size(0);
+  const double* g = gamma_grid.data_ptr<double>();
+  std::vector<double> envelope;
+  if (g[0] <= 0.0 && g[NG - 1] >= 90.0) {
+    const at::Tensor column_max = std::get<0>(table.max(0));  // [NG]: the largest at each gamma
+    const double* m = column_max.data_ptr<double>();
+    envelope.assign(m, m + NG);
+    for (int64_t j = NG - 2; j >= 0; --j) envelope[j] = std::max(envelope[j], envelope[j + 1]);
+    t.envelope = envelope.data();
+  }
   const int64_t S = vote_pos.size(0), P = plane_frame.size(0), W = texel_mask.size(1);
   const VoteInputs in{vote_pos.data_ptr<float>(), vote_normal.data_ptr<float>(), vote_irr.data_ptr<float>(),
                       vote_plane.data_ptr<int64_t>(), plane_frame.data_ptr<float>(), plane_grid.data_ptr<int64_t>(),

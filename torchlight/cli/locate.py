@@ -348,14 +348,17 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
               "price)" + (", then mixed (each light one of the products)" if kind is not None else "") + ":")
         for key, p, r, *_, rep, _, _ in runs:
             met = sum(row["pass"] for row in rep.compliance)
-            print(f"  {p.name}: {len(r.lights)} luminaire(s), {met} of {len(rep.compliance)} requirements met, "
-                  f"painted error {100 * rep.error:.1f} %" + ("  <- chosen" if p is product and kind is None else ""))
+            error = "" if requirements_only(target) else f", painted error {100 * rep.error:.1f} %"
+            print(f"  {p.name}: {len(r.lights)} luminaire(s), {met} of {len(rep.compliance)} requirements met{error}"
+                  + ("  <- chosen" if p is product and kind is None else ""))
         if kind is not None:
             met = sum(row["pass"] for row in report.compliance)
             print(f"  mixed, from {product.name}'s: {len(result.lights)} luminaire(s), {met} of "
                   f"{len(report.compliance)} requirements met  <- chosen")
     each = None if product is None else [product] * len(result.lights) if kind is None else \
         [products[k] for k in kind.tolist()]
+    if requirements_only(target):
+        report = dataclasses.replace(report, requirements_only=True)
     if factor != 1.0:  # what is handed back: each light's initial flux, the report's light maintained
         report = report.with_maintenance(factor)
         result = dataclasses.replace(result, lights=initial_lights(result.lights, factor))

@@ -20,8 +20,16 @@ from torchlight.units import LENGTH_UNITS
 D = LocateParams()  # the defaults of a locate run, which its options show and default to
 
 
+class OneLineParser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one line (which argument, what was expected, where the
+    options are listed) and exit status 2, as every other bad input's: not the whole usage text."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} ({self.prog} --help lists the options)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="torchlight", description="Inverse lighting by voting, and forward simulation.")
+    parser = OneLineParser(prog="torchlight", description="Inverse lighting by voting, and forward simulation.")
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="direct illumination of a mesh by lights: irradiance.ply, samples.csv, render.png")

@@ -60,6 +60,8 @@ class Report:
             error would be without it, powers refitted; None where not measured).
         total_power: W (or lm); error: painted-area relative RMSE (bounds as hinges); within: share of the
             painted area met; units: "lux" or "W/m2".
+        requirements_only: the spec states requirements only (a design): its regions are judged by the
+            compliance table, and the summary gives no painted error (the levels it aims at are its own).
     """
 
     regions: list
@@ -73,6 +75,7 @@ class Report:
     total_watts: float | None = None
     compliance: list = field(default_factory=list)
     glare: list = field(default_factory=list)
+    requirements_only: bool = False
 
     def as_dict(self) -> dict:
         out = {"compliance": self.compliance} if self.compliance else {}
@@ -136,9 +139,13 @@ class Report:
         if self.total_watts is not None:
             flux += f", {self.total_watts:.4g} W"
         lines = compliance_lines(self.compliance, unit=e)
+        maintained = " (maintained)" if self.maintenance_factor != 1.0 else ""
+        if self.requirements_only:  # the compliance table judges it: each region's light, no painted level
+            lines.append(f"{len(self.lights)} light(s), {flux}")
+            return lines + [f"  {r.name}: achieved{maintained} mean {r.mean:.4g} {e} (min {r.min:.4g}, max {r.max:.4g}, "
+                            f"U0 {r.u0:.2f}) at the report's texels" for r in self.regions]
         lines += [f"{len(self.lights)} light(s), {flux}; painted-area error {100 * self.error:.1f} % (relative RMSE), "
                  f"{100 * self.within:.0f} % of the painted area within ±20 %"]
-        maintained = " (maintained)" if self.maintenance_factor != 1.0 else ""
         for r in self.regions:
             violations = []
             if r.below > 0:

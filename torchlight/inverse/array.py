@@ -13,6 +13,7 @@ import torch
 from torchlight.forward.direct import irradiance
 from torchlight.errors import TorchlightError
 from torchlight.inverse.lightset import standard_lights
+from torchlight.inverse.mounts import footprint_margin
 from torchlight.inverse.powers import intent_powers
 from torchlight.inverse.sampling import decision_points
 
@@ -140,7 +141,9 @@ def array_instead(scene, problem, lights, error: float, params) -> ArrayLayout |
         TorchlightError: ``layout == "array"`` and no array fits on the mount's ceiling.
     """
     fit = problem.fit
-    array = best_array(scene, fit, params, problem.mount, problem.requirements)
+    # Every luminaire wholly on the ceiling (an array too dense for its openings has its edge rows off it).
+    mount = problem.mount.inset(scene, footprint_margin(params.light_size, params.luminaire))
+    array = best_array(scene, fit, params, mount, problem.requirements)
     if array is None:
         if params.layout == "array":
             raise TorchlightError("--layout array: the mount has no ceiling a regular array fits on (every place of "

@@ -190,12 +190,16 @@ class _Set:
         return out
 
 
-def fit_columns(points, lights: Lights, columns: torch.Tensor, params) -> tuple[Lights, list[float], float]:
+def fit_columns(points, lights: Lights, columns: torch.Tensor, params, prune: bool = False
+                ) -> tuple[Lights, list[float], float]:
     """The lights with their powers fitted to the intent at ``points`` through their light per watt there
     (``columns [N, L]``, by any light model: interreflections included), priced as the completion prices
-    them; lights that fit to 0 dropped. Returns them, what each buys (the intent's error without it, the
-    others refitted, minus with all) and the error."""
+    them; lights that fit to 0 dropped, and with ``prune`` those whose going (the others refitted) raises
+    the error by less than the completion's least gain, the least useful first. Returns them, what each
+    buys (the intent's error without it, the others refitted, minus with all) and the error."""
     state = _Set(points, lights, columns, params)
+    if prune:
+        _prune(state, Completion(), state.clear())
     return state.lights, state.gains(state.error_of), state.error
 
 

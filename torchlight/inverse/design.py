@@ -31,6 +31,7 @@ from torchlight.intent.calculation_grid import calculation_grid
 from torchlight.intent.requirements import PointRequirements
 from torchlight.inverse.array import FACING_DOWN, array_layouts, grid_places, meeting_flux, on_mount
 from torchlight.inverse.lightset import standard_lights
+from torchlight.inverse.mounts import footprint_margin
 from torchlight.inverse.problem import prepare
 from torchlight.inverse.run import LocateResult
 
@@ -78,11 +79,11 @@ class Layout:
     planes: torch.Tensor
 
 
-def candidate_layouts(scene, mount) -> list[Layout]:
+def candidate_layouts(scene, mount, min_spacing: float = 0.0) -> list[Layout]:
     """Every regular array (rows × columns up to 8 × 6) on the mount's largest ceiling, and layouts at one
     spacing over every ceiling of the mount (each ceiling's bounding rectangle cut into near-square cells
-    of that spacing, a light in the middle of each cell on the mount): rooms of several ceilings, or of
-    one that is not a rectangle, get lights everywhere at once."""
+    of that spacing, a light in the middle of each cell on the mount, no closer than ``min_spacing`` m):
+    rooms of several ceilings, or of one that is not a rectangle, get lights everywhere at once."""
     plane, arrays = array_layouts(scene, mount)
     layouts = [Layout(f"a regular array of {a} × {c} on plane {plane}", p, torch.full((len(p),), plane))
                for a, c, p in arrays]
@@ -90,6 +91,8 @@ def candidate_layouts(scene, mount) -> list[Layout]:
     if not ceilings:
         return layouts
     for spacing in SPACINGS:
+        if spacing < min_spacing:
+            continue  # luminaires side by side would overlap
         parts = [(k, spaced_places(scene, mount, k, spacing)) for k in ceilings]
         parts = [(k, p) for k, p in parts if p is not None and len(p)]
         if not parts or (len(parts) == 1 and parts[0][0] == plane and _is_array(parts[0][1], arrays)):
@@ -134,7 +137,7 @@ def design(scene, grid, params, mount, transport=None, verify=None) -> Design | 
     no ceiling."""
     seconds = {}
     t = time.perf_counter()
-    layouts = candidate_layouts(scene, mount)
+    layouts = candidate_layouts(scene, mount, 2 * footprint_margin(params.light_size, params.luminaire))
     if not layouts:
         return None
     places = torch.cat([layout.places for layout in layouts])
@@ -201,7 +204,7 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
     interreflected bounces at ``albedo`` (None with none: the design is in direct light). ``shared``: a
     dict the designs of one scene and albedo share their gather rays through (a catalogue's products)."""
     t0 = time.perf_counter()
-    problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
+    problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                       fit_points=params.fit_points)
     grid = calculation_grid(scene, target)
     if grid is None or len(grid) == 0:
@@ -227,7 +230,10 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
         simulated["last"] = sim
         return judge.met(values, grid.area)
 
-    chosen = design(scene, grid, params, problem.mount, transport, verify)
+    # Every luminaire's opening wholly on its ceiling: its centre half the opening from the edges (an array
+    # too dense for its luminaires to fit side by side has its first row off this mount).
+    mount = problem.mount.inset(scene, footprint_margin(params.light_size, params.luminaire))
+    chosen = design(scene, grid, params, mount, transport, verify)
     if chosen is None:
         raise TorchlightError("the mount holds no ceiling: a design for requirements lays its luminaires out on the "
                               "ceilings the mount allows (see --mount)")

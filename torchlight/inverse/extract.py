@@ -16,10 +16,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import kornia
 import numpy as np
 import torch
 
+# kornia (its filters and non-maximum suppression) is imported where it is used: a design or a simulation,
+# which cast no votes, never loads it (0.2 s of every command's start).
 
 @dataclass
 class Peaks:
@@ -49,6 +50,7 @@ class Peaks:
 def smooth_votes(votes: torch.Tensor, mask: torch.Tensor, sigma: float = 1.0) -> torch.Tensor:
     """Gaussian-smoothed votes ``[H, W]``, zero outside covered texels."""
     kernel = 2 * int(round(2 * sigma)) + 1
+    import kornia
     smoothed = kornia.filters.gaussian_blur2d(votes[None, None].float(), (kernel, kernel), (sigma, sigma),
                                               border_type="constant")[0, 0]
     return smoothed * mask
@@ -87,6 +89,7 @@ def find_peaks(scene, smoothed: torch.Tensor, *, threshold: float, nms_size: int
     ramp = (rows[:, None] * W + cols[None, :]).double() / (H * W)
     untied = smoothed.double() + ramp * (1e-4 * float(smoothed.max()))
     padded = torch.nn.functional.pad(untied[None, None], (half, half, half, half))
+    import kornia
     maxima = kornia.geometry.subpix.nms2d(padded, (nms_size, nms_size), mask_only=True)[0, 0, half:-half, half:-half]
     stacks = scene.midair_stacks if volume and (h, w) == (H, W) else []
     for stack in stacks:
@@ -150,6 +153,7 @@ def _stack_maxima(atlas, untied, maxima, stack, nms_size, ends: bool = False) ->
     volume = torch.stack([untied[r:r + h, c:c + w] for r, c in zip(rows, cols)])  # [Z, h, w]
     half = nms_size // 2
     padded = torch.nn.functional.pad(volume[None, None], (half, half, half, half, 1, 1))  # kornia's border quirk
+    import kornia
     peaks = kornia.geometry.subpix.nms3d(padded, (3, nms_size, nms_size), mask_only=True)[0, 0, 1:-1, half:-half, half:-half]
     for z, (r, c) in enumerate(zip(rows, cols)):
         # In focus means counts falling on both sides: the end slices cannot show that (the focus may be

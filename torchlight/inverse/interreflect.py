@@ -128,7 +128,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     power = params.power if power is None else power  # as in locate: the argument wins, then params'
     params = replace(params, power=None)  # (the sweep chooses with none; each run is given its power)
     # Every pass votes from the same points (same density and seed): look the full target up once.
-    full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
+    full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                    fit_points=params.fit_points)
     previous, history, best, power_choice = None, [], None, None
     for number in range(1, outer_passes + 1):
@@ -180,11 +180,14 @@ def powers_with_interreflections(scene, inner: LocateResult, fit: VotePoints, al
     that error, and the passes swing between too much light and too little (twice the paint, then a
     third of it). Fitted to the total, they land where the intent asks, and the next estimate with them.
     A target made by known lights needs none of this: its first estimate comes from its own total light.
+    Lights whose going raises the total's error by less than the completion's least gain go.
     """
     if len(inner.lights) == 0:
         return inner
     columns = light_columns(scene, inner.lights, fit.position, fit.normal, bounces=bounces, albedo=albedo,
                             samples_per_side=inner.params.samples_per_side, gather=gather, rays=AT_TEXELS)
-    lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params)
+    # Lights that the total does without go (a product at its full output in a small room: the direct part
+    # asked for four, the finished room's light needs two).
+    lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params, prune=True)
     completion = None if inner.completion is None else replace(inner.completion, gains=gains)
     return replace(inner, lights=lights, completion=completion)

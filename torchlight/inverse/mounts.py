@@ -19,7 +19,9 @@ the default admits no place, :func:`make_mount` says so.
 - ``midair``: the mid-air planes and stacks added to the scene;
 - ``any``: every plane (the paper's behaviour).
 
-The default is ``ceiling``, ``walls`` and ``midair``.
+The default is ``ceiling``, ``walls`` and ``midair``; for a manufacturer's luminaire ``ceiling`` and
+``midair`` (its photometry is the product's as it hangs, axis down: on a wall, named with ``walls``, it
+is turned to face the room).
 """
 from __future__ import annotations
 
@@ -30,7 +32,13 @@ import torch
 
 from torchlight.errors import TorchlightError
 
-DEFAULT_MOUNTS = ("ceiling", "walls", "midair")
+
+class DefaultRules(tuple):
+    """Mount rules that are a default, not the user's: one that holds nothing (no mid-air plane) is no error."""
+
+
+DEFAULT_MOUNTS = DefaultRules(("ceiling", "walls", "midair"))
+LUMINAIRE_MOUNTS = DefaultRules(("ceiling", "midair"))  # a product's: as its photometry hangs (walls when named)
 WALL_MIN_HEIGHT = 1.8  # m above the floor: head height, as lighting designers mount wall luminaires
 CEILING_MIN_HEIGHT = 1.8  # m: a downward face lower than this is furniture (a table's underside)
 CEILING_COS = math.cos(math.radians(60))  # facing down within 60°: flat and sloped ceilings
@@ -54,6 +62,16 @@ class Mount:
 
     def describe(self) -> str:
         return ", ".join(self.rules)
+
+    def inset(self, scene, margin: float) -> "Mount":
+        """This mount less the texels within ``margin`` m of their plane's edge (:class:`Region`): where a
+        luminaire's centre may go so that it stays on its surface (:func:`footprint_margin`)."""
+        if margin <= 0:
+            return self
+        texels = Region(scene, self.texels, margin).texels
+        planes = torch.zeros_like(self.planes)
+        planes[torch.unique(scene.atlas.texel_plane[texels]).to(planes.device)] = True
+        return Mount(self.rules, texels, planes & self.planes)
 
     def keep_on(self, scene, position: torch.Tensor, plane: torch.Tensor, margin: float = 0.0) -> torch.Tensor:
         """``position [L, 3]`` of lights on ``plane [L]`` moved, where they left the mount, back onto it:
@@ -126,6 +144,16 @@ class Region:
         offset = centres - position
         du, dv = (offset @ planes.u[p]).abs(), (offset @ planes.v[p]).abs()
         return bool(((du <= 0.5 * self.texel + 1e-6) & (dv <= 0.5 * self.texel + 1e-6)).any())
+
+
+def footprint_margin(light_size: float, luminaire=None) -> float:
+    """Metres a light's centre keeps from its plane's edge so that the light stays on its surface (not in
+    the wall or the ceiling beside it): half a square of edge ``light_size``, or half a luminaire's
+    luminous opening (its longer side: the aim may turn it)."""
+    if luminaire is None:
+        return 0.5 * float(light_size)
+    opening = luminaire.opening
+    return 0.5 * max(float(opening.width), float(opening.length))
 
 
 def texel_heights(scene) -> torch.Tensor:
@@ -253,8 +281,8 @@ def make_mount(scene, rules=None) -> Mount:
         TorchlightError: an unknown rule, or a rule given explicitly that holds no texel (``midair`` in
             the defaults may hold none when the scene has no mid-air plane); no mount texel at all.
     """
-    explicit = rules is not None and len(rules) > 0
-    rules = tuple(rules) if explicit else DEFAULT_MOUNTS
+    explicit = rules is not None and len(rules) > 0 and not isinstance(rules, DefaultRules)
+    rules = tuple(rules) if explicit else rules if isinstance(rules, DefaultRules) and rules else DEFAULT_MOUNTS
     texels = torch.zeros(scene.atlas.size, dtype=torch.bool, device=scene.device)
     for rule in rules:
         own = _rule_texels(scene, rule)
@@ -265,9 +293,23 @@ def make_mount(scene, rules=None) -> Mount:
         if explicit:
             raise TorchlightError(f"no surface can carry a light: the mount ({', '.join(rules)}) holds no plane in this "
                                   "scene; name one with --mount (e.g. --mount any)")
+        height = scene_height(scene)
+        if "walls" not in rules:  # a luminaire's default
+            raise TorchlightError(f"no surface can carry a light: the default mount of a luminaire (ceilings, mid-air "
+                                  f"planes) holds no place in this scene, {height:.3g} m tall, which has no ceiling (no "
+                                  f"surface facing down {CEILING_MIN_HEIGHT:g} m or more above the floor); name a mount "
+                                  "with --mount (e.g. --mount walls, --mount part:NAME) or add mid-air planes (--midair Z)"
+                                  + ("" if height >= CEILING_MIN_HEIGHT else "; if its coordinates are not metres give "
+                                     "--unit (e.g. --unit mm)"))
+        if height >= CEILING_MIN_HEIGHT:  # tall enough: it has no ceiling (an open top), so no room walls either
+            raise TorchlightError(f"no surface can carry a light: the default mount (ceilings, and walls from "
+                                  f"{WALL_MIN_HEIGHT:g} m where they meet a ceiling) holds no place in this scene, "
+                                  f"{height:.3g} m tall, which has no ceiling (no surface facing down "
+                                  f"{CEILING_MIN_HEIGHT:g} m or more above the floor); name a mount with --mount (e.g. "
+                                  "--mount part:NAME, --mount plane:N, --mount any) or add mid-air planes (--midair Z)")
         raise TorchlightError(f"no surface can carry a light: the default mount (ceilings and walls from "
                               f"{CEILING_MIN_HEIGHT:g} m above the floor, mid-air planes) holds no place in this scene, "
-                              f"{scene_height(scene):.3g} m tall; if its coordinates are not metres give --unit (e.g. "
+                              f"{height:.3g} m tall; if its coordinates are not metres give --unit (e.g. "
                               "--unit mm), else name a mount with --mount (e.g. --mount any)")
     planes = torch.zeros(scene.num_planes, dtype=torch.bool, device=scene.device)
     planes[torch.unique(scene.atlas.texel_plane[texels])] = True

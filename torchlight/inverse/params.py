@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import DEFAULT_SIZE
 from torchlight.forward.luminaire import Luminaire
-from torchlight.inverse.mounts import Mount
+from torchlight.inverse.mounts import LUMINAIRE_MOUNTS, Mount
 from torchlight.ops import CONTOUR_MODES
 
 # A target made by known lights (levels everywhere) that its lights miss by less than this is met up to its
@@ -58,7 +58,8 @@ class LocateParams:
             sqrt(1 + (c/σ)²), so 3 keeps lights that add more than about 3σ) and it gives less than
             ``noise_share`` of the target there.
         mounts: mount rules (:mod:`torchlight.inverse.mounts`; None: ceilings, walls from 1.8 m and the
-            mid-air planes), or a :class:`Mount` made already (the studio's planes as its page chose them).
+            mid-air planes, and for a ``luminaire`` ceilings and mid-air planes: :attr:`mount_rules`), or a
+            :class:`Mount` made already (the studio's planes as its page chose them).
         complete: go on where the voting passes leave the intent's error above what the forward model
             explains: add lights proposed by votes on the shortfall, prune those that buy too little
             (:mod:`torchlight.inverse.complete`; with ``fit_power`` only).
@@ -126,6 +127,15 @@ class LocateParams:
     luminaire: Luminaire | None = None
     flux_range: tuple[float, float] | None = None
     layout: str = "free"
+
+    @property
+    def mount_rules(self):
+        """``mounts``, or where None the default: a luminaire's (:data:`LUMINAIRE_MOUNTS`: its file's
+        photometry is that of the product hanging as made, its axis down, which a wall would turn
+        sideways), else the standard light's (None: :data:`torchlight.inverse.mounts.DEFAULT_MOUNTS`)."""
+        if self.mounts is None and self.luminaire is not None:
+            return LUMINAIRE_MOUNTS
+        return self.mounts
 
     def validate(self) -> None:
         if self.power is not None and not (isinstance(self.power, (int, float)) and math.isfinite(self.power)

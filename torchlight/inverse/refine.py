@@ -17,7 +17,7 @@ import torch
 from torchlight.forward.direct import light_sample_points, paired_irradiance, transfer, visibility
 from torchlight.forward.lights import Lights
 from torchlight.intent.intent import Intent
-from torchlight.inverse.mounts import Region
+from torchlight.inverse.mounts import Region, footprint_margin
 from torchlight.inverse.powers import power_cost
 from torchlight.progress import checkpoint
 
@@ -239,7 +239,8 @@ def refine(scene, points, lights: Lights, params, mount=None, rounds: int = 6, d
     judged by what they buy), merging lights drawn together, and keeping lights on ``mount``. A light
     moves at most ``reach`` m per round (halved after a round that made the fit worse); ``tolerance``: of
     :func:`refine_positions`."""
-    region = Region(scene, scene.atlas.mask if mount is None else mount.texels, margin=0.5 * params.light_size)
+    region = Region(scene, scene.atlas.mask if mount is None else mount.texels,
+                    margin=footprint_margin(params.light_size, params.luminaire))
 
     def round_of(lights, iterations=10, max_shift=0.5, shadow_size=0.0):
         stacked = torch.tensor([scene.stack_of(int(p)) is not None for p in lights.plane], dtype=torch.bool)

@@ -15,7 +15,7 @@ from torchlight.forward.lights import Lights
 from torchlight.inverse.array import array_instead
 from torchlight.inverse.complete import Completion, complete
 from torchlight.inverse.exchange import EXCHANGE_ABOVE, Exchange, exchange
-from torchlight.inverse.mounts import Mount
+from torchlight.inverse.mounts import Mount, footprint_margin
 from torchlight.inverse.params import EXACT_COMPLETE_ABOVE, LocateParams
 from torchlight.inverse.problem import Problem, prepare
 from torchlight.inverse.refine import refine, significance
@@ -94,7 +94,7 @@ def locate_at_power(scene, target, params: LocateParams, *, progress: bool | Non
     prepared_here = problem is None
     checkpoint("voting" if prepared_here else None)  # in a power sweep, the sweep reports its runs
     if prepared_here:
-        problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mounts,
+        problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                           fit_points=params.fit_points, vote_points_=vote_points)
     if problem.exact and params.power_cost:
         # A target made by known lights is met by them: light priced at most 1 % (a painted intent's 3 % biases
@@ -221,6 +221,14 @@ def finish(scene, problem: Problem, result: LocateResult, params: LocateParams |
         timings["evaluation"] += time.perf_counter() - t
     if params.flux_range is not None and len(lights):
         lights = within_flux_range(lights, params.flux_range)  # (the fits hold them there: float rounding)
+    margin = footprint_margin(params.light_size, params.luminaire)
+    if params.luminaire is not None and margin > 0 and len(lights):
+        # A luminaire's opening on its surface, wholly: the completion's places and the votes' peaks may lie
+        # at the mount's edge (a 0.6 m panel 0.1 m from a wall would stand in it), moved in by the difference.
+        moved = problem.mount.keep_on(scene, lights.position, lights.plane, margin=margin)
+        if not torch.equal(moved, lights.position):
+            lights = replace(lights, position=moved)
+            error = _error(scene, fit, lights, params)
     result.lights, result.forward_error = lights, error
     result.poor = poor_fit(error, problem.exact, result.completion)
     return result

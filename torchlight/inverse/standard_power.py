@@ -110,7 +110,7 @@ def choose_power(scene, target, params: LocateParams | None = None, *, progress:
     t0 = time.perf_counter()
     prepared_here = problem is None
     if problem is None:
-        problem = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mounts,
+        problem = prepare(scene, target, density=defaults.density, seed=defaults.seed, mounts=defaults.mount_rules,
                           fit_points=defaults.fit_points, vote_points_=vote_points)
     points = problem.votes
     # The flux the painted surfaces ask for: in a closed room, the lights' total (docs/how-it-works.md, "Unknown standard power").

@@ -13,6 +13,7 @@ import numpy as np
 
 from torchlight.errors import TorchlightError
 from torchlight.scene.ply import read_simple_ply
+from torchlight.scene.polygons import triangulate
 from torchlight.units import metres_per
 
 if TYPE_CHECKING:
@@ -206,13 +207,14 @@ def _mesh_data(name, vertices, faces, props, face_props, colours, input_parts, m
 
 
 def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """A Wavefront OBJ in file order (vertices as listed, polygons split into fans in order), its parts
+    """A Wavefront OBJ in file order (vertices as listed, polygons split into triangles in order: a
+    convex one into a fan, any other by ear clipping, :mod:`torchlight.scene.polygons`), its parts
     (every object ``o`` and group ``g`` name -> ``[F]`` bool over the triangles) and its face properties:
     ``reflectance`` ``[F]`` from the ``Kd`` of each face's ``usemtl`` material in its ``mtllib`` files
     (the colour's luminance, 0.2126 R + 0.7152 G + 0.0722 B; NaN where a face has none). Vertex colours
     (``v x y z r g b``, in [0, 1]) are kept."""
-    vertices, colours, faces, face_names, names = [], [], [], [], ("", "")
-    libraries, face_material, material = [], [], None
+    vertices, colours, polygons, names = [], [], [], ("", "")
+    libraries, material = [], None
     with open(path, encoding="utf-8", errors="replace") as f:
         text = f.read().replace("\\\n", " ")
     for number, line in enumerate(text.splitlines(), start=1):
@@ -227,11 +229,7 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[st
                     colours.append([float(x) for x in args[3:6]])
             elif key == "f":
                 index = [int(a.split("/")[0]) for a in args]
-                index = [i - 1 if i > 0 else len(vertices) + i for i in index]
-                for k in range(1, len(index) - 1):
-                    faces.append([index[0], index[k], index[k + 1]])
-                    face_names.append(names)
-                    face_material.append(material)
+                polygons.append(([i - 1 if i > 0 else len(vertices) + i for i in index], names, material))
             elif key == "mtllib":
                 libraries.append(" ".join(args))
             elif key == "usemtl":
@@ -242,11 +240,18 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[st
                 names = (names[0], " ".join(args))
         except (ValueError, IndexError):
             raise TorchlightError(f"{path}: line {number} is not a valid OBJ {key!r} line: {line.strip()[:60]!r}") from None
+    vertices = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
+    faces, face_names, face_material = [], [], []
+    for index, names, material in polygons:
+        if min(index, default=0) < 0 or max(index, default=0) >= len(vertices):
+            raise TorchlightError(f"{path}: a face refers to a vertex outside 1..{len(vertices)}")
+        for a, b, c in triangulate(vertices[index]) if len(index) >= 3 else []:
+            faces.append([index[a], index[b], index[c]])
+            face_names.append(names)
+            face_material.append(material)
     if len(vertices) == 0 or len(faces) == 0:
         raise TorchlightError(f"{path}: the mesh is empty (no triangles)")
-    vertices, faces = np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64)
-    if faces.min() < 0 or faces.max() >= len(vertices):
-        raise TorchlightError(f"{path}: a face refers to a vertex outside 1..{len(vertices)}")
+    faces = np.asarray(faces, dtype=np.int64)
     import trimesh
 
     mesh = trimesh.Trimesh(vertices, faces, process=False)
