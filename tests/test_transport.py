@@ -67,3 +67,29 @@ def test_columns_are_the_solvers_light_light_by_light():
     one = lights.subset(torch.tensor([0]))
     doubled = transport.indirect_columns(scene, replace(one, power=2 * one.power), centre, normal)
     assert np.allclose(doubled[:, 0].numpy(), 2 * columns[:, 0].numpy(), rtol=1e-6, atol=1e-9)
+
+
+def test_bounced_from_the_points_side_is_the_same_light():
+    """A large room's route (the operator bounced from the points' side, one column per point) gives the
+    points what the lights' route gives them (the office's dense solve, and bounce by bounce): within
+    the bounces' own tolerance."""
+    from torchlight.forward.direct import irradiance
+    from torchlight.forward.transport import TOLERANCE, _bounces
+
+    scene = Scene.from_mesh(scenes.get("office").mesh)
+    albedo, _ = scene_reflectance(scene)
+    transport = Transport.of(scene, make_gather(scene, albedo))
+    lights = ceiling_lights(scene, [[x, y, 3.0] for x in (1.5, 4.0, 6.5) for y in (1.5, 4.5)])
+    rc, centre, normal = scene.texel_points()
+    pick = torch.arange(0, len(centre), 97)
+    direct = torch.zeros(len(transport.gather.patches.area), len(lights), dtype=torch.float64)
+    direct[transport.live] = irradiance(transport.point, transport.normal, lights, scene=scene, samples_per_side=1,
+                                        per_light=True, point_form=True, progress=False).double()
+    read = transport.reader(scene, centre[pick], normal[pick])
+    dense = read @ transport.indirect_of_direct(direct)
+    forward = read @ _bounces(transport.reflect, direct)
+    backward = transport.read_indirect(read) @ direct
+    scale = float(dense.abs().max())
+    assert scale > 1.0
+    assert float((backward - dense).abs().max()) <= 20 * TOLERANCE * scale
+    assert float((backward - forward).abs().max()) <= 20 * TOLERANCE * scale

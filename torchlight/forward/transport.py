@@ -67,16 +67,14 @@ class Transport:
             reflect = self.reflect.to_dense()
             system = torch.eye(len(reflect), dtype=torch.float64) - reflect
             return torch.linalg.solve(system, reflect @ direct)
-        indirect = torch.zeros_like(direct)  # else Jacobi on the sparse gather: memory in Q·M, not Q²
-        reflected = None
-        for _ in range(MAX_BOUNCES):
-            new = self.reflect @ (direct + indirect)
-            step = float((new - indirect).abs().sum())
-            reflected = float(new.abs().sum()) if reflected is None else reflected
-            indirect = new
-            if step <= TOLERANCE * max(reflected, 1e-30):
-                break
-        return indirect
+        return _bounces(self.reflect, direct)  # else bounce by bounce on the sparse gather: memory in Q·L, not Q²
+
+    def read_indirect(self, read: torch.Tensor) -> torch.Tensor:
+        """``[N, Q]`` float64: what points reading the patch map through ``read [N, Q]`` (sparse,
+        :meth:`reader`) receive, all bounces, per unit of every patch's direct irradiance: ``read · X``
+        for the operator ``X = (1 - Gρ)⁻¹ Gρ`` of :meth:`indirect_of_direct`, bounced from the points'
+        side (``Xᵀ · readᵀ``: one column per point, not per light)."""
+        return _bounces(self.reflect.t().coalesce(), read.to_dense().T.contiguous()).T
 
     def indirect_columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """``[N, L]`` float64 interreflected irradiance at the points from each light alone."""
@@ -86,7 +84,12 @@ class Transport:
                                 point_form=True, progress=False).double().cpu()
         direct = torch.zeros(count, len(lights), dtype=torch.float64)
         direct[self.live] = at_patches
-        return self.reader(scene, points, normals) @ self.indirect_of_direct(direct)
+        read = self.reader(scene, points, normals)
+        if count > DENSE_PATCHES and len(points) < len(lights):
+            # Bounced from the points' side: a large room's hundreds of candidate lights cost as many
+            # sparse bounces as its few hundred calculation points (a 20 × 12 m hall: 15.5 s -> a few).
+            return self.read_indirect(read) @ direct
+        return read @ self.indirect_of_direct(direct)
 
     def reader(self, scene, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """``[N, Q]`` sparse float64: the points' bilinear read of a patch map (through their texels'
@@ -113,6 +116,21 @@ class Transport:
         values = values / total[rows].clamp_min(1e-30)
         count = len(self.gather.patches.area)
         return torch.sparse_coo_tensor(torch.stack([rows, cols]), values, (n, count), check_invariants=False).coalesce()
+
+
+def _bounces(reflect: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
+    """``Σ_{k ≥ 1} reflectᵏ · start`` (``reflect [Q, Q]`` sparse, ``start [Q, M]`` dense float64), bounce
+    by bounce until one adds less than ``TOLERANCE`` of the first (at most ``MAX_BOUNCES``)."""
+    total = torch.zeros_like(start)
+    term, first = start, None
+    for _ in range(MAX_BOUNCES):
+        term = reflect @ term
+        size = float(term.abs().sum())
+        first = size if first is None else first
+        total += term
+        if size <= TOLERANCE * max(first, 1e-30):
+            break
+    return total
 
 
 def _patch_points(scene, patches, live: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
