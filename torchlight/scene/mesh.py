@@ -146,12 +146,13 @@ def load_mesh(source, *, unit: str = "m", min_area: float = 1e-10) -> MeshData:
             if simple is not None:
                 return _mesh_data(name, simple.vertices * scale, simple.faces, simple.vertex_properties,
                                   simple.face_properties, simple.colours, {}, min_area, unit)
+        if suffix == ".obj":  # read here, without trimesh either
+            vertices, faces, colours, parts, properties = read_obj(name)
+            return _mesh_data(name, vertices * scale, faces, {}, properties, colours, parts, min_area, unit)
         import trimesh
 
         try:
-            if suffix == ".obj":
-                mesh, input_parts, file_face_properties = read_obj(name)
-            elif suffix in (".gltf", ".glb"):
+            if suffix in (".gltf", ".glb"):
                 mesh, input_parts, file_face_properties = _read_gltf(name)
             else:
                 mesh = trimesh.load(name, process=False, maintain_order=True, force="mesh")
@@ -206,13 +207,14 @@ def _mesh_data(name, vertices, faces, props, face_props, colours, input_parts, m
                     parts={k: v[keep] for k, v in input_parts.items()}, source=name, unit=unit)
 
 
-def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[str, np.ndarray]]:
+def read_obj(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray | None, dict[str, np.ndarray], dict[str, np.ndarray]]:
     """A Wavefront OBJ in file order (vertices as listed, polygons split into triangles in order: a
     convex one into a fan, any other by ear clipping, :mod:`torchlight.scene.polygons`), its parts
     (every object ``o`` and group ``g`` name -> ``[F]`` bool over the triangles) and its face properties:
     ``reflectance`` ``[F]`` from the ``Kd`` of each face's ``usemtl`` material in its ``mtllib`` files
     (the colour's luminance, 0.2126 R + 0.7152 G + 0.0722 B; NaN where a face has none). Vertex colours
-    (``v x y z r g b``, in [0, 1]) are kept."""
+    (``v x y z r g b``, in [0, 1]) are kept: ``(vertices [V, 3], faces [F, 3], colours [V, 4] 0..255 or None,
+    parts, properties)``."""
     vertices, colours, polygons, names = [], [], [], ("", "")
     libraries, material = [], None
     with open(path, encoding="utf-8", errors="replace") as f:
@@ -252,12 +254,10 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[st
     if len(vertices) == 0 or len(faces) == 0:
         raise TorchlightError(f"{path}: the mesh is empty (no triangles)")
     faces = np.asarray(faces, dtype=np.int64)
-    import trimesh
-
-    mesh = trimesh.Trimesh(vertices, faces, process=False)
+    rgba = None
     if colours and len(colours) == len(vertices):
         rgba = np.concatenate([np.clip(np.asarray(colours), 0, 1) * 255, np.full((len(vertices), 1), 255)], 1)
-        mesh.visual = trimesh.visual.ColorVisuals(mesh, vertex_colors=rgba.round().astype(np.uint8))
+        rgba = rgba.round().astype(np.uint8)
     parts: dict[str, np.ndarray] = {}
     for k, (obj, group) in enumerate(face_names):
         for part in (obj, group):
@@ -267,7 +267,7 @@ def read_obj(path: str) -> tuple[trimesh.Trimesh, dict[str, np.ndarray], dict[st
     if any(m is not None for m in face_material):
         diffuse = _mtl_diffuse(path, libraries)
         properties["reflectance"] = np.array([luminance(diffuse[m]) if m in diffuse else np.nan for m in face_material])
-    return mesh, parts, properties
+    return vertices, faces, rgba, parts, properties
 
 
 def luminance(rgb) -> float:
