@@ -206,40 +206,21 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
     t0 = time.perf_counter()
     problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                       fit_points=params.fit_points)
-    grid = calculation_grid(scene, target)
-    if grid is None or len(grid) == 0:
+    light = GridLight.of(scene, target, albedo, bounces, shared)
+    if light is None:
         raise TorchlightError("the spec's requirements select no surface a calculation grid can be laid on")
-    gather = transport = None
-    if bounces > 0:
-        shared = {} if shared is None else shared
-        if "gather" not in shared:
-            shared["gather"] = make_gather(scene, albedo)
-            shared["transport"] = Transport.of(scene, shared["gather"])
-        gather, transport = shared["gather"], shared["transport"]
-    judge = grid_requirements(grid)
-    simulated = {}
-
-    def light_at_grid(lights):
-        if gather is None:
-            return _direct_at(scene, lights, grid.position, grid.normal), None
-        sim = simulate(scene, lights, bounces=bounces, albedo=albedo, gather=gather, progress=False)
-        return sim.at(grid.position, grid.normal), sim
-
-    def verify(lights):
-        values, sim = light_at_grid(lights)
-        simulated["last"] = sim
-        return judge.met(values, grid.area)
+    grid = light.grid
 
     # Every luminaire's opening wholly on its ceiling: its centre half the opening from the edges (an array
     # too dense for its luminaires to fit side by side has its first row off this mount).
     mount = problem.mount.inset(scene, footprint_margin(params.light_size, params.luminaire))
-    chosen = design(scene, grid, params, mount, transport, verify)
+    chosen = design(scene, grid, params, mount, light.transport, light.verify)
     if chosen is None:
         raise TorchlightError("the mount holds no ceiling: a design for requirements lays its luminaires out on the "
                               "ceilings the mount allows (see --mount)")
-    simulation = simulated.get("last")  # the last one verified: the chosen design's, where it met them
+    simulation = light.last  # the last one verified: the chosen design's, where it met them
     if simulation is None or not torch.equal(simulation.lights.position, chosen.lights.position):
-        simulation = light_at_grid(chosen.lights)[1]
+        simulation = light.at_grid(chosen.lights)[1]
     fit = problem.fit
     model = simulation.at(fit.position, fit.normal) if simulation is not None else _direct_at(
         scene, chosen.lights, fit.position, fit.normal)
@@ -254,6 +235,52 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
                           poor=None if chosen.meets else "no layout of these luminaires meets every requirement: the "
                           "closest layout is handed back (see the compliance table)")
     return result, simulation
+
+
+@dataclass
+class GridLight:
+    """The requirements' calculation points (a :class:`CalculationGrid`) and the light lights give them,
+    by the full model: a radiosity simulation with ``bounces`` interreflected bounces at ``albedo``
+    (direct light where 0); ``transport``, the linear operator for many candidate lights at once;
+    ``last``, the simulation of the lights :meth:`verify` judged last."""
+
+    scene: object
+    grid: object
+    judge: PointRequirements
+    albedo: object
+    bounces: int
+    gather: object = None
+    transport: Transport | None = None
+    last: object = None
+
+    @classmethod
+    def of(cls, scene, target, albedo, bounces: int, shared: dict | None = None) -> "GridLight | None":
+        """For ``target``'s requirements (None where they select no surface a grid can be laid on);
+        ``shared``: a dict the runs of one scene and albedo share their gather rays through."""
+        grid = calculation_grid(scene, target)
+        if grid is None or len(grid) == 0:
+            return None
+        light = cls(scene, grid, grid_requirements(grid), albedo, bounces)
+        if bounces > 0:
+            shared = {} if shared is None else shared
+            if "gather" not in shared:
+                shared["gather"] = make_gather(scene, albedo)
+                shared["transport"] = Transport.of(scene, shared["gather"])
+            light.gather, light.transport = shared["gather"], shared["transport"]
+        return light
+
+    def at_grid(self, lights):
+        """``(values [N], simulation or None)``: the lights' light at the points."""
+        grid = self.grid
+        if self.gather is None:
+            return _direct_at(self.scene, lights, grid.position, grid.normal), None
+        sim = simulate(self.scene, lights, bounces=self.bounces, albedo=self.albedo, gather=self.gather, progress=False)
+        return sim.at(grid.position, grid.normal), sim
+
+    def verify(self, lights) -> bool:
+        """Whether the lights meet every requirement, by the full model (its simulation kept as ``last``)."""
+        values, self.last = self.at_grid(lights)
+        return self.judge.met(values, self.grid.area)
 
 
 def _direct_at(scene, lights, points, normals):

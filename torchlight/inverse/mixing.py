@@ -135,33 +135,13 @@ def locate_mixed(scene, target, result, first: int, products: list, factor: floa
     help. ``shared``: the gather rays of the one-product designs (made here where absent)."""
     from dataclasses import replace
 
-    from torchlight.forward.radiosity import make_gather, simulate
-    from torchlight.forward.transport import Transport
-    from torchlight.intent.calculation_grid import calculation_grid
-    from torchlight.inverse.design import grid_requirements
+    from torchlight.inverse.design import GridLight
 
-    grid = calculation_grid(scene, target)
-    if grid is None or len(grid) == 0:
+    light = GridLight.of(scene, target, albedo, bounces, shared)
+    if light is None:
         return None
-    gather = transport = None
-    if bounces > 0:
-        shared = {} if shared is None else shared
-        if "gather" not in shared:
-            shared["gather"] = make_gather(scene, albedo)
-            shared["transport"] = Transport.of(scene, shared["gather"])
-        gather, transport = shared["gather"], shared["transport"]
-    judge = grid_requirements(grid)
-    simulated = {}
-
-    def verify(lights):
-        if gather is None:
-            values = irradiance(grid.position, grid.normal, lights, scene=scene, progress=False)
-        else:
-            simulated["last"] = simulate(scene, lights, bounces=bounces, albedo=albedo, gather=gather, progress=False)
-            values = simulated["last"].at(grid.position, grid.normal)
-        return judge.met(values, grid.area)
-
-    mixed = mix_products(scene, grid, judge, result.lights, first, products, factor, result.params, transport, verify)
+    mixed = mix_products(scene, light.grid, light.judge, result.lights, first, products, factor, result.params,
+                         light.transport, light.verify)
     if mixed is None:
         return None
     counts = {}
@@ -169,7 +149,7 @@ def locate_mixed(scene, target, result, first: int, products: list, factor: floa
         counts[products[k].name] = counts.get(products[k].name, 0) + 1
     layout = (f"{result.layout}, mixed: " + ", ".join(f"{n} × {name}" for name, n in counts.items()))
     fit = result.fit_points
-    simulation = simulated.get("last")
+    simulation = light.last
     model = simulation.at(fit.position, fit.normal) if simulation is not None else irradiance(
         fit.position, fit.normal, mixed.lights, scene=scene, progress=False)
     stats = dict(result.stats, mixing_changes=len(mixed.changes))
