@@ -1,8 +1,10 @@
 #!/usr/bin/env python
 """Benchmark of lighting designs against requirements: the command a designer runs, its compliance,
 and the best regular array of the same product enumerated in the same run by the same forward model.
+Each command runs ``--repeat`` times (its median time is the figure) beside torch's own import, which
+every command pays first and which tells how busy the machine is that hour.
 
-    python scripts/bench_design.py [--cases office,furnished] [--flux 2500] [--maintenance 0.8]
+    python scripts/bench_design.py [--cases office,furnished] [--flux 2500] [--maintenance 0.8] [--repeat 3]
                                    [--json bench_results/design.json]
 
 Writes the products as IES files from a closed form (a downlight, I = I0 cos^1.5 γ, 0.6 m square
@@ -26,6 +28,7 @@ import json
 import math
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -110,6 +113,12 @@ def furnished_room(folder: str) -> tuple[str, str]:
     return obj, spec
 
 
+def _seconds(command: list[str]) -> float:
+    t = time.perf_counter()
+    subprocess.run(command, check=True, capture_output=True)
+    return time.perf_counter() - t
+
+
 def run_case(name: str, mesh: str, spec: str, products: list[str], args, tmp: str) -> dict:
     """One case: the designer's command, timed from process start to exit, its report, and every array
     of each product simulated with all bounces and judged at the same calculation points."""
@@ -130,11 +139,14 @@ def run_case(name: str, mesh: str, spec: str, products: list[str], args, tmp: st
     command = [sys.executable, "-m", "torchlight", "locate", mesh, "--target", spec,
                *[a for ies in products for a in ("--luminaire", ies)], "--maintenance", f"{args.maintenance:g}",
                "--out", out, "--quiet"]
-    t = time.perf_counter()
-    run = subprocess.run(command, capture_output=True, text=True, cwd=tmp)
-    seconds = time.perf_counter() - t
-    if run.returncode != 0:
-        raise SystemExit(f"{name}: the command failed:\n{run.stdout}{run.stderr}")
+    times = []
+    for _ in range(args.repeat):  # the same command, the same outputs each time: its median time is the figure
+        t = time.perf_counter()
+        run = subprocess.run(command, capture_output=True, text=True, cwd=tmp)
+        times.append(time.perf_counter() - t)
+        if run.returncode != 0:
+            raise SystemExit(f"{name}: the command failed:\n{run.stdout}{run.stderr}")
+    seconds = statistics.median(times)
     with open(os.path.join(out, "report.json")) as f:
         report = json.load(f)
     with open(os.path.join(out, "locate.json")) as f:
@@ -168,7 +180,7 @@ def run_case(name: str, mesh: str, spec: str, products: list[str], args, tmp: st
     count, watts = len(report["lights"]), report.get("total_watts")
     met = all(r["pass"] for r in report.get("compliance", []))
     return {"case": name, "command": " ".join(["torchlight"] + command[3:]).replace(tmp, "."), "seconds": seconds,
-            "compliance": report.get("compliance", []), "luminaires": count, "total_watts": watts,
+            "runs_seconds": times, "compliance": report.get("compliance", []), "luminaires": count, "total_watts": watts,
             "watts_per_m2": None if watts is None else watts / floor, "floor_m2": floor,
             "layout": summary.get("layout"), "products": sorted({light.get("product") for light in report["lights"]}),
             "every_requirement_met": met, "best_meeting_array": best_array,
@@ -182,8 +194,13 @@ def main() -> int:
     parser.add_argument("--flux", type=float, default=2500.0)
     parser.add_argument("--second-flux", type=float, default=4000.0, help="the catalogue's second product, lm")
     parser.add_argument("--maintenance", type=float, default=0.8)
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each command; its median time is reported")
     parser.add_argument("--json", default=os.path.join("bench_results", "design.json"))
     args = parser.parse_args()
+    if args.repeat < 1:
+        parser.error("--repeat: expected at least 1")
+    # The machine's pace the same hour: torch's import alone, which every command pays first.
+    torch_import = statistics.median(_seconds([sys.executable, "-c", "import torch"]) for _ in range(args.repeat))
 
     results = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -201,6 +218,8 @@ def main() -> int:
             else:
                 raise SystemExit(f"--cases: unknown case {name!r} (office, furnished, catalogue)")
             results.append(run_case(name, mesh, spec, products, args, tmp))
+    print(f"each command's median of {args.repeat} runs, from process start to exit; torch's import alone (the "
+          f"machine's pace this hour): {torch_import:.2f} s")
     for r in results:
         print(f"\n{r['case']}: {r['command']}: {r['seconds']:.1f} s")
         print(f"{'region':<12}{'requirement':<22}{'achieved':>12}  pass")
@@ -217,7 +236,8 @@ def main() -> int:
               + (f"{best['rows']} x {best['columns']} = {best['luminaires']} of {best['product']}" if best
                  else f"none of {r['arrays_judged']}")
               + f"; no more luminaires than it: {'yes' if r['no_more_than_best_array'] else 'no'}")
-    write_json({"cases": results, "flux": args.flux, "maintenance": args.maintenance,
+    write_json({"cases": results, "flux": args.flux, "maintenance": args.maintenance, "repeat": args.repeat,
+                "torch_import_seconds": torch_import,
                 "machine": f"{platform.machine()} {platform.processor() or ''}".strip(), "cpus": os.cpu_count(),
                 "date": time.strftime("%Y-%m-%d")}, args.json)
     return 0

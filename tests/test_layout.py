@@ -52,7 +52,8 @@ LAYERS = {
            ["io", "io.render", "io.plan", "io.radiance", "io.gltf", "io.json_file"]),
     "studio": ("The browser studio: its state, requests and routes, the server.",
                ["studio", "studio.jobs", "studio.messages", "studio.painted", "studio.workspace", "studio.state",
-                "studio.requests", "studio.scene_routes", "studio.locate_routes", "studio.file_routes",
+                "studio.requests", "studio.scene_routes", "studio.locate_routes", "studio.design", "studio.design_routes",
+                "studio.file_routes",
                 "studio.server"]),
     "entry": ("Entry points: the command, a module per subcommand (`studio` starts the server), `python -m "
               "torchlight` and the package's public names.",

@@ -55,3 +55,22 @@ def test_locate_writes_the_plan(tmp_path, capsys):
     assert "plan.png" in capsys.readouterr().out
     assert Image.open(tmp_path / "out" / "plan.png").size[0] > 600
     assert len(json.loads((tmp_path / "out" / "lights.json").read_text())["lights"]) == 2
+
+
+def test_the_plan_sees_from_above_what_the_general_tracer_sees():
+    # The plan casts once on the faces facing up; the pictures' general tracer (back faces seen through,
+    # layer by layer) must find the same first faces and points for the same rays straight down.
+    from torchlight.io.plan import _hits_from_above
+    from torchlight.io.render import _front_hits
+
+    scene = Scene.from_mesh(scenes.office().data)  # a ceiling to see through, desks and a partition under it
+    rng = np.random.default_rng(0)
+    lo, hi = scene.bounds
+    eye = np.column_stack([rng.uniform(lo[0], hi[0], 4000), rng.uniform(lo[1], hi[1], 4000), np.full(4000, hi[2] + 1)])
+    down = np.array([0.0, 0.0, -1.0])
+    prim, point = _hits_from_above(scene, eye, down)
+    want_prim, want_point = _front_hits(scene.raycaster, eye, np.repeat(down[None], len(eye), 0))
+    assert (prim >= 0).all() and np.array_equal(prim, want_prim)
+    np.testing.assert_allclose(point, want_point, atol=1e-4)
+    heights = np.round(point[:, 2], 3)
+    assert {0.0, 0.75, 2.0} <= set(heights.tolist())  # the floor, the desk tops, the partition's top

@@ -12,6 +12,13 @@ import pytest
 from torchlight.scene.rows import unique_rows
 
 
+def printed(code: str) -> list[str]:
+    """The words a fresh interpreter running ``code`` prints (it must exit 0)."""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr[-2000:]
+    return out.stdout.split()
+
+
 def test_import_changes_nothing_in_the_host_interpreter():
     # A library import must leave its host (a notebook, the studio, a user's script) as it was: no import
     # hooks, the collector as the host set it, nothing frozen, and neither torch nor open3d loaded yet.
@@ -21,9 +28,7 @@ def test_import_changes_nothing_in_the_host_interpreter():
             "print(sys.meta_path == hooks, gc.isenabled(), gc.get_freeze_count(), 'torch' in sys.modules,\n"
             "      'open3d' in sys.modules)\n"
             "print(torchlight.Scene.__module__, 'torch' in sys.modules, sys.meta_path == hooks)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True", "0", "False", "False", "torchlight.scene.scene", "True", "True"]
+    assert printed(code) == ["True", "True", "0", "False", "False", "torchlight.scene.scene", "True", "True"]
 
 
 def test_open3d_loads_where_a_ray_is_first_cast_and_is_the_real_module_for_every_importer():
@@ -43,18 +48,14 @@ def test_open3d_loads_where_a_ray_is_first_cast_and_is_the_real_module_for_every
             "      all(type(m) is types.ModuleType for m in loaded.values()) and not any(\n"
             "          type(m).__module__.startswith('torchlight') for m in sys.modules.values()),\n"
             "      callable(open3d.visualization.draw_geometries))\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["False", "True", "True", "True", "True", "True"]
+    assert printed(code) == ["False", "True", "True", "True", "True", "True"]
 
 
 def test_open3d_imported_first_by_the_caller_is_the_one_torchlight_uses():
     code = ("import sys, open3d, torchlight\n"
             "from torchlight._open3d import load, o3d\n"
             "print(load() is open3d, o3d.core is open3d.core)\n")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0, out.stderr[-2000:]
-    assert out.stdout.split() == ["True", "True"]
+    assert printed(code) == ["True", "True"]
 
 
 def test_the_command_freezes_its_imports_unless_told_not_to():
@@ -94,3 +95,25 @@ def test_unique_rows_is_numpys_unique_over_rows(seed):
         got, inverse = unique_rows(rows)
         np.testing.assert_array_equal(got, want)
         np.testing.assert_array_equal(inverse, want_inverse.reshape(-1))
+
+
+def test_the_command_runs_open3d_viewers_only_where_used():
+    # The torchlight command (it owns its process) defers open3d.visualization (dash and plotly: 0.4 s):
+    # its rays and tensors work without it having run; asked for a name, it runs in place and is then the
+    # plain module, with open3d's viewers, and open3d.visualization is the module in sys.modules.
+    code = ("import sys, types\n"
+            "import torchlight.cli as cli\n"
+            "def main():\n"
+            "    from torchlight.scene import Scene\n"
+            "    from torchlight.examples import scenes\n"
+            "    Scene.from_mesh(scenes.get('room').data)\n"
+            "    import open3d\n"
+            "    print('dash' in sys.modules, type(sys.modules['open3d.visualization']) is types.ModuleType)\n"
+            "    draw = open3d.visualization.draw_geometries\n"
+            "    import open3d.visualization.rendering\n"
+            "    print(callable(draw), 'dash' in sys.modules, type(open3d.visualization) is types.ModuleType,\n"
+            "          open3d.visualization is sys.modules['open3d.visualization'], hasattr(open3d.visualization, 'gui'))\n"
+            "    return 0\n"
+            "cli.main = main\n"
+            "cli.run()\n")
+    assert printed(code) == ["False", "False", "True", "True", "True", "True", "True"]

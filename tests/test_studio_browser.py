@@ -565,6 +565,56 @@ def test_a_reload_during_a_locate_keeps_the_work_and_the_job(server, browser, ga
     page.close()
 
 
+def test_a_design_for_requirements_is_the_commands(server, browser, tmp_path):
+    # The Design panel hands back what `torchlight locate` does for the same spec and factor, run here as a
+    # baseline: the same luminaires and each requirement's achieved value; the page shows the compliance
+    # table and the plan, marks the lights, and the design is one edit Ctrl+Z takes back.
+    out = tmp_path / "cli"
+    run = subprocess.run([sys.executable, "-m", "torchlight", "locate", "builtin:office", "--target",
+                          "builtin:office-requirements", "--maintenance", "0.8", "--out", str(out), "--quiet"],
+                         capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    command = json.loads((out / "report.json").read_text())
+    lights = json.loads((out / "lights.json").read_text())["lights"]
+
+    errors = []
+    page, _, _ = open_studio(browser, server, errors)
+    page.fill("#maintenance", "0.8")
+    page.click("#design")
+    page.wait_for_function("studio.design && document.getElementById('plan').complete && "
+                           "document.getElementById('plan').naturalWidth > 0", timeout=120_000)
+    design = page.evaluate("studio.design")
+    assert design["luminaires"] == len(lights) == page.evaluate("studio.markerCount()")
+    np.testing.assert_allclose(sorted(light["position"] for light in design["lights"]),
+                               sorted(light["position"] for light in lights), atol=1e-5)
+    np.testing.assert_allclose([light["power"] for light in sorted(design["lights"], key=lambda l: l["position"])],
+                               [light["power"] for light in sorted(lights, key=lambda l: l["position"])], rtol=1e-5)
+    assert [(r["region"], r["text"], r["pass"]) for r in design["compliance"]] == \
+        [(r["region"], r["text"], r["pass"]) for r in command["compliance"]]
+    np.testing.assert_allclose([r["achieved"] for r in design["compliance"]],
+                               [r["achieved"] for r in command["compliance"]], rtol=1e-4)
+    rows = page.eval_on_selector_all("#compliance tbody tr", "rows => rows.map((r) => r.innerText)")
+    assert len(rows) == len(command["compliance"]) and all(("pass" in r) == row["pass"]
+                                                           for r, row in zip(rows, command["compliance"]))
+    summary = page.inner_text("#design-summary")
+    assert f"{len(lights)} luminaires" in summary and "requirements met" in summary, summary
+    shot = tmp_path / "plan.png"
+    shot.write_bytes(urllib.request.urlopen(server + "/api/design/plan.png", timeout=30).read())
+    not_blank(str(shot))
+    assert page.evaluate("studio.view") == "achieved" and page.evaluate("studio.history()")["undo"][-1] == "design"
+    page.keyboard.press("Control+z")
+    page.wait_for_function("studio.lights.length === 0")
+    # A spec with a level is no design: one line, the lights stay as they were.
+    level = tmp_path / "level.json"
+    level.write_text(json.dumps({"rules": [{"select": {"part": "floor"}, "level": 300}]}))
+    page.set_input_files("#design-file", str(level))
+    page.wait_for_timeout(200)
+    page.click("#design")
+    page.wait_for_function("document.getElementById('message').textContent.includes('requirements only')")
+    assert page.evaluate("studio.lights.length") == 0 and not errors, errors
+    page.close()
+
+
 def test_specs_files_and_a_mesh_dropped_on_the_page(server, browser, tmp_path):
     import base64
     import io

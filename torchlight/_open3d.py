@@ -9,6 +9,9 @@ so whoever imports open3d after torchlight gets the same module torchlight uses.
 """
 from __future__ import annotations
 
+import importlib.machinery
+import importlib.util
+import sys
 import threading
 import types
 
@@ -26,6 +29,8 @@ def load() -> types.ModuleType:
                 try:
                     import torch  # noqa: F401, PLC0415  (loaded first, as torchlight always has: the two share native libraries)
                     import open3d  # noqa: PLC0415
+                    if type(sys.modules.get(_VIEWERS)) is _ViewersUntilUsed:
+                        open3d.visualization = sys.modules[_VIEWERS]  # (its import bound none: it was there)
                 except ModuleNotFoundError as missing:
                     if missing.name != "open3d":
                         raise
@@ -48,3 +53,39 @@ class _Open3d:
 
 
 o3d = _Open3d()
+
+
+_VIEWERS = "open3d.visualization"
+_RUNNING_VIEWERS = threading.RLock()  # held while the deferred viewers' code runs
+
+
+class _ViewersUntilUsed(types.ModuleType):
+    """``open3d.visualization`` in a process torchlight owns, until a name of it is first asked for: then
+    its own code runs in this very module object, which becomes the plain module it would have been."""
+
+    def __getattr__(self, name: str):  # only called for names not (yet) in the module
+        if name.startswith("__") and name.endswith("__"):
+            raise AttributeError(name)
+        with _RUNNING_VIEWERS:
+            if type(self) is _ViewersUntilUsed:
+                self.__class__ = types.ModuleType
+                self.__spec__.loader.exec_module(self)
+        return getattr(self, name)
+
+
+def defer_viewers() -> None:
+    """For the ``torchlight`` command only (it owns its process; ``import torchlight`` never calls this):
+    ``import open3d`` then skips running ``open3d.visualization`` (its web viewer imports dash and plotly,
+    0.4 s of every command that casts a ray; torchlight never shows a viewer). The module is still the real
+    one, run where first used. Does nothing where open3d is already imported or not installed."""
+    if "open3d" in sys.modules or _VIEWERS in sys.modules:
+        return
+    package = importlib.util.find_spec("open3d")  # finds the package without running it
+    if package is None or not package.submodule_search_locations:
+        return
+    spec = importlib.machinery.PathFinder.find_spec(_VIEWERS, list(package.submodule_search_locations))
+    if spec is None or spec.loader is None:
+        return
+    module = importlib.util.module_from_spec(spec)
+    module.__class__ = _ViewersUntilUsed
+    sys.modules[_VIEWERS] = module

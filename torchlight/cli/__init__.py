@@ -27,6 +27,7 @@ import os
 import sys
 import threading
 
+from torchlight._open3d import defer_viewers
 from torchlight.cli.collector import imports_frozen
 
 __all__ = ["main", "run"]
@@ -46,6 +47,7 @@ def run() -> None:
     here, after the outputs are written). What a normal exit does that matters still happens: the
     exit handlers run and the streams are flushed. While another non-daemon thread is running (none
     does in the commands; a caller's might) it exits normally and waits for it."""
+    defer_viewers()  # open3d's web viewer (dash, plotly) runs only if something asks for it: nothing here does
     with imports_frozen():  # torch's and the commands' modules, made with the collector paused
         import torchlight.cli.command  # noqa: F401, PLC0415
     status = main()

@@ -50,12 +50,12 @@ def show_bars(args) -> bool:
 
 
 def mesh_source(mesh_arg: str):
-    """``(mesh path or trimesh, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
+    """``(mesh path or MeshData, built-in lights or None)`` for the CLI's MESH (a file or builtin:NAME)."""
     if mesh_arg.startswith("builtin:"):
-        from torchlight.examples import scenes  # (builds with trimesh: not imported for a file)
+        from torchlight.examples import scenes  # noqa: PLC0415  (not imported for a file)
 
         builtin = scenes.get(mesh_arg[len("builtin:"):])
-        return builtin.mesh, builtin.lights
+        return builtin.data, builtin.lights
     return mesh_arg, None
 
 

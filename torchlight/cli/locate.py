@@ -8,6 +8,7 @@ import math
 import os
 import re
 import sys
+from concurrent.futures import ThreadPoolExecutor
 
 import torch
 
@@ -109,9 +110,14 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
     write_json(os.path.join(folder, "locate.json"), summary)
     if report is not None:
         write_json(os.path.join(folder, "report.json"), report.as_dict())
-        render_report(scene, report, painted, achieved, os.path.join(folder, "report.png"), lights=result.lights)
-        render_plan(scene, achieved, result.lights, os.path.join(folder, "plan.png"), compliance=report.compliance,
-                    unit=unit_names(report.units)["illuminance"])
+        # The two pictures at once: their rays, arrays and PNG encoding let go of the interpreter's lock.
+        with ThreadPoolExecutor(2) as pool:
+            pictures = [pool.submit(render_report, scene, report, painted, achieved, os.path.join(folder, "report.png"),
+                                    lights=result.lights),
+                        pool.submit(render_plan, scene, achieved, result.lights, os.path.join(folder, "plan.png"),
+                                    compliance=report.compliance, unit=unit_names(report.units)["illuminance"])]
+        for picture in pictures:
+            picture.result()  # (raises what the picture raised)
 
 
 def locate_report(scene, target, result, simulation=None):
@@ -294,6 +300,57 @@ def cmd_locate(args) -> None:
                                   target=args.target[k])
 
 
+def _product_options(args, options: dict, product: Product | None) -> tuple[dict, float | None]:
+    """``(options, power)``: the command line's :class:`LocateParams` fields with ``product``'s luminaire
+    and output range (maintained), and ``--power`` maintained (the runs work in maintained flux)."""
+    factor = check_maintenance(args.maintenance)
+    if product is not None:
+        options = dict(options, luminaire=product.luminaire, flux_range=product.flux_range(factor))
+    return options, maintained_flux(args.power, factor)
+
+
+def _catalogue_design(scene, target, args, albedo, bounces: int, options: dict, products: list, shared: dict):
+    """A catalogue's design for requirements: ``(product, result, simulation, kind, listing)``. Each
+    product's design is drafted by the design's own model (:func:`draft_design`); only the best (fewest
+    requirements unmet, then luminaires, then watts) is grown into a mixed design (unless
+    ``--one-product``) and checked by the full model. ``kind``: each light's product where mixed, else
+    None; ``listing``: ``(product, luminaires, requirements met, requirements)`` of each draft."""
+    from torchlight.inverse.design import draft_design, finish_design
+
+    factor = check_maintenance(args.maintenance)
+    drafts = []
+    for product in products:
+        product_options, power = _product_options(args, options, product)
+        draft = draft_design(scene, target, LocateParams(**dict(product_options, power=power)), albedo, bounces,
+                             shared, check=False)
+        watts = product.watts(float(draft.design.lights.power.sum()) / factor)
+        drafts.append(((draft.design.unmet, len(draft.design.lights), watts if math.isfinite(watts) else
+                        float(draft.design.lights.power.sum())), product, draft))
+    ranked = sorted(drafts, key=lambda d: d[0])
+    _, product, draft = ranked[0]
+    required = draft.light.judge.count()
+    listing = [(p, len(d.design.lights), required - d.design.unmet, required) for _, p, d in drafts]
+    if not getattr(args, "one_product", False) and draft.design.meets:
+        from torchlight.inverse.mixing import locate_mixed
+
+        mixed = locate_mixed(draft, products.index(product), products, factor)
+        if mixed is not None:
+            return (product, *mixed, listing)
+    first = None  # the best product's checked design, should none meet by the full model
+    for _, product, draft in ranked:
+        if draft.confirmed():
+            return (product, *finish_design(draft), None, listing)
+        # The full model finds this draft short: the product's design as a run without a catalogue makes
+        # it (the next layouts checked), kept where it meets them.
+        product_options, power = _product_options(args, options, product)
+        result, simulation = locate_design(scene, target, LocateParams(**dict(product_options, power=power)), albedo,
+                                           bounces, shared)
+        if result.poor is None:
+            return product, result, simulation, None, listing
+        first = first or (product, result, simulation)
+    return (*first, None, listing)
+
+
 def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None, shared: dict):
     """``(result, outer, simulation, choice)``: one target's locate with one product (or the standard
     light): the design of a spec of requirements only, else the voting run (in the interreflection
@@ -301,10 +358,7 @@ def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: 
     from torchlight.inverse.locate import locate
 
     outer = None
-    factor = check_maintenance(args.maintenance)
-    power = maintained_flux(args.power, factor)  # the run works in maintained flux: a given --power is initial
-    if product is not None:
-        options = dict(options, luminaire=product.luminaire, flux_range=product.flux_range(factor))
+    options, power = _product_options(args, options, product)
     simulation = None
     if requirements_only(target):  # a count and a layout to find, no shape to explain
         result, simulation = locate_design(scene, target, LocateParams(**dict(options, power=power)), albedo, bounces,
@@ -328,33 +382,38 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
     catalogue: each is tried, all lights one product, and the best kept), or None for the standard light."""
     target.texel_intent(scene)  # the report's lookup at every texel, first: the fit texels are some of them
     factor = check_maintenance(args.maintenance)
-    runs, shared = [], {}
-    for product in products or [None]:
-        result, outer, simulation, choice = _run_one(scene, target, args, albedo, bounces, options, product, shared)
+    shared, kind, outer, choice = {}, None, None, None  # kind: each light's product where a design mixes them
+    if products is not None and len(products) > 1 and requirements_only(target):
+        product, result, simulation, kind, listing = _catalogue_design(scene, target, args, albedo, bounces, options,
+                                                                       products, shared)
         report, painted, achieved = locate_report(scene, target, result, simulation)
-        runs.append((catalogue_key(report, result, product), product, result, outer, choice, report, painted, achieved))
-    _, product, result, outer, choice, report, painted, achieved = min(runs, key=lambda run: run[0])
-    kind = None  # each light's product where a design mixes them
-    if len(runs) > 1 and not getattr(args, "one_product", False) and requirements_only(target) and result.poor is None:
-        from torchlight.inverse.mixing import locate_mixed
-
-        mixed = locate_mixed(scene, target, result, products.index(product), products, factor, albedo, bounces, shared)
-        if mixed is not None:
-            result, simulation, kind = mixed
-            report, painted, achieved = locate_report(scene, target, result, simulation)
-    if len(runs) > 1:
-        print("catalogue: each product tried for every light, the best kept (fewest luminaires meeting every "
-              "requirement, then the least watts; without requirements the least painted error with each light's "
-              "price)" + (", then mixed (each light one of the products)" if kind is not None else "") + ":")
-        for key, p, r, *_, rep, _, _ in runs:
-            met = sum(row["pass"] for row in rep.compliance)
-            error = "" if requirements_only(target) else f", painted error {100 * rep.error:.1f} %"
-            print(f"  {p.name}: {len(r.lights)} luminaire(s), {met} of {len(rep.compliance)} requirements met{error}"
+        print("catalogue: each product's design drafted at the calculation points (fewest luminaires meeting every "
+              "requirement, then the least watts), the best kept" + (", then mixed (each light one of the products)"
+                                                                    if kind is not None else "")
+              + " and checked by the full model:")
+        for p, count, met, required in listing:
+            print(f"  {p.name}: {count} luminaire(s), {met} of {required} requirements met"
                   + ("  <- chosen" if p is product and kind is None else ""))
         if kind is not None:
             met = sum(row["pass"] for row in report.compliance)
             print(f"  mixed, from {product.name}'s: {len(result.lights)} luminaire(s), {met} of "
                   f"{len(report.compliance)} requirements met  <- chosen")
+    else:
+        runs = []
+        for product in products or [None]:
+            result, outer, simulation, choice = _run_one(scene, target, args, albedo, bounces, options, product, shared)
+            report, painted, achieved = locate_report(scene, target, result, simulation)
+            runs.append((catalogue_key(report, result, product), product, result, outer, choice, report, painted,
+                         achieved))
+        _, product, result, outer, choice, report, painted, achieved = min(runs, key=lambda run: run[0])
+        if len(runs) > 1:
+            print("catalogue: each product tried for every light, the best kept (the fewest requirements unmet, then "
+                  "the least painted error with each light's price):")
+            for key, p, r, *_, rep, _, _ in runs:
+                met = sum(row["pass"] for row in rep.compliance)
+                met = f"{met} of {len(rep.compliance)} requirements met, " if rep.compliance else ""
+                print(f"  {p.name}: {len(r.lights)} luminaire(s), {met}painted error {100 * rep.error:.1f} %"
+                      + ("  <- chosen" if p is product else ""))
     each = None if product is None else [product] * len(result.lights) if kind is None else \
         [products[k] for k in kind.tolist()]
     if requirements_only(target):

@@ -13,23 +13,39 @@ room shells point in, so every surface's normal faces the room.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
 
 from torchlight.errors import TorchlightError
 from torchlight.forward.lights import Lights
 from torchlight.scene.builder import ROOM_SHELL, MeshBuilder
+from torchlight.scene.mesh import MeshData, mesh_data
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 @dataclass
 class BuiltinScene:
-    """A built-in scene: its mesh, the lights that light it, and a line describing it."""
+    """A built-in scene: its mesh as read (``data``, what ``Scene.from_mesh`` takes), the lights that
+    light it, and a line describing it. ``mesh`` is the same mesh as a ``trimesh.Trimesh``, made when
+    first asked for (importing trimesh takes half a second the command line need not spend)."""
 
     name: str
-    mesh: trimesh.Trimesh
+    data: MeshData
     lights: Lights
     description: str
+
+    @cached_property
+    def mesh(self) -> trimesh.Trimesh:
+        """The mesh as a ``trimesh.Trimesh`` (``metadata["parts"]``: its named parts, ``[F]`` bool)."""
+        import trimesh  # noqa: PLC0415
+
+        mesh = trimesh.Trimesh(self.data.vertices, self.data.input_faces, process=False)
+        mesh.metadata["parts"] = self.data.input_parts()
+        return mesh
 
 
 def _ceiling_lights(xy, height: float, power=100.0, size: float = 0.2) -> Lights:
@@ -49,15 +65,20 @@ def room(width: float = 6.0, depth: float = 4.0, height: float = 3.0, cell: floa
     b = MeshBuilder()
     b.box([0, 0, 0], [width, depth, height], cell=cell, inward=True, **ROOM_SHELL)
     lights = _ceiling_lights([[width / 3, depth / 2], [2 * width / 3, depth / 2]], height)
-    return BuiltinScene("room", b.build(), lights, f"plain {width:g} x {depth:g} x {height:g} m room, 2 ceiling lights")
+    return BuiltinScene("room", b.data("builtin:room"), lights, f"plain {width:g} x {depth:g} x {height:g} m room, 2 ceiling lights")
 
 
 def room_with_desk() -> BuiltinScene:
     """The plain room with a 1.6 × 1.0 × 0.75 m desk under its two lights (an occluder)."""
     built = room()
-    desk = trimesh.creation.box((1.6, 1.0, 0.75))
-    desk.apply_translation([3.0, 2.0, 0.375])
-    return BuiltinScene("room_with_desk", trimesh.util.concatenate([built.mesh, desk]), built.lights,
+    room_faces = built.data.input_faces
+    desk = MeshBuilder()
+    desk.box([2.2, 1.5, 0.0], [3.8, 2.5, 0.75])  # six sides, outward
+    vertices = np.concatenate([built.data.vertices, np.concatenate(desk.vertices)])
+    faces = np.concatenate([room_faces, np.concatenate(desk.faces) + len(built.data.vertices)])
+    parts = {name: np.concatenate([kept, np.zeros(len(faces) - len(room_faces), dtype=bool)])
+             for name, kept in built.data.input_parts().items()}
+    return BuiltinScene("room_with_desk", mesh_data("builtin:room_with_desk", vertices, faces, parts=parts), built.lights,
                         "plain 6 x 4 x 3 m room with a desk, 2 ceiling lights")
 
 
@@ -72,7 +93,7 @@ def office(cell: float = 0.5) -> BuiltinScene:
     b.box([4.45, 0.0, 0.0], [4.55, 3.6, 2.0], cell=cell, skip=("-z", "-y"), part="partition")
     lights = _cat(_ceiling_lights([[2.0, 2.0], [2.4, 4.6], [6.2, 1.8], [6.2, 3.0]], h),
                   Lights.create([[0.0, 3.0, 2.2]], [1.0, 0.0, 0.0], 100.0, 0.2))
-    return BuiltinScene("office", b.build(), lights, "8 x 6 x 3 m office, 4 desks, partition wall, 5 lights")
+    return BuiltinScene("office", b.data("builtin:office"), lights, "8 x 6 x 3 m office, 4 desks, partition wall, 5 lights")
 
 
 def office_light_sets() -> dict[str, Lights]:
@@ -144,7 +165,7 @@ def building(rooms_x: int, rooms_y: int, room_size=(5.0, 4.0), height: float = 3
             for k in range(lights_per_room):
                 fx = (k + 0.5) / lights_per_room
                 lights_xy.append([x0 + rw * (0.25 + 0.5 * fx), y0 + rd * 0.5 + (0.6 if k % 2 else -0.6) * (lights_per_room > 1)])
-    return BuiltinScene("building", b.build(), _ceiling_lights(lights_xy, height),
+    return BuiltinScene("building", b.data("builtin:building"), _ceiling_lights(lights_xy, height),
                         f"{rooms_x} x {rooms_y} rooms of {rw:g} x {rd:g} m, {len(lights_xy)} lights")
 
 
@@ -155,7 +176,7 @@ def dining() -> BuiltinScene:
     b.box([0, 0, 0], [6.0, 5.0, 3.2], cell=0.5, inward=True, **ROOM_SHELL)
     b.box([1.8, 1.9, 0], [4.2, 3.1, 0.75], cell=0.5, skip=("-z",), part="table", sides={"+z": "table top"})
     lights = _ceiling_lights([[1.8, 2.5], [3.0, 2.5], [4.2, 2.5]], 2.5)
-    return BuiltinScene("dining", b.build(), lights, "6 x 5 x 3.2 m dining room, a table, 3 pendants at 2.5 m")
+    return BuiltinScene("dining", b.data("builtin:dining"), lights, "6 x 5 x 3.2 m dining room, a table, 3 pendants at 2.5 m")
 
 
 def gallery() -> BuiltinScene:
@@ -166,7 +187,7 @@ def gallery() -> BuiltinScene:
     for x0 in (3.9, 7.9):
         b.box([x0, 2.4, 0.0], [x0 + 0.2, 3.6, 2.2], cell=0.5, skip=("-z",), part="panel")
     lights = _ceiling_lights([[x, y] for y in (1.5, 4.5) for x in (2.0, 6.0, 10.0)], 3.5)
-    return BuiltinScene("gallery", b.build(), lights, "12 x 6 x 3.5 m gallery, two display panels, 6 lights")
+    return BuiltinScene("gallery", b.data("builtin:gallery"), lights, "12 x 6 x 3.5 m gallery, two display panels, 6 lights")
 
 
 def corridor() -> BuiltinScene:
@@ -179,7 +200,7 @@ def corridor() -> BuiltinScene:
             for xj in (x0 - 0.55, x0 + 0.45):
                 b.box([xj, y0, 0.0], [xj + 0.1, y1, 2.1], cell=0.5, skip=("-z",), part="door frames")
     lights = _ceiling_lights([[x, d / 2] for x in (2.0, 6.0, 10.0, 14.0)], h)
-    return BuiltinScene("corridor", b.build(), lights, "16 x 2.2 x 2.6 m corridor, door frames, 4 lights")
+    return BuiltinScene("corridor", b.data("builtin:corridor"), lights, "16 x 2.2 x 2.6 m corridor, door frames, 4 lights")
 
 
 def partition() -> BuiltinScene:
@@ -189,20 +210,20 @@ def partition() -> BuiltinScene:
     b.box([0, 0, 0], [8.0, 5.0, 3.0], cell=0.5, inward=True, **ROOM_SHELL)
     b.box([3.0, 2.4, 0.0], [5.5, 2.6, 2.0], cell=0.5, skip=("-z",), part="partition")
     lights = _ceiling_lights([[2.0, 1.25], [6.0, 1.25], [2.0, 3.75], [6.0, 3.75]], 3.0)
-    return BuiltinScene("partition", b.build(), lights, "8 x 5 x 3 m room, a free-standing partition, 4 lights")
+    return BuiltinScene("partition", b.data("builtin:partition"), lights, "8 x 5 x 3 m room, a free-standing partition, 4 lights")
 
 
 def teaser() -> BuiltinScene:
     """Paper-scale scene like the paper's teaser: about 14,600 triangles on about 517 planes."""
     s = building(3, 2, room_size=(6.0, 5.0), furniture=90, lights_per_room=1, cell=0.47, seed=1)
-    s.name, s.description = "teaser", "paper-scale teaser: " + s.description
+    s.name, s.description, s.data.source = "teaser", "paper-scale teaser: " + s.description, "builtin:teaser"
     return s
 
 
 def floor() -> BuiltinScene:
     """Paper-scale building floor like the paper's Fig. 8: about 46,000 triangles on about 649 planes, 20 lights."""
     s = building(5, 2, room_size=(7.0, 5.5), furniture=106, lights_per_room=2, cell=0.334, seed=2)
-    s.name, s.description = "floor", "paper-scale building floor: " + s.description
+    s.name, s.description, s.data.source = "floor", "paper-scale building floor: " + s.description, "builtin:floor"
     return s
 
 

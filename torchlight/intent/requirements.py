@@ -98,6 +98,10 @@ class PointRequirements:
                 worst = min(worst, u0 / float(self.uniformity[k]))
         return scale, worst
 
+    def count(self) -> int:
+        """How many requirements there are (each region's mean and uniformity where stated)."""
+        return int((~torch.isnan(self.mean_min)).sum() + (~torch.isnan(self.uniformity)).sum())
+
     def count_met(self, model: torch.Tensor, area: torch.Tensor) -> int:
         """How many of the requirements (each mean, each uniformity) ``model`` meets at the points."""
         count = 0

@@ -50,6 +50,8 @@ class Design:
         layout: in words (an array or an evenly spaced layout, perhaps less some lights).
         meets: every requirement met (by the full model where ``verify`` was given).
         layouts: layouts judged; meeting: of them, how many meet every requirement.
+        unmet: requirements the design's own model (direct plus Transport's light at the calculation
+            points) finds unmet: 0 where it meets them.
         seconds: per stage.
     """
 
@@ -58,6 +60,7 @@ class Design:
     meets: bool
     layouts: int
     meeting: int
+    unmet: int = 0
     seconds: dict = field(default_factory=dict)
 
 
@@ -188,13 +191,14 @@ def design(scene, grid, params, mount, transport=None, verify=None) -> Design | 
         lights = lights_of(index, flux)
         if verify is None or verify(lights):
             seconds["verify"] = time.perf_counter() - t
-            return Design(lights, text, True, len(layouts), len(meeting), seconds)
+            return Design(lights, text, True, len(layouts), len(meeting), 0, seconds)
     # None meets: the layout that comes closest at full output (the most requirements met, then the
     # smallest shortfall), said so.
     layout, index, _ = min(candidates, key=lambda c: _closeness(judge, columns[:, c[1]], area, params) + (len(c[1]),))
     flux = torch.full((len(index),), _high(params), dtype=torch.float64)
     seconds["verify"] = time.perf_counter() - t
-    return Design(lights_of(index, flux), layout.text, False, len(layouts), len(meeting), seconds)
+    unmet = judge.count() - judge.count_met(columns[:, index] @ flux, area)
+    return Design(lights_of(index, flux), layout.text, False, len(layouts), len(meeting), unmet, seconds)
 
 
 def locate_design(scene, target, params, albedo, bounces: int, shared: dict | None = None):
@@ -203,35 +207,84 @@ def locate_design(scene, target, params, albedo, bounces: int, shared: dict | No
     as a :class:`LocateResult` (no votes: ``stats["passes"]`` 0), and its light simulated with ``bounces``
     interreflected bounces at ``albedo`` (None with none: the design is in direct light). ``shared``: a
     dict the designs of one scene and albedo share their gather rays through (a catalogue's products)."""
+    return finish_design(draft_design(scene, target, params, albedo, bounces, shared))
+
+
+@dataclass
+class Draft:
+    """A :func:`design` for ``params`` with what it was judged by: the scene's ``problem`` (its fit
+    points and mount) and the requirements' calculation points and their light (``light``). Made with
+    the full model's check (``checked``) or without: a catalogue drafts every product's design by the
+    design's own model alone and checks only the best one's (:meth:`confirmed`)."""
+
+    problem: object
+    light: "GridLight"
+    design: Design
+    params: object
+    checked: bool
+    seconds: float  # spent so far
+
+    def confirmed(self) -> bool:
+        """Whether the full model finds an unchecked draft's lights meet every requirement (its simulation
+        kept for :func:`finish_design`); a draft that meets none by its own model is final as it is."""
+        if self.checked or not self.design.meets:
+            return True
+        return self.timed("verify", self.light.verify, self.design.lights)
+
+    def timed(self, stage: str, work, *args):
+        """``work(*args)``, its seconds added to the draft's time and to ``stage``'s."""
+        t = time.perf_counter()
+        try:
+            return work(*args)
+        finally:
+            spent = time.perf_counter() - t
+            self.seconds += spent
+            self.design.seconds[stage] = self.design.seconds.get(stage, 0.0) + spent
+
+
+def draft_design(scene, target, params, albedo, bounces: int, shared: dict | None = None, check: bool = True) -> Draft:
+    """The :class:`Draft` of :func:`locate_design` (its arguments), checked by the full model where
+    ``check`` (else by the design's model alone: :meth:`Draft.confirmed` checks it later)."""
     t0 = time.perf_counter()
     problem = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                       fit_points=params.fit_points)
     light = GridLight.of(scene, target, albedo, bounces, shared)
     if light is None:
         raise TorchlightError("the spec's requirements select no surface a calculation grid can be laid on")
-    grid = light.grid
-
     # Every luminaire's opening wholly on its ceiling: its centre half the opening from the edges (an array
     # too dense for its luminaires to fit side by side has its first row off this mount).
     mount = problem.mount.inset(scene, footprint_margin(params.light_size, params.luminaire))
-    chosen = design(scene, grid, params, mount, light.transport, light.verify)
+    chosen = design(scene, light.grid, params, mount, light.transport, light.verify if check else None)
     if chosen is None:
         raise TorchlightError("the mount holds no ceiling: a design for requirements lays its luminaires out on the "
                               "ceilings the mount allows (see --mount)")
+    chosen.seconds = dict(problem.timings, **chosen.seconds)
+    return Draft(problem, light, chosen, params, check, time.perf_counter() - t0)
+
+
+def finish_design(draft: Draft, lights: Lights | None = None, layout: str | None = None, stats: dict | None = None):
+    """``(result, simulation)`` of a draft (:func:`locate_design`), or of ``lights`` grown from it (a
+    mixed design, in words ``layout``, with more ``stats``), their light simulated by the full model (the
+    simulation its check made where it has one)."""
+    t0 = time.perf_counter()
+    chosen, light, fit = draft.design, draft.light, draft.problem.fit
+    lights = chosen.lights if lights is None else lights
     simulation = light.last  # the last one verified: the chosen design's, where it met them
-    if simulation is None or not torch.equal(simulation.lights.position, chosen.lights.position):
-        simulation = light.at_grid(chosen.lights)[1]
-    fit = problem.fit
+    if simulation is None or not torch.equal(simulation.lights.position, lights.position) or \
+            not torch.equal(simulation.lights.power, lights.power):
+        simulation = light.at_grid(lights)[1]
     model = simulation.at(fit.position, fit.normal) if simulation is not None else _direct_at(
-        scene, chosen.lights, fit.position, fit.normal)
-    timings = dict(problem.timings, **chosen.seconds)
-    timings["total"] = time.perf_counter() - t0
-    empty = torch.zeros(scene.atlas.size)
-    stats = {"vote_points": 0, "voting_points": 0, "fit_points": len(fit), "pairs": 0, "candidates": 0, "rays": 0,
-             "passes": 0, "layouts": chosen.layouts, "layouts_meeting": chosen.meeting, "grid_points": len(grid)}
-    result = LocateResult(lights=chosen.lights, votes=empty, last_votes=empty, params=params, timings=timings,
-                          stats=stats, passes=[], forward_error=fit.intent.relative_error(model, fit.area),
-                          vote_points=problem.votes, fit_points=fit, mount=problem.mount, layout=chosen.layout,
+        draft.light.scene, lights, fit.position, fit.normal)
+    timings = dict(chosen.seconds)
+    timings["total"] = draft.seconds + time.perf_counter() - t0
+    empty = torch.zeros(draft.light.scene.atlas.size)
+    result_stats = {"vote_points": 0, "voting_points": 0, "fit_points": len(fit), "pairs": 0, "candidates": 0,
+                    "rays": 0, "passes": 0, "layouts": chosen.layouts, "layouts_meeting": chosen.meeting,
+                    "grid_points": len(light.grid), **(stats or {})}
+    result = LocateResult(lights=lights, votes=empty, last_votes=empty, params=draft.params, timings=timings,
+                          stats=result_stats, passes=[], forward_error=fit.intent.relative_error(model, fit.area),
+                          vote_points=draft.problem.votes, fit_points=fit, mount=draft.problem.mount,
+                          layout=chosen.layout if layout is None else layout,
                           poor=None if chosen.meets else "no layout of these luminaires meets every requirement: the "
                           "closest layout is handed back (see the compliance table)")
     return result, simulation

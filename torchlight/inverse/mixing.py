@@ -126,33 +126,22 @@ def _best(trials, judged, best):
     return found
 
 
-def locate_mixed(scene, target, result, first: int, products: list, factor: float, albedo, bounces: int,
-                 shared: dict | None = None):
-    """``(result, simulation, kind)``: a requirements design ``result`` (a :class:`LocateResult` of
-    ``products[first]``, from :func:`torchlight.inverse.design.locate_design`) grown into a mixed design
-    of the catalogue (:func:`mix_products`), its light simulated with ``bounces`` interreflected bounces
-    at ``albedo`` (none: direct light), ``kind [L]`` each light's product; None where mixing does not
-    help. ``shared``: the gather rays of the one-product designs (made here where absent)."""
-    from dataclasses import replace
+def locate_mixed(draft, first: int, products: list, factor: float):
+    """``(result, simulation, kind)``: a requirements design's ``draft`` (a
+    :class:`torchlight.inverse.design.Draft` of ``products[first]``) grown into a mixed design of the
+    catalogue (:func:`mix_products`) and checked by the full model (its light simulated as the draft's
+    would be), ``kind [L]`` each light's product; None where mixing does not help or the full model does
+    not confirm it."""
+    from torchlight.inverse.design import finish_design
 
-    from torchlight.inverse.design import GridLight
-
-    light = GridLight.of(scene, target, albedo, bounces, shared)
-    if light is None:
-        return None
-    mixed = mix_products(scene, light.grid, light.judge, result.lights, first, products, factor, result.params,
-                         light.transport, light.verify)
+    light = draft.light
+    mixed = draft.timed("mixing", mix_products, light.scene, light.grid, light.judge, draft.design.lights, first,
+                        products, factor, draft.params, light.transport, light.verify)
     if mixed is None:
         return None
     counts = {}
     for k in mixed.kind.tolist():
         counts[products[k].name] = counts.get(products[k].name, 0) + 1
-    layout = (f"{result.layout}, mixed: " + ", ".join(f"{n} × {name}" for name, n in counts.items()))
-    fit = result.fit_points
-    simulation = light.last
-    model = simulation.at(fit.position, fit.normal) if simulation is not None else irradiance(
-        fit.position, fit.normal, mixed.lights, scene=scene, progress=False)
-    stats = dict(result.stats, mixing_changes=len(mixed.changes))
-    mixed_result = replace(result, lights=mixed.lights, layout=layout, stats=stats,
-                           forward_error=fit.intent.relative_error(model, fit.area))
-    return mixed_result, simulation, mixed.kind
+    layout = f"{draft.design.layout}, mixed: " + ", ".join(f"{n} × {name}" for name, n in counts.items())
+    result, simulation = finish_design(draft, mixed.lights, layout, {"mixing_changes": len(mixed.changes)})
+    return result, simulation, mixed.kind

@@ -7,7 +7,8 @@ import numpy as np
 import torch
 from PIL import Image, ImageDraw
 
-from torchlight.io.render import PNG_COMPRESSION, _font, _front_hits, nice_ticks, turbo
+from torchlight._open3d import o3d
+from torchlight.io.render import PNG_COMPRESSION, _font, nice_ticks, turbo
 from torchlight.scene.atlas import BilinearTaps
 
 MARGIN = 70  # px around the plan for the dimension chains
@@ -24,6 +25,28 @@ def isolux_mask(values: np.ndarray, valid: np.ndarray, level: float) -> np.ndarr
     line[:, :-1] |= right
     line[:-1] |= down
     return line
+
+
+def _hits_from_above(scene, eye: np.ndarray, down: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The first face facing up under each of the points ``eye [R, 3]`` straight ``down [3]``: its index
+    ``[R]`` (-1 for none) and the hit ``[R, 3]``. Ceilings and other faces facing down are seen through
+    (a plan opens the room from above), so one cast on the faces facing up finds it."""
+    normals = scene.mesh.face_normals
+    facing_up = np.nonzero(normals @ -down > 0)[0]
+    prim, point = np.full(len(eye), -1, dtype=np.int64), np.zeros((len(eye), 3))
+    if len(facing_up) == 0:
+        return prim, point
+    caster = o3d.t.geometry.RaycastingScene()
+    caster.add_triangles(o3d.core.Tensor(scene.mesh.vertices.astype(np.float32)),
+                         o3d.core.Tensor(scene.mesh.faces[facing_up].astype(np.uint32)))
+    rays = np.empty((len(eye), 6), dtype=np.float32)
+    rays[:, :3], rays[:, 3:] = eye, down
+    hit = caster.cast_rays(o3d.core.Tensor(rays))
+    t = hit["t_hit"].numpy()
+    found = np.isfinite(t)
+    prim[found] = facing_up[hit["primitive_ids"].numpy()[found].astype(np.int64)]
+    point[found] = eye[found] + t[found, None].astype(np.float64) * down
+    return prim, point
 
 
 def render_plan(scene, achieved: torch.Tensor, lights, path: str, *, compliance: list | None = None, unit: str = "lx",
@@ -43,8 +66,7 @@ def render_plan(scene, achieved: torch.Tensor, lights, path: str, *, compliance:
     gx, gy = np.meshgrid(xs, ys)
     eye = np.zeros((height * width, 3))
     eye[:, a], eye[:, b], eye[:, axis] = gx.reshape(-1), gy.reshape(-1), hi[axis] + 1.0
-    down = np.repeat(-up[None], len(eye), 0)
-    prim, point = _front_hits(scene.raycaster, eye, down)
+    prim, point = _hits_from_above(scene, eye, -up)
     hit = prim >= 0
     values = np.full(len(prim), np.nan)
     if hit.any():
@@ -96,7 +118,7 @@ def render_plan(scene, achieved: torch.Tensor, lights, path: str, *, compliance:
             text = row["text"].replace("Ē", "E")  # (the picture's font has no macron)
             draw.text((x0, y), f"{row['region'][:14]:<14} {text:<16} {achieved_text:>6} "
                       f"{'pass' if row['pass'] else 'FAIL'}", fill=colour, font=small)
-    canvas.save(path, compress_level=PNG_COMPRESSION)
+    canvas.save(path, format="PNG", compress_level=PNG_COMPRESSION)  # (path: a file name or a binary file)
 
 
 def _distinct(values: np.ndarray, tolerance: float = 0.005) -> list[float]:

@@ -24,7 +24,10 @@ def turbo(x: np.ndarray) -> np.ndarray:
     c = np.array([[0.13572138, 0.09140261, 0.10667330], [4.61539260, 2.19418839, 12.64194608],
                   [-42.66032258, 4.84296658, -60.58204836], [132.13108234, -14.18503333, 110.36276771],
                   [-152.94239396, 4.27729857, -89.90310912], [59.28637943, 2.82956604, 27.34824973]])
-    return np.clip(sum(c[k] * x ** k for k in range(6)), 0.0, 1.0)
+    value = c[5] * x
+    for k in range(4, 0, -1):  # Horner's rule: no powers of the whole array
+        value = (value + c[k]) * x
+    return np.clip(value + c[0], 0.0, 1.0)
 
 
 def default_camera(bounds: np.ndarray, up: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -62,26 +65,29 @@ def _front_hits(raycaster, eye, dirs, max_layers: int = 8):
     face that faces it (back faces are seen through, which opens rooms like a doll's house). Returns
     primitive ids ``[R]`` (-1 for none) and hit points ``[R, 3]``."""
     count = len(dirs)
-    origin = np.broadcast_to(np.asarray(eye, dtype=np.float32), (count, 3)).copy()
+    # One float32 [R, 6] block of rays, cast as it is and then only where a back face was hit (a plan's
+    # rays all go through the ceiling first): the picture's 600,000 rays are cheap to cast, not to copy.
+    rays = np.empty((count, 6), dtype=np.float32)
+    rays[:, :3], rays[:, 3:] = eye, dirs
     prim = np.full(count, -1, dtype=np.int64)
     point = np.zeros((count, 3))
-    todo = np.arange(count)
+    todo = None  # all rays
     for _ in range(max_layers):
-        if len(todo) == 0:
+        block = rays if todo is None else rays[todo]
+        if len(block) == 0:
             break
-        rays = np.concatenate([origin[todo], dirs[todo]], 1).astype(np.float32)
-        hit = raycaster.cast_rays(o3d.core.Tensor(rays))
+        hit = raycaster.cast_rays(o3d.core.Tensor(block))
         t = hit["t_hit"].numpy()
-        ids = hit["primitive_ids"].numpy().astype(np.int64)
-        normal = hit["primitive_normals"].numpy()
         found = np.isfinite(t)
-        front = found & ((normal * dirs[todo]).sum(1) < 0)
-        done = todo[front]
-        prim[done] = ids[front]
-        point[done] = origin[done] + t[front, None] * dirs[done]
-        back = todo[found & ~front]
-        origin[back] = origin[back] + (t[found & ~front, None] + 1e-4) * dirs[back]
-        todo = back
+        facing = np.einsum("ij,ij->i", hit["primitive_normals"].numpy(), block[:, 3:])
+        front = found & (facing < 0)
+        index = np.arange(count) if todo is None else todo
+        done = index[front]
+        prim[done] = hit["primitive_ids"].numpy()[front]
+        point[done] = block[front, :3] + t[front, None] * block[front, 3:]
+        back = found & ~front
+        todo = index[back]
+        rays[todo, :3] += (t[back, None] + 1e-4) * block[back, 3:]
     return prim, point
 
 
@@ -303,6 +309,8 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
             unpainted); achieved: ``[H, W]`` the lights' irradiance.
     """
     unit = unit_names(report.units)["illuminance"]
+    if report.requirements_only:
+        return _render_design(scene, report, painted, achieved, path, lights=lights, unit=unit)
     mask = scene.atlas.mask & ~torch.isnan(painted)
     top = float(torch.quantile(torch.cat([painted[mask], achieved[mask]]).float(), 0.995)) if bool(mask.any()) else 1.0
     view = camera_view(scene, width=720, height=480)  # the three panels show one view: traced once
@@ -323,6 +331,92 @@ def render_report(scene, report, painted: torch.Tensor, achieved: torch.Tensor, 
     draw.text((12, 8), title or f"painted-area error {100 * report.error:.1f} %, {100 * report.within:.0f} % within ±20 %, "
               f"{report.total_power:.4g} {report.power_unit} in all", fill=(240, 240, 240), font=_font(18))
     canvas.save(path, compress_level=PNG_COMPRESSION)
+
+
+def _render_design(scene, report, required: torch.Tensor, achieved: torch.Tensor, path: str, *, lights, unit: str):
+    """``report.png`` of a design for requirements (no level painted, nothing to subtract): (a) each
+    region's required mean, (b) the achieved light there with the luminaires, (c) the compliance table,
+    (d) per region the achieved mean against the required one."""
+    mask = scene.atlas.mask & ~torch.isnan(required)
+    top = float(torch.quantile(achieved[mask].float(), 0.995)) if bool(mask.any()) else 1.0
+    view = camera_view(scene, width=720, height=480)
+    maintained = " (maintained)" if report.maintenance_factor != 1.0 else ""
+    a = render_scene(scene, required, None, title="(a) required mean Em per region (grey: none)", label=f"E ({unit})",
+                     vmax=top, view=view)
+    b = render_scene(scene, torch.where(torch.isnan(required), torch.full_like(achieved, float("nan")), achieved), None,
+                     markers=[(lights, (255, 255, 255))] if lights is not None else None,
+                     title=f"(b) achieved{maintained}, {len(report.lights)} luminaires", label=f"E ({unit})", vmax=top,
+                     view=view)
+    c, d = _compliance_table(report.compliance, a.width, a.height, unit), _mean_bars(report.compliance, a.width,
+                                                                                      a.height, unit)
+    canvas = Image.new("RGB", (2 * a.width, 2 * a.height + 36), (31, 31, 31))
+    for k, panel in enumerate((a, b, c, d)):
+        canvas.paste(panel, ((k % 2) * a.width, 36 + (k // 2) * a.height))
+    met = sum(row["pass"] for row in report.compliance)
+    watts = "" if report.total_watts is None else f", {report.total_watts:.4g} W"
+    ImageDraw.Draw(canvas).text((12, 8), f"design: {met} of {len(report.compliance)} requirements met{maintained}, "
+                                f"{len(report.lights)} luminaires, {report.total_power:.4g} {report.power_unit}{watts}",
+                                fill=(240, 240, 240), font=_font(18))
+    canvas.save(path, compress_level=PNG_COMPRESSION)
+
+
+PASS, FAIL = (120, 220, 130), (240, 110, 100)
+
+
+def _compliance_table(rows: list, width: int, height: int, unit: str):
+    """(c) the compliance table: region, requirement, achieved, pass or fail."""
+    image = Image.new("RGB", (width, height), (31, 31, 31))
+    draw = ImageDraw.Draw(image)
+    font, small = _font(14), _font(13)
+    draw.text((12, 10), "(c) compliance at the calculation points (EN 12464-1)", fill=(240, 240, 240), font=font)
+    y = 44
+    for column, x in (("region", 12), ("requirement", 230), ("achieved", 430), ("", 560)):
+        draw.text((x, y), column, fill=(180, 180, 180), font=small)
+    for row in rows[:18]:
+        y += 22
+        value = row["achieved"]
+        shown = "-" if value is None else "no glare" if value != value else (
+            f"{value:.4g} {unit}" if row["requirement"] == "mean" else f"{value:.2f}")
+        colour = PASS if row["pass"] else FAIL
+        text = row["text"].replace("Ē", "E")  # (the picture's font has no macron)
+        for cell, x in ((row["region"][:26], 12), (text, 230), (shown, 430), ("pass" if row["pass"] else "FAIL", 560)):
+            draw.text((x, y), cell, fill=colour if x == 560 else (230, 230, 230), font=small)
+    return image
+
+
+def _mean_bars(rows: list, width: int, height: int, unit: str):
+    """(d) per region with a mean requirement: the achieved mean (a bar, green where met) and the
+    required mean (a line)."""
+    image = Image.new("RGB", (width, height), (31, 31, 31))
+    draw = ImageDraw.Draw(image)
+    draw.text((12, 10), "(d) per region: achieved mean (bar), required mean (line)", fill=(240, 240, 240), font=_font(14))
+    means = [row for row in rows if row["requirement"] == "mean"][:12]
+    if not means:
+        return image
+    top = max(max(row["required"], row["achieved"] or 0.0) for row in means) * 1.15 or 1.0
+    x0, x1, y = 190, width - 70, 50
+    step = min(34, (height - 70) // len(means))
+    scale = lambda v: x0 + (x1 - x0) * min(max(v / top, 0.0), 1.0)  # noqa: E731
+    font = _font(12)
+    for row in means:
+        draw.text((12, y + 4), row["region"][:26], fill=(230, 230, 230), font=font)
+        mid = y + step // 2 - 2
+        draw.rectangle([x0, mid - 5, scale(row["achieved"] or 0.0), mid + 5], fill=PASS if row["pass"] else FAIL)
+        draw.line([scale(row["required"]), y - 2, scale(row["required"]), y + step - 4], fill=(240, 240, 240), width=2)
+        shown = "-" if row["achieved"] is None else f"{row['achieved']:.4g}"
+        draw.text((x1 + 8, y + 4), shown, fill=(230, 230, 230), font=font)
+        y += step
+    _value_axis(draw, scale, top, x1, y, unit, font)
+    return image
+
+
+def _value_axis(draw, scale, top: float, x1: float, y: float, unit: str, font) -> None:
+    """The bars' axis under them at ``y``: five ticks from 0 to ``top`` (``scale``: value -> x) and the unit."""
+    for k in range(5):
+        v = top * k / 4
+        draw.line([scale(v), y + 2, scale(v), y + 8], fill=(180, 180, 180))
+        draw.text((scale(v) - 12, y + 10), f"{v:.3g}", fill=(180, 180, 180), font=font)
+    draw.text((x1 - 20, y + 24), unit, fill=(180, 180, 180), font=font)
 
 
 def _bars(report, width: int, height: int, unit: str):
@@ -358,9 +452,5 @@ def _bars(report, width: int, height: int, unit: str):
             draw.line([scale(v), mid - 4, scale(v), mid + 4], fill=(230, 230, 230), width=1)
         draw.text((x1 + 8, y + 4), f"{100 * r.within:.0f} %", fill=(230, 230, 230), font=font)
         y += row
-    for k in range(5):
-        v = top * k / 4
-        draw.line([scale(v), y + 2, scale(v), y + 8], fill=(180, 180, 180))
-        draw.text((scale(v) - 12, y + 10), f"{v:.3g}", fill=(180, 180, 180), font=font)
-    draw.text((x1 - 20, y + 24), unit, fill=(180, 180, 180), font=font)
+    _value_axis(draw, scale, top, x1, y, unit, font)
     return image

@@ -3,9 +3,14 @@ tests)."""
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING
 
 import numpy as np
-import trimesh
+
+from torchlight.scene.mesh import MeshData, mesh_data
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 class MeshBuilder:
@@ -51,12 +56,23 @@ class MeshBuilder:
             side_part = tuple(n for n in (part, named.get(name, "")) if n)
             self.quad(corner, ev, eu, cell, side_part) if inward else self.quad(corner, eu, ev, cell, side_part)
 
-    def build(self) -> trimesh.Trimesh:
-        """The mesh; ``metadata["parts"]`` holds every named part as ``[F]`` bool (read by
-        :func:`torchlight.scene.mesh.load_mesh`)."""
-        mesh = trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
+    def parts(self) -> dict[str, np.ndarray]:
+        """Every named part: name -> ``[F]`` bool over the faces in the order they were added."""
         names = dict.fromkeys(n for parts in self.face_parts for n in parts)
-        mesh.metadata["parts"] = {name: np.array([name in parts for parts in self.face_parts]) for name in names}
+        return {name: np.array([name in parts for parts in self.face_parts]) for name in names}
+
+    def data(self, source: str = "<built>") -> MeshData:
+        """The mesh as :func:`torchlight.scene.mesh.load_mesh` reads one, ``source`` naming it in
+        messages (built without importing trimesh, which takes half a second)."""
+        return mesh_data(source, np.concatenate(self.vertices), np.concatenate(self.faces), parts=self.parts())
+
+    def build(self) -> trimesh.Trimesh:
+        """The mesh as a ``trimesh.Trimesh``; ``metadata["parts"]`` holds every named part as ``[F]`` bool
+        (read by :func:`torchlight.scene.mesh.load_mesh`)."""
+        import trimesh  # noqa: PLC0415  (only for whoever asks for one)
+
+        mesh = trimesh.Trimesh(np.concatenate(self.vertices), np.concatenate(self.faces), process=False)
+        mesh.metadata["parts"] = self.parts()
         return mesh
 
 

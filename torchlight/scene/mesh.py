@@ -178,6 +178,14 @@ def _is_trimesh(source) -> bool:
     return trimesh is not None and isinstance(source, trimesh.Trimesh)
 
 
+def mesh_data(name: str, vertices: np.ndarray, faces: np.ndarray, *, parts: dict[str, np.ndarray] | None = None,
+              unit: str = "m", min_area: float = 1e-10) -> MeshData:
+    """:class:`MeshData` of arrays made in code (``vertices [V, 3]`` in metres, ``faces [F, 3]``, ``parts``
+    name -> ``[F]`` bool), checked and its degenerate faces dropped as a file's are; ``name`` names it."""
+    return _mesh_data(name, np.asarray(vertices, dtype=np.float64), np.asarray(faces, dtype=np.int64), {}, {}, None,
+                      dict(parts or {}), min_area, unit)
+
+
 def _mesh_data(name, vertices, faces, props, face_props, colours, input_parts, min_area, unit) -> MeshData:
     """Validates a mesh as read (``vertices [V, 3]`` m, ``faces [F, 3]``, vertex colours ``[V, 3|4]``
     0..255 or None) and drops its degenerate faces."""

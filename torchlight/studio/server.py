@@ -46,7 +46,7 @@ from __future__ import annotations
 from fastapi import FastAPI
 from fastapi.staticfiles import StaticFiles
 
-from torchlight.studio import file_routes, locate_routes, scene_routes
+from torchlight.studio import design_routes, file_routes, locate_routes, scene_routes
 from torchlight.studio.jobs import worker
 from torchlight.studio.messages import paint_message
 from torchlight.studio.scene_routes import STATIC
@@ -59,14 +59,15 @@ MAX_UPLOAD = 64 << 20  # bytes: a mesh upload larger than this is refused (413)
 
 
 def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UPLOAD, luminaire=None) -> FastAPI:
-    """The studio app on ``source`` (a mesh path or ``trimesh.Trimesh``; default: the built-in office).
+    """The studio app on ``source`` (a mesh path, a read ``MeshData`` or a ``trimesh.Trimesh``; default: the
+    built-in office).
     ``luminaire`` (a :class:`torchlight.forward.luminaire.Luminaire`): every light located, shown and
     exported is that luminaire, not a Lambertian square. The routes (by concern: :mod:`scene_routes`,
-    :mod:`locate_routes`, :mod:`file_routes`) read the state from ``app.state.studio``."""
+    :mod:`locate_routes`, :mod:`design_routes`, :mod:`file_routes`) read the state from ``app.state.studio``."""
     if source is None:
         from torchlight.examples import scenes
 
-        source, name = scenes.get("office").mesh, "builtin:office"
+        source, name = scenes.get("office").data, "builtin:office"
     app = FastAPI(title="torchlight studio")
     executor = worker()
     app.state.studio = Studio(executor.submit(Workspace, source, name or str(source)).result(), executor,
@@ -77,7 +78,7 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
     import torchlight.inverse.locate  # noqa: F401
     import torchlight.inverse.standard_power  # noqa: F401
 
-    for routes in (scene_routes, locate_routes, file_routes):
+    for routes in (scene_routes, locate_routes, design_routes, file_routes):
         app.include_router(routes.router)
     app.mount("/static", StaticFiles(directory=str(STATIC)), name="static")
     return app

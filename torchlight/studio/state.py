@@ -24,6 +24,7 @@ class Studio:
         self.paint_body = None  # that paint message, as sent
         self.lights = []  # the page's lights (lights.json entries) as last shown or located
         self.mount = None  # the mount the page chose ({"planes": [...], "whole": [...]}), None: the default
+        self.plan = None  # the PNG of the last design's plan (torchlight.studio.design), None before one
         self.executor = executor  # the one thread all torch work runs on (torchlight.studio.jobs)
         self.jobs = jobs or Jobs(executor)  # kept across scenes: one locate at a time, whichever scene
 

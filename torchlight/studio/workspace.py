@@ -153,18 +153,19 @@ class Workspace:
                 self.columns.popitem(last=False)
         return [found[key] for key in keys]
 
-    def model(self, lights, bounces: int = 0, albedo: float = 0.7) -> torch.Tensor:
+    def model(self, lights, bounces: int = 0, albedo: float = 0.7, simulation=None) -> torch.Tensor:
         """``[M]`` float64 lux at every point: the lights' direct light, or with ``bounces``
         interreflected bounces (forward radiosity at the texels and the corners; the bare faces'
-        centroids direct)."""
+        centroids direct); ``simulation``: the lights' simulation already made (its bounces, its albedo)."""
         model = torch.zeros(len(self.points), dtype=torch.float64)
         for power, column in zip(lights.power.tolist(), self._columns(lights)):
             model += power * column.double()
-        if bounces and len(lights):
+        if (bounces or simulation is not None) and len(lights):
             from torchlight.forward.final_gather import TEXEL_READ_RAYS
             from torchlight.forward.radiosity import simulate
 
-            simulation = simulate(self.scene, lights, bounces=bounces, albedo=albedo, progress=False)
+            if simulation is None:
+                simulation = simulate(self.scene, lights, bounces=bounces, albedo=albedo, progress=False)
             rc, _, _ = self.scene.texel_points()
             rc = rc[self.surface.to(rc.device)]
             model[:self.texels] = simulation.at_texels(self.scene)[rc[:, 0], rc[:, 1]].double().cpu()

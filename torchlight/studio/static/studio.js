@@ -495,6 +495,56 @@ function finished(result, seconds) {  // the lights found replace those shown: o
   setView("achieved");
 }
 
+// -- a design for requirements: the compliance table, the watts and the plan --------------------------------
+let designFile = null;  // a spec file the page chose (its text), else the built-in requirements
+$("design-file").addEventListener("change", async (event) => {
+  const file = event.target.files[0];
+  designFile = file ? { name: file.name, text: await file.text() } : null;
+});
+function showDesign(answer) {
+  S.design = answer;
+  const body = $("compliance").tBodies[0];
+  body.innerHTML = "";
+  for (const row of answer.compliance) {
+    const tr = body.insertRow();
+    tr.className = row.pass ? "pass" : "fail";
+    for (const text of [row.region, row.text, row.achieved == null ? "–" : Number(row.achieved).toPrecision(3),
+                        row.pass ? "pass" : "FAIL"]) tr.insertCell().textContent = text;
+  }
+  $("compliance").hidden = false;
+  const met = answer.compliance.filter((row) => row.pass).length;
+  const watts = answer.total_watts == null ? "watts unknown" :
+    `${Math.round(answer.total_watts)} W, ${answer.watts_per_m2.toFixed(2)} W/m² of ${answer.floor_m2.toFixed(0)} m² floor`;
+  $("design-summary").textContent = `${answer.luminaires} luminaires${answer.product ? " of " + answer.product : ""}, ` +
+    `${watts} · ${met} of ${answer.compliance.length} requirements met (maintained, MF ${answer.maintenance_factor})` +
+    (answer.poor ? ` · ${answer.poor}` : "");
+  const url = `/api/design/plan.png?at=${Date.now()}`;
+  $("plan").src = url;
+  $("plan-link").href = url;
+  $("plan-link").hidden = false;
+}
+$("design").addEventListener("click", async () => {
+  let spec = $("design-spec").value;
+  if (designFile) {
+    try { spec = JSON.parse(designFile.text); } catch (error) { message(`${designFile.name}: not valid JSON (${error.message})`); return; }
+  }
+  const maintenance = Number($("maintenance").value);
+  $("design").disabled = true;
+  $("design-summary").textContent = "designing…";
+  try {
+    const answer = await (await call("/api/design", json({ spec, maintenance }))).json();
+    const before = structuredClone(S.lights);
+    Object.assign(S, { lights: answer.lights, achieved: Float32Array.from(answer.achieved),
+                       corners: Float32Array.from(answer.corners), report: null, deviation: null, selected: -1 });
+    pushLights("design", before);
+    showDesign(answer);
+    setView("achieved");
+  } catch (error) {
+    message(error.message);
+    $("design-summary").textContent = "";
+  } finally { $("design").disabled = false; }
+});
+
 // -- files --------------------------------------------------------------------------------------------------
 function download(name, text, type = "application/json") {  // text: a string or a Blob
   const a = document.createElement("a");

@@ -1,0 +1,89 @@
+"""The studio's design for requirements: what ``torchlight locate MESH --target SPEC [--luminaire FILE]
+--maintenance MF`` hands back for a spec that states requirements only (``mean_min``, ``uniformity``), on
+the studio's scene, in the finished room's light (the surfaces' reflectances, every bounce): the
+luminaires (each the studio's product at its full output, or Lambertian squares of one flux without one),
+the compliance table at the calculation points (EN 12464-1), the watts and W/m² of floor, the light each
+face achieves, and the plan (``plan.png``) the command writes."""
+from __future__ import annotations
+
+import io
+
+import numpy as np
+import torch
+
+from torchlight.errors import TorchlightError
+
+ALL_BOUNCES = 8  # as the command's finished room's light
+
+
+def requirements_spec(spec, where: str = "design spec"):
+    """The paint spec ``spec`` (a dict, or ``builtin:NAME``) as a JSON-ready dict; a :class:`TorchlightError`
+    where it is neither."""
+    from torchlight.examples.specs import builtin_spec
+
+    if isinstance(spec, str) and spec.startswith("builtin:"):
+        return builtin_spec(spec[len("builtin:"):])
+    if not isinstance(spec, dict):
+        raise TorchlightError(f'{where}: expected a paint spec (an object with "rules") or "builtin:NAME"')
+    return spec
+
+
+def design(workspace, spec, maintenance: float = 1.0, luminaire=None) -> tuple[dict, bytes]:
+    """``(answer, plan)``: the design of ``spec`` (a paint spec dict, or ``builtin:NAME``) on ``workspace``'s
+    scene at maintenance factor ``maintenance``, ``luminaire`` the product (None: the standard light); the
+    page's answer (``lights`` at their initial flux with ``product``, ``output``, ``watts``; ``achieved``
+    per face and ``corners``, maintained lux; ``compliance``; ``luminaires``, ``total_watts``,
+    ``watts_per_m2``, ``floor_m2``, ``layout``, ``meets``) and the plan's PNG bytes.
+
+    Raises:
+        TorchlightError: a spec that is not one of requirements only, a bad factor, no ceiling to design on.
+    """
+    from torchlight.forward.product import Product
+    from torchlight.intent.calculation_grid import calculation_grid
+    from torchlight.intent.maintenance import check_maintenance, initial_lights
+    from torchlight.intent.paint import PaintSpec
+    from torchlight.intent.requirements import compliance
+    from torchlight.inverse.design import locate_design, requirements_only
+    from torchlight.inverse.params import LocateParams
+    from torchlight.io.plan import render_plan
+    from torchlight.scene.reflectance import CLASSES, scene_reflectance, surface_classes
+    from torchlight.studio.state import lights_json
+
+    scene = workspace.scene
+    factor = check_maintenance(maintenance, "maintenance")
+    target = PaintSpec(scene, requirements_spec(spec), where="design spec")
+    if not requirements_only(target):
+        raise TorchlightError("design spec: a design needs a spec of requirements only (every rule a mean_min or a "
+                              "uniformity, no level, min or max of its own); paint levels and Locate for the rest")
+    albedo, _ = scene_reflectance(scene)
+    product = None if luminaire is None else Product(luminaire, luminaire.flux, (1.0, 1.0))
+    params = LocateParams(luminaire=luminaire, flux_range=None if product is None else product.flux_range(factor))
+    result, simulation = locate_design(scene, target, params, albedo, ALL_BOUNCES)
+    grid = calculation_grid(scene, target)
+    rows = compliance(grid.requirements, grid.regions(simulation.at(grid.position, grid.normal)), "lx")
+
+    lights = initial_lights(result.lights, factor)
+    entries = lights_json(lights)
+    watts = []
+    for entry, flux in zip(entries, lights.power.tolist()):
+        entry["maintained_power"] = flux * factor
+        if product is not None:
+            w = product.watts(flux)
+            entry.update(product=product.name, output=product.output(flux), watts=w if np.isfinite(w) else None)
+            watts.append(entry["watts"])
+    total = float(sum(watts)) if watts and all(w is not None for w in watts) else None
+    floor = float(scene.mesh.face_areas[surface_classes(scene) == CLASSES.index("floor")].sum())
+    model = workspace.model(result.lights, simulation=simulation)  # maintained lux at the page's points
+    rc, _, _ = scene.texel_points()
+    achieved = torch.zeros(scene.atlas.size)
+    achieved[rc[:, 0], rc[:, 1]] = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]].float().cpu()
+    plan = io.BytesIO()
+    render_plan(scene, achieved, result.lights, plan, compliance=rows, unit="lx")
+    answer = {"lights": entries, "achieved": [round(float(x), 3) for x in workspace.per_face(model)],
+              "corners": [round(float(x), 3) for x in model[len(workspace.points) - workspace.corners:]],
+              "compliance": rows, "meets": result.poor is None and all(row["pass"] for row in rows),
+              "luminaires": len(entries), "total_watts": total, "floor_m2": floor,
+              "watts_per_m2": None if total is None or floor <= 0 else total / floor,
+              "maintenance_factor": factor, "layout": result.layout, "poor": result.poor,
+              "product": None if product is None else product.name}
+    return answer, plan.getvalue()
