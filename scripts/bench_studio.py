@@ -12,11 +12,14 @@ HTTP and the WebSocket (the page's own requests):
   the scene and its BVH (skipped with --no-browser or without /usr/bin/chromium);
 - edit: one light moved and its power changed, until the achieved view (lux per face) and the report
   are back: median and worst of --edits edits, the other lights' light cached as in the page's use;
+  the same in the finished room's light (``?total=true``: every bounce at the surfaces' reflectances),
+  its first request (which makes the interreflection operator) apart;
 - locate: the desk tops at 500 lx and the floor at 300 lx (the office; the teaser: its floor at 300 lx),
   from POST /api/jobs until the WebSocket brings the result: the median of --locates (and the worst).
 
 Budgets (issue 13): edit <= 100 ms on the office and <= 0.5 s on the teaser, locate on the office <= 2 s,
-page load of the teaser <= 3 s. Table on stdout, JSON on disk.
+page load of the teaser <= 3 s; (issue 41) an edit in the finished room's light <= 0.3 s on the office.
+Table on stdout, JSON on disk.
 """
 import argparse
 import asyncio
@@ -37,7 +40,8 @@ from torchlight.examples import scenes
 from torchlight.studio.messages import paint_message
 from torchlight.studio.state import lights_json
 
-BUDGETS = {("office", "edit"): 0.1, ("teaser", "edit"): 0.5, ("office", "locate"): 2.0, ("teaser", "page load (browser)"): 3.0}
+BUDGETS = {("office", "edit"): 0.1, ("teaser", "edit"): 0.5, ("office", "locate"): 2.0, ("teaser", "page load (browser)"): 3.0,
+           ("office", "edit (finished room)"): 0.3}
 CHROMIUM = "/usr/bin/chromium"
 PAGE_FILES = ["/", "/static/studio.js", "/static/view.js", "/static/paint.js", "/static/history.js", "/static/colours.js",
               "/static/studio.css", "/static/vendor/three/three.module.js",
@@ -132,23 +136,26 @@ def bench_scene(name: str, edits: int, locates: int, browser: bool, seed: int) -
         level = paint(builtin.mesh, name)
         post(base + "/api/paint", paint_message(level), method="PUT")
         # Edits: the built-in lights, one moved 5-25 cm along its plane and its power changed per edit.
-        lights = lights_json(builtin.lights)
-        post(base + "/api/achieved", json.dumps({"lights": lights}).encode(), content_type="application/json")
-        rng = np.random.default_rng(seed)
-        seconds = []
-        for e in range(edits):
-            k = e % len(lights)
-            normal = np.array(lights[k]["normal"])
-            step = rng.uniform(-0.25, 0.25, 3)
-            step -= normal * (step @ normal)  # along the light's own plane
-            lights[k] = dict(lights[k], position=(np.array(lights[k]["position"]) + step).tolist(),
-                             power=lights[k]["power"] * rng.uniform(0.8, 1.25))
+        for query, column in (("", "edit"), ("?total=true", "edit (finished room)")):
+            lights = lights_json(builtin.lights)
             t = time.perf_counter()
-            answer = json.loads(post(base + "/api/achieved", json.dumps({"lights": lights}).encode(),
-                                     content_type="application/json"))
-            seconds.append(time.perf_counter() - t)
-            assert len(answer["achieved"]) == len(builtin.mesh.faces) and "report" in answer
-        out["edit"], out["edit worst"] = statistics.median(seconds), max(seconds)
+            post(base + "/api/achieved" + query, json.dumps({"lights": lights}).encode(), content_type="application/json")
+            out[f"{column} first"] = time.perf_counter() - t  # (the finished room's: its operator made once)
+            rng = np.random.default_rng(seed)
+            seconds = []
+            for e in range(edits):
+                k = e % len(lights)
+                normal = np.array(lights[k]["normal"])
+                step = rng.uniform(-0.25, 0.25, 3)
+                step -= normal * (step @ normal)  # along the light's own plane
+                lights[k] = dict(lights[k], position=(np.array(lights[k]["position"]) + step).tolist(),
+                                 power=lights[k]["power"] * rng.uniform(0.8, 1.25))
+                t = time.perf_counter()
+                answer = json.loads(post(base + "/api/achieved" + query, json.dumps({"lights": lights}).encode(),
+                                         content_type="application/json"))
+                seconds.append(time.perf_counter() - t)
+                assert len(answer["achieved"]) == len(builtin.mesh.faces) and "report" in answer
+            out[column], out[f"{column} worst"] = statistics.median(seconds), max(seconds)
         runs = [asyncio.run(locate_over_websocket(base, paint_message(level))) for _ in range(locates)]
         seconds = [s for s, _ in runs]
         result = runs[0][1]
@@ -172,7 +179,8 @@ def main():
     args = parser.parse_args()
     browser = not args.no_browser and os.path.exists(CHROMIUM)
     rows = [bench_scene(name, args.edits, args.locates, browser, args.seed) for name in args.scenes.split(",")]
-    columns = ["page load (HTTP)", "page load (browser)", "edit", "edit worst", "locate", "locate worst"]
+    columns = ["page load (HTTP)", "page load (browser)", "edit", "edit worst", "edit (finished room)",
+               "edit (finished room) worst", "locate", "locate worst"]
     print(f"{'scene':8s} " + " ".join(f"{c:>20s}" for c in columns) + "   lights  error")
     for row in rows:
         cells = []

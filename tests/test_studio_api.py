@@ -256,6 +256,20 @@ def test_edits_are_seen_as_a_fresh_scene_computes_them(client):
     assert np.all(np.array(bounced["achieved"]) >= np.array(edited["achieved"]) - 1e-3)
     assert np.all(np.array(bounced["corners"]) >= np.array(edited["corners"]) - 1e-3)
     assert np.mean(bounced["achieved"]) > 1.1 * np.mean(edited["achieved"])
+    # The finished room's light on request (every bounce at the surfaces' reflectances, through the
+    # interreflection operator), against the full radiosity simulation of the same lights there.
+    from torchlight.forward.radiosity import simulate
+    from torchlight.scene.reflectance import scene_reflectance
+
+    total = client.post("/api/achieved?total=true", json={"lights": moved}).json()
+    workspace, light = client.app.state.studio.workspace, Lights.from_dict({"lights": moved}, "moved")
+    simulation = simulate(scene, light, bounces=8, albedo=scene_reflectance(scene)[0], progress=False)
+    full = workspace.per_face(workspace.model(light, simulation=simulation)).numpy()
+    got, area = np.array(total["achieved"]), scene.mesh.face_areas
+    assert np.all(got >= np.array(edited["achieved"]) - 1e-3) and total["total"]
+    assert abs((got * area).sum() / (full * area).sum() - 1) < 0.02
+    assert np.median(np.abs(got - full) / np.maximum(full, 1.0)) < 0.03
+    assert client.post("/api/achieved?total=true&bounces=2", json={"lights": moved}).status_code == 400
 
 
 @pytest.mark.parametrize("body, says", [

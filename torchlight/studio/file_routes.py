@@ -14,13 +14,15 @@ router = APIRouter()
 
 
 @router.post("/api/achieved")
-async def achieved(request: Request, bounces: int = 0):
+async def achieved(request: Request, bounces: int = 0, total: bool = False):
     if not 0 <= bounces <= 16:
         raise bad(f"bounces = {bounces}; expected 0 (direct light) to 16")
+    if total and bounces:
+        raise bad("total (the finished room's light, every bounce) and bounces: give one")
     studio = request.app.state.studio
     data = await read_json(request, "lights")
     lights = read_lights(studio, data)
-    answer = await studio.run(studio.workspace.evaluate, studio.target, lights, bounces)
+    answer = await studio.run(studio.workspace.evaluate, studio.target, lights, bounces, None, total)
     studio.lights = data["lights"]  # read: the page's lights, for a page opened later
     return JSONResponse(json_safe(answer))
 

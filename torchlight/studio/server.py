@@ -27,8 +27,13 @@ Routes:
     DELETE /api/jobs/{id}        cancels it
     WS     /api/jobs/{id}/watch  its state as it changes, the result at the end; send "cancel" to cancel
     POST   /api/locate           a locate, answered when done (same query and body as /api/jobs)
-    POST   /api/achieved         ``{"lights": [...]}`` (lights.json), query ``bounces``: lux per face and
-                                 per corner, the report (the lights are kept as the page's)
+    POST   /api/achieved         ``{"lights": [...]}`` (lights.json), query ``bounces`` (direct light and that
+                                 many bounces at 0.7) or ``total`` (the finished room's light: every bounce at
+                                 the surfaces' reflectances): lux per face and per corner, the report (the
+                                 lights are kept as the page's)
+    POST   /api/design           ``{"spec": {...} | "builtin:NAME", "maintenance": MF}``: the design for a spec
+                                 of requirements: lights, compliance, watts, W/m², achieved light per face
+    GET    /api/design/plan.png  the last design's plan
     POST   /api/spec/save        a paint message: the paint spec (JSON) that paints the same faces
     POST   /api/spec/load        a paint spec (JSON): the paint message it paints on this mesh
     POST   /api/export/radiance  ``{"lights": [...]}``: the scene and lights as Radiance scene text

@@ -75,6 +75,7 @@ class Workspace:
         self.face_weight = torch.bincount(self.point_face, weights=weight, minlength=faces)
         self.columns: OrderedDict = OrderedDict()
         self._lock = threading.Lock()
+        self._total = None  # the finished room's light (total_light), made on first use
         self.default_mount = mount = make_mount(scene)
         self.summary = {
             "source": name, "faces": faces, "vertices": int(len(mesh.vertices)), "planes": scene.num_planes,
@@ -126,16 +127,31 @@ class Workspace:
         return (self.scene.planes.origin.cpu() @ up - self.scene.floor_height).tolist()
 
     # -- light at the faces ---------------------------------------------------------------------------
+    @staticmethod
+    def _keys(lights) -> list[tuple]:
+        """Each light's cache key: where it is, its normal and size, and (a luminaire's light depends on
+        it) its aim; one luminaire per studio, so the kind needs none."""
+        aims = lights.aims() if lights.luminaire is not None else torch.zeros_like(lights.position)
+        return [tuple(round(float(x), 6) for x in (*lights.position[k], *lights.normal[k], lights.size[k], *aims[k]))
+                for k in range(len(lights))]
+
+    def total_light(self):
+        """The :class:`torchlight.studio.total_light.TotalLight` of the scene's points, made on first use
+        (the gather rays and the interreflection operator: a second or two, once)."""
+        from torchlight.studio.total_light import TotalLight
+
+        with self._lock:
+            if self._total is None:
+                self._total = TotalLight(self.scene, self.points, self.normals)
+            return self._total
+
     def _columns(self, lights) -> list[torch.Tensor]:
         """Per light, ``[M]`` float32: its direct irradiance per lumen (per W) at every point; those not
         cached are computed together (one visibility pass) and cached."""
         from torchlight.forward.direct import irradiance
         from torchlight.forward.lights import Lights
 
-        # A luminaire's light depends on its aim too (one luminaire per studio: the kind needs no key).
-        aims = lights.aims() if lights.luminaire is not None else torch.zeros_like(lights.position)
-        keys = [tuple(round(float(x), 6) for x in (*lights.position[k], *lights.normal[k], lights.size[k], *aims[k]))
-                for k in range(len(lights))]
+        keys = self._keys(lights)
         with self._lock:
             found = {key: self.columns[key] for key in keys if key in self.columns}
         missing = sorted({key for key in keys if key not in found})
@@ -153,13 +169,17 @@ class Workspace:
                 self.columns.popitem(last=False)
         return [found[key] for key in keys]
 
-    def model(self, lights, bounces: int = 0, albedo: float = 0.7, simulation=None) -> torch.Tensor:
+    def model(self, lights, bounces: int = 0, albedo: float = 0.7, simulation=None, total: bool = False) -> torch.Tensor:
         """``[M]`` float64 lux at every point: the lights' direct light, or with ``bounces``
         interreflected bounces (forward radiosity at the texels and the corners; the bare faces'
-        centroids direct); ``simulation``: the lights' simulation already made (its bounces, its albedo)."""
+        centroids direct); ``simulation``: the lights' simulation already made (its bounces, its albedo);
+        ``total``: the finished room's light instead (all bounces at the surfaces' reflectances, through
+        the interreflection operator: :mod:`torchlight.studio.total_light`)."""
         model = torch.zeros(len(self.points), dtype=torch.float64)
         for power, column in zip(lights.power.tolist(), self._columns(lights)):
             model += power * column.double()
+        if total and len(lights):
+            return model + self.total_light().indirect(lights, self._keys(lights))
         if (bounces or simulation is not None) and len(lights):
             from torchlight.forward.final_gather import TEXEL_READ_RAYS
             from torchlight.forward.radiosity import simulate
@@ -192,14 +212,16 @@ class Workspace:
         at_texels[self.surface] = model[:self.texels]
         return surface_report(self.scene, target, at_texels, lights, gains=gains)[0]
 
-    def evaluate(self, target, lights, bounces: int = 0, gains=None) -> dict:
+    def evaluate(self, target, lights, bounces: int = 0, gains=None, total: bool = False) -> dict:
         """What the page shows for ``lights``: ``achieved`` per face and ``corners`` per (vertex, plane)
-        pair (lux); against ``target`` (None: nothing painted) the ``report`` and each face's ``deviation``
+        pair (lux; ``total``: the finished room's light, else direct with ``bounces``); against ``target``
+        (None: nothing painted) the ``report`` and each face's ``deviation``
         (:meth:`torchlight.intent.intent.Intent.deviation` of its achieved light, None unpainted)."""
-        model = self.model(lights, bounces)
+        model = self.model(lights, bounces, total=total)
         per_face = self.per_face(model)
         out = {"achieved": [round(float(x), 3) for x in per_face],
-               "corners": [round(float(x), 3) for x in model[len(self.points) - self.corners:]], "bounces": bounces}
+               "corners": [round(float(x), 3) for x in model[len(self.points) - self.corners:]], "bounces": bounces,
+               "total": total}
         if target is not None and bool(target.intent.painted.any()):
             out["report"] = self.report(target, model, lights, gains).as_dict()
             deviation = target.intent.deviation(per_face.to(target.intent.level)).tolist()

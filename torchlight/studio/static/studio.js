@@ -182,8 +182,8 @@ function drawTable() {
 
 // Edits ask for the achieved view (the server keeps the lights for a page opened later).
 const achievedNow = latest(async () => {
-  const bounces = $("bounces").checked ? 3 : 0;
-  const answer = await (await call(`/api/achieved?bounces=${bounces}`, json({ lights: S.lights }))).json();
+  const light = $("total").checked ? "total=true" : "bounces=0";  // the finished room's light, or direct
+  const answer = await (await call(`/api/achieved?${light}`, json({ lights: S.lights }))).json();
   S.achieved = Float32Array.from(answer.achieved);
   S.corners = Float32Array.from(answer.corners);
   S.report = answer.report || null;
@@ -412,7 +412,7 @@ $("part").addEventListener("change", () => {
   $("part").value = "";
 });
 $("show-mount").addEventListener("change", refresh);
-$("bounces").addEventListener("change", () => { if (S.lights.length) achievedNow(); });
+$("total").addEventListener("change", () => { if (S.lights.length) achievedNow(); });
 // Capture: the studio's history takes Ctrl+Z and Ctrl+Y before a focused field's own undo can.
 document.addEventListener("keydown", (event) => {
   const ctrl = event.ctrlKey || event.metaKey, key = event.key.toLowerCase();
@@ -537,6 +537,7 @@ $("design").addEventListener("click", async () => {
     Object.assign(S, { lights: answer.lights, achieved: Float32Array.from(answer.achieved),
                        corners: Float32Array.from(answer.corners), report: null, deviation: null, selected: -1 });
     pushLights("design", before);
+    $("total").checked = true;  // edits after it are shown in the light it was designed in
     showDesign(answer);
     setView("achieved");
   } catch (error) {

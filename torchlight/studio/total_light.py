@@ -1,0 +1,87 @@
+"""The finished room's light in the studio, fast enough to follow every edit: each light's direct light
+plus its interreflected light, all bounces, at the surfaces' reflectances (the mesh's, the class
+defaults where it gives none: what ``torchlight locate`` reads a target as).
+
+Interreflections are linear in the light (:class:`torchlight.forward.transport.Transport`): a light's
+direct irradiance on the patches, times the patches' operator ``(1 - Gρ)⁻¹ Gρ`` (factored once), is the
+indirect irradiance of every patch; the page's points read that patch map through one sparse matrix.
+So an edit costs the changed lights' direct light on a few thousand patches and one triangular solve
+each, kept per light as the direct columns are; the operator, the gather rays and the read are made once,
+on the first request.
+"""
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+
+import torch
+
+CACHED_LIGHTS = 96  # per-light patch columns kept (float64 [Q]: an office's is 20 kB)
+
+
+class TotalLight:
+    """The interreflected light at a workspace's points (``points``, ``normals`` ``[M, 3]``) of any lights.
+
+    Attributes:
+        transport: the scene's :class:`Transport` at its reflectances.
+        read: ``[M, Q]`` sparse float64: the points' read of a patch map.
+    """
+
+    def __init__(self, scene, points: torch.Tensor, normals: torch.Tensor):
+        from torchlight.forward.radiosity import make_gather
+        from torchlight.forward.transport import DENSE_PATCHES, Transport
+        from torchlight.scene.reflectance import scene_reflectance
+
+        self.scene = scene
+        albedo, self.reflectance_lines = scene_reflectance(scene)
+        self.transport = Transport.of(scene, make_gather(scene, albedo))
+        self.read = self.transport.reader(scene, points, normals)
+        reflect = self.transport.reflect
+        self._factors = None  # (LU, pivots) of 1 - Gρ where the patches are few enough to hold it dense
+        if reflect.shape[0] <= DENSE_PATCHES:
+            dense = reflect.to_dense()
+            self._factors = torch.linalg.lu_factor(torch.eye(len(dense), dtype=torch.float64) - dense)
+        self._columns: OrderedDict = OrderedDict()
+        self._lock = threading.Lock()
+
+    def indirect(self, lights, keys: list) -> torch.Tensor:
+        """``[M]`` float64 the interreflected irradiance at the points of ``lights`` at their powers
+        (``keys``: each light's cache key, as the workspace's direct columns use)."""
+        with self._lock:
+            found = {key: self._columns[key] for key in keys if key in self._columns}
+        missing = [k for k, key in enumerate(keys) if key not in found and key not in keys[:k]]
+        if missing:
+            new = self._patch_indirect(_unit(lights, missing))
+            found.update({keys[k]: new[:, j] for j, k in enumerate(missing)})
+        with self._lock:
+            for key in keys:
+                self._columns[key] = found[key]
+                self._columns.move_to_end(key)
+            while len(self._columns) > CACHED_LIGHTS:
+                self._columns.popitem(last=False)
+        patches = torch.zeros(self.read.shape[1], dtype=torch.float64)
+        for power, key in zip(lights.power.tolist(), keys):
+            patches += power * found[key]
+        return self.read @ patches
+
+    def _patch_indirect(self, unit) -> torch.Tensor:
+        """``[Q, L]`` every patch's indirect irradiance, all bounces, per lm of each of ``unit``."""
+        from torchlight.forward.direct import irradiance
+        from torchlight.forward.transport import _bounces
+
+        transport = self.transport
+        at_patches = irradiance(transport.point, transport.normal, unit, scene=self.scene, samples_per_side=1,
+                                per_light=True, point_form=True, progress=False).double().cpu()
+        direct = torch.zeros(self.read.shape[1], len(unit), dtype=torch.float64)
+        direct[transport.live] = at_patches
+        if self._factors is None:  # many patches: bounce by bounce on the sparse gather
+            return _bounces(transport.reflect, direct)
+        return torch.linalg.lu_solve(*self._factors, transport.reflect @ direct)
+
+
+def _unit(lights, index: list):
+    """The lights at ``index`` at 1 lm each."""
+    from dataclasses import replace
+
+    chosen = lights.subset(torch.tensor(index, dtype=torch.int64))
+    return replace(chosen, power=torch.ones_like(chosen.power))
