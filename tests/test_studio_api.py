@@ -475,3 +475,24 @@ def test_a_studio_glb_opens_with_its_parts():
     glb = client.post("/api/export/gltf", json={"lights": lights}).content
     after = client.post("/api/scene?name=scene.glb", content=glb).json()["parts"]
     assert {k: v for k, v in after.items() if k in before} == before and set(before) == {"room", "walls", "floor", "ceiling"}
+
+
+@pytest.mark.parametrize("body, says", [
+    ({"spec": "builtin:nope"}, "unknown built-in paint spec"),
+    ({"spec": {"rules": []}}, '"rules" must be a non-empty list'),
+    ({"spec": {"rules": [{"select": {"part": "floor"}, "level": 300}]}}, "requirements only"),
+    ({"spec": {"rules": [{"select": {"part": "nope"}, "mean_min": 300}]}}, "no part named 'nope'"),
+    ({"spec": "builtin:office-requirements", "maintenance": 0}, "maintenance factor in (0, 1]"),
+    ({"spec": "builtin:office-requirements", "maintenance": "0.8"}, "maintenance factor in (0, 1]"),
+    ({"spec": "builtin:office-requirements", "extra": 1}, 'expected {"spec"'),
+    ([], 'expected {"spec"'),
+])
+def test_a_bad_design_request_is_one_clear_error(client, body, says):
+    response = client.post("/api/design", json=body)
+    detail = response.json()["detail"]
+    assert response.status_code == 400 and says in detail and "\n" not in detail, response.text
+    assert client.get("/api/scene").status_code == 200
+
+
+def test_no_plan_before_a_design():
+    assert TestClient(create_app(scenes.get("room").data, "builtin:room")).get("/api/design/plan.png").status_code == 404
