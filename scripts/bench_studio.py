@@ -136,12 +136,13 @@ def bench_scene(name: str, edits: int, locates: int, browser: bool, seed: int) -
         level = paint(builtin.mesh, name)
         post(base + "/api/paint", paint_message(level), method="PUT")
         # Edits: the built-in lights, one moved 5-25 cm along its plane and its power changed per edit.
-        for query, column in (("", "edit"), ("?total=true", "edit (finished room)")):
+        # (each pass its own moves: the second's lights are none the first cached)
+        for offset, (query, column) in enumerate((("", "edit"), ("?total=true", "edit (finished room)"))):
             lights = lights_json(builtin.lights)
             t = time.perf_counter()
             post(base + "/api/achieved" + query, json.dumps({"lights": lights}).encode(), content_type="application/json")
             out[f"{column} first"] = time.perf_counter() - t  # (the finished room's: its operator made once)
-            rng = np.random.default_rng(seed)
+            rng = np.random.default_rng(seed + 1000 * offset)
             seconds = []
             for e in range(edits):
                 k = e % len(lights)

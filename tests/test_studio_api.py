@@ -496,3 +496,18 @@ def test_a_bad_design_request_is_one_clear_error(client, body, says):
 
 def test_no_plan_before_a_design():
     assert TestClient(create_app(scenes.get("room").data, "builtin:room")).get("/api/design/plan.png").status_code == 404
+
+
+def test_a_design_is_shown_in_the_light_its_edits_show():
+    # The design's view (from its full simulation) and the view of an edit of its lights (through the
+    # interreflection operator, at the lights' initial flux as lights.json holds it) are the same light:
+    # not the maintained light for one and the initial for the other (1/MF apart).
+    client = TestClient(create_app(scenes.get("room").data, "builtin:room"))
+    spec = {"rules": [{"name": "floor", "select": {"part": "floor"}, "mean_min": 300, "uniformity": 0.4}]}
+    design = client.post("/api/design", json={"spec": spec, "maintenance": 0.8}).json()
+    assert design["meets"] and design["compliance"][0]["achieved"] >= 300
+    shown = client.post("/api/achieved?total=true", json={"lights": design["lights"]}).json()
+    ratio = np.array(shown["achieved"]) / np.maximum(np.array(design["achieved"]), 1e-9)
+    assert abs(np.median(ratio) - 1) < 0.03, np.median(ratio)
+    power = sum(light["power"] for light in design["lights"])
+    assert power == pytest.approx(sum(light["maintained_power"] for light in design["lights"]) / 0.8)

@@ -5,7 +5,8 @@ as :data:`o3d`, which imports it (:func:`load`) the first time one of its names 
 torchlight`` does not load its 800 MB library (about 0.35 s) for work that casts no ray, such as the op
 library or a command's ``--help``. open3d is imported the normal way, viewers and all (its
 ``open3d.visualization`` loads dash and plotly for the web viewer: docs/design.md says what that costs),
-so whoever imports open3d after torchlight gets the same module torchlight uses.
+so whoever imports open3d after torchlight gets the same module torchlight uses. Only the ``torchlight``
+command, which owns its process, defers open3d's viewers (:func:`defer_viewers`).
 """
 from __future__ import annotations
 
@@ -69,7 +70,11 @@ class _ViewersUntilUsed(types.ModuleType):
         with _RUNNING_VIEWERS:
             if type(self) is _ViewersUntilUsed:
                 self.__class__ = types.ModuleType
-                self.__spec__.loader.exec_module(self)
+                try:
+                    self.__spec__.loader.exec_module(self)
+                except BaseException:  # it did not run: the next import of it starts afresh
+                    sys.modules.pop(_VIEWERS, None)
+                    raise
         return getattr(self, name)
 
 

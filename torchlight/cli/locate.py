@@ -336,19 +336,20 @@ def _catalogue_design(scene, target, args, albedo, bounces: int, options: dict, 
         mixed = locate_mixed(draft, products.index(product), products, factor)
         if mixed is not None:
             return (product, *mixed, listing)
-    first = None  # the best product's checked design, should none meet by the full model
-    for _, product, draft in ranked:
-        if draft.confirmed():
-            return (product, *finish_design(draft), None, listing)
-        # The full model finds this draft short: the product's design as a run without a catalogue makes
-        # it (the next layouts checked), kept where it meets them.
+    if draft.confirmed():  # (the common case: the best draft meets them by the full model too)
+        return (product, *finish_design(draft), None, listing)
+    # The full model finds the best draft short: every product's design as a run without a catalogue makes
+    # it (its next layouts checked), ranked by the full model's word, then luminaires, then watts.
+    runs = []
+    for product in products:
         product_options, power = _product_options(args, options, product)
         result, simulation = locate_design(scene, target, LocateParams(**dict(product_options, power=power)), albedo,
                                            bounces, shared)
-        if result.poor is None:
-            return product, result, simulation, None, listing
-        first = first or (product, result, simulation)
-    return (*first, None, listing)
+        watts = product.watts(float(result.lights.power.sum()) / factor)
+        runs.append(((result.poor is not None, len(result.lights), watts if math.isfinite(watts) else
+                      float(result.lights.power.sum())), product, result, simulation))
+    _, product, result, simulation = min(runs, key=lambda run: run[0])
+    return product, result, simulation, None, listing
 
 
 def _run_one(scene, target, args, albedo, bounces: int, options: dict, product: Product | None, shared: dict):

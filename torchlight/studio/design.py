@@ -32,7 +32,8 @@ def design(workspace, spec, maintenance: float = 1.0, luminaire=None) -> tuple[d
     """``(answer, plan)``: the design of ``spec`` (a paint spec dict, or ``builtin:NAME``) on ``workspace``'s
     scene at maintenance factor ``maintenance``, ``luminaire`` the product (None: the standard light); the
     page's answer (``lights`` at their initial flux with ``product``, ``output``, ``watts``; ``achieved``
-    per face and ``corners``, maintained lux; ``compliance``; ``luminaires``, ``total_watts``,
+    per face and ``corners``, lux of the initial flux, as an edit of them shows it; ``compliance``,
+    maintained; ``luminaires``, ``total_watts``,
     ``watts_per_m2``, ``floor_m2``, ``layout``, ``meets``) and the plan's PNG bytes.
 
     Raises:
@@ -73,7 +74,8 @@ def design(workspace, spec, maintenance: float = 1.0, luminaire=None) -> tuple[d
             watts.append(entry["watts"])
     total = float(sum(watts)) if watts and all(w is not None for w in watts) else None
     floor = float(scene.mesh.face_areas[surface_classes(scene) == CLASSES.index("floor")].sum())
-    model = workspace.model(result.lights, simulation=simulation)  # maintained lux at the page's points
+    # The view at the lights' initial flux, as every edit of them shows it (the compliance is maintained).
+    model = workspace.model(result.lights, simulation=simulation) / factor
     rc, _, _ = scene.texel_points()
     achieved = torch.zeros(scene.atlas.size)
     achieved[rc[:, 0], rc[:, 1]] = simulation.at_texels(scene)[rc[:, 0], rc[:, 1]].float().cpu()

@@ -22,7 +22,10 @@ async def achieved(request: Request, bounces: int = 0, total: bool = False):
     studio = request.app.state.studio
     data = await read_json(request, "lights")
     lights = read_lights(studio, data)
-    answer = await studio.run(studio.workspace.evaluate, studio.target, lights, bounces, None, total)
+    try:  # (the finished room's light reads the surfaces' reflectances: a file's may be out of range)
+        answer = await studio.run(studio.workspace.evaluate, studio.target, lights, bounces, None, total)
+    except TorchlightError as error:
+        raise bad(error)
     studio.lights = data["lights"]  # read: the page's lights, for a page opened later
     return JSONResponse(json_safe(answer))
 

@@ -75,7 +75,8 @@ def create_app(source=None, name: str | None = None, *, max_upload: int = MAX_UP
         source, name = scenes.get("office").data, "builtin:office"
     app = FastAPI(title="torchlight studio")
     executor = worker()
-    app.state.studio = Studio(executor.submit(Workspace, source, name or str(source)).result(), executor,
+    name = name or getattr(source, "source", None) or str(source)  # (a MeshData names its own file)
+    app.state.studio = Studio(executor.submit(Workspace, source, name).result(), executor,
                               luminaire=luminaire)
     app.state.max_upload = max_upload
     # Imported now, not by the first request: a locate pays for no import.

@@ -12,6 +12,7 @@ the light that changed.
 """
 from __future__ import annotations
 
+import dataclasses
 import threading
 from collections import OrderedDict
 
@@ -42,7 +43,8 @@ class Workspace:
         self.source, self.name = source, name
         self.midair, self.stacks = tuple(float(h) for h in midair), tuple(tuple(map(float, s)) for s in stacks)
         scene = Scene.from_mesh(source)
-        scene.mesh.source = name  # messages name the scene as the page does (a built-in one is no file)
+        # Messages name the scene as the page does (a built-in one is no file); a copy, not the caller's mesh.
+        scene.mesh = dataclasses.replace(scene.mesh, source=name)
         for height in self.midair:
             scene.add_midair_plane(height)
         for bottom, top, step in self.stacks:

@@ -75,6 +75,7 @@ async function loadScene() {
   Object.assign(S, { summary, F, ...emptyPaint(F), lights: [], achieved: null, corners: null, report: null, deviation: null,
                      locateError: null, received: null, selected: -1 });
   history.clear();
+  clearDesign();
   newMount(summary);
   $("scene-name").textContent = `${summary.source}: ${F} faces, ${summary.planes} planes`;
   const part = $("part");
@@ -170,7 +171,10 @@ function drawTable() {
         power.value = Math.round(light.power);
         return;
       }
-      editLights("power", () => { S.lights[k].power = v; });
+      editLights("power", () => {  // (a design's output and watts were those of its own power)
+        S.lights[k].power = v;
+        for (const stale of ["output", "watts", "maintained_power"]) delete S.lights[k][stale];
+      });
     });
     row.insertCell().appendChild(power);
     const del = document.createElement("button");
@@ -496,11 +500,15 @@ function finished(result, seconds) {  // the lights found replace those shown: o
 }
 
 // -- a design for requirements: the compliance table, the watts and the plan --------------------------------
-let designFile = null;  // a spec file the page chose (its text), else the built-in requirements
-$("design-file").addEventListener("change", async (event) => {
-  const file = event.target.files[0];
-  designFile = file ? { name: file.name, text: await file.text() } : null;
-});
+function clearDesign() {  // a new scene: no design, no plan, no spec file chosen
+  S.design = null;
+  $("compliance").hidden = true;
+  $("compliance").tBodies[0].innerHTML = "";
+  $("plan-link").hidden = true;
+  $("plan").removeAttribute("src");
+  $("design-file").value = "";
+  $("design-summary").textContent = "a design meets requirements (Ēm, U0 per region) with the fewest luminaires";
+}
 function showDesign(answer) {
   S.design = answer;
   const body = $("compliance").tBodies[0];
@@ -513,8 +521,8 @@ function showDesign(answer) {
   }
   $("compliance").hidden = false;
   const met = answer.compliance.filter((row) => row.pass).length;
-  const watts = answer.total_watts == null ? "watts unknown" :
-    `${Math.round(answer.total_watts)} W, ${answer.watts_per_m2.toFixed(2)} W/m² of ${answer.floor_m2.toFixed(0)} m² floor`;
+  const perArea = answer.watts_per_m2 == null ? "" : `, ${answer.watts_per_m2.toFixed(2)} W/m² of ${answer.floor_m2.toFixed(0)} m² floor`;
+  const watts = answer.total_watts == null ? "watts unknown" : `${Math.round(answer.total_watts)} W${perArea}`;
   $("design-summary").textContent = `${answer.luminaires} luminaires${answer.product ? " of " + answer.product : ""}, ` +
     `${watts} · ${met} of ${answer.compliance.length} requirements met (maintained, MF ${answer.maintenance_factor})` +
     (answer.poor ? ` · ${answer.poor}` : "");
@@ -525,20 +533,21 @@ function showDesign(answer) {
 }
 $("design").addEventListener("click", async () => {
   let spec = $("design-spec").value;
-  if (designFile) {
-    try { spec = JSON.parse(designFile.text); } catch (error) { message(`${designFile.name}: not valid JSON (${error.message})`); return; }
+  const file = $("design-file").files[0];  // (read now: the spec as it is when Design is pressed)
+  if (file) {
+    try { spec = JSON.parse(await file.text()); } catch (error) { message(`${file.name}: not valid JSON (${error.message})`); return; }
   }
   const maintenance = Number($("maintenance").value);
   $("design").disabled = true;
   $("design-summary").textContent = "designing…";
   try {
     const answer = await (await call("/api/design", json({ spec, maintenance }))).json();
+    showDesign(answer);
     const before = structuredClone(S.lights);
     Object.assign(S, { lights: answer.lights, achieved: Float32Array.from(answer.achieved),
                        corners: Float32Array.from(answer.corners), report: null, deviation: null, selected: -1 });
     pushLights("design", before);
     $("total").checked = true;  // edits after it are shown in the light it was designed in
-    showDesign(answer);
     setView("achieved");
   } catch (error) {
     message(error.message);
