@@ -53,7 +53,7 @@ LAYERS = {
     "studio": ("The browser studio: its state, requests and routes, the server.",
                ["studio", "studio.jobs", "studio.messages", "studio.painted", "studio.workspace", "studio.state",
                 "studio.requests", "studio.scene_routes", "studio.locate_routes", "studio.design", "studio.design_routes",
-                "studio.total_light",
+                "studio.columns", "studio.total_light",
                 "studio.file_routes",
                 "studio.server"]),
     "entry": ("Entry points: the command, a module per subcommand (`studio` starts the server), `python -m "

@@ -11,10 +11,9 @@ on the first request.
 """
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
-
 import torch
+
+from torchlight.studio.columns import ColumnCache
 
 CACHED_LIGHTS = 96  # per-light patch columns kept (float64 [Q]: an office's is 20 kB)
 
@@ -41,27 +40,21 @@ class TotalLight:
         if reflect.shape[0] <= DENSE_PATCHES:
             dense = reflect.to_dense()
             self._factors = torch.linalg.lu_factor(torch.eye(len(dense), dtype=torch.float64) - dense)
-        self._columns: OrderedDict = OrderedDict()
-        self._lock = threading.Lock()
+        self._columns = ColumnCache(CACHED_LIGHTS)
 
     def indirect(self, lights, keys: list) -> torch.Tensor:
         """``[M]`` float64 the interreflected irradiance at the points of ``lights`` at their powers
         (``keys``: each light's cache key, as the workspace's direct columns use)."""
-        with self._lock:
-            found = {key: self._columns[key] for key in keys if key in self._columns}
-        missing = [k for k, key in enumerate(keys) if key not in found and key not in keys[:k]]
-        if missing:
-            new = self._patch_indirect(_unit(lights, missing))
-            found.update({keys[k]: new[:, j] for j, k in enumerate(missing)})
-        with self._lock:
-            for key in keys:
-                self._columns[key] = found[key]
-                self._columns.move_to_end(key)
-            while len(self._columns) > CACHED_LIGHTS:
-                self._columns.popitem(last=False)
+        first = {key: k for k, key in reversed(list(enumerate(keys)))}  # a light by its key
+
+        def compute(missing):
+            new = self._patch_indirect(_unit(lights, [first[key] for key in missing]))
+            return [new[:, j] for j in range(len(missing))]
+
+        columns = self._columns.get(keys, compute)
         patches = torch.zeros(self.read.shape[1], dtype=torch.float64)
-        for power, key in zip(lights.power.tolist(), keys):
-            patches += power * found[key]
+        for power, column in zip(lights.power.tolist(), columns):
+            patches += power * column
         return self.read @ patches
 
     def _patch_indirect(self, unit) -> torch.Tensor:

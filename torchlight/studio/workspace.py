@@ -14,12 +14,12 @@ from __future__ import annotations
 
 import dataclasses
 import threading
-from collections import OrderedDict
 
 import numpy as np
 import torch
 
 from torchlight.errors import TorchlightError
+from torchlight.studio.columns import ColumnCache
 
 CACHED_LIGHTS = 96  # per-light columns kept (float32: an office column is 0.1 MB, a teaser's 0.6 MB)
 STUDIO_UNITS = "lux"  # the page paints lux; powers are lumens
@@ -75,7 +75,7 @@ class Workspace:
         weight = torch.cat([self.texel_area, torch.ones(len(bare), dtype=torch.float64)])
         self.point_weight = weight
         self.face_weight = torch.bincount(self.point_face, weights=weight, minlength=faces)
-        self.columns: OrderedDict = OrderedDict()
+        self.columns = ColumnCache(CACHED_LIGHTS)
         self._lock = threading.Lock()
         self._total = None  # the finished room's light (total_light), made on first use
         self.default_mount = mount = make_mount(scene)
@@ -153,23 +153,14 @@ class Workspace:
         from torchlight.forward.direct import irradiance
         from torchlight.forward.lights import Lights
 
-        keys = self._keys(lights)
-        with self._lock:
-            found = {key: self.columns[key] for key in keys if key in self.columns}
-        missing = sorted({key for key in keys if key not in found})
-        if missing:
+        def compute(missing):
             table = torch.tensor(missing, dtype=torch.float32)
             unit = Lights.create(table[:, :3], table[:, 3:6], 1.0, table[:, 6], luminaire=lights.luminaire,
                                  aim=table[:, 7:10] if lights.luminaire is not None else None)
             new = irradiance(self.points, self.normals, unit, scene=self.scene, per_light=True, progress=False)
-            found.update({key: new[:, j].cpu() for j, key in enumerate(missing)})
-        with self._lock:
-            for key in keys:
-                self.columns[key] = found[key]
-                self.columns.move_to_end(key)
-            while len(self.columns) > CACHED_LIGHTS:
-                self.columns.popitem(last=False)
-        return [found[key] for key in keys]
+            return [new[:, j].cpu() for j in range(len(missing))]
+
+        return self.columns.get(self._keys(lights), compute)
 
     def model(self, lights, bounces: int = 0, albedo: float = 0.7, simulation=None, total: bool = False) -> torch.Tensor:
         """``[M]`` float64 lux at every point: the lights' direct light, or with ``bounces``
