@@ -11,7 +11,7 @@ bilinearly (between patch centres, as :func:`simulate`'s map does away from join
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -45,6 +45,7 @@ class Transport:
     point: torch.Tensor
     normal: torch.Tensor
     reflect: torch.Tensor
+    _factors: tuple | None = field(default=None, init=False, repr=False)  # LU of 1 - Gρ, made on first use
 
     @classmethod
     def of(cls, scene, gather: Gather) -> "Transport":
@@ -59,37 +60,44 @@ class Transport:
         point, normal = _patch_points(scene, patches, live)
         return cls(gather, live, point, normal, reflect)
 
-    def indirect_of_direct(self, direct: torch.Tensor) -> torch.Tensor:
-        """``[Q, L]`` float64 indirect irradiance of every patch, all bounces, from its direct irradiance
-        ``direct [Q, L]`` (one column per light set)."""
+    def indirect_of_direct(self, direct: torch.Tensor, bounces: int | None = None) -> torch.Tensor:
+        """``[Q, L]`` float64 indirect irradiance of every patch, all bounces (or the first ``bounces``),
+        from its direct irradiance ``direct [Q, L]`` (one column per light set)."""
         direct = direct.double()
-        if direct.shape[0] <= DENSE_PATCHES:  # one dense solve of (1 - Gρ) X = Gρ E_d: a few tenths of a second
-            reflect = self.reflect.to_dense()
-            system = torch.eye(len(reflect), dtype=torch.float64) - reflect
-            return torch.linalg.solve(system, reflect @ direct)
+        if bounces is not None:
+            return _bounces(self.reflect, direct, most=bounces)
+        if direct.shape[0] <= DENSE_PATCHES:
+            # (1 - Gρ) X = Gρ E_d, dense: factored once (a few tenths of a second), then a triangular solve
+            # per call (an inverse loop and the studio ask it of a few lights at a time, many times).
+            if self._factors is None:
+                reflect = self.reflect.to_dense()
+                self._factors = torch.linalg.lu_factor(torch.eye(len(reflect), dtype=torch.float64) - reflect)
+            return torch.linalg.lu_solve(*self._factors, self.reflect @ direct)
         return _bounces(self.reflect, direct)  # else bounce by bounce on the sparse gather: memory in Q·L, not Q²
 
-    def read_indirect(self, read: torch.Tensor) -> torch.Tensor:
+    def read_indirect(self, read: torch.Tensor, bounces: int | None = None) -> torch.Tensor:
         """``[N, Q]`` float64: what points reading the patch map through ``read [N, Q]`` (sparse,
-        :meth:`reader`) receive, all bounces, per unit of every patch's direct irradiance: ``read · X``
-        for the operator ``X = (1 - Gρ)⁻¹ Gρ`` of :meth:`indirect_of_direct`, bounced from the points'
-        side (``Xᵀ · readᵀ``: one column per point, not per light)."""
-        return _bounces(self.reflect.t().coalesce(), read.to_dense().T.contiguous()).T
+        :meth:`reader`) receive, all bounces (or the first ``bounces``), per unit of every patch's direct
+        irradiance: ``read · X`` for the operator ``X = (1 - Gρ)⁻¹ Gρ`` of :meth:`indirect_of_direct`,
+        bounced from the points' side (``Xᵀ · readᵀ``: one column per point, not per light)."""
+        return _bounces(self.reflect.t().coalesce(), read.to_dense().T.contiguous(), most=bounces or MAX_BOUNCES).T
 
-    def indirect_columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
-        """``[N, L]`` float64 interreflected irradiance at the points from each light alone."""
+    def indirect_columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor,
+                         read: torch.Tensor | None = None, bounces: int | None = None) -> torch.Tensor:
+        """``[N, L]`` float64 interreflected irradiance at the points from each light alone, all bounces
+        (or the first ``bounces``; ``read``: the points' :meth:`reader`, where the caller keeps it)."""
         count = len(self.gather.patches.area)
         # The point form: what a patch's mean of smooth light needs (and 30 times cheaper near a luminaire).
         at_patches = irradiance(self.point, self.normal, lights, scene=scene, samples_per_side=1, per_light=True,
                                 point_form=True, progress=False).double().cpu()
         direct = torch.zeros(count, len(lights), dtype=torch.float64)
         direct[self.live] = at_patches
-        read = self.reader(scene, points, normals)
+        read = self.reader(scene, points, normals) if read is None else read
         if count > DENSE_PATCHES and len(points) < len(lights):
             # Bounced from the points' side: a large room's hundreds of candidate lights cost as many
             # sparse bounces as its few hundred calculation points (a 20 × 12 m hall: 15.5 s -> a few).
-            return self.read_indirect(read) @ direct
-        return read @ self.indirect_of_direct(direct)
+            return self.read_indirect(read, bounces) @ direct
+        return read @ self.indirect_of_direct(direct, bounces)
 
     def reader(self, scene, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """``[N, Q]`` sparse float64: the points' bilinear read of a patch map (through their texels'
@@ -118,12 +126,12 @@ class Transport:
         return torch.sparse_coo_tensor(torch.stack([rows, cols]), values, (n, count), check_invariants=False).coalesce()
 
 
-def _bounces(reflect: torch.Tensor, start: torch.Tensor) -> torch.Tensor:
+def _bounces(reflect: torch.Tensor, start: torch.Tensor, most: int = MAX_BOUNCES) -> torch.Tensor:
     """``Σ_{k ≥ 1} reflectᵏ · start`` (``reflect [Q, Q]`` sparse, ``start [Q, M]`` dense float64), bounce
-    by bounce until one adds less than ``TOLERANCE`` of the first (at most ``MAX_BOUNCES``)."""
+    by bounce until one adds less than ``TOLERANCE`` of the first (at most ``most``)."""
     total = torch.zeros_like(start)
     term, first = start, None
-    for _ in range(MAX_BOUNCES):
+    for _ in range(most):
         term = reflect @ term
         size = float(term.abs().sum())
         first = size if first is None else first

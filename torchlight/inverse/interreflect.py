@@ -6,6 +6,12 @@ estimate of the indirect light out of the target; locate lights on the rest; sim
 interreflections; take their simulated indirect part out of the target; locate again, until the
 lights stop moving.
 
+A painted intent, which no set of lights meets, is located once on the first estimate; each later pass
+starts from the lights it found, refined on the direct part their own simulation leaves, with their
+powers fitted to the total through every light's own light with interreflections (the gather's linear
+operator, :class:`torchlight.forward.transport.Transport`, calibrated point by point on the last
+simulation), while the forward error still falls.
+
 The first estimate needs no lights: the target holds the total irradiance E, so the surfaces'
 radiosity is B = ρ·E, and one gather of it gives the indirect light every surface receives (all
 bounces; a target of N bounces takes a short series more, see
@@ -18,13 +24,14 @@ from dataclasses import dataclass, field, replace
 
 import torch
 
-from torchlight.forward.radiosity import (Simulation, check_albedo, indirect_of_irradiance, light_columns, make_gather,
-                                         simulate)
+from torchlight.forward.radiosity import Simulation, check_albedo, indirect_of_irradiance, make_gather, simulate
+from torchlight.forward.transport import Transport
 from torchlight.intent.intent import Intent
 from torchlight.intent.target import Target
 from torchlight.inverse.complete import fit_columns
 from torchlight.inverse.problem import Problem, prepare
 from torchlight.inverse.params import LocateParams
+from torchlight.inverse.refine import refine
 from torchlight.inverse.run import LocateResult, locate_at_power, poor_fit
 from torchlight.inverse.sampling import VotePoints
 from torchlight.inverse.standard_power import choose_power
@@ -35,6 +42,12 @@ INDIRECT_NOISE = 0.15  # relative RMSE: a direct part's own noise (see locate_in
 # light's dip within centimetres of a joint, and read at the points it would look like direct light the
 # lights lack (on the office's Radiance target a fifth light, at a lower forward error than the true four).
 AT_TEXELS = 0
+# A painted intent's passes after the first start from the lights of the pass before (refined on the new
+# direct part, their powers fitted to the total) and go on while each improves the forward error by this
+# share: relocating from scratch on the new direct part found no better lights on the built-in specs
+# (gallery 26.9 % after a second full pass, 23.4 % after warm ones; dining 16.6 against 16.1 %) at the
+# cost of a whole run each.
+WARM_GAIN = 0.005
 
 
 class DirectPart(Target):
@@ -107,21 +120,17 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
         bounces: the interreflected bounces the target holds (and the forward simulations compute).
         outer_passes: most inverse/forward alternations.
         tolerance: stop when no light moved more than this (m) and their number stayed the same; a pass
-            that makes the forward error worse (a painted intent: that does not improve it) also stops
-            it, and the best pass is returned.
+            that makes the forward error worse (a painted intent: that does not improve it by
+            ``WARM_GAIN``) also stops it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
-            (its noise goes straight into the direct target, so more than a forward solve uses).
+            of a target made by lights (its noise goes straight into the direct target, so more than a
+            forward solve uses; a painted intent's is gathered with the forward solves' rays).
         **options: fields of :class:`torchlight.inverse.params.LocateParams`, replacing those of ``params``
             (``complete_exact_above`` None is ``INDIRECT_NOISE`` here).
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
     # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
-    gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
-    simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
-                                        rays_per_patch=estimate_rays, texels=gather.texels)
-    # The direct part is the target less an estimate of its indirect light, whose noise is several per
-    # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
     params = replace(params if params is not None else LocateParams(), **options)
     if params.complete_exact_above is None:
         params = replace(params, complete_exact_above=INDIRECT_NOISE)
@@ -130,34 +139,57 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     # Every pass votes from the same points (same density and seed): look the full target up once.
     full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                    fit_points=params.fit_points)
-    previous, history, best, power_choice = None, [], None, None
+    gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
+    # The direct part is the target less an estimate of its indirect light, whose noise is several per
+    # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance),
+    # so it is gathered with more rays. A painted intent's first estimate is rougher than any ray count
+    # (its unpainted surfaces reflect nothing yet) and the next passes take its lights' own: the gather's.
+    simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
+                                        rays_per_patch=estimate_rays, texels=gather.texels,
+                                        gather=None if full.exact else gather)
+    # A painted intent's powers are fitted to the total through each light's own light with
+    # interreflections, by the linear operator of the gather (Transport) at the fit points.
+    total = None if full.exact else TotalColumns(scene, Transport.of(scene, gather), full.fit, params.samples_per_side,
+                                                 bounces)
+    previous, history, best, power_choice, inner = None, [], None, None, None
     for number in range(1, outer_passes + 1):
         direct = DirectPart(target, simulation).problem(full)
-        if power is None:
+        if inner is not None and not full.exact:  # a warm pass: the last lights, refined on the new direct part
+            if len(inner.lights) == 0 or params.flux_range is not None:
+                # A product's lights are not polished (as the completion does not): at their output the
+                # refinement draws two onto one place (the office: 32.1 % after the first pass, 38.1 % after).
+                break
+            inner = replace(inner, lights=refine(scene, direct.fit, inner.lights, inner.params, full.mount, rounds=1))
+        elif power is None:
             choice = choose_power(scene, target, params, progress=progress, problem=direct)
             power, inner, power_choice = choice.power, choice.result, choice.as_dict()
         else:
             inner = locate_at_power(scene, target, replace(params, power=power), progress=progress, problem=direct)
         if not full.exact:
-            inner = powers_with_interreflections(scene, inner, full.fit, albedo, bounces, gather)
+            inner = powers_with_interreflections(inner, full.fit, total)
         # Score against the full target, not its direct part.
         before = forward_error(simulation, full.fit) if len(simulation.lights) else None
         simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False, gather=gather)
         after = forward_error(simulation, full.fit)
+        if total is not None:
+            total.calibrate(simulation)
         moved = None
         if previous is not None and len(previous) == len(inner.lights) and len(previous):
             moved = float(torch.cdist(inner.lights.position, previous).min(1).values.max())
         history.append({"pass": number, "lights": len(inner.lights), "moved_m": moved, "error_before": before,
                         "error_after": after})
         previous = inner.lights.position
-        if best is None or after < best[0]:
+        if not full.exact:
+            # A painted intent's warm passes go on while they improve clearly; the best is kept.
+            improved = best is None or after < best[0] * (1 - WARM_GAIN)
+            if best is None or after < best[0]:
+                best = (after, inner, simulation)
+            if not improved:
+                break
+        elif best is None or after < best[0]:
             best = (after, inner, simulation)
-        elif after > best[0] * 1.05 or not full.exact:
-            # This pass made it worse: keep the best one. A painted intent's passes have their powers
-            # fitted to the total already: one that does not improve only moved lights on another
-            # estimate of the direct part, and the next ones did no better (the teaser: 52.2 % after the
-            # first pass, then 53.1, 53.7, 53.3 %).
-            break
+        elif after > best[0] * 1.05:
+            break  # this pass made it worse: keep the best one
         if moved is not None and moved < tolerance:
             break
     error, inner, simulation = best
@@ -169,10 +201,50 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
                                 power_choice=power_choice)
 
 
-def powers_with_interreflections(scene, inner: LocateResult, fit: VotePoints, albedo, bounces: int, gather=None) -> LocateResult:
+class TotalColumns:
+    """Each light's own light per lm, direct and interreflected (``bounces`` of them), at fixed points: the
+    points' direct light (their forward model, :meth:`VotePoints.light_of`) plus the patches' operator
+    read at them (:meth:`Transport.indirect_columns`, the read made once), each point's interreflected
+    light scaled to what the last full simulation gave there (:meth:`calibrate`)."""
+
+    def __init__(self, scene, transport: Transport, points: VotePoints, samples_per_side: int, bounces: int | None = None):
+        self.scene, self.transport, self.points, self.samples_per_side = scene, transport, points, samples_per_side
+        # The simulations it is calibrated on have this many (None: all): the series of as many sparse
+        # products, which a large building's patches (too many to factor) need no more of.
+        self.bounces = bounces
+        self.read = transport.reader(scene, points.position, points.normal)
+        self.scale = torch.ones(len(points), dtype=torch.float64)  # [N] simulated over modelled interreflected light
+
+    def __call__(self, lights) -> torch.Tensor:
+        """``[N, L]`` irradiance at the points, W/m² per lm of each of ``lights``."""
+        unit = replace(lights, power=torch.ones_like(lights.power))
+        direct = self.points.light_of(self.scene, unit, self.samples_per_side)
+        return direct + (self.scale[:, None] * self._indirect(unit)).to(direct)
+
+    def calibrate(self, simulation: Simulation) -> None:
+        """Each point's interreflected light scaled to ``simulation``'s there (its lights' full solve, which
+        gathers again near joints, where a patch map read bilinearly is off by tens of per cent: the
+        gallery's first pass fitted on the operator alone was judged 30.3 %, on light_columns' solves
+        26.9 %). The share varies from point to point, hardly from light to light."""
+        if len(simulation.lights) == 0:
+            return
+        modelled = self._indirect(simulation.lights).sum(1)  # (its columns at the lights' powers)
+        simulated = simulation.indirect_at_surface(self.points.position, self.points.normal, rays=AT_TEXELS).double().cpu()
+        ratio = simulated / modelled.clamp_min(1e-30)
+        self.scale = torch.where(modelled > 1e-6 * float(modelled.max().clamp_min(1e-30)), ratio.clamp(0.25, 4.0),
+                                 torch.ones_like(ratio))
+
+    def _indirect(self, lights) -> torch.Tensor:
+        """``[N, L]`` float64 the operator's interreflected light at the points of each of ``lights`` at its power."""
+        points = self.points
+        return self.transport.indirect_columns(self.scene, lights, points.position, points.normal, read=self.read,
+                                               bounces=self.bounces)
+
+
+def powers_with_interreflections(inner: LocateResult, fit: VotePoints, total: TotalColumns) -> LocateResult:
     """A painted intent: ``inner``'s lights, placed on the direct part, with their powers fitted to the
-    full intent at ``fit`` through each light's own light with interreflections
-    (:func:`torchlight.forward.radiosity.light_columns`), and what each buys there.
+    full intent at ``fit`` through each light's own light with interreflections (``total``, at ``fit``'s
+    points), and what each buys there.
 
     The direct part is the paint less an estimate of its indirect light, and that estimate is off by as
     much as the lights it came from: the first, from the paint alone, leaves unpainted walls and ceilings
@@ -184,8 +256,7 @@ def powers_with_interreflections(scene, inner: LocateResult, fit: VotePoints, al
     """
     if len(inner.lights) == 0:
         return inner
-    columns = light_columns(scene, inner.lights, fit.position, fit.normal, bounces=bounces, albedo=albedo,
-                            samples_per_side=inner.params.samples_per_side, gather=gather, rays=AT_TEXELS)
+    columns = total(inner.lights)
     # Lights that the total does without go (a product at its full output in a small room: the direct part
     # asked for four, the finished room's light needs two).
     lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params, prune=True)

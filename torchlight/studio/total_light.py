@@ -28,18 +28,14 @@ class TotalLight:
 
     def __init__(self, scene, points: torch.Tensor, normals: torch.Tensor):
         from torchlight.forward.radiosity import make_gather
-        from torchlight.forward.transport import DENSE_PATCHES, Transport
+        from torchlight.forward.transport import Transport
         from torchlight.scene.reflectance import scene_reflectance
 
         self.scene = scene
         albedo, self.reflectance_lines = scene_reflectance(scene)
         self.transport = Transport.of(scene, make_gather(scene, albedo))
         self.read = self.transport.reader(scene, points, normals)
-        reflect = self.transport.reflect
-        self._factors = None  # (LU, pivots) of 1 - Gρ where the patches are few enough to hold it dense
-        if reflect.shape[0] <= DENSE_PATCHES:
-            dense = reflect.to_dense()
-            self._factors = torch.linalg.lu_factor(torch.eye(len(dense), dtype=torch.float64) - dense)
+        self.transport.indirect_of_direct(torch.zeros(self.read.shape[1], 0))  # its operator factored now, not at an edit
         self._columns = ColumnCache(CACHED_LIGHTS)
 
     def indirect(self, lights, keys: list) -> torch.Tensor:
@@ -60,16 +56,13 @@ class TotalLight:
     def _patch_indirect(self, unit) -> torch.Tensor:
         """``[Q, L]`` every patch's indirect irradiance, all bounces, per lm of each of ``unit``."""
         from torchlight.forward.direct import irradiance
-        from torchlight.forward.transport import _bounces
 
         transport = self.transport
         at_patches = irradiance(transport.point, transport.normal, unit, scene=self.scene, samples_per_side=1,
                                 per_light=True, point_form=True, progress=False).double().cpu()
         direct = torch.zeros(self.read.shape[1], len(unit), dtype=torch.float64)
         direct[transport.live] = at_patches
-        if self._factors is None:  # many patches: bounce by bounce on the sparse gather
-            return _bounces(transport.reflect, direct)
-        return torch.linalg.lu_solve(*self._factors, transport.reflect @ direct)
+        return transport.indirect_of_direct(direct)
 
 
 def _unit(lights, index: list):
