@@ -107,6 +107,7 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
                "maintenance_factor": report.maintenance_factor if report is not None else 1.0}
     if outer is not None:
         summary["outer_passes"] = outer.passes
+        summary["outer_seconds"] = outer.seconds  # the whole interreflection loop (timings: its last inner run's)
     write_json(os.path.join(folder, "locate.json"), summary)
     if report is not None:
         write_json(os.path.join(folder, "report.json"), report.as_dict())
@@ -476,7 +477,8 @@ def _locate_one(scene, target, args, albedo, bounces: int, options: dict, produc
         for p in outer.passes:
             before = "-" if p["error_before"] is None else f"{100 * p['error_before']:.2f} %"
             print(f"outer pass {p['pass']}: {p['lights']} lights, forward error with interreflections "
-                  f"{before} before, {100 * p['error_after']:.2f} % after")
+                  f"{before} before, {100 * p['error_after']:.2f} % after ({p['seconds']:.2f} s)")
+        print(f"the interreflection loop: {len(outer.passes)} pass(es), {outer.seconds:.2f} s")
     for line in report.summary():
         print(line)
     return result, outer, report, painted, achieved

@@ -486,8 +486,7 @@ def form_factors(scene, *, patch_texels: int = 4, rays_per_patch: int = 1024, se
 
 
 def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int | None = None, patch_texels: int = 4,
-                           rays_per_patch: int = 256, seed: int = 0, texels: TexelReads | None = None,
-                           gather: Gather | None = None) -> Simulation:
+                           rays_per_patch: int = 256, seed: int = 0, texels: TexelReads | None = None) -> Simulation:
     """The indirect part of a known total irradiance ``[H, W]`` (W/m²) that holds ``bounces`` bounces
     (None: all of them), without knowing any light.
 
@@ -497,15 +496,11 @@ def indirect_of_irradiance(scene, total: torch.Tensor, albedo, *, bounces: int |
     The texels near other surfaces gather G S themselves over the texels' radiosity (a simulation's
     final gather, :mod:`torchlight.forward.final_gather`; ``texels``: their reads, cast here if None).
     Returned as a :class:`Simulation` with no lights and no direct light, for its ``indirect`` map and
-    lookups. ``gather``: the :func:`make_gather` of this albedo to gather with (its patches, rays and
-    texel reads) instead of casting ``rays_per_patch`` rays here.
+    lookups.
     """
-    if gather is not None:
-        rho, patches, rays, texels = gather.rho.to(total.device), gather.patches, gather.rays, gather.texels
-    else:
-        rho = texel_albedo_map(scene, albedo).to(total.device)
-        patches = make_patches(scene, rho, patch_texels)
-        rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
+    rho = texel_albedo_map(scene, albedo).to(total.device)
+    patches = make_patches(scene, rho, patch_texels)
+    rays = cast_gather_rays(scene, patches, rays_per_patch, seed=seed)
     of_texel = patches.of_texel
     ok = of_texel >= 0
     area_texel = scene.atlas.texel_area().cpu().double()

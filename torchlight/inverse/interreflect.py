@@ -84,9 +84,10 @@ class InterreflectedResult:
     Attributes:
         result: the last inner :class:`LocateResult` (lights, votes, timings of that pass).
         simulation: the found lights simulated with interreflections.
-        passes: per outer pass: lights found, their largest move since the last pass (m), and the
-            forward error with interreflections (relative RMSE at the vote points) before and after it.
-        seconds: total time.
+        passes: per outer pass: lights found, their largest move since the last pass (m), the forward
+            error with interreflections (relative RMSE at the fit points) before and after it, and its
+            seconds.
+        seconds: total time (the passes and what they share: the gather, the first estimate).
         power_choice: how the standard power was chosen (on the first pass) when none was given, else None.
     """
 
@@ -123,8 +124,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             that makes the forward error worse (a painted intent: that does not improve it by
             ``WARM_GAIN``) also stops it, and the best pass is returned.
         estimate_rays: gather rays per patch for the first, light-free estimate of the indirect light
-            of a target made by lights (its noise goes straight into the direct target, so more than a
-            forward solve uses; a painted intent's is gathered with the forward solves' rays).
+            (its noise goes straight into the direct target, so more than a forward solve uses).
         **options: fields of :class:`torchlight.inverse.params.LocateParams`, replacing those of ``params``
             (``complete_exact_above`` None is ``INDIRECT_NOISE`` here).
     """
@@ -141,18 +141,18 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
                    fit_points=params.fit_points)
     gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
     # The direct part is the target less an estimate of its indirect light, whose noise is several per
-    # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance),
-    # so it is gathered with more rays. A painted intent's first estimate is rougher than any ray count
-    # (its unpainted surfaces reflect nothing yet) and the next passes take its lights' own: the gather's.
+    # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
+    # A painted intent's first pass places its lights on it too (gathered with the solves' 256 rays per
+    # patch instead, the gallery's answer was 32.6 % instead of 23.8 %, the corridor's 11.0 % for 8.3 %).
     simulation = indirect_of_irradiance(scene, target.at_texels(scene), albedo, bounces=bounces,
-                                        rays_per_patch=estimate_rays, texels=gather.texels,
-                                        gather=None if full.exact else gather)
+                                        rays_per_patch=estimate_rays, texels=gather.texels)
     # A painted intent's powers are fitted to the total through each light's own light with
     # interreflections, by the linear operator of the gather (Transport) at the fit points.
     total = None if full.exact else TotalColumns(scene, Transport.of(scene, gather), full.fit, params.samples_per_side,
                                                  bounces)
     previous, history, best, power_choice, inner = None, [], None, None, None
     for number in range(1, outer_passes + 1):
+        started = time.perf_counter()
         direct = DirectPart(target, simulation).problem(full)
         if inner is not None and not full.exact:  # a warm pass: the last lights, refined on the new direct part
             if len(inner.lights) == 0 or params.flux_range is not None:
@@ -167,8 +167,8 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
             inner = locate_at_power(scene, target, replace(params, power=power), progress=progress, problem=direct)
         if not full.exact:
             inner = powers_with_interreflections(inner, full.fit, total)
-        # Score against the full target, not its direct part.
-        before = forward_error(simulation, full.fit) if len(simulation.lights) else None
+        # Score against the full target, not its direct part (``before``: the last pass's ``after``).
+        before = history[-1]["error_after"] if history else None
         simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False, gather=gather)
         after = forward_error(simulation, full.fit)
         if total is not None:
@@ -177,7 +177,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
         if previous is not None and len(previous) == len(inner.lights) and len(previous):
             moved = float(torch.cdist(inner.lights.position, previous).min(1).values.max())
         history.append({"pass": number, "lights": len(inner.lights), "moved_m": moved, "error_before": before,
-                        "error_after": after})
+                        "error_after": after, "seconds": time.perf_counter() - started})
         previous = inner.lights.position
         if not full.exact:
             # A painted intent's warm passes go on while they improve clearly; the best is kept.
