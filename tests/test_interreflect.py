@@ -1,5 +1,7 @@
 """Interreflections in the inverse loop: round trips on targets simulated with interreflections, paint
 read as total light, and the solver's per-light columns and shared gather rays."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import torch
@@ -151,3 +153,41 @@ def test_params_and_keywords_are_one_run():
         assert found.result.params == by_keywords.result.params
     assert by_keywords.result.params.power == 100.0 and by_keywords.result.params.seed == 2
     assert by_keywords.result.params.complete_exact_above == INDIRECT_NOISE
+
+
+def test_total_columns_calibrated_on_one_set_give_another_sets_light():
+    # The painted loop's model of each light's total light: its direct light at the points plus the gather's
+    # linear operator read there, scaled point by point to a full simulation of the lights of the pass. On
+    # that set it gives the simulation's light exactly (the scale is the ratio); on the same lights at other
+    # powers (another mix of their light at every point) it stays close to that set's own simulation, and
+    # closer than the operator alone, which misses the final gather near joints.
+    from torchlight.forward.radiosity import make_gather
+    from torchlight.forward.transport import Transport
+    from torchlight.inverse.interreflect import AT_TEXELS, TotalColumns
+    from torchlight.inverse.sampling import VotePoints
+
+    truth = scenes.office_light_sets()["4 lights"]
+    scene = Scene.from_mesh(scenes.office().mesh)
+    _, centre, normal = scene.texel_points()
+    pick = torch.randperm(len(centre), generator=torch.Generator().manual_seed(0))[:3000]
+    points = VotePoints(centre[pick], normal[pick], torch.zeros(3000, dtype=torch.int64), torch.zeros(3000), 1.0)
+    gather = make_gather(scene, 0.6)
+    total = TotalColumns(scene, Transport.of(scene, gather), points, samples_per_side=3, bounces=8)
+
+    def simulated(lights):  # the set's direct light as the columns take it, its interreflected light as simulated
+        sim = simulate(scene, lights, bounces=8, albedo=0.6, progress=False, gather=gather)
+        indirect = sim.indirect_at_surface(points.position, points.normal, rays=AT_TEXELS)
+        return points.light_of(scene, lights).sum(1).double() + indirect.double(), sim
+
+    def error(lights):
+        reference, _ = simulated(lights)
+        return float((total(lights).double() @ lights.power.double() - reference).norm() / reference.norm())
+
+    other = replace(truth, power=torch.tensor([40.0, 100.0, 160.0, 70.0]))
+    alone = error(other)
+    total.calibrate(simulated(truth)[1])
+    assert error(truth) <= 1e-4
+    calibrated = error(other)
+    print(f"\nthe other powers' light: operator alone {100 * alone:.2f} %, calibrated on the first set "
+          f"{100 * calibrated:.2f} % relative RMSE at 3000 texels")
+    assert calibrated <= 0.5 * alone and calibrated <= 0.01

@@ -230,8 +230,10 @@ class TotalColumns:
             return
         modelled = self._indirect(simulation.lights).sum(1)  # (its columns at the lights' powers)
         simulated = simulation.indirect_at_surface(self.points.position, self.points.normal, rays=AT_TEXELS).double().cpu()
+        # Where the simulation has none (a texel its gather does not reach) none; at most 4 times the
+        # operator's, where that is all but none.
         ratio = simulated / modelled.clamp_min(1e-30)
-        self.scale = torch.where(modelled > 1e-6 * float(modelled.max().clamp_min(1e-30)), ratio.clamp(0.25, 4.0),
+        self.scale = torch.where(modelled > 1e-6 * float(modelled.max().clamp_min(1e-30)), ratio.clamp(0.0, 4.0),
                                  torch.ones_like(ratio))
 
     def _indirect(self, lights) -> torch.Tensor:
