@@ -24,10 +24,11 @@ Times, per case:
   os._exit(0)"``, torch's import alone, measured once per case (every command pays it first, and it tells
   how busy the machine is that hour);
 * the locate inside the command: the whole interreflection loop (every outer pass, the gather, the first
-  estimate of the indirect light; ``outer_seconds`` in ``DIR/locate.json``), the median of the runs'. Its
-  ``timings.total`` ("1st inner") is the kept inner run's (a painted intent: the first outer pass's voting
-  run, the stages of the command's ``time:`` line). The goals are judged on the loop; the whole command
-  (torchlight's imports, the scene's build, the report and its pictures besides) is judged apart.
+  estimate of the indirect light; ``outer_seconds`` in ``DIR/locate.json``) and its first pass ("1st
+  pass": for a painted intent the power sweep, the voting passes, the completion, the powers' fit and a
+  simulation), medians of the runs'. The goals are judged on the loop; the whole command (torchlight's
+  imports, the scene's build, the report and its pictures besides) is judged apart. A checkout from
+  before ``d5ff8c9`` writes no loop seconds: there the whole command less torch's import stands in.
 
 The answer, parsed from the command's stdout (the last run's; every run's is kept in the JSON, and a
 note is printed if the runs disagree): lights, total lm, the painted-area error (relative RMSE) and the
@@ -76,7 +77,8 @@ CASES = {
     "teaser": ("builtin:teaser", "builtin:teaser", [], 8, 8, 4, 128),
     "lipp": ("builtin:office", "builtin:office", ["--albedo", "0.5", "--bounces", "2"], 2, 2, 2, 512),
 }
-# The issue's goals: (Radiance-judged painted-area error at most, fraction, or None; locate seconds at most)
+# Issue 41's goals for the painted path (Radiance-judged painted-area error at most, a fraction, or None;
+# seconds at most of the interreflection loop, locate.json's outer_seconds)
 GOALS = {"office": (None, 3.0), "teaser": (None, 15.0), "lipp": (0.255, 6.0)}
 
 SUMMARY = re.compile(r"^(\d+) light\(s\), (\S+) (\S+)(?: initial)? in all[^;\n]*; painted-area error (\S+) % "
@@ -85,9 +87,9 @@ OUTER = re.compile(r"^outer pass (\d+): (\d+) lights, forward error with interre
                    r"(\S+) % after(?: \((\S+) s\))?$", re.M)
 
 
-def _timed(command: list[str], cwd: str, env=None) -> tuple[float, subprocess.CompletedProcess]:
+def _timed(command: list[str], cwd: str) -> tuple[float, subprocess.CompletedProcess]:
     t = time.perf_counter()
-    run = subprocess.run(command, capture_output=True, text=True, cwd=cwd, env=env)
+    run = subprocess.run(command, capture_output=True, text=True, cwd=cwd)
     return time.perf_counter() - t, run
 
 
@@ -176,7 +178,7 @@ def run_case(name: str, args, tmp: str) -> dict:
     tail = [mesh, "--target", spec, *extra, *(["--luminaire", "product.ies"] if args.luminaire else [])]
     command = [sys.executable, "-m", "torchlight", "locate", *tail, "--out", out, "--quiet"]
     torch_import, _ = _timed([sys.executable, "-c", "import os, torch; os._exit(0)"], tmp)
-    times, loops, outputs = [], [], []
+    times, loops, firsts, outputs = [], [], [], []
     for _ in range(args.repeat):
         seconds, run = _timed(command, tmp)
         if run.returncode != 0:
@@ -186,6 +188,8 @@ def run_case(name: str, args, tmp: str) -> dict:
         with open(os.path.join(out, "locate.json")) as f:
             summary = json.load(f)
         loops.append(summary.get("outer_seconds"))
+        passes = summary.get("outer_passes") or [{}]
+        firsts.append(passes[0].get("seconds"))
     with open(os.path.join(out, "report.json")) as f:
         report = json.load(f)
     answer = outputs[-1]
@@ -198,7 +202,9 @@ def run_case(name: str, args, tmp: str) -> dict:
         "seconds": seconds, "runs_seconds": times, "torch_import_seconds": torch_import,
         "less_import_seconds": seconds - torch_import,
         "loop_seconds": statistics.median(measured_loops) if measured_loops else None, "runs_loop_seconds": loops,
-        "first_inner_locate_seconds": summary.get("timings", {}).get("total"), "timings": summary.get("timings"),
+        "first_pass_seconds": statistics.median([x for x in firsts if x is not None]) if any(
+            x is not None for x in firsts) else None, "runs_first_pass_seconds": firsts,
+        "timings_last_run": summary.get("timings"),
         "locate_json_keys": sorted(summary), "outer_passes_json": summary.get("outer_passes"),
         **answer, "runs_answers": outputs, "runs_agree": same,
         "report": {k: report.get(k) for k in ("error", "within", "total_power", "total_watts")},
@@ -278,8 +284,8 @@ def main() -> int:
           f"{os.getloadavg()[0]:.2f} at the end")
     print(f"median of {args.repeat} run(s) of each command, seconds: 'command' from process start to exit; 'torch' "
           "torch's import alone; 'less import' the two's difference; 'loop' the interreflection loop (locate.json's outer_seconds); "
-          "'1st inner' locate.json's timings.total (the first outer pass's voting run only)")
-    head = (f"{'case':<8}{'command':>9}{'torch':>7}{'less import':>13}{'loop':>7}{'1st inner':>11}{'lights':>8}"
+          "'1st pass' the loop's first outer pass")
+    head = (f"{'case':<8}{'command':>9}{'torch':>7}{'less import':>13}{'loop':>7}{'1st pass':>11}{'lights':>8}"
             f"{'total lm':>11}{'error':>8}{'within':>8}")
     print("'error', 'within': the command's summary (torchlight's model at every painted texel: relative RMSE, share "
           "within ±20 %)" + ("; 'Radiance': rtrace -I's at the judged texels; 'tl same pts': torchlight's model at "
@@ -289,7 +295,7 @@ def main() -> int:
     print(head)
     for r in results:
         loop = "-" if r["loop_seconds"] is None else f"{r['loop_seconds']:.2f}"
-        inner = "-" if r["first_inner_locate_seconds"] is None else f"{r['first_inner_locate_seconds']:.2f}"
+        inner = "-" if r["first_pass_seconds"] is None else f"{r['first_pass_seconds']:.2f}"
         line = (f"{r['case']:<8}{r['seconds']:>9.2f}{r['torch_import_seconds']:>7.2f}{r['less_import_seconds']:>13.2f}"
                 f"{loop:>7}{inner:>11}{r['lights']:>8}{r['total_flux']:>11.4g}{100 * r['error']:>7.1f}%"
                 f"{100 * r['within']:>7.0f}%")

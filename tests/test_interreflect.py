@@ -191,3 +191,18 @@ def test_total_columns_calibrated_on_one_set_give_another_sets_light():
     print(f"\nthe other powers' light: operator alone {100 * alone:.2f} %, calibrated on the first set "
           f"{100 * calibrated:.2f} % relative RMSE at 3000 texels")
     assert calibrated <= 0.5 * alone and calibrated <= 0.01
+
+
+@pytest.mark.parametrize("fixed", [{"layout": "array"}, {"snap": 0.6}])
+def test_a_painted_intents_lights_that_must_stay_are_not_moved_by_a_warm_pass(fixed):
+    # A warm pass refines the lights of the pass before, but not a regular array's nor lights on modules:
+    # theirs only fits the powers again (no light moves between passes).
+    from torchlight.examples.specs import SPECS
+    from torchlight.intent.paint import PaintSpec
+
+    spec = SPECS["accent"]
+    scene = Scene.from_mesh(scenes.get(spec["scene"]).mesh)
+    target = PaintSpec(scene, {k: v for k, v in spec.items() if k != "scene"}, where="accent")
+    found = locate_interreflected(scene, target, albedo=0.5, bounces=8, progress=False, **fixed)
+    assert len(found.passes) >= 2
+    assert all(p["moved_m"] in (None, 0.0) for p in found.passes), found.passes

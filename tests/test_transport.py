@@ -93,3 +93,25 @@ def test_bounced_from_the_points_side_is_the_same_light():
     assert scale > 1.0
     assert float((backward - dense).abs().max()) <= 20 * TOLERANCE * scale
     assert float((backward - forward).abs().max()) <= 20 * TOLERANCE * scale
+
+
+def test_a_given_number_of_bounces_is_the_series_so_far_and_all_of_them_the_solve():
+    """``bounces=k`` sums the first k terms of Gρ E + (Gρ)² E + ... (each side: from the lights' and from
+    the points'), none of them 0, and ``None`` the dense solve (1 − Gρ)⁻¹ Gρ E, factored once."""
+    scene = Scene.from_mesh(scenes.room().mesh)
+    transport = Transport.of(scene, make_gather(scene, 0.6))
+    count = transport.reflect.shape[0]
+    direct = torch.rand(count, 3, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    dense = transport.reflect.to_dense()
+    series, term = torch.zeros_like(direct), direct
+    for k in range(1, 4):
+        term = dense @ term
+        series = series + term
+        assert torch.allclose(transport.indirect_of_direct(direct, bounces=k), series, rtol=1e-10, atol=1e-12)
+    _, points, normals = scene.texel_points()
+    read = transport.reader(scene, points[:50], normals[:50])
+    from_points = transport.read_indirect(read, bounces=3) @ direct
+    assert torch.allclose(from_points, read @ series, rtol=1e-10, atol=1e-12)
+    assert float(transport.read_indirect(read, bounces=0).abs().max()) == 0.0
+    solved = torch.linalg.solve(torch.eye(count, dtype=torch.float64) - dense, dense @ direct)
+    assert transport.factor() and torch.allclose(transport.indirect_of_direct(direct), solved, rtol=1e-9, atol=1e-12)

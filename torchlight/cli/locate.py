@@ -107,7 +107,7 @@ def write_locate_outputs(folder: str, scene, result, outer=None, report=None, pa
                "maintenance_factor": report.maintenance_factor if report is not None else 1.0}
     if outer is not None:
         summary["outer_passes"] = outer.passes
-        summary["outer_seconds"] = outer.seconds  # the whole interreflection loop (timings: its last inner run's)
+        summary["outer_seconds"] = outer.seconds  # the whole interreflection loop (timings: the kept pass's run's)
     write_json(os.path.join(folder, "locate.json"), summary)
     if report is not None:
         write_json(os.path.join(folder, "report.json"), report.as_dict())

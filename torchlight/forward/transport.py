@@ -66,21 +66,26 @@ class Transport:
         direct = direct.double()
         if bounces is not None:
             return _bounces(self.reflect, direct, most=bounces)
-        if direct.shape[0] <= DENSE_PATCHES:
-            # (1 - Gρ) X = Gρ E_d, dense: factored once (a few tenths of a second), then a triangular solve
-            # per call (an inverse loop and the studio ask it of a few lights at a time, many times).
-            if self._factors is None:
-                reflect = self.reflect.to_dense()
-                self._factors = torch.linalg.lu_factor(torch.eye(len(reflect), dtype=torch.float64) - reflect)
+        if self.factor():  # (1 - Gρ) X = Gρ E_d: a triangular solve per call
             return torch.linalg.lu_solve(*self._factors, self.reflect @ direct)
         return _bounces(self.reflect, direct)  # else bounce by bounce on the sparse gather: memory in Q·L, not Q²
+
+    def factor(self) -> bool:
+        """Factors ``1 - Gρ`` (LU, once: a few tenths of a second) where the patches are few enough to hold
+        it dense (:data:`DENSE_PATCHES`): the studio asks for a few lights at a time, many times. Whether
+        it is factored."""
+        if self._factors is None and self.reflect.shape[0] <= DENSE_PATCHES:
+            reflect = self.reflect.to_dense()
+            self._factors = torch.linalg.lu_factor(torch.eye(len(reflect), dtype=torch.float64) - reflect)
+        return self._factors is not None
 
     def read_indirect(self, read: torch.Tensor, bounces: int | None = None) -> torch.Tensor:
         """``[N, Q]`` float64: what points reading the patch map through ``read [N, Q]`` (sparse,
         :meth:`reader`) receive, all bounces (or the first ``bounces``), per unit of every patch's direct
         irradiance: ``read · X`` for the operator ``X = (1 - Gρ)⁻¹ Gρ`` of :meth:`indirect_of_direct`,
         bounced from the points' side (``Xᵀ · readᵀ``: one column per point, not per light)."""
-        return _bounces(self.reflect.t().coalesce(), read.to_dense().T.contiguous(), most=bounces or MAX_BOUNCES).T
+        most = MAX_BOUNCES if bounces is None else bounces
+        return _bounces(self.reflect.t().coalesce(), read.to_dense().T.contiguous(), most=most).T
 
     def indirect_columns(self, scene, lights: Lights, points: torch.Tensor, normals: torch.Tensor,
                          read: torch.Tensor | None = None, bounces: int | None = None) -> torch.Tensor:

@@ -43,10 +43,11 @@ INDIRECT_NOISE = 0.15  # relative RMSE: a direct part's own noise (see locate_in
 # lights lack (on the office's Radiance target a fifth light, at a lower forward error than the true four).
 AT_TEXELS = 0
 # A painted intent's passes after the first start from the lights of the pass before (refined on the new
-# direct part, their powers fitted to the total) and go on while each improves the forward error by this
-# share: relocating from scratch on the new direct part found no better lights on the built-in specs
-# (gallery 26.9 % after a second full pass, 23.4 % after warm ones; dining 16.6 against 16.1 %) at the
-# cost of a whole run each.
+# direct part, their powers fitted to the total): a whole run on the new direct part found no better
+# lights on the built-in specs (the gallery 26.88 % after two whole passes, 23.82 % after warm ones at the
+# fit texels; dining 16.63 against 16.07 %) at the cost of a run each. They go on while each improves the
+# forward error by this share of it: below, a pass moves lights by millimetres (the office: 31.13 ->
+# 31.12 %) at the cost of a simulation.
 WARM_GAIN = 0.005
 
 
@@ -82,7 +83,8 @@ class InterreflectedResult:
     """What :func:`locate_interreflected` found.
 
     Attributes:
-        result: the last inner :class:`LocateResult` (lights, votes, timings of that pass).
+        result: the kept pass's inner :class:`LocateResult` (its lights; a painted intent's warm pass
+            keeps the first pass's votes, timings and stats, and its own direct-part error).
         simulation: the found lights simulated with interreflections.
         passes: per outer pass: lights found, their largest move since the last pass (m), the forward
             error with interreflections (relative RMSE at the fit points) before and after it, and its
@@ -130,7 +132,6 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     """
     albedo = check_albedo(albedo, len(scene.mesh.faces))
     t0 = time.perf_counter()
-    # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
     params = replace(params if params is not None else LocateParams(), **options)
     if params.complete_exact_above is None:
         params = replace(params, complete_exact_above=INDIRECT_NOISE)
@@ -140,6 +141,7 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     full = prepare(scene, target, density=params.density, seed=params.seed, mounts=params.mount_rules,
                    fit_points=params.fit_points)
     gather = make_gather(scene, albedo)  # every pass's forward solve shares its gather rays (simulate's own)
+    # First estimate of the indirect light, from the target alone: its radiosity ρ·E, gathered.
     # The direct part is the target less an estimate of its indirect light, whose noise is several per
     # cent: a target made by known lights is met up to that (its true lights leave 6.5 % under Radiance).
     # A painted intent's first pass places its lights on it too (gathered with the solves' 256 rays per
@@ -150,29 +152,38 @@ def locate_interreflected(scene, target: Target, power: float | None = None, *, 
     # interreflections, by the linear operator of the gather (Transport) at the fit points.
     total = None if full.exact else TotalColumns(scene, Transport.of(scene, gather), full.fit, params.samples_per_side,
                                                  bounces)
+    # Lights that must stay where the first pass put them are not refined in a warm pass: a product's (the
+    # completion does not polish them either: at their output the refinement draws two onto one place, the
+    # office 32.1 -> 38.1 %), a regular array, lights on modules, a run asked not to refine. Theirs is one
+    # pass that only fits their powers again on the calibrated operator, where their powers are free.
+    movable = params.refine and params.flux_range is None and params.snap is None and params.layout != "array"
+    dimmable = params.flux_range is None or float(params.flux_range[0]) < float(params.flux_range[1])
     previous, history, best, power_choice, inner = None, [], None, None, None
     for number in range(1, outer_passes + 1):
         started = time.perf_counter()
-        direct = DirectPart(target, simulation).problem(full)
         if inner is not None and not full.exact:  # a warm pass: the last lights, refined on the new direct part
-            if len(inner.lights) == 0 or params.flux_range is not None:
-                # A product's lights are not polished (as the completion does not): at their output the
-                # refinement draws two onto one place (the office: 32.1 % after the first pass, 38.1 % after).
+            if len(inner.lights) == 0 or not (movable or (dimmable and number == 2)):
                 break
-            inner = replace(inner, lights=refine(scene, direct.fit, inner.lights, inner.params, full.mount, rounds=1))
-        elif power is None:
-            choice = choose_power(scene, target, params, progress=progress, problem=direct)
-            power, inner, power_choice = choice.power, choice.result, choice.as_dict()
+            total.calibrate(simulation)
+            direct = DirectPart(target, simulation).problem(full)
+            if movable:
+                lights = refine(scene, direct.fit, inner.lights, inner.params, full.mount, rounds=1)
+                error = direct.fit.intent.relative_error(
+                    direct.fit.light_of(scene, lights, params.samples_per_side).sum(1), direct.fit.area)
+                inner = replace(inner, lights=lights, forward_error=error)  # (on the direct part, as a run's)
         else:
-            inner = locate_at_power(scene, target, replace(params, power=power), progress=progress, problem=direct)
+            direct = DirectPart(target, simulation).problem(full)
+            if power is None:
+                choice = choose_power(scene, target, params, progress=progress, problem=direct)
+                power, inner, power_choice = choice.power, choice.result, choice.as_dict()
+            else:
+                inner = locate_at_power(scene, target, replace(params, power=power), progress=progress, problem=direct)
         if not full.exact:
             inner = powers_with_interreflections(inner, full.fit, total)
         # Score against the full target, not its direct part (``before``: the last pass's ``after``).
         before = history[-1]["error_after"] if history else None
         simulation = simulate(scene, inner.lights, bounces=bounces, albedo=albedo, progress=False, gather=gather)
         after = forward_error(simulation, full.fit)
-        if total is not None:
-            total.calibrate(simulation)
         moved = None
         if previous is not None and len(previous) == len(inner.lights) and len(previous):
             moved = float(torch.cdist(inner.lights.position, previous).min(1).values.max())
@@ -207,10 +218,12 @@ class TotalColumns:
     read at them (:meth:`Transport.indirect_columns`, the read made once), each point's interreflected
     light scaled to what the last full simulation gave there (:meth:`calibrate`)."""
 
-    def __init__(self, scene, transport: Transport, points: VotePoints, samples_per_side: int, bounces: int | None = None):
+    def __init__(self, scene, transport: Transport, points: VotePoints, samples_per_side: int, bounces: int):
+        if bounces < 1:
+            raise ValueError(f"TotalColumns: bounces = {bounces}; expected at least 1 (direct light needs no operator)")
         self.scene, self.transport, self.points, self.samples_per_side = scene, transport, points, samples_per_side
-        # The simulations it is calibrated on have this many (None: all): the series of as many sparse
-        # products, which a large building's patches (too many to factor) need no more of.
+        # As many bounces as the simulations it is calibrated on (the same truncated series, so the model
+        # and the simulation stay alike; a few sparse products even where the patches are too many to factor).
         self.bounces = bounces
         self.read = transport.reader(scene, points.position, points.normal)
         self.scale = torch.ones(len(points), dtype=torch.float64)  # [N] simulated over modelled interreflected light
@@ -223,9 +236,9 @@ class TotalColumns:
 
     def calibrate(self, simulation: Simulation) -> None:
         """Each point's interreflected light scaled to ``simulation``'s there (its lights' full solve, which
-        gathers again near joints, where a patch map read bilinearly is off by tens of per cent: the
-        gallery's first pass fitted on the operator alone was judged 30.3 %, on light_columns' solves
-        26.9 %). The share varies from point to point, hardly from light to light."""
+        gathers again near joints, where a patch map read bilinearly is off by tens of per cent). The
+        share varies from point to point, hardly from light to light (another mix of the office's lights:
+        0.8 % RMSE calibrated, 4.3 % the operator alone)."""
         if len(simulation.lights) == 0:
             return
         modelled = self._indirect(simulation.lights).sum(1)  # (its columns at the lights' powers)
@@ -260,7 +273,7 @@ def powers_with_interreflections(inner: LocateResult, fit: VotePoints, total: To
         return inner
     columns = total(inner.lights)
     # Lights that the total does without go (a product at its full output in a small room: the direct part
-    # asked for four, the finished room's light needs two).
-    lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params, prune=True)
+    # asked for four, the finished room's light needs two), but not from a regular array.
+    lights, gains, _ = fit_columns(fit, inner.lights, columns, inner.params, prune=inner.layout is None)
     completion = None if inner.completion is None else replace(inner.completion, gains=gains)
     return replace(inner, lights=lights, completion=completion)

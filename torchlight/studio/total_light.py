@@ -35,7 +35,7 @@ class TotalLight:
         albedo, self.reflectance_lines = scene_reflectance(scene)
         self.transport = Transport.of(scene, make_gather(scene, albedo))
         self.read = self.transport.reader(scene, points, normals)
-        self.transport.indirect_of_direct(torch.zeros(self.read.shape[1], 0))  # its operator factored now, not at an edit
+        self.transport.factor()  # now, not at the first edit
         self._columns = ColumnCache(CACHED_LIGHTS)
 
     def indirect(self, lights, keys: list) -> torch.Tensor:
