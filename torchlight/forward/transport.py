@@ -92,17 +92,23 @@ class Transport:
         """``[N, L]`` float64 interreflected irradiance at the points from each light alone, all bounces
         (or the first ``bounces``; ``read``: the points' :meth:`reader`, where the caller keeps it)."""
         count = len(self.gather.patches.area)
-        # The point form: what a patch's mean of smooth light needs (and 30 times cheaper near a luminaire).
-        at_patches = irradiance(self.point, self.normal, lights, scene=scene, samples_per_side=1, per_light=True,
-                                point_form=True, progress=False).double().cpu()
-        direct = torch.zeros(count, len(lights), dtype=torch.float64)
-        direct[self.live] = at_patches
+        direct = self.patch_direct(scene, lights)
         read = self.reader(scene, points, normals) if read is None else read
         if count > DENSE_PATCHES and len(points) < len(lights):
             # Bounced from the points' side: a large room's hundreds of candidate lights cost as many
             # sparse bounces as its few hundred calculation points (a 20 × 12 m hall: 15.5 s -> a few).
             return self.read_indirect(read, bounces) @ direct
         return read @ self.indirect_of_direct(direct, bounces)
+
+    def patch_direct(self, scene, lights: Lights) -> torch.Tensor:
+        """``[Q, L]`` float64 each light's direct irradiance on every patch (0 on patches that cover no
+        surface), at its patch point, in the point form: what a patch's mean of smooth light needs (and 30
+        times cheaper near a luminaire)."""
+        at_patches = irradiance(self.point, self.normal, lights, scene=scene, samples_per_side=1, per_light=True,
+                                point_form=True, progress=False).double().cpu()
+        direct = torch.zeros(len(self.gather.patches.area), len(lights), dtype=torch.float64)
+        direct[self.live] = at_patches
+        return direct
 
     def reader(self, scene, points: torch.Tensor, normals: torch.Tensor) -> torch.Tensor:
         """``[N, Q]`` sparse float64: the points' bilinear read of a patch map (through their texels'

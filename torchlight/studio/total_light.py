@@ -55,14 +55,7 @@ class TotalLight:
 
     def _patch_indirect(self, unit) -> torch.Tensor:
         """``[Q, L]`` every patch's indirect irradiance, all bounces, per lm of each of ``unit``."""
-        from torchlight.forward.direct import irradiance
-
-        transport = self.transport
-        at_patches = irradiance(transport.point, transport.normal, unit, scene=self.scene, samples_per_side=1,
-                                per_light=True, point_form=True, progress=False).double().cpu()
-        direct = torch.zeros(self.read.shape[1], len(unit), dtype=torch.float64)
-        direct[transport.live] = at_patches
-        return transport.indirect_of_direct(direct)
+        return self.transport.indirect_of_direct(self.transport.patch_direct(self.scene, unit))
 
 
 def _unit(lights, index: list):
