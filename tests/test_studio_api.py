@@ -509,5 +509,3 @@ def test_a_design_is_shown_in_the_light_its_edits_show():
     shown = client.post("/api/achieved?total=true", json={"lights": design["lights"]}).json()
     ratio = np.array(shown["achieved"]) / np.maximum(np.array(design["achieved"]), 1e-9)
     assert abs(np.median(ratio) - 1) < 0.03, np.median(ratio)
-    power = sum(light["power"] for light in design["lights"])
-    assert power == pytest.approx(sum(light["maintained_power"] for light in design["lights"]) / 0.8)

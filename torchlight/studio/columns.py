@@ -30,5 +30,3 @@ class ColumnCache:
                 self._columns.popitem(last=False)
         return [found[key] for key in keys]
 
-    def __len__(self) -> int:
-        return len(self._columns)

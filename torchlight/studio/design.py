@@ -16,7 +16,7 @@ from torchlight.errors import TorchlightError
 ALL_BOUNCES = 8  # as the command's finished room's light
 
 
-def requirements_spec(spec, where: str = "design spec"):
+def requirements_spec(spec):
     """The paint spec ``spec`` (a dict, or ``builtin:NAME``) as a JSON-ready dict; a :class:`TorchlightError`
     where it is neither."""
     from torchlight.examples.specs import builtin_spec
@@ -24,7 +24,7 @@ def requirements_spec(spec, where: str = "design spec"):
     if isinstance(spec, str) and spec.startswith("builtin:"):
         return builtin_spec(spec[len("builtin:"):])
     if not isinstance(spec, dict):
-        raise TorchlightError(f'{where}: expected a paint spec (an object with "rules") or "builtin:NAME"')
+        raise TorchlightError('design spec: expected a paint spec (an object with "rules") or "builtin:NAME"')
     return spec
 
 
@@ -40,11 +40,10 @@ def design(workspace, spec, maintenance: float = 1.0, luminaire=None) -> tuple[d
         TorchlightError: a spec that is not one of requirements only, a bad factor, no ceiling to design on.
     """
     from torchlight.forward.product import Product
-    from torchlight.intent.calculation_grid import calculation_grid
     from torchlight.intent.maintenance import check_maintenance, initial_lights
     from torchlight.intent.paint import PaintSpec
     from torchlight.intent.requirements import compliance
-    from torchlight.inverse.design import locate_design, requirements_only
+    from torchlight.inverse.design import draft_design, finish_design, requirements_only
     from torchlight.inverse.params import LocateParams
     from torchlight.io.plan import render_plan
     from torchlight.scene.reflectance import CLASSES, scene_reflectance, surface_classes
@@ -59,8 +58,13 @@ def design(workspace, spec, maintenance: float = 1.0, luminaire=None) -> tuple[d
     albedo, _ = scene_reflectance(scene)
     product = None if luminaire is None else Product(luminaire, luminaire.flux, (1.0, 1.0))
     params = LocateParams(luminaire=luminaire, flux_range=None if product is None else product.flux_range(factor))
-    result, simulation = locate_design(scene, target, params, albedo, ALL_BOUNCES)
-    grid = calculation_grid(scene, target)
+    # The gather rays and the interreflection operator (factored) are the page's finished-room view's: the
+    # same albedo and seed, made once for both.
+    operator = workspace.total_light().transport
+    draft = draft_design(scene, target, params, albedo, ALL_BOUNCES,
+                         {"gather": operator.gather, "transport": operator})
+    result, simulation = finish_design(draft)
+    grid = draft.light.grid
     rows = compliance(grid.requirements, grid.regions(simulation.at(grid.position, grid.normal)), "lx")
 
     lights = initial_lights(result.lights, factor)

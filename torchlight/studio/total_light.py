@@ -32,7 +32,7 @@ class TotalLight:
         from torchlight.scene.reflectance import scene_reflectance
 
         self.scene = scene
-        albedo, self.reflectance_lines = scene_reflectance(scene)
+        albedo, _ = scene_reflectance(scene)
         self.transport = Transport.of(scene, make_gather(scene, albedo))
         self.read = self.transport.reader(scene, points, normals)
         self.transport.factor()  # now, not at the first edit

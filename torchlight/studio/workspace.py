@@ -147,9 +147,9 @@ class Workspace:
                 self._total = TotalLight(self.scene, self.points, self.normals)
             return self._total
 
-    def _columns(self, lights) -> list[torch.Tensor]:
+    def _columns(self, lights, keys: list) -> list[torch.Tensor]:
         """Per light, ``[M]`` float32: its direct irradiance per lumen (per W) at every point; those not
-        cached are computed together (one visibility pass) and cached."""
+        cached are computed together (one visibility pass) and cached (``keys``: :meth:`_keys`)."""
         from torchlight.forward.direct import irradiance
         from torchlight.forward.lights import Lights
 
@@ -160,7 +160,7 @@ class Workspace:
             new = irradiance(self.points, self.normals, unit, scene=self.scene, per_light=True, progress=False)
             return [new[:, j].cpu() for j in range(len(missing))]
 
-        return self.columns.get(self._keys(lights), compute)
+        return self.columns.get(keys, compute)
 
     def model(self, lights, bounces: int = 0, albedo: float = 0.7, simulation=None, total: bool = False) -> torch.Tensor:
         """``[M]`` float64 lux at every point: the lights' direct light, or with ``bounces``
@@ -169,10 +169,11 @@ class Workspace:
         ``total``: the finished room's light instead (all bounces at the surfaces' reflectances, through
         the interreflection operator: :mod:`torchlight.studio.total_light`)."""
         model = torch.zeros(len(self.points), dtype=torch.float64)
-        for power, column in zip(lights.power.tolist(), self._columns(lights)):
+        keys = self._keys(lights)
+        for power, column in zip(lights.power.tolist(), self._columns(lights, keys)):
             model += power * column.double()
         if total and len(lights):
-            return model + self.total_light().indirect(lights, self._keys(lights))
+            return model + self.total_light().indirect(lights, keys)
         if (bounces or simulation is not None) and len(lights):
             from torchlight.forward.final_gather import TEXEL_READ_RAYS
             from torchlight.forward.radiosity import simulate
